@@ -1,0 +1,423 @@
+//! Verlet neighbour lists built from cell lists, for grain–grain and grain–bed contacts.
+//!
+//! Lists are *full* (each pair appears in both grains' rows) and have a fixed stride per grain,
+//! so that every grain writes only its own force and rows are filled in parallel without
+//! any order that depends on the thread count. Each row is sorted by neighbour index; the
+//! tangential history of a pair is carried from the old row to the new one by merging.
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Periodic in x and y, bounded in z by the wall (z = 0) and the lid (z = lz).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PeriodicBox {
+    pub lx: f64,
+    pub ly: f64,
+    pub lz: f64,
+}
+
+impl PeriodicBox {
+    /// Minimum-image separation in x and y. Written with comparisons so that d and −d map to
+    /// exact negations of each other, which keeps pair forces antisymmetric to the last bit.
+    #[inline(always)]
+    pub fn minimum_image(&self, mut d: DVec3) -> DVec3 {
+        let (hx, hy) = (0.5 * self.lx, 0.5 * self.ly);
+        if d.x > hx {
+            d.x -= self.lx;
+        } else if d.x < -hx {
+            d.x += self.lx;
+        }
+        if d.y > hy {
+            d.y -= self.ly;
+        } else if d.y < -hy {
+            d.y += self.ly;
+        }
+        d
+    }
+
+    /// Wrap a position into [0, lx) × [0, ly).
+    #[inline(always)]
+    pub fn wrap(&self, mut p: DVec3) -> DVec3 {
+        if p.x >= self.lx {
+            p.x -= self.lx;
+        } else if p.x < 0.0 {
+            p.x += self.lx;
+        }
+        if p.y >= self.ly {
+            p.y -= self.ly;
+        } else if p.y < 0.0 {
+            p.y += self.ly;
+        }
+        // A grain that moved more than a box length in one step is caught by the run checks.
+        p.x = p.x.rem_euclid(self.lx);
+        p.y = p.y.rem_euclid(self.ly);
+        p
+    }
+}
+
+/// Most neighbour centres within `cutoff` of a grain, for spheres of radius `min_radius`
+/// that overlap little: the volume of the sphere of radius cutoff + r at the densest
+/// packing (0.7405), plus a margin for overlapping grains.
+pub fn neighbour_capacity(min_radius: f64, cutoff: f64) -> usize {
+    let ratio = (cutoff + min_radius) / min_radius;
+    (0.7405 * ratio.powi(3)).ceil() as usize + 8
+}
+
+/// Grain rows of the fixed bed: centres of hemispheres within `cutoff` in a plane.
+pub fn bed_capacity(min_radius: f64, bed_radius: f64, cutoff: f64) -> usize {
+    // Disc packing of bed spheres (radius ≥ bed_radius) in a circle of radius cutoff + r_b.
+    let ratio = (cutoff + bed_radius) / bed_radius.max(min_radius * 0.25);
+    (0.9069 * ratio * ratio).ceil() as usize + 4
+}
+
+/// The row that a grain's neighbours are written to could not hold them all.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NeighbourOverflow {
+    pub grain: usize,
+    pub count: usize,
+    pub capacity: usize,
+    pub bed: bool,
+}
+
+/// Fixed-stride rows: entry k of grain i is at i * stride + k.
+#[derive(Clone, Debug, Default)]
+pub struct Rows {
+    pub stride: usize,
+    pub count: Vec<u32>,
+    pub index: Vec<u32>,
+    pub history: Vec<DVec3>,
+}
+
+impl Rows {
+    pub fn new(grains: usize, stride: usize) -> Self {
+        Rows {
+            stride,
+            count: vec![0; grains],
+            index: vec![0; grains * stride],
+            history: vec![DVec3::ZERO; grains * stride],
+        }
+    }
+
+    pub fn row(&self, i: usize) -> (&[u32], &[DVec3]) {
+        let start = i * self.stride;
+        let n = self.count[i] as usize;
+        (&self.index[start..start + n], &self.history[start..start + n])
+    }
+
+    /// The tangential history of the pair (i, j), if listed.
+    pub fn history_of(&self, i: usize, j: usize) -> Option<DVec3> {
+        let (idx, hist) = self.row(i);
+        idx.iter().position(|&k| k as usize == j).map(|k| hist[k])
+    }
+}
+
+/// Uniform cells over the grains' bounding box (z) and the periodic box (x, y).
+#[derive(Clone, Debug, Default)]
+struct Cells {
+    size_x: f64,
+    size_y: f64,
+    size_z: f64,
+    nx: usize,
+    ny: usize,
+    nz: usize,
+    z_origin: f64,
+    start: Vec<u32>,
+    items: Vec<u32>,
+    cell_of: Vec<u32>,
+}
+
+impl Cells {
+    fn coordinate(&self, p: DVec3) -> (usize, usize, usize) {
+        let cx = ((p.x / self.size_x) as usize).min(self.nx - 1);
+        let cy = ((p.y / self.size_y) as usize).min(self.ny - 1);
+        let cz = (((p.z - self.z_origin) / self.size_z).max(0.0) as usize).min(self.nz - 1);
+        (cx, cy, cz)
+    }
+
+    fn flat(&self, cx: usize, cy: usize, cz: usize) -> usize {
+        (cz * self.ny + cy) * self.nx + cx
+    }
+
+    /// Counting sort of the points into cells; items keep increasing index within a cell.
+    fn bin(&mut self, positions: &[DVec3]) {
+        let ncells = self.nx * self.ny * self.nz;
+        self.start.clear();
+        self.start.resize(ncells + 1, 0);
+        self.cell_of.resize(positions.len(), 0);
+        for (i, &p) in positions.iter().enumerate() {
+            let (cx, cy, cz) = self.coordinate(p);
+            let c = self.flat(cx, cy, cz);
+            self.cell_of[i] = c as u32;
+            self.start[c + 1] += 1;
+        }
+        for c in 0..ncells {
+            self.start[c + 1] += self.start[c];
+        }
+        self.items.resize(positions.len(), 0);
+        let mut fill: Vec<u32> = self.start[..ncells].to_vec();
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            self.items[fill[c as usize] as usize] = i as u32;
+            fill[c as usize] += 1;
+        }
+    }
+
+    /// Visit the (up to 27, periodic in x, y) cells around a cell.
+    #[inline]
+    fn for_each_neighbour_cell(&self, (cx, cy, cz): (usize, usize, usize), mut visit: impl FnMut(&[u32])) {
+        let xs = wrapped_range(cx, self.nx);
+        let ys = wrapped_range(cy, self.ny);
+        let z_lo = cz.saturating_sub(1);
+        let z_hi = (cz + 1).min(self.nz - 1);
+        for z in z_lo..=z_hi {
+            for &y in &ys[..] {
+                for &x in &xs[..] {
+                    let c = self.flat(x, y, z);
+                    visit(&self.items[self.start[c] as usize..self.start[c + 1] as usize]);
+                }
+            }
+        }
+    }
+}
+
+/// Neighbouring cell indices along one periodic axis, without duplicates when n < 3.
+fn wrapped_range(c: usize, n: usize) -> Vec<usize> {
+    let mut v = vec![(c + n - 1) % n, c, (c + 1) % n];
+    v.sort_unstable();
+    v.dedup();
+    v
+}
+
+/// The fixed bed: sphere centres (on or near the wall) and radii.
+#[derive(Clone, Debug, Default)]
+pub struct BedGeometry {
+    pub centres: Vec<DVec3>,
+    pub radii: Vec<f64>,
+    pub max_radius: f64,
+}
+
+/// All contact candidates and their histories, with what is needed to rebuild them.
+#[derive(Clone, Debug, Default)]
+pub struct NeighbourLists {
+    pub skin: f64,
+    pub grains: Rows,
+    pub bed: Rows,
+    /// Tangential history against the wall (z = 0) and against the lid (z = lz), per grain.
+    pub wall_history: Vec<DVec3>,
+    pub lid_history: Vec<DVec3>,
+    /// Positions at the last build, for the half-skin rebuild criterion.
+    reference: Vec<DVec3>,
+    old: Rows,
+    old_bed: Rows,
+    cells: Cells,
+    bed_cells: Cells,
+    pub builds: u64,
+}
+
+impl NeighbourLists {
+    pub fn new(grains: usize, min_radius: f64, max_radius: f64, skin: f64, bed: &BedGeometry) -> Self {
+        let grain_stride = neighbour_capacity(min_radius, 2.0 * max_radius + skin);
+        let bed_stride = if bed.centres.is_empty() {
+            0
+        } else {
+            bed_capacity(min_radius, bed.radii.iter().cloned().fold(f64::INFINITY, f64::min), max_radius + bed.max_radius + skin)
+        };
+        NeighbourLists {
+            skin,
+            grains: Rows::new(grains, grain_stride),
+            bed: Rows::new(grains, bed_stride),
+            wall_history: vec![DVec3::ZERO; grains],
+            lid_history: vec![DVec3::ZERO; grains],
+            reference: Vec::with_capacity(grains),
+            old: Rows::new(grains, grain_stride),
+            old_bed: Rows::new(grains, bed_stride),
+            cells: Cells::default(),
+            bed_cells: Cells::default(),
+            builds: 0,
+        }
+    }
+
+    /// True when some grain moved more than half the skin since the last build.
+    pub fn needs_rebuild(&self, positions: &[DVec3], periodic: &PeriodicBox) -> bool {
+        if self.reference.len() != positions.len() {
+            return true;
+        }
+        let limit = 0.25 * self.skin * self.skin;
+        positions
+            .par_iter()
+            .zip(self.reference.par_iter())
+            .any(|(&p, &r)| periodic.minimum_image(p - r).length_squared() > limit)
+    }
+
+    /// Rebuild both lists, carrying the tangential history of pairs that stay listed.
+    pub fn rebuild(
+        &mut self,
+        positions: &[DVec3],
+        radii: &[f64],
+        periodic: &PeriodicBox,
+        bed: &BedGeometry,
+    ) -> Result<(), NeighbourOverflow> {
+        let max_radius = radii.iter().cloned().fold(0.0, f64::max);
+        let cutoff = 2.0 * max_radius + self.skin;
+        setup_cells(&mut self.cells, periodic, cutoff, positions.iter().map(|p| p.z));
+        self.cells.bin(positions);
+        std::mem::swap(&mut self.grains, &mut self.old);
+        let skin = self.skin;
+        let cells = &self.cells;
+        fill_rows(&mut self.grains, &self.old, |i, push| {
+            let p = positions[i];
+            cells.for_each_neighbour_cell(cells.coordinate(p), |items| {
+                for &j in items {
+                    let j = j as usize;
+                    if j == i {
+                        continue;
+                    }
+                    let reach = radii[i] + radii[j] + skin;
+                    if periodic.minimum_image(p - positions[j]).length_squared() < reach * reach {
+                        push(j as u32);
+                    }
+                }
+            });
+        })
+        .map_err(|(grain, count, capacity)| NeighbourOverflow { grain, count, capacity, bed: false })?;
+
+        if !bed.centres.is_empty() {
+            let bed_cutoff = max_radius + bed.max_radius + skin;
+            if self.bed_cells.items.len() != bed.centres.len() {
+                setup_cells(&mut self.bed_cells, periodic, bed_cutoff, bed.centres.iter().map(|p| p.z));
+                self.bed_cells.bin(&bed.centres);
+            }
+            std::mem::swap(&mut self.bed, &mut self.old_bed);
+            let bed_cells = &self.bed_cells;
+            let bed_top = bed.centres.iter().map(|c| c.z).fold(f64::NEG_INFINITY, f64::max) + bed.max_radius;
+            fill_rows(&mut self.bed, &self.old_bed, |i, push| {
+                let p = positions[i];
+                if p.z - radii[i] - skin > bed_top {
+                    return;
+                }
+                let probe = DVec3::new(p.x, p.y, p.z.min(bed_top));
+                bed_cells.for_each_neighbour_cell(bed_cells.coordinate(probe), |items| {
+                    for &k in items {
+                        let k = k as usize;
+                        let reach = radii[i] + bed.radii[k] + skin;
+                        if periodic.minimum_image(p - bed.centres[k]).length_squared() < reach * reach {
+                            push(k as u32);
+                        }
+                    }
+                });
+            })
+            .map_err(|(grain, count, capacity)| NeighbourOverflow { grain, count, capacity, bed: true })?;
+        }
+        self.reference.clear();
+        self.reference.extend_from_slice(positions);
+        self.builds += 1;
+        Ok(())
+    }
+}
+
+fn setup_cells(cells: &mut Cells, periodic: &PeriodicBox, cutoff: f64, z: impl Iterator<Item = f64>) {
+    let (z_min, z_max) = z.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| (a.min(z), b.max(z)));
+    let (z_min, z_max) = if z_min.is_finite() { (z_min, z_max) } else { (0.0, 0.0) };
+    cells.nx = ((periodic.lx / cutoff) as usize).max(1);
+    cells.ny = ((periodic.ly / cutoff) as usize).max(1);
+    cells.size_x = periodic.lx / cells.nx as f64;
+    cells.size_y = periodic.ly / cells.ny as f64;
+    cells.size_z = cutoff;
+    cells.z_origin = z_min;
+    cells.nz = (((z_max - z_min) / cutoff) as usize + 1).max(1);
+}
+
+/// Fill every row in parallel with `candidates`, sort it, and copy histories from `old`.
+fn fill_rows(
+    rows: &mut Rows,
+    old: &Rows,
+    candidates: impl Fn(usize, &mut dyn FnMut(u32)) + Sync,
+) -> Result<(), (usize, usize, usize)> {
+    let stride = rows.stride;
+    rows.index
+        .par_chunks_mut(stride)
+        .zip(rows.history.par_chunks_mut(stride))
+        .zip(rows.count.par_iter_mut())
+        .enumerate()
+        .try_for_each(|(i, ((index, history), count))| {
+            let mut n = 0usize;
+            candidates(i, &mut |j| {
+                if n < stride {
+                    index[n] = j;
+                }
+                n += 1;
+            });
+            if n > stride {
+                return Err((i, n, stride));
+            }
+            let index = &mut index[..n];
+            index.sort_unstable();
+            // Merge with the old sorted row to carry the history of surviving pairs.
+            let (old_index, old_history) = old.row(i);
+            let mut k_old = 0;
+            for (k, &j) in index.iter().enumerate() {
+                while k_old < old_index.len() && old_index[k_old] < j {
+                    k_old += 1;
+                }
+                history[k] = if k_old < old_index.len() && old_index[k_old] == j {
+                    old_history[k_old]
+                } else {
+                    DVec3::ZERO
+                };
+            }
+            *count = n as u32;
+            Ok(())
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn lists_match_brute_force_with_periodic_images() {
+        let periodic = PeriodicBox { lx: 0.01, ly: 0.006, lz: 0.01 };
+        let mut seed = 3;
+        let positions: Vec<DVec3> = (0..400)
+            .map(|_| DVec3::new(lcg(&mut seed) * 0.01, lcg(&mut seed) * 0.006, lcg(&mut seed) * 0.004))
+            .collect();
+        let radii = vec![4e-4; positions.len()];
+        let bed = BedGeometry::default();
+        let mut lists = NeighbourLists::new(positions.len(), 4e-4, 4e-4, 1e-4, &bed);
+        lists.rebuild(&positions, &radii, &periodic, &bed).unwrap();
+        for i in 0..positions.len() {
+            let mut expected: Vec<u32> = (0..positions.len())
+                .filter(|&j| j != i && periodic.minimum_image(positions[i] - positions[j]).length() < 9e-4)
+                .map(|j| j as u32)
+                .collect();
+            expected.sort();
+            assert_eq!(lists.grains.row(i).0, &expected[..], "row {i}");
+        }
+    }
+
+    #[test]
+    fn history_survives_a_rebuild() {
+        let periodic = PeriodicBox { lx: 0.01, ly: 0.01, lz: 0.01 };
+        let positions = vec![DVec3::new(0.0001, 0.005, 0.001), DVec3::new(0.0098, 0.005, 0.001), DVec3::new(0.005, 0.005, 0.001)];
+        let radii = vec![4e-4; 3];
+        let bed = BedGeometry::default();
+        let mut lists = NeighbourLists::new(3, 4e-4, 4e-4, 1e-4, &bed);
+        lists.rebuild(&positions, &radii, &periodic, &bed).unwrap();
+        assert_eq!(lists.grains.row(0).0, &[1]);
+        lists.grains.history[0] = DVec3::new(1.0, 2.0, 3.0);
+        lists.rebuild(&positions, &radii, &periodic, &bed).unwrap();
+        assert_eq!(lists.grains.history_of(0, 1), Some(DVec3::new(1.0, 2.0, 3.0)));
+        assert_eq!(lists.builds, 2);
+    }
+
+    #[test]
+    fn minimum_image_is_antisymmetric() {
+        let b = PeriodicBox { lx: 0.12, ly: 0.06, lz: 0.04 };
+        let d = DVec3::new(0.0700000001, -0.0300000001, 0.001);
+        assert_eq!(b.minimum_image(d), -b.minimum_image(-d));
+    }
+}

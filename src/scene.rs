@@ -1,0 +1,400 @@
+//! The declarative scene: what a RON file may say, its defaults, and the checks made before
+//! step one. Every error names the file, the place (line:column or field path) and the value,
+//! and says what would be valid.
+
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A whole scene file. Unknown fields are errors.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// A short name, used in logs and as the default output file name.
+    pub name: String,
+    pub domain: Domain,
+    /// The carrier fluid. Absent for a dry DEM scene; present, it makes gravity buoyant.
+    #[serde(default)]
+    pub fluid: Option<Fluid>,
+    /// Gravitational acceleration (m/s²). Default (0, 0, −9.81).
+    #[serde(default = "default_gravity")]
+    pub gravity: (f64, f64, f64),
+    /// One material for grains, bed and walls (the paper's setting).
+    pub material: Material,
+    pub grains: Grains,
+    /// Fixed roughness hemispheres centred on the wall. Absent: a flat wall.
+    #[serde(default)]
+    pub bed: Option<Bed>,
+    pub time: TimeStepping,
+    /// Particle forces, applied in this order. Default: [Gravity].
+    #[serde(default = "default_forces")]
+    pub forces: Vec<ForceSpec>,
+    #[serde(default)]
+    pub contact: ContactSettings,
+    #[serde(default)]
+    pub output: OutputSpec,
+    /// Seed of every random choice the scene makes (grain placement). Default 1.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+}
+
+/// Box x_L × y_L × z_L (m), periodic in x and y, wall at z = 0 and a lid at z = z_L.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Domain {
+    pub lx: f64,
+    pub ly: f64,
+    pub lz: f64,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Fluid {
+    /// ρ_f (kg/m³).
+    pub density: f64,
+    /// ν (m²/s).
+    pub kinematic_viscosity: f64,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    /// Y (Pa).
+    pub youngs_modulus: f64,
+    /// Poisson ratio, in (−1, 0.5).
+    pub poisson_ratio: f64,
+    /// Normal coefficient of restitution e, in (0, 1].
+    pub restitution: f64,
+    /// Coulomb friction coefficient μ_f ≥ 0.
+    pub friction: f64,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Grains {
+    /// d (m).
+    pub diameter: f64,
+    /// ρ_s (kg/m³).
+    pub density: f64,
+    pub placement: Placement,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub enum Placement {
+    /// `count` grains at random, non-overlapping, centres in z_min ≤ z ≤ z_max, at rest.
+    Random { count: usize, z_min: f64, z_max: f64 },
+    /// Rows `x,y,z[,u,v,w]` (SI, header line optional); a relative path is taken from the
+    /// scene file's folder.
+    Csv { path: String },
+    /// Grains given one by one.
+    List(Vec<GrainInit>),
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GrainInit {
+    pub position: (f64, f64, f64),
+    #[serde(default)]
+    pub velocity: (f64, f64, f64),
+    #[serde(default)]
+    pub angular_velocity: (f64, f64, f64),
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Bed {
+    /// Radius of the hemispheres (m).
+    pub radius: f64,
+    pub layout: BedLayout,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub enum BedLayout {
+    /// Touching hemispheres in a close-packed triangular pattern; rows are fitted to the
+    /// periodic box, so the spacing is stretched slightly where the box is not commensurate.
+    Hexagonal,
+    /// n_x × n_y centres on a rectangular grid filling the box (the paper: 99 × 49).
+    Grid { nx: usize, ny: usize },
+    /// Rows `x,y,z` (header optional), relative to the scene file's folder.
+    Csv { path: String },
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TimeStepping {
+    /// The DEM step Δt_p.
+    pub dem_step: DemStep,
+    /// Simulated time to run (s).
+    pub duration: f64,
+    /// The largest impact speed the run should withstand (m/s); it sets the Hertz contact
+    /// time and the stability limit. Default 1 m/s. Lower it for a gentle bed to allow a
+    /// larger step; raise it for violent impacts.
+    #[serde(default = "default_impact_velocity")]
+    pub impact_velocity: f64,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+pub enum DemStep {
+    /// A fixed step (s), refused if above the stability limit.
+    Fixed(f64),
+    /// This fraction of the Hertz contact time at `impact_velocity`: 0.02 resolves a contact
+    /// with about 50 steps (restitution error ≲ 1 % for e ≥ 0.5; see the README's table).
+    Auto(f64),
+}
+
+/// A particle force, applied by its own system in scene order.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+pub enum ForceSpec {
+    /// (ρ_p − ρ_f) ∀_p g: gravity with buoyancy (PAPER.md Eq. 4, first term).
+    Gravity,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ContactSettings {
+    /// Verlet skin as a fraction of the grain diameter. Default 0.1: a larger skin rebuilds
+    /// less often but checks more candidate pairs every step.
+    pub skin_fraction: f64,
+    /// Clip the normal force at zero so that it never pulls (LIGGGHTS does not). Default false.
+    pub clip_attractive_normal: bool,
+    /// Stop the run when an overlap exceeds this fraction of the smaller radius. Default 0.25.
+    pub max_overlap_fraction: f64,
+    /// Refuse a start whose overlaps exceed this fraction of the smaller diameter. Default
+    /// 0.01: settled beds rest with overlaps far below it.
+    pub initial_overlap_fraction: f64,
+}
+
+impl Default for ContactSettings {
+    fn default() -> Self {
+        ContactSettings {
+            skin_fraction: 0.1,
+            clip_attractive_normal: false,
+            max_overlap_fraction: 0.25,
+            initial_overlap_fraction: 0.01,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSpec {
+    /// HDF5 file to write; `bedload run --out` overrides it. Default: `<name>.h5`.
+    pub path: Option<String>,
+    /// Simulated time between particle snapshots (s). Default: first and last state only.
+    pub snapshot_interval: Option<f64>,
+    /// Simulated time between rows of the time series (s). Default: 200 rows per run.
+    pub series_interval: Option<f64>,
+}
+
+fn default_gravity() -> (f64, f64, f64) {
+    (0.0, 0.0, -9.81)
+}
+fn default_forces() -> Vec<ForceSpec> {
+    vec![ForceSpec::Gravity]
+}
+fn default_seed() -> u64 {
+    1
+}
+fn default_impact_velocity() -> f64 {
+    1.0
+}
+
+/// What is wrong with a scene, with where and what would be valid.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error("{path}: cannot read: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("{path}:{line}:{column}: {message}")]
+    Syntax { path: PathBuf, line: usize, column: usize, message: String },
+    #[error("{path}{location}: field `{field}` = {value}: {allowed}")]
+    Invalid { path: PathBuf, location: String, field: String, value: String, allowed: String },
+    #[error("{path}:{line}: {message}")]
+    DataFile { path: PathBuf, line: usize, message: String },
+}
+
+impl Scene {
+    /// Parse a scene from RON text; `path` is used in messages only.
+    pub fn from_str(text: &str, path: &Path) -> Result<Scene, SceneError> {
+        let options = ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+        let scene: Scene = options.from_str(text).map_err(|e| SceneError::Syntax {
+            path: path.to_path_buf(),
+            line: e.span.start.line,
+            column: e.span.start.col,
+            message: e.code.to_string(),
+        })?;
+        scene.validate(text, path)?;
+        Ok(scene)
+    }
+
+    pub fn from_file(path: &Path) -> Result<(Scene, String), SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
+        Ok((Scene::from_str(&text, path)?, text))
+    }
+
+    /// Range checks of every number, before anything is built.
+    fn validate(&self, text: &str, path: &Path) -> Result<(), SceneError> {
+        let fail = |field: &str, value: String, allowed: &str| SceneError::Invalid {
+            path: path.to_path_buf(),
+            location: locate_field(text, field).map(|(l, c)| format!(":{l}:{c}")).unwrap_or_default(),
+            field: field.to_string(),
+            value,
+            allowed: allowed.to_string(),
+        };
+        let positive = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(fail(field, format!("{v:e}"), "must be a finite number > 0")) }
+        };
+        positive("domain.lx", self.domain.lx)?;
+        positive("domain.ly", self.domain.ly)?;
+        positive("domain.lz", self.domain.lz)?;
+        if let Some(f) = &self.fluid {
+            positive("fluid.density", f.density)?;
+            positive("fluid.kinematic_viscosity", f.kinematic_viscosity)?;
+            if f.density >= self.grains.density {
+                return Err(fail("fluid.density", format!("{}", f.density), &format!("must be below the grain density {} for grains to settle", self.grains.density)));
+            }
+        }
+        let g = self.gravity;
+        if !(g.0.is_finite() && g.1.is_finite() && g.2.is_finite()) {
+            return Err(fail("gravity", format!("{g:?}"), "must be finite"));
+        }
+        let m = &self.material;
+        positive("material.youngs_modulus", m.youngs_modulus)?;
+        if !(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5) {
+            return Err(fail("material.poisson_ratio", format!("{}", m.poisson_ratio), "must lie in (−1, 0.5)"));
+        }
+        if !(m.restitution > 0.0 && m.restitution <= 1.0) {
+            return Err(fail("material.restitution", format!("{}", m.restitution), "must lie in (0, 1]"));
+        }
+        if !(m.friction >= 0.0 && m.friction.is_finite()) {
+            return Err(fail("material.friction", format!("{}", m.friction), "must be ≥ 0"));
+        }
+        positive("grains.diameter", self.grains.diameter)?;
+        positive("grains.density", self.grains.density)?;
+        let d = self.grains.diameter;
+        if let Placement::Random { count, z_min, z_max } = self.grains.placement {
+            if count == 0 {
+                return Err(fail("grains.placement.count", "0".into(), "must be ≥ 1 (a flow-only scene leaves out nothing here yet)"));
+            }
+            if !(z_min >= 0.5 * d && z_min <= z_max && z_max <= self.domain.lz - 0.5 * d) {
+                return Err(fail("grains.placement.z_min", format!("{z_min:e}..{z_max:e}"), &format!("need d/2 = {:e} ≤ z_min ≤ z_max ≤ z_L − d/2 = {:e}", 0.5 * d, self.domain.lz - 0.5 * d)));
+            }
+        }
+        if let Some(bed) = &self.bed {
+            positive("bed.radius", bed.radius)?;
+            if let BedLayout::Grid { nx, ny } = bed.layout {
+                if nx == 0 || ny == 0 {
+                    return Err(fail("bed.layout", format!("Grid(nx: {nx}, ny: {ny})"), "nx and ny must be ≥ 1"));
+                }
+            }
+        }
+        match self.time.dem_step {
+            DemStep::Fixed(dt) => positive("time.dem_step", dt)?,
+            DemStep::Auto(f) => {
+                if !(f > 0.0 && f <= 0.2) {
+                    return Err(fail("time.dem_step", format!("Auto({f})"), "Auto(fraction) needs 0 < fraction ≤ 0.2 of the contact time"));
+                }
+            }
+        }
+        positive("time.duration", self.time.duration)?;
+        positive("time.impact_velocity", self.time.impact_velocity)?;
+        let c = &self.contact;
+        positive("contact.skin_fraction", c.skin_fraction)?;
+        if !(c.max_overlap_fraction > 0.0 && c.max_overlap_fraction < 1.0) {
+            return Err(fail("contact.max_overlap_fraction", format!("{}", c.max_overlap_fraction), "must lie in (0, 1)"));
+        }
+        if !(c.initial_overlap_fraction >= 0.0 && c.initial_overlap_fraction < 0.5) {
+            return Err(fail("contact.initial_overlap_fraction", format!("{}", c.initial_overlap_fraction), "must lie in [0, 0.5)"));
+        }
+        if let Some(dt) = self.output.snapshot_interval {
+            positive("output.snapshot_interval", dt)?;
+        }
+        if let Some(dt) = self.output.series_interval {
+            positive("output.series_interval", dt)?;
+        }
+        let mut seen = Vec::new();
+        for f in &self.forces {
+            if seen.contains(f) {
+                return Err(fail("forces", format!("{f:?} twice"), "each force may be listed once"));
+            }
+            seen.push(*f);
+        }
+        Ok(())
+    }
+
+    /// A path named in the scene, resolved against the scene file's folder.
+    pub fn resolve(scene_path: &Path, relative: &str) -> PathBuf {
+        let p = Path::new(relative);
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            scene_path.parent().unwrap_or(Path::new(".")).join(p)
+        }
+    }
+}
+
+/// Line and column (1-based) of a dotted field path such as `time.dem_step`, found by
+/// looking for each name followed by `:` after the previous one. A best effort for messages.
+pub fn locate_field(text: &str, dotted: &str) -> Option<(usize, usize)> {
+    let mut from = 0;
+    let mut found = None;
+    for name in dotted.split('.') {
+        let mut search = from;
+        loop {
+            let k = text[search..].find(name)? + search;
+            let before_ok = k == 0 || !text.as_bytes()[k - 1].is_ascii_alphanumeric() && text.as_bytes()[k - 1] != b'_';
+            let after = text[k + name.len()..].trim_start();
+            if before_ok && after.starts_with(':') {
+                found = Some(k);
+                from = k + name.len();
+                break;
+            }
+            search = k + name.len();
+        }
+    }
+    let k = found?;
+    let line = text[..k].matches('\n').count() + 1;
+    let column = k - text[..k].rfind('\n').map(|p| p + 1).unwrap_or(0) + 1;
+    Some((line, column))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = r#"Scene(
+    name: "t",
+    domain: Domain(lx: 0.01, ly: 0.01, lz: 0.02),
+    material: Material(youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: 0.5, friction: 0.6),
+    grains: Grains(diameter: 8e-4, density: 1161, placement: List([GrainInit(position: (0.005, 0.005, 0.001))])),
+    time: TimeStepping(dem_step: Auto(0.02), duration: 0.01),
+)"#;
+
+    #[test]
+    fn minimal_scene_parses_with_defaults() {
+        let s = Scene::from_str(MINIMAL, Path::new("t.ron")).unwrap();
+        assert_eq!(s.gravity, (0.0, 0.0, -9.81));
+        assert_eq!(s.forces, vec![ForceSpec::Gravity]);
+        assert!(s.fluid.is_none() && s.bed.is_none());
+    }
+
+    #[test]
+    fn unknown_field_names_line_and_alternatives() {
+        let text = MINIMAL.replace("lz: 0.02", "lz: 0.02, lw: 1");
+        let e = Scene::from_str(&text, Path::new("t.ron")).unwrap_err().to_string();
+        assert!(e.starts_with("t.ron:3:"), "{e}");
+        assert!(e.contains("lw") && e.contains("lz"), "{e}");
+    }
+
+    #[test]
+    fn negative_size_names_the_field_and_its_line() {
+        let text = MINIMAL.replace("ly: 0.01", "ly: -0.01");
+        let e = Scene::from_str(&text, Path::new("t.ron")).unwrap_err().to_string();
+        assert!(e.contains("t.ron:3:30") && e.contains("`domain.ly`") && e.contains("-1e-2") && e.contains("> 0"), "{e}");
+    }
+
+    #[test]
+    fn restitution_out_of_range_is_refused() {
+        let text = MINIMAL.replace("restitution: 0.5", "restitution: 1.5");
+        let e = Scene::from_str(&text, Path::new("t.ron")).unwrap_err().to_string();
+        assert!(e.contains("material.restitution") && e.contains("(0, 1]"), "{e}");
+    }
+}
