@@ -149,7 +149,7 @@ pub enum ForceSpec {
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields, default)]
+#[serde(deny_unknown_fields, default, rename = "Contact")]
 pub struct ContactSettings {
     /// Verlet skin as a fraction of the grain diameter. Default 0.1: a larger skin rebuilds
     /// less often but checks more candidate pairs every step.
@@ -175,7 +175,7 @@ impl Default for ContactSettings {
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Default)]
-#[serde(deny_unknown_fields, default)]
+#[serde(deny_unknown_fields, default, rename = "Output")]
 pub struct OutputSpec {
     /// HDF5 file to write; `bedload run --out` overrides it. Default: `<name>.h5`.
     pub path: Option<String>,

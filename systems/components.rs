@@ -1,0 +1,44 @@
+//! Per-entity data. Grains carry all of these but `Roughness`; fixed hemispheres carry
+//! `Position`, `Radius` and `Roughness` only, so systems that move grains never see them.
+
+use bevy_ecs::prelude::*;
+use glam::DVec3;
+
+/// Centre (m), wrapped into the periodic box in x and y.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Position(pub DVec3);
+
+/// Translational velocity (m/s).
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Velocity(pub DVec3);
+
+/// Angular velocity (rad/s).
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct AngularVelocity(pub DVec3);
+
+/// Mass (kg) and moment of inertia about the centre (kg m²), I = (2/5) m R² for a sphere.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct Mass {
+    pub mass: f64,
+    pub inertia: f64,
+}
+
+/// Radius (m).
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct Radius(pub f64);
+
+/// Total force on a grain for the current step (N), summed by the force systems.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Force(pub DVec3);
+
+/// Total torque on a grain (N m).
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Torque(pub DVec3);
+
+/// The grain's slot in the contiguous arrays that the kernels use; fixed for the run.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct GrainIndex(pub u32);
+
+/// Tag of a fixed roughness hemisphere of the bed, with its slot in the bed arrays.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Roughness(pub u32);

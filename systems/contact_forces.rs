@@ -1,0 +1,46 @@
+//! Contact forces (Hertz–Mindlin, PAPER.md Eqs. 15–28) from the neighbour lists, added to
+//! each grain's force and torque; flags overlaps beyond the scene's limit.
+
+use super::components::*;
+use super::resources::{Clock, ContactState, DemParameters, Health, RunFailure};
+use crate::contact_forces::{contact_forces as kernel, GrainArrays};
+use bevy_ecs::prelude::*;
+
+pub fn contact_forces(
+    mut state: ResMut<ContactState>,
+    parameters: Res<DemParameters>,
+    clock: Res<Clock>,
+    mut health: ResMut<Health>,
+    mut grains: Query<(Entity, &GrainIndex, &mut Force, &mut Torque)>,
+) {
+    let state = &mut *state;
+    let history_dt = if state.primed { clock.dem_step } else { 0.0 };
+    let arrays = GrainArrays {
+        positions: &state.positions,
+        velocities: &state.velocities,
+        angular_velocities: &state.angular_velocities,
+        radii: &state.radii,
+        masses: &state.masses,
+    };
+    state.stats = kernel(&arrays, &mut state.lists, &state.bed, &parameters.periodic, &parameters.constants, history_dt, &mut state.forces, &mut state.torques);
+    state.primed = true;
+    let worst = state.stats.worst_grain as u32;
+    let fail = state.stats.max_overlap_ratio > parameters.max_overlap_fraction;
+    for (entity, index, mut f, mut t) in &mut grains {
+        let i = index.0 as usize;
+        f.0 += state.forces[i];
+        t.0 += state.torques[i];
+        if fail && index.0 == worst {
+            health.report(RunFailure {
+                step: clock.step,
+                time: clock.time,
+                grain: worst,
+                entity: format!("{entity}"),
+                what: format!(
+                    "overlap {:.4} of the radius exceeds contact.max_overlap_fraction = {} (velocity {:?} m/s): lower time.dem_step or the impact speed",
+                    state.stats.max_overlap_ratio, parameters.max_overlap_fraction, state.velocities[i]
+                ),
+            });
+        }
+    }
+}

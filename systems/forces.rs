@@ -1,0 +1,21 @@
+//! The force registry: which systems a scene's `forces` list adds, in which order.
+//!
+//! Every force adds into `Force`/`Torque`; to keep the sum independent of scheduling, each
+//! listed force runs in its own `ForceSlot(k)`, and the slots are chained in scene order.
+//!
+//! To add a force: write `systems/<name>.rs` with one system that adds to `Force` (and
+//! `Torque`), add a variant to `ForceSpec` in `src/scene.rs`, add one arm below, and add a
+//! test with an analytic answer. The README walks through an example.
+
+use super::gravity::gravity;
+use crate::scene::ForceSpec;
+use bevy_ecs::prelude::*;
+use bevy_ecs::schedule::ScheduleConfigs;
+use bevy_ecs::system::ScheduleSystem;
+
+/// The systems that apply one force.
+pub fn systems_for(force: ForceSpec) -> ScheduleConfigs<ScheduleSystem> {
+    match force {
+        ForceSpec::Gravity => gravity.into_configs(),
+    }
+}

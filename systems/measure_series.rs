@@ -1,0 +1,32 @@
+//! Append a row to the time series every `Series::every_steps` steps: kinetic energy,
+//! contacts, the largest overlap and the wall-clock cost.
+
+use super::components::*;
+use super::resources::{Clock, ContactState, Series};
+use crate::output::SeriesRow;
+use bevy_ecs::prelude::*;
+
+pub fn measure_series(clock: Res<Clock>, state: Res<ContactState>, mut series: ResMut<Series>, grains: Query<(&GrainIndex, &Velocity, &AngularVelocity, &Mass)>) {
+    if clock.step % series.every_steps != 0 {
+        return;
+    }
+    let row = series_row(&clock, &state, &mut series, &grains);
+    series.rows.push(row);
+}
+
+/// The row for the current state; also used for the initial and the final row.
+pub fn series_row(clock: &Clock, state: &ContactState, series: &mut Series, grains: &Query<(&GrainIndex, &Velocity, &AngularVelocity, &Mass)>) -> SeriesRow {
+    // Sum in grain-index order so the total does not depend on query order.
+    for (index, v, w, m) in grains {
+        series.energy[index.0 as usize] = 0.5 * m.mass * v.0.length_squared() + 0.5 * m.inertia * w.0.length_squared();
+    }
+    SeriesRow {
+        step: clock.step,
+        time: clock.time,
+        kinetic_energy: series.energy.iter().sum(),
+        contacts: state.stats.contacts,
+        max_overlap_ratio: 0.5 * state.stats.max_overlap_ratio,
+        wall_seconds: series.started.elapsed().as_secs_f64(),
+        neighbour_builds: state.lists.builds,
+    }
+}

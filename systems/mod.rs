@@ -1,0 +1,19 @@
+//! The ECS glue: components, resources, one system per file, the schedule that orders them,
+//! and the headless `Simulation`. Kernels live under `src/` and never name an ECS type.
+
+pub mod components;
+pub mod resources;
+pub mod schedule;
+pub mod simulation;
+
+pub mod advance_clock;
+pub mod contact_forces;
+pub mod forces;
+pub mod gather_grains;
+pub mod gravity;
+pub mod integrate_first_half;
+pub mod integrate_second_half;
+pub mod measure_series;
+pub mod reset_forces;
+pub mod update_neighbours;
+pub mod write_snapshots;

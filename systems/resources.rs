@@ -1,0 +1,100 @@
+//! Shared state of a run.
+
+use crate::contact::PairConstants;
+use crate::contact_forces::ContactStats;
+use crate::neighbours::{BedGeometry, NeighbourLists, PeriodicBox};
+use crate::output::{RunFile, SeriesRow};
+use bevy_ecs::prelude::*;
+use glam::DVec3;
+
+/// Time and step counters of the DEM.
+#[derive(Resource, Clone, Debug)]
+pub struct Clock {
+    /// Δt_p (s).
+    pub dem_step: f64,
+    /// Simulated time (s).
+    pub time: f64,
+    /// DEM steps done.
+    pub step: u64,
+}
+
+/// Constants the DEM systems read.
+#[derive(Resource, Clone, Debug)]
+pub struct DemParameters {
+    pub constants: PairConstants,
+    pub periodic: PeriodicBox,
+    /// (1 − ρ_f/ρ_p) g (m/s²).
+    pub buoyant_gravity: DVec3,
+    /// Stop when δ_n exceeds this fraction of the smaller radius.
+    pub max_overlap_fraction: f64,
+}
+
+/// Contiguous copies of the grain state for the contact kernel, the neighbour lists with
+/// their tangential histories, the bed, and the contact forces of the current step.
+#[derive(Resource, Debug)]
+pub struct ContactState {
+    pub lists: NeighbourLists,
+    pub bed: BedGeometry,
+    pub positions: Vec<DVec3>,
+    pub velocities: Vec<DVec3>,
+    pub angular_velocities: Vec<DVec3>,
+    pub radii: Vec<f64>,
+    pub masses: Vec<f64>,
+    pub forces: Vec<DVec3>,
+    pub torques: Vec<DVec3>,
+    pub stats: ContactStats,
+    /// False until the forces of the initial state have been evaluated; histories do not
+    /// advance in that evaluation.
+    pub primed: bool,
+}
+
+/// Why a run stopped early: the step, the entity and the numbers.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("step {step} (t = {time:.6e} s): grain {grain} (entity {entity}): {what}")]
+pub struct RunFailure {
+    pub step: u64,
+    pub time: f64,
+    pub grain: u32,
+    pub entity: String,
+    pub what: String,
+}
+
+/// The first failure seen, if any. Systems record; the runner stops.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct Health {
+    pub failure: Option<RunFailure>,
+}
+
+impl Health {
+    /// Keep the failure of the lowest grain index within a step, so the report is the same
+    /// whatever order the grains were visited in.
+    pub fn report(&mut self, failure: RunFailure) {
+        match &self.failure {
+            Some(f) if f.step < failure.step || (f.step == failure.step && f.grain <= failure.grain) => {}
+            _ => self.failure = Some(failure),
+        }
+    }
+}
+
+/// The time series and when to sample it.
+#[derive(Resource, Clone, Debug)]
+pub struct Series {
+    pub every_steps: u64,
+    pub rows: Vec<SeriesRow>,
+    pub started: std::time::Instant,
+    /// Per-grain kinetic energy, summed in grain order (allocated once).
+    pub energy: Vec<f64>,
+}
+
+/// The run file, if the run writes one, and when to write snapshots.
+#[derive(Resource, Default)]
+pub struct Output {
+    pub file: Option<RunFile>,
+    /// Steps between snapshots; 0 for first and last only.
+    pub snapshot_every: u64,
+    pub error: Option<String>,
+    /// Scratch arrays a snapshot is gathered into (allocated once).
+    pub positions: Vec<DVec3>,
+    pub velocities: Vec<DVec3>,
+    pub angular_velocities: Vec<DVec3>,
+}

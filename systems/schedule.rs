@@ -1,0 +1,96 @@
+//! One DEM step, in the order of the method (velocity Verlet with contact forces):
+//!
+//! 1. `IntegrateFirstHalf`: kick by ½Δt with the old forces, drift by Δt.
+//! 2. `Neighbours`: gather the grain state into arrays, rebuild the Verlet lists if needed.
+//! 3. `ParticleForces`: reset, then each scene force in its own slot, in scene order.
+//! 4. `Contact`: Hertz–Mindlin contact forces and torques.
+//! 5. `IntegrateSecondHalf`: kick by ½Δt with the new forces; advance the clock.
+//! 6. `Measure`: the time series.
+//! 7. `Output`: snapshots.
+
+use super::advance_clock::advance_clock;
+use super::contact_forces::contact_forces;
+use super::forces::systems_for;
+use super::gather_grains::gather_grains;
+use super::integrate_first_half::integrate_first_half;
+use super::integrate_second_half::integrate_second_half;
+use super::measure_series::measure_series;
+use super::reset_forces::reset_forces;
+use super::update_neighbours::update_neighbours;
+use super::write_snapshots::write_snapshots;
+use crate::scene::ForceSpec;
+use bevy_ecs::prelude::*;
+use bevy_ecs::schedule::{LogLevel, ScheduleBuildSettings, ScheduleLabel};
+
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub enum DemSet {
+    IntegrateFirstHalf,
+    Neighbours,
+    ParticleForces,
+    Contact,
+    IntegrateSecondHalf,
+    Measure,
+    Output,
+}
+
+/// The slot of the k-th force of the scene's list, inside `ParticleForces`.
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct ForceSlot(pub usize);
+
+#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct DemStep;
+
+#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct EvaluateForces;
+
+fn strict(schedule: &mut Schedule) {
+    // Two systems touching the same data in an undefined order would make results depend
+    // on scheduling: refuse to build such a schedule.
+    schedule.set_build_settings(ScheduleBuildSettings { ambiguity_detection: LogLevel::Error, ..Default::default() });
+}
+
+fn add_force_evaluation(schedule: &mut Schedule, forces: &[ForceSpec]) {
+    schedule.add_systems((gather_grains, update_neighbours).chain().in_set(DemSet::Neighbours));
+    schedule.add_systems(reset_forces.in_set(DemSet::ParticleForces).before(ForceSlot(0)));
+    for (k, &force) in forces.iter().enumerate() {
+        schedule.configure_sets(ForceSlot(k).in_set(DemSet::ParticleForces));
+        if k > 0 {
+            schedule.configure_sets(ForceSlot(k).after(ForceSlot(k - 1)));
+        }
+        schedule.add_systems(systems_for(force).in_set(ForceSlot(k)));
+    }
+    schedule.add_systems(contact_forces.in_set(DemSet::Contact));
+}
+
+/// The schedule of one DEM step.
+pub fn dem_step_schedule(forces: &[ForceSpec]) -> Schedule {
+    let mut schedule = Schedule::new(DemStep);
+    strict(&mut schedule);
+    schedule.configure_sets(
+        (
+            DemSet::IntegrateFirstHalf,
+            DemSet::Neighbours,
+            DemSet::ParticleForces,
+            DemSet::Contact,
+            DemSet::IntegrateSecondHalf,
+            DemSet::Measure,
+            DemSet::Output,
+        )
+            .chain(),
+    );
+    schedule.add_systems(integrate_first_half.in_set(DemSet::IntegrateFirstHalf));
+    add_force_evaluation(&mut schedule, forces);
+    schedule.add_systems((integrate_second_half, advance_clock).chain().in_set(DemSet::IntegrateSecondHalf));
+    schedule.add_systems(measure_series.in_set(DemSet::Measure));
+    schedule.add_systems(write_snapshots.in_set(DemSet::Output));
+    schedule
+}
+
+/// Forces of the current state only (before the first step, which needs F(x₀)).
+pub fn force_evaluation_schedule(forces: &[ForceSpec]) -> Schedule {
+    let mut schedule = Schedule::new(EvaluateForces);
+    strict(&mut schedule);
+    schedule.configure_sets((DemSet::Neighbours, DemSet::ParticleForces, DemSet::Contact).chain());
+    add_force_evaluation(&mut schedule, forces);
+    schedule
+}

@@ -1,0 +1,266 @@
+//! The headless API: build a run from a scene, step it, read its state, write its file.
+//!
+//! ```no_run
+//! let mut sim = bedload::systems::simulation::Simulation::from_scene_file("scenes/single_bounce.ron".as_ref()).unwrap();
+//! sim.run_until(0.01).unwrap();
+//! println!("{} steps, t = {} s", sim.clock().step, sim.clock().time);
+//! ```
+
+use super::components::*;
+use super::measure_series::series_row;
+use super::resources::*;
+use super::schedule::{dem_step_schedule, force_evaluation_schedule};
+use super::write_snapshots::write_snapshot_now;
+use crate::neighbours::NeighbourLists;
+use crate::output::{OutputError, RunFile};
+use crate::scene::{Scene, SceneError};
+use crate::setup::{build_bed, largest_initial_overlap, place_grains, Derived};
+use bevy_ecs::prelude::*;
+use bevy_ecs::system::SystemState;
+use glam::DVec3;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum SetupError {
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error("schedule: {0}")]
+    Schedule(String),
+}
+
+/// Grain state in grain-index order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GrainState {
+    pub positions: Vec<DVec3>,
+    pub velocities: Vec<DVec3>,
+    pub angular_velocities: Vec<DVec3>,
+}
+
+pub struct Simulation {
+    pub world: World,
+    step_schedule: Schedule,
+    pub scene: Scene,
+    pub scene_text: String,
+    pub scene_path: PathBuf,
+    pub derived: Derived,
+}
+
+type SeriesQuery<'w, 's> = Query<'w, 's, (&'static GrainIndex, &'static Velocity, &'static AngularVelocity, &'static Mass)>;
+type SnapshotQuery<'w, 's> = Query<'w, 's, (&'static GrainIndex, &'static Position, &'static Velocity, &'static AngularVelocity)>;
+
+impl Simulation {
+    pub fn from_scene_file(path: &Path) -> Result<Simulation, SetupError> {
+        let (scene, text) = Scene::from_file(path)?;
+        Simulation::from_scene(scene, text, path)
+    }
+
+    pub fn from_scene_text(text: &str, path: &Path) -> Result<Simulation, SetupError> {
+        let scene = Scene::from_str(text, path)?;
+        Simulation::from_scene(scene, text.to_string(), path)
+    }
+
+    fn from_scene(scene: Scene, text: String, path: &Path) -> Result<Simulation, SetupError> {
+        let derived = Derived::from_scene(&scene, path, &text)?;
+        let bed = build_bed(&scene, path, &text)?;
+        let initial = place_grains(&scene, path, &text, &bed)?;
+        let reach = 2.0 * derived.radius + derived.skin(&scene);
+        let invalid = |field: &str, value: String, allowed: String| SceneError::Invalid {
+            path: path.to_path_buf(),
+            location: crate::scene::locate_field(&text, field).map(|(l, c)| format!(":{l}:{c}")).unwrap_or_default(),
+            field: field.into(),
+            value,
+            allowed,
+        };
+        if scene.domain.lx <= 2.0 * reach || scene.domain.ly <= 2.0 * reach {
+            return Err(invalid("domain", format!("lx = {:e}, ly = {:e}", scene.domain.lx, scene.domain.ly), format!("both must exceed twice the contact reach 2(d + skin) = {:e} m for periodic images to be unique", 2.0 * reach)).into());
+        }
+        if let Some((ratio, what)) = largest_initial_overlap(&initial.positions, derived.radius, &derived.periodic, &bed) {
+            if ratio > scene.contact.initial_overlap_fraction {
+                return Err(invalid("grains.placement", format!("{what} overlap by {ratio:.4} d"), format!("initial overlaps must not exceed contact.initial_overlap_fraction = {} of the diameter", scene.contact.initial_overlap_fraction)).into());
+            }
+        }
+
+        let n = initial.positions.len();
+        let mut world = World::new();
+        for (i, ((&x, &v), &w)) in initial.positions.iter().zip(&initial.velocities).zip(&initial.angular_velocities).enumerate() {
+            world.spawn((
+                GrainIndex(i as u32),
+                Position(x),
+                Velocity(v),
+                AngularVelocity(w),
+                Mass { mass: derived.mass, inertia: derived.inertia },
+                Radius(derived.radius),
+                Force::default(),
+                Torque::default(),
+            ));
+        }
+        for (k, (&c, &r)) in bed.centres.iter().zip(&bed.radii).enumerate() {
+            world.spawn((Position(c), Radius(r), Roughness(k as u32)));
+        }
+        let skin = derived.skin(&scene);
+        world.insert_resource(Clock { dem_step: derived.dem_step, time: 0.0, step: 0 });
+        world.insert_resource(DemParameters {
+            constants: derived.constants,
+            periodic: derived.periodic,
+            buoyant_gravity: derived.buoyant_gravity,
+            max_overlap_fraction: scene.contact.max_overlap_fraction,
+        });
+        world.insert_resource(ContactState {
+            lists: NeighbourLists::new(n, derived.radius, derived.radius, skin, &bed),
+            bed,
+            positions: initial.positions.clone(),
+            velocities: initial.velocities.clone(),
+            angular_velocities: initial.angular_velocities.clone(),
+            radii: vec![derived.radius; n],
+            masses: vec![derived.mass; n],
+            forces: vec![DVec3::ZERO; n],
+            torques: vec![DVec3::ZERO; n],
+            stats: Default::default(),
+            primed: false,
+        });
+        world.insert_resource(Health::default());
+        let series_every = scene.output.series_interval.map(|t| (t / derived.dem_step).round() as u64).unwrap_or(derived.steps / 200).max(1);
+        world.insert_resource(Series { every_steps: series_every, rows: Vec::new(), started: std::time::Instant::now(), energy: vec![0.0; n] });
+        let snapshot_every = scene.output.snapshot_interval.map(|t| ((t / derived.dem_step).round() as u64).max(1)).unwrap_or(0);
+        world.insert_resource(Output { file: None, snapshot_every, error: None, positions: vec![DVec3::ZERO; n], velocities: vec![DVec3::ZERO; n], angular_velocities: vec![DVec3::ZERO; n] });
+
+        let mut step_schedule = dem_step_schedule(&scene.forces);
+        step_schedule.initialize(&mut world).map_err(|e| SetupError::Schedule(format!("{e:?}")))?;
+        let mut evaluate = force_evaluation_schedule(&scene.forces);
+        evaluate.initialize(&mut world).map_err(|e| SetupError::Schedule(format!("{e:?}")))?;
+        evaluate.run(&mut world);
+
+        let mut sim = Simulation { world, step_schedule, scene, scene_text: text.clone(), scene_path: path.to_path_buf(), derived };
+        sim.push_series_row();
+        if let Some(f) = sim.world.resource_mut::<Health>().failure.take() {
+            return Err(invalid("grains.placement", f.to_string(), "the initial state must be valid".into()).into());
+        }
+        Ok(sim)
+    }
+
+    /// Write the run to `path`: the header and the initial snapshot now, the rest as it runs.
+    pub fn open_output(&mut self, path: &Path) -> Result<(), SetupError> {
+        let state = self.world.resource::<ContactState>();
+        let file = RunFile::create(path, &self.scene_text, &self.scene.name, self.derived.dem_step, self.scene.seed, &state.bed.centres, &state.bed.radii, &state.radii, &state.masses)?;
+        self.world.resource_mut::<Output>().file = Some(file);
+        self.write_snapshot();
+        let rows = self.world.resource::<Series>().rows.clone();
+        if let Some(file) = self.world.resource_mut::<Output>().file.as_mut() {
+            file.write_series(&rows, "running")?;
+        }
+        Ok(())
+    }
+
+    fn write_snapshot(&mut self) {
+        let mut state: SystemState<(Res<Clock>, ResMut<Output>, SnapshotQuery)> = SystemState::new(&mut self.world);
+        let (clock, mut output, grains) = state.get_mut(&mut self.world).expect("resources are inserted at setup");
+        write_snapshot_now(&clock, &mut output, &grains);
+    }
+
+    fn push_series_row(&mut self) {
+        let mut state: SystemState<(Res<Clock>, Res<ContactState>, ResMut<Series>, SeriesQuery)> = SystemState::new(&mut self.world);
+        let (clock, contact, mut series, grains) = state.get_mut(&mut self.world).expect("resources are inserted at setup");
+        let row = series_row(&clock, &contact, &mut series, &grains);
+        if series.rows.last().map(|r| r.step) != Some(row.step) {
+            series.rows.push(row);
+        }
+    }
+
+    /// One DEM step. A failure leaves the state as it was found after that step.
+    pub fn step(&mut self) -> Result<(), RunFailure> {
+        self.step_schedule.run(&mut self.world);
+        if let Some(f) = self.world.resource::<Health>().failure.clone() {
+            return Err(f);
+        }
+        if let Some(e) = self.world.resource_mut::<Output>().error.take() {
+            let clock = self.clock();
+            return Err(RunFailure { step: clock.step, time: clock.time, grain: 0, entity: "-".into(), what: e });
+        }
+        Ok(())
+    }
+
+    pub fn run_steps(&mut self, steps: u64) -> Result<(), RunFailure> {
+        for _ in 0..steps {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Step until the simulated time reaches `time` (to within half a step).
+    pub fn run_until(&mut self, time: f64) -> Result<(), RunFailure> {
+        let target = (time / self.derived.dem_step).round() as u64;
+        while self.clock().step < target {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Run the scene's duration; `progress` is called every `every` steps.
+    pub fn run(&mut self, every: u64, mut progress: impl FnMut(&Clock, &Series)) -> Result<(), RunFailure> {
+        let total = self.derived.steps;
+        while self.clock().step < total {
+            self.step()?;
+            if self.clock().step % every.max(1) == 0 {
+                progress(self.world.resource::<Clock>(), self.world.resource::<Series>());
+            }
+        }
+        Ok(())
+    }
+
+    /// Close the run: a last series row and snapshot, and the status ("complete" or why it
+    /// stopped). The file is valid whatever the status.
+    pub fn finish(&mut self, status: &str) -> Result<(), OutputError> {
+        self.push_series_row();
+        let last_snapshot_step = self.world.resource::<Output>().file.as_ref().map(|f| f.snapshot_count());
+        if last_snapshot_step.is_some() {
+            let every = self.world.resource::<Output>().snapshot_every;
+            let step = self.clock().step;
+            if every == 0 || step % every != 0 {
+                self.write_snapshot();
+            }
+        }
+        let rows = self.world.resource::<Series>().rows.clone();
+        if let Some(file) = self.world.resource_mut::<Output>().file.as_mut() {
+            file.write_series(&rows, status)?;
+        }
+        Ok(())
+    }
+
+    pub fn clock(&self) -> Clock {
+        self.world.resource::<Clock>().clone()
+    }
+
+    pub fn series(&self) -> &Series {
+        self.world.resource::<Series>()
+    }
+
+    pub fn contact_state(&self) -> &ContactState {
+        self.world.resource::<ContactState>()
+    }
+
+    pub fn output_path(&self) -> Option<&Path> {
+        self.world.resource::<Output>().file.as_ref().map(|f| f.path())
+    }
+
+    /// The grain state in grain-index order.
+    pub fn grains(&mut self) -> GrainState {
+        let n = self.world.resource::<ContactState>().positions.len();
+        let mut s = GrainState { positions: vec![DVec3::ZERO; n], velocities: vec![DVec3::ZERO; n], angular_velocities: vec![DVec3::ZERO; n] };
+        let mut q = self.world.query::<(&GrainIndex, &Position, &Velocity, &AngularVelocity)>();
+        for (i, x, v, w) in q.iter(&self.world) {
+            s.positions[i.0 as usize] = x.0;
+            s.velocities[i.0 as usize] = v.0;
+            s.angular_velocities[i.0 as usize] = w.0;
+        }
+        s
+    }
+
+    /// Total kinetic energy (translation + rotation) of the grains now (J).
+    pub fn kinetic_energy(&mut self) -> f64 {
+        let s = self.grains();
+        let (m, i) = (self.derived.mass, self.derived.inertia);
+        s.velocities.iter().zip(&s.angular_velocities).map(|(v, w)| 0.5 * m * v.length_squared() + 0.5 * i * w.length_squared()).sum()
+    }
+}

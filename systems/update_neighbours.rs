@@ -1,0 +1,25 @@
+//! Rebuild the Verlet lists when a grain has moved more than half the skin.
+
+use super::resources::{Clock, ContactState, DemParameters, Health, RunFailure};
+use bevy_ecs::prelude::*;
+
+pub fn update_neighbours(mut state: ResMut<ContactState>, parameters: Res<DemParameters>, clock: Res<Clock>, mut health: ResMut<Health>) {
+    let state = &mut *state;
+    if !state.lists.needs_rebuild(&state.positions, &parameters.periodic) {
+        return;
+    }
+    if let Err(o) = state.lists.rebuild(&state.positions, &state.radii, &parameters.periodic, &state.bed) {
+        health.report(RunFailure {
+            step: clock.step,
+            time: clock.time,
+            grain: o.grain as u32,
+            entity: "-".into(),
+            what: format!(
+                "{} {} within reach, room for {}: grains are piling into each other (runaway overlap)",
+                o.count,
+                if o.bed { "bed hemispheres" } else { "grains" },
+                o.capacity
+            ),
+        });
+    }
+}
