@@ -9,3 +9,5 @@ pub mod integrate;
 
 #[path = "../systems/mod.rs"]
 pub mod systems;
+pub mod impact;
+pub mod bench;

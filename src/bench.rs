@@ -1,0 +1,81 @@
+//! `bedload bench`: DEM throughput on a settled bed for several thread counts, and the
+//! restitution error of a head-on wall impact against Δt_p next to the cost per simulated
+//! second of that bed (speed against error). A driver, not a kernel.
+
+use crate::contact::{MaterialProperties, PairConstants};
+use crate::impact::head_on_impact;
+use crate::systems::simulation::Simulation;
+use std::path::Path;
+use std::process::ExitCode;
+use std::time::Instant;
+
+pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
+    let mut per_step_one_thread = None;
+    let mut grains = 0usize;
+    let mut scene = None;
+    println!("DEM throughput: {} ({} timed steps after 50 warm-up steps)", scene_path.display(), steps);
+    for &n in threads {
+        let pool = match rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build() {
+            Ok(p) => p,
+            Err(e) => {
+                eprintln!("error: cannot start {n} threads: {e}");
+                return ExitCode::from(2);
+            }
+        };
+        let mut sim = match pool.install(|| Simulation::from_scene_file(scene_path)) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        };
+        grains = sim.contact_state().positions.len();
+        let result = pool.install(|| {
+            sim.run_steps(50)?;
+            let started = Instant::now();
+            sim.run_steps(steps)?;
+            Ok::<_, crate::systems::resources::RunFailure>(started.elapsed().as_secs_f64())
+        });
+        let seconds = match result {
+            Ok(s) => s,
+            Err(f) => {
+                eprintln!("error: the bench run stopped: {f}");
+                return ExitCode::from(1);
+            }
+        };
+        let rate = grains as f64 * steps as f64 / seconds;
+        let contacts = sim.contact_state().stats.contacts;
+        println!(
+            "  {n} thread(s): {grains} grains × {steps} steps in {seconds:.3} s = {:.3e} particle-steps/s ({:.3e} per thread); {:.2} contacts per grain, {} neighbour builds",
+            rate,
+            rate / n as f64,
+            2.0 * contacts as f64 / grains as f64,
+            sim.contact_state().lists.builds
+        );
+        if n == 1 || per_step_one_thread.is_none() {
+            per_step_one_thread = Some(seconds / steps as f64);
+        }
+        scene = Some(sim.scene.clone());
+    }
+    let (Some(per_step), Some(scene)) = (per_step_one_thread, scene) else { return ExitCode::SUCCESS };
+
+    println!("\nSpeed against error: head-on impact on the wall at 0.1 m/s (the paper's grain and material)");
+    println!("  cost = wall seconds per simulated second of this bed on {} thread(s), at the measured step cost", threads[0]);
+    println!("  {:>10} {:>12} {:>10} {:>12} {:>10} {:>12} {:>10} {:>14}", "dt_p (s)", "e=0.01 meas", "err", "e=0.5 meas", "err", "e=0.9 meas", "err", "cost (s/s)");
+    let radius = 0.5 * scene.grains.diameter;
+    let mass = scene.grains.density * std::f64::consts::PI / 6.0 * scene.grains.diameter.powi(3);
+    for dt in [5e-8, 1e-7, 2e-7, 5e-7, 1e-6, 2e-6, 4e-6] {
+        let mut cells = Vec::new();
+        for e in [0.01, 0.5, 0.9] {
+            let m = MaterialProperties { youngs_modulus: scene.material.youngs_modulus, poisson_ratio: scene.material.poisson_ratio, restitution: e, friction: scene.material.friction };
+            let c = PairConstants::between(&m, &m, scene.contact.clip_attractive_normal);
+            let r = head_on_impact(&c, radius, mass, 0.1, dt);
+            cells.push(format!("{:>12.5} {:>9.2}%", r.restitution, 100.0 * (r.restitution - e) / e));
+        }
+        // The bed's cost scales with the number of steps per simulated second.
+        let cost = per_step / dt;
+        println!("  {dt:>10.1e} {} {:>14.1}", cells.join(" "), cost);
+    }
+    println!("\nThe LAMMPS peer on the same bed: bash ../shared/bench/lammps/run.sh {grains} {steps} 5e-7");
+    ExitCode::SUCCESS
+}
