@@ -23,7 +23,8 @@ pub struct ImpactResult {
 /// wall, pass `effective_radius = radius` and `effective_mass = mass`; for two equal grains
 /// hitting each other symmetrically, R* = R/2 and m* = m/2 (the relative motion is that
 /// of one body of mass m* against a fixed one).
-pub fn head_on_impact(constants: &PairConstants, effective_radius: f64, effective_mass: f64, speed: f64, dt: f64) -> ImpactResult {
+/// `predict_velocity` as in the scene's contact settings.
+pub fn head_on_impact(constants: &PairConstants, effective_radius: f64, effective_mass: f64, speed: f64, dt: f64, predict_velocity: bool) -> ImpactResult {
     // Start exactly touching, approaching; the gap coordinate is the overlap's negative.
     let mut overlap = 0.0f64;
     let mut velocity = -speed; // rate of change of the separation
@@ -51,7 +52,8 @@ pub fn head_on_impact(constants: &PairConstants, effective_radius: f64, effectiv
         kick(&mut v, DVec3::new(0.0, 0.0, force), 1.0 / effective_mass, 0.5 * dt);
         let gap = drift(DVec3::new(0.0, 0.0, -overlap), v, dt);
         overlap = -gap.z;
-        force = force_at(overlap, v.z, &mut history);
+        let damping_velocity = if predict_velocity { v.z + 0.5 * dt * force / effective_mass } else { v.z };
+        force = force_at(overlap, damping_velocity, &mut history);
         kick(&mut v, DVec3::new(0.0, 0.0, force), 1.0 / effective_mass, 0.5 * dt);
         velocity = v.z;
         steps += 1;

@@ -158,6 +158,11 @@ pub struct ContactSettings {
     pub clip_attractive_normal: bool,
     /// Stop the run when an overlap exceeds this fraction of the smaller radius. Default 0.25.
     pub max_overlap_fraction: f64,
+    /// Evaluate contact damping with the full-step velocity predicted from the last force,
+    /// v ≈ v_{n+½} + ½Δt F_n/m, instead of the half-step velocity v_{n+½} that LIGGGHTS and
+    /// LAMMPS use. Default false (the paper's code). True cuts the restitution error of
+    /// e = 0.01 about 15-fold at the same Δt_p (README, speed against error).
+    pub predict_velocity: bool,
     /// Refuse a start whose overlaps exceed this fraction of the smaller diameter. Default
     /// 0.01: settled beds rest with overlaps far below it.
     pub initial_overlap_fraction: f64,
@@ -168,6 +173,7 @@ impl Default for ContactSettings {
         ContactSettings {
             skin_fraction: 0.1,
             clip_attractive_normal: false,
+            predict_velocity: false,
             max_overlap_fraction: 0.25,
             initial_overlap_fraction: 0.01,
         }

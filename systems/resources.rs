@@ -27,6 +27,8 @@ pub struct DemParameters {
     pub buoyant_gravity: DVec3,
     /// Stop when δ_n exceeds this fraction of the smaller radius.
     pub max_overlap_fraction: f64,
+    /// Contact damping sees v_{n+½} + ½Δt F_n/m rather than v_{n+½}.
+    pub predict_velocity: bool,
 }
 
 /// Contiguous copies of the grain state for the contact kernel, the neighbour lists with

@@ -106,6 +106,7 @@ impl Simulation {
             periodic: derived.periodic,
             buoyant_gravity: derived.buoyant_gravity,
             max_overlap_fraction: scene.contact.max_overlap_fraction,
+            predict_velocity: scene.contact.predict_velocity,
         });
         world.insert_resource(ContactState {
             lists: NeighbourLists::new(n, derived.radius, derived.radius, skin, &bed),
