@@ -15,14 +15,7 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
     let mut scene = None;
     println!("DEM throughput: {} ({} timed steps after 50 warm-up steps)", scene_path.display(), steps);
     for &n in threads {
-        let pool = match rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build() {
-            Ok(p) => p,
-            Err(e) => {
-                eprintln!("error: cannot start {n} threads: {e}");
-                return ExitCode::from(2);
-            }
-        };
-        let mut sim = match pool.install(|| Simulation::from_scene_file(scene_path)) {
+        let mut sim = match Simulation::from_scene_file(scene_path).and_then(|mut s| s.set_threads(n).map(|_| s)) {
             Ok(s) => s,
             Err(e) => {
                 eprintln!("error: {e}");
@@ -30,11 +23,10 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
             }
         };
         grains = sim.contact_state().positions.len();
-        let result = pool.install(|| {
-            sim.run_steps(50)?;
+        let result = sim.run_steps(50).and_then(|_| {
             let started = Instant::now();
             sim.run_steps(steps)?;
-            Ok::<_, crate::systems::resources::RunFailure>(started.elapsed().as_secs_f64())
+            Ok(started.elapsed().as_secs_f64())
         });
         let seconds = match result {
             Ok(s) => s,

@@ -72,7 +72,7 @@ pub fn contact_forces(
         .zip(lists.wall_history.par_iter_mut().zip(lists.lid_history.par_iter_mut()))
         .zip(forces.par_iter_mut().zip(torques.par_iter_mut()))
         .enumerate()
-        .with_min_len(64)
+        .with_min_len(256)
         .map(|(i, (((pair_history, bed_history), (wall_history, lid_history)), (force, torque)))| {
             let mut f = DVec3::ZERO;
             let mut t = DVec3::ZERO;

@@ -52,13 +52,6 @@ fn main() -> ExitCode {
     }
 }
 
-fn set_threads(threads: Option<usize>) {
-    if let Some(n) = threads {
-        // Fails only if the pool was already built, which cannot happen this early.
-        let _ = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global();
-    }
-}
-
 fn load(scene: &Path) -> Result<Simulation, ExitCode> {
     Simulation::from_scene_file(scene).map_err(|e| {
         eprintln!("error: {e}");
@@ -100,11 +93,16 @@ fn check(scene_path: &Path) -> ExitCode {
 const NOMINAL_THROUGHPUT: f64 = 5e6;
 
 fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>) -> ExitCode {
-    set_threads(threads);
     let mut sim = match load(scene_path) {
         Ok(s) => s,
         Err(code) => return code,
     };
+    if let Some(n) = threads {
+        if let Err(e) = sim.set_threads(n) {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    }
     let out = out.or_else(|| sim.scene.output.path.as_ref().map(|p| bedload::scene::Scene::resolve(scene_path, p))).unwrap_or_else(|| PathBuf::from(format!("{}.h5", sim.scene.name)));
     if let Err(e) = sim.open_output(&out) {
         eprintln!("error: {e}");

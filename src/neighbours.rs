@@ -245,6 +245,7 @@ impl NeighbourLists {
         positions
             .par_iter()
             .zip(self.reference.par_iter())
+            .with_min_len(1024)
             .any(|(&p, &r)| periodic.minimum_image(p - r).length_squared() > limit)
     }
 
@@ -338,6 +339,7 @@ fn fill_rows(
         .zip(rows.history.par_chunks_mut(stride))
         .zip(rows.count.par_iter_mut())
         .enumerate()
+        .with_min_len(256)
         .try_for_each(|(i, ((index, history), count))| {
             let mut n = 0usize;
             candidates(i, &mut |j| {

@@ -41,10 +41,21 @@ pub struct GrainState {
 pub struct Simulation {
     pub world: World,
     step_schedule: Schedule,
+    /// The run's own workers: every parallel kernel runs inside it, so that a step loop
+    /// pays no hand-off between the caller's thread and the pool.
+    pool: rayon::ThreadPool,
     pub scene: Scene,
     pub scene_text: String,
     pub scene_path: PathBuf,
     pub derived: Derived,
+}
+
+fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, SetupError> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        builder = builder.num_threads(n.max(1));
+    }
+    builder.build().map_err(|e| SetupError::Schedule(format!("cannot start the worker threads: {e}")))
 }
 
 type SeriesQuery<'w, 's> = Query<'w, 's, (&'static GrainIndex, &'static Velocity, &'static AngularVelocity, &'static Mass)>;
@@ -133,7 +144,7 @@ impl Simulation {
         evaluate.initialize(&mut world).map_err(|e| SetupError::Schedule(format!("{e:?}")))?;
         evaluate.run(&mut world);
 
-        let mut sim = Simulation { world, step_schedule, scene, scene_text: text.clone(), scene_path: path.to_path_buf(), derived };
+        let mut sim = Simulation { world, step_schedule, pool: thread_pool(None)?, scene, scene_text: text.clone(), scene_path: path.to_path_buf(), derived };
         sim.push_series_row();
         if let Some(f) = sim.world.resource_mut::<Health>().failure.take() {
             return Err(invalid("grains.placement", f.to_string(), "the initial state must be valid".into()).into());
@@ -169,45 +180,57 @@ impl Simulation {
         }
     }
 
-    /// One DEM step. A failure leaves the state as it was found after that step.
-    pub fn step(&mut self) -> Result<(), RunFailure> {
-        self.step_schedule.run(&mut self.world);
-        if let Some(f) = self.world.resource::<Health>().failure.clone() {
-            return Err(f);
-        }
-        if let Some(e) = self.world.resource_mut::<Output>().error.take() {
-            let clock = self.clock();
-            return Err(RunFailure { step: clock.step, time: clock.time, grain: 0, entity: "-".into(), what: e });
-        }
+    /// Use `threads` workers from now on (default: one per core). Results do not depend on it.
+    pub fn set_threads(&mut self, threads: usize) -> Result<(), SetupError> {
+        self.pool = thread_pool(Some(threads))?;
         Ok(())
     }
 
+    pub fn threads(&self) -> usize {
+        self.pool.current_num_threads()
+    }
+
+    /// One DEM step. On failure the state is that at the end of the failed step.
+    pub fn step(&mut self) -> Result<(), RunFailure> {
+        self.run_steps(1)
+    }
+
+    /// `steps` DEM steps, or fewer if one fails.
     pub fn run_steps(&mut self, steps: u64) -> Result<(), RunFailure> {
-        for _ in 0..steps {
-            self.step()?;
-        }
-        Ok(())
+        let target = self.clock().step + steps;
+        self.run_to_step(target, u64::MAX, |_, _| {})
     }
 
     /// Step until the simulated time reaches `time` (to within half a step).
     pub fn run_until(&mut self, time: f64) -> Result<(), RunFailure> {
         let target = (time / self.derived.dem_step).round() as u64;
-        while self.clock().step < target {
-            self.step()?;
-        }
-        Ok(())
+        self.run_to_step(target, u64::MAX, |_, _| {})
     }
 
     /// Run the scene's duration; `progress` is called every `every` steps.
-    pub fn run(&mut self, every: u64, mut progress: impl FnMut(&Clock, &Series)) -> Result<(), RunFailure> {
-        let total = self.derived.steps;
-        while self.clock().step < total {
-            self.step()?;
-            if self.clock().step % every.max(1) == 0 {
-                progress(self.world.resource::<Clock>(), self.world.resource::<Series>());
+    pub fn run(&mut self, every: u64, progress: impl FnMut(&Clock, &Series) + Send) -> Result<(), RunFailure> {
+        self.run_to_step(self.derived.steps, every, progress)
+    }
+
+    fn run_to_step(&mut self, target: u64, every: u64, mut progress: impl FnMut(&Clock, &Series) + Send) -> Result<(), RunFailure> {
+        let Simulation { world, step_schedule, pool, .. } = self;
+        pool.install(|| {
+            while world.resource::<Clock>().step < target {
+                step_schedule.run(world);
+                if let Some(f) = world.resource::<Health>().failure.clone() {
+                    return Err(f);
+                }
+                if let Some(what) = world.resource_mut::<Output>().error.take() {
+                    let clock = world.resource::<Clock>();
+                    return Err(RunFailure { step: clock.step, time: clock.time, grain: 0, entity: "-".into(), what });
+                }
+                let step = world.resource::<Clock>().step;
+                if step % every.max(1) == 0 {
+                    progress(world.resource::<Clock>(), world.resource::<Series>());
+                }
             }
-        }
-        Ok(())
+            Ok(())
+        })
     }
 
     /// Close the run: a last series row and snapshot, and the status ("complete" or why it
