@@ -15,6 +15,8 @@ pub fn contact_forces(
 ) {
     let state = &mut *state;
     let history_dt = if state.primed { clock.dem_step } else { 0.0 };
+    // The step in progress: the clock advances at the end of the step.
+    let step = if state.primed { clock.step + 1 } else { 0 };
     let arrays = GrainArrays {
         positions: &state.positions,
         velocities: &state.velocities,
@@ -32,8 +34,8 @@ pub fn contact_forces(
         t.0 += state.torques[i];
         if fail && index.0 == worst {
             health.report(RunFailure {
-                step: clock.step,
-                time: clock.time,
+                step,
+                time: step as f64 * clock.dem_step,
                 grain: worst,
                 entity: format!("{entity}"),
                 what: format!(

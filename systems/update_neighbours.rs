@@ -10,8 +10,8 @@ pub fn update_neighbours(mut state: ResMut<ContactState>, parameters: Res<DemPar
     }
     if let Err(o) = state.lists.rebuild(&state.positions, &state.radii, &parameters.periodic, &state.bed) {
         health.report(RunFailure {
-            step: clock.step,
-            time: clock.time,
+            step: if state.primed { clock.step + 1 } else { 0 },
+            time: if state.primed { clock.time + clock.dem_step } else { 0.0 },
             grain: o.grain as u32,
             entity: "-".into(),
             what: format!(
