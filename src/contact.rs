@@ -153,7 +153,12 @@ pub fn hertz_mindlin(
 }
 
 /// Hertz contact duration of an elastic impact at speed v: t_c = 2.868 (m*²/(R* Y*² v))^{1/5}.
-pub fn hertz_contact_time(effective_mass: f64, effective_radius: f64, effective_youngs: f64, speed: f64) -> f64 {
+pub fn hertz_contact_time(
+    effective_mass: f64,
+    effective_radius: f64,
+    effective_youngs: f64,
+    speed: f64,
+) -> f64 {
     2.868
         * (effective_mass * effective_mass
             / (effective_radius * effective_youngs * effective_youngs * speed))
@@ -161,13 +166,23 @@ pub fn hertz_contact_time(effective_mass: f64, effective_radius: f64, effective_
 }
 
 /// Peak overlap of an elastic Hertz impact at speed v: δ_max = (15 m* v² / (16 Y* √R*))^{2/5}.
-pub fn hertz_peak_overlap(effective_mass: f64, effective_radius: f64, effective_youngs: f64, speed: f64) -> f64 {
+pub fn hertz_peak_overlap(
+    effective_mass: f64,
+    effective_radius: f64,
+    effective_youngs: f64,
+    speed: f64,
+) -> f64 {
     (15.0 * effective_mass * speed * speed / (16.0 * effective_youngs * effective_radius.sqrt()))
         .powf(0.4)
 }
 
 /// Peak force of an elastic Hertz impact: F_max = (4/3) Y* √R* δ_max^{3/2}.
-pub fn hertz_peak_force(effective_mass: f64, effective_radius: f64, effective_youngs: f64, speed: f64) -> f64 {
+pub fn hertz_peak_force(
+    effective_mass: f64,
+    effective_radius: f64,
+    effective_youngs: f64,
+    speed: f64,
+) -> f64 {
     let peak = hertz_peak_overlap(effective_mass, effective_radius, effective_youngs, speed);
     (4.0 / 3.0) * effective_youngs * effective_radius.sqrt() * peak.powf(1.5)
 }
@@ -184,8 +199,18 @@ pub fn rayleigh_time(radius: f64, density: f64, youngs_modulus: f64, poisson_rat
 /// The tangent stiffness S_n = 2 Y* √(R* δ) is largest at the peak overlap; the damping ratio
 /// of the LIGGGHTS law, ζ = sqrt(5/6) |B|, does not depend on δ. A damped oscillator of
 /// frequency ω integrated explicitly is stable for ω Δt < 2 (sqrt(1 + ζ²) − ζ).
-pub fn stable_step_limit(constants: &PairConstants, effective_mass: f64, effective_radius: f64, speed: f64) -> f64 {
-    let peak = hertz_peak_overlap(effective_mass, effective_radius, constants.effective_youngs, speed);
+pub fn stable_step_limit(
+    constants: &PairConstants,
+    effective_mass: f64,
+    effective_radius: f64,
+    speed: f64,
+) -> f64 {
+    let peak = hertz_peak_overlap(
+        effective_mass,
+        effective_radius,
+        constants.effective_youngs,
+        speed,
+    );
     let stiffness = 2.0 * constants.effective_youngs * (effective_radius * peak).sqrt();
     let omega = (stiffness / effective_mass).sqrt();
     let zeta = (5.0f64 / 6.0).sqrt() * constants.damping_factor;
@@ -197,7 +222,12 @@ mod tests {
     use super::*;
 
     fn paper_material(e: f64) -> MaterialProperties {
-        MaterialProperties { youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: e, friction: 0.6 }
+        MaterialProperties {
+            youngs_modulus: 2.5e7,
+            poisson_ratio: 0.45,
+            restitution: e,
+            friction: 0.6,
+        }
     }
 
     #[test]
@@ -266,8 +296,18 @@ mod tests {
         let vij = contact_point_velocity(n, vi, vj, ci, wi, cj, wj);
         let vji = contact_point_velocity(-n, vj, vi, cj, wj, ci, wi);
         assert_eq!(vij, -vji);
-        let gi = ContactGeometry { normal: n, overlap: 2e-6, effective_radius: 2e-4, effective_mass: 1.5e-7, relative_velocity: vij };
-        let gj = ContactGeometry { normal: -n, relative_velocity: vji, ..gi };
+        let gi = ContactGeometry {
+            normal: n,
+            overlap: 2e-6,
+            effective_radius: 2e-4,
+            effective_mass: 1.5e-7,
+            relative_velocity: vij,
+        };
+        let gj = ContactGeometry {
+            normal: -n,
+            relative_velocity: vji,
+            ..gi
+        };
         let (mut hi, mut hj) = (DVec3::new(1e-9, 2e-9, 0.0), DVec3::new(-1e-9, -2e-9, 0.0));
         let fi = hertz_mindlin(&gi, &c, &mut hi, 5e-7);
         let fj = hertz_mindlin(&gj, &c, &mut hj, 5e-7);
@@ -280,7 +320,11 @@ mod tests {
     fn stability_limit_shrinks_with_damping_and_speed() {
         let a = PairConstants::between(&paper_material(0.9), &paper_material(0.9), false);
         let b = PairConstants::between(&paper_material(0.01), &paper_material(0.01), false);
-        assert!(stable_step_limit(&b, 1.5e-7, 2e-4, 1.0) < stable_step_limit(&a, 1.5e-7, 2e-4, 1.0));
-        assert!(stable_step_limit(&a, 1.5e-7, 2e-4, 1.0) < stable_step_limit(&a, 1.5e-7, 2e-4, 0.1));
+        assert!(
+            stable_step_limit(&b, 1.5e-7, 2e-4, 1.0) < stable_step_limit(&a, 1.5e-7, 2e-4, 1.0)
+        );
+        assert!(
+            stable_step_limit(&a, 1.5e-7, 2e-4, 1.0) < stable_step_limit(&a, 1.5e-7, 2e-4, 0.1)
+        );
     }
 }

@@ -24,7 +24,14 @@ pub struct ImpactResult {
 /// hitting each other symmetrically, R* = R/2 and m* = m/2 (the relative motion is that
 /// of one body of mass m* against a fixed one).
 /// `predict_velocity` as in the scene's contact settings.
-pub fn head_on_impact(constants: &PairConstants, effective_radius: f64, effective_mass: f64, speed: f64, dt: f64, predict_velocity: bool) -> ImpactResult {
+pub fn head_on_impact(
+    constants: &PairConstants,
+    effective_radius: f64,
+    effective_mass: f64,
+    speed: f64,
+    dt: f64,
+    predict_velocity: bool,
+) -> ImpactResult {
     // Start exactly touching, approaching; the gap coordinate is the overlap's negative.
     let mut overlap = 0.0f64;
     let mut velocity = -speed; // rate of change of the separation
@@ -39,22 +46,54 @@ pub fn head_on_impact(constants: &PairConstants, effective_radius: f64, effectiv
             overlap,
             effective_radius,
             effective_mass,
-            relative_velocity: contact_point_velocity(DVec3::Z, DVec3::new(0.0, 0.0, velocity), DVec3::ZERO, 0.0, DVec3::ZERO, 0.0, DVec3::ZERO),
+            relative_velocity: contact_point_velocity(
+                DVec3::Z,
+                DVec3::new(0.0, 0.0, velocity),
+                DVec3::ZERO,
+                0.0,
+                DVec3::ZERO,
+                0.0,
+                DVec3::ZERO,
+            ),
         };
-        hertz_mindlin(&geometry, constants, history, dt).normal_force.z
+        hertz_mindlin(&geometry, constants, history, dt)
+            .normal_force
+            .z
     };
     let mut force = 0.0;
     let (mut peak_overlap, mut peak_force, mut steps) = (0.0f64, 0.0f64, 0u64);
     // Enough steps for a contact many times the elastic duration.
-    let limit = (1000.0 * crate::contact::hertz_contact_time(effective_mass, effective_radius, constants.effective_youngs, speed) / dt) as u64 + 1000;
+    let limit = (1000.0
+        * crate::contact::hertz_contact_time(
+            effective_mass,
+            effective_radius,
+            constants.effective_youngs,
+            speed,
+        )
+        / dt) as u64
+        + 1000;
     loop {
         let mut v = DVec3::new(0.0, 0.0, velocity);
-        kick(&mut v, DVec3::new(0.0, 0.0, force), 1.0 / effective_mass, 0.5 * dt);
+        kick(
+            &mut v,
+            DVec3::new(0.0, 0.0, force),
+            1.0 / effective_mass,
+            0.5 * dt,
+        );
         let gap = drift(DVec3::new(0.0, 0.0, -overlap), v, dt);
         overlap = -gap.z;
-        let damping_velocity = if predict_velocity { v.z + 0.5 * dt * force / effective_mass } else { v.z };
+        let damping_velocity = if predict_velocity {
+            v.z + 0.5 * dt * force / effective_mass
+        } else {
+            v.z
+        };
         force = force_at(overlap, damping_velocity, &mut history);
-        kick(&mut v, DVec3::new(0.0, 0.0, force), 1.0 / effective_mass, 0.5 * dt);
+        kick(
+            &mut v,
+            DVec3::new(0.0, 0.0, force),
+            1.0 / effective_mass,
+            0.5 * dt,
+        );
         velocity = v.z;
         steps += 1;
         peak_overlap = peak_overlap.max(overlap);
@@ -63,5 +102,11 @@ pub fn head_on_impact(constants: &PairConstants, effective_radius: f64, effectiv
             break;
         }
     }
-    ImpactResult { restitution: velocity / speed, duration: steps as f64 * dt, peak_overlap, peak_force, steps_in_contact: steps }
+    ImpactResult {
+        restitution: velocity / speed,
+        duration: steps as f64 * dt,
+        peak_overlap,
+        peak_force,
+        steps_in_contact: steps,
+    }
 }

@@ -1,13 +1,13 @@
 pub mod contact;
-pub mod neighbours;
-pub mod scene;
-pub mod rng;
-pub mod setup;
 pub mod contact_forces;
-pub mod output;
 pub mod integrate;
+pub mod neighbours;
+pub mod output;
+pub mod rng;
+pub mod scene;
+pub mod setup;
 
+pub mod bench;
+pub mod impact;
 #[path = "../systems/mod.rs"]
 pub mod systems;
-pub mod impact;
-pub mod bench;

@@ -101,7 +101,10 @@ impl Rows {
     pub fn row(&self, i: usize) -> (&[u32], &[DVec3]) {
         let start = i * self.stride;
         let n = self.count[i] as usize;
-        (&self.index[start..start + n], &self.history[start..start + n])
+        (
+            &self.index[start..start + n],
+            &self.history[start..start + n],
+        )
     }
 
     /// The tangential history of the pair (i, j), if listed.
@@ -163,7 +166,11 @@ impl Cells {
 
     /// Visit the (up to 27, periodic in x, y) cells around a cell.
     #[inline]
-    fn for_each_neighbour_cell(&self, (cx, cy, cz): (usize, usize, usize), mut visit: impl FnMut(&[u32])) {
+    fn for_each_neighbour_cell(
+        &self,
+        (cx, cy, cz): (usize, usize, usize),
+        mut visit: impl FnMut(&[u32]),
+    ) {
         let xs = wrapped_range(cx, self.nx);
         let ys = wrapped_range(cy, self.ny);
         let z_lo = cz.saturating_sub(1);
@@ -214,12 +221,22 @@ pub struct NeighbourLists {
 }
 
 impl NeighbourLists {
-    pub fn new(grains: usize, min_radius: f64, max_radius: f64, skin: f64, bed: &BedGeometry) -> Self {
+    pub fn new(
+        grains: usize,
+        min_radius: f64,
+        max_radius: f64,
+        skin: f64,
+        bed: &BedGeometry,
+    ) -> Self {
         let grain_stride = neighbour_capacity(min_radius, 2.0 * max_radius + skin);
         let bed_stride = if bed.centres.is_empty() {
             0
         } else {
-            bed_capacity(min_radius, bed.radii.iter().cloned().fold(f64::INFINITY, f64::min), max_radius + bed.max_radius + skin)
+            bed_capacity(
+                min_radius,
+                bed.radii.iter().cloned().fold(f64::INFINITY, f64::min),
+                max_radius + bed.max_radius + skin,
+            )
         };
         NeighbourLists {
             skin,
@@ -259,7 +276,12 @@ impl NeighbourLists {
     ) -> Result<(), NeighbourOverflow> {
         let max_radius = radii.iter().cloned().fold(0.0, f64::max);
         let cutoff = 2.0 * max_radius + self.skin;
-        setup_cells(&mut self.cells, periodic, cutoff, positions.iter().map(|p| p.z));
+        setup_cells(
+            &mut self.cells,
+            periodic,
+            cutoff,
+            positions.iter().map(|p| p.z),
+        );
         self.cells.bin(positions);
         std::mem::swap(&mut self.grains, &mut self.old);
         let skin = self.skin;
@@ -279,17 +301,32 @@ impl NeighbourLists {
                 }
             });
         })
-        .map_err(|(grain, count, capacity)| NeighbourOverflow { grain, count, capacity, bed: false })?;
+        .map_err(|(grain, count, capacity)| NeighbourOverflow {
+            grain,
+            count,
+            capacity,
+            bed: false,
+        })?;
 
         if !bed.centres.is_empty() {
             let bed_cutoff = max_radius + bed.max_radius + skin;
             if self.bed_cells.items.len() != bed.centres.len() {
-                setup_cells(&mut self.bed_cells, periodic, bed_cutoff, bed.centres.iter().map(|p| p.z));
+                setup_cells(
+                    &mut self.bed_cells,
+                    periodic,
+                    bed_cutoff,
+                    bed.centres.iter().map(|p| p.z),
+                );
                 self.bed_cells.bin(&bed.centres);
             }
             std::mem::swap(&mut self.bed, &mut self.old_bed);
             let bed_cells = &self.bed_cells;
-            let bed_top = bed.centres.iter().map(|c| c.z).fold(f64::NEG_INFINITY, f64::max) + bed.max_radius;
+            let bed_top = bed
+                .centres
+                .iter()
+                .map(|c| c.z)
+                .fold(f64::NEG_INFINITY, f64::max)
+                + bed.max_radius;
             fill_rows(&mut self.bed, &self.old_bed, |i, push| {
                 let p = positions[i];
                 if p.z - radii[i] - skin > bed_top {
@@ -300,13 +337,20 @@ impl NeighbourLists {
                     for &k in items {
                         let k = k as usize;
                         let reach = radii[i] + bed.radii[k] + skin;
-                        if periodic.minimum_image(p - bed.centres[k]).length_squared() < reach * reach {
+                        if periodic.minimum_image(p - bed.centres[k]).length_squared()
+                            < reach * reach
+                        {
                             push(k as u32);
                         }
                     }
                 });
             })
-            .map_err(|(grain, count, capacity)| NeighbourOverflow { grain, count, capacity, bed: true })?;
+            .map_err(|(grain, count, capacity)| NeighbourOverflow {
+                grain,
+                count,
+                capacity,
+                bed: true,
+            })?;
         }
         self.reference.clear();
         self.reference.extend_from_slice(positions);
@@ -315,9 +359,20 @@ impl NeighbourLists {
     }
 }
 
-fn setup_cells(cells: &mut Cells, periodic: &PeriodicBox, cutoff: f64, z: impl Iterator<Item = f64>) {
-    let (z_min, z_max) = z.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| (a.min(z), b.max(z)));
-    let (z_min, z_max) = if z_min.is_finite() { (z_min, z_max) } else { (0.0, 0.0) };
+fn setup_cells(
+    cells: &mut Cells,
+    periodic: &PeriodicBox,
+    cutoff: f64,
+    z: impl Iterator<Item = f64>,
+) {
+    let (z_min, z_max) = z.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| {
+        (a.min(z), b.max(z))
+    });
+    let (z_min, z_max) = if z_min.is_finite() {
+        (z_min, z_max)
+    } else {
+        (0.0, 0.0)
+    };
     cells.nx = ((periodic.lx / cutoff) as usize).max(1);
     cells.ny = ((periodic.ly / cutoff) as usize).max(1);
     cells.size_x = periodic.lx / cells.nx as f64;
@@ -376,16 +431,28 @@ mod tests {
     use super::*;
 
     fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (*seed >> 11) as f64 / (1u64 << 53) as f64
     }
 
     #[test]
     fn lists_match_brute_force_with_periodic_images() {
-        let periodic = PeriodicBox { lx: 0.01, ly: 0.006, lz: 0.01 };
+        let periodic = PeriodicBox {
+            lx: 0.01,
+            ly: 0.006,
+            lz: 0.01,
+        };
         let mut seed = 3;
         let positions: Vec<DVec3> = (0..400)
-            .map(|_| DVec3::new(lcg(&mut seed) * 0.01, lcg(&mut seed) * 0.006, lcg(&mut seed) * 0.004))
+            .map(|_| {
+                DVec3::new(
+                    lcg(&mut seed) * 0.01,
+                    lcg(&mut seed) * 0.006,
+                    lcg(&mut seed) * 0.004,
+                )
+            })
             .collect();
         let radii = vec![4e-4; positions.len()];
         let bed = BedGeometry::default();
@@ -393,7 +460,9 @@ mod tests {
         lists.rebuild(&positions, &radii, &periodic, &bed).unwrap();
         for i in 0..positions.len() {
             let mut expected: Vec<u32> = (0..positions.len())
-                .filter(|&j| j != i && periodic.minimum_image(positions[i] - positions[j]).length() < 9e-4)
+                .filter(|&j| {
+                    j != i && periodic.minimum_image(positions[i] - positions[j]).length() < 9e-4
+                })
                 .map(|j| j as u32)
                 .collect();
             expected.sort();
@@ -403,8 +472,16 @@ mod tests {
 
     #[test]
     fn history_survives_a_rebuild() {
-        let periodic = PeriodicBox { lx: 0.01, ly: 0.01, lz: 0.01 };
-        let positions = vec![DVec3::new(0.0001, 0.005, 0.001), DVec3::new(0.0098, 0.005, 0.001), DVec3::new(0.005, 0.005, 0.001)];
+        let periodic = PeriodicBox {
+            lx: 0.01,
+            ly: 0.01,
+            lz: 0.01,
+        };
+        let positions = vec![
+            DVec3::new(0.0001, 0.005, 0.001),
+            DVec3::new(0.0098, 0.005, 0.001),
+            DVec3::new(0.005, 0.005, 0.001),
+        ];
         let radii = vec![4e-4; 3];
         let bed = BedGeometry::default();
         let mut lists = NeighbourLists::new(3, 4e-4, 4e-4, 1e-4, &bed);
@@ -412,13 +489,20 @@ mod tests {
         assert_eq!(lists.grains.row(0).0, &[1]);
         lists.grains.history[0] = DVec3::new(1.0, 2.0, 3.0);
         lists.rebuild(&positions, &radii, &periodic, &bed).unwrap();
-        assert_eq!(lists.grains.history_of(0, 1), Some(DVec3::new(1.0, 2.0, 3.0)));
+        assert_eq!(
+            lists.grains.history_of(0, 1),
+            Some(DVec3::new(1.0, 2.0, 3.0))
+        );
         assert_eq!(lists.builds, 2);
     }
 
     #[test]
     fn minimum_image_is_antisymmetric() {
-        let b = PeriodicBox { lx: 0.12, ly: 0.06, lz: 0.04 };
+        let b = PeriodicBox {
+            lx: 0.12,
+            ly: 0.06,
+            lz: 0.04,
+        };
         let d = DVec3::new(0.0700000001, -0.0300000001, 0.001);
         assert_eq!(b.minimum_image(d), -b.minimum_image(-d));
     }

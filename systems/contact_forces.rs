@@ -24,7 +24,16 @@ pub fn contact_forces(
         radii: &state.radii,
         masses: &state.masses,
     };
-    state.stats = kernel(&arrays, &mut state.lists, &state.bed, &parameters.periodic, &parameters.constants, history_dt, &mut state.forces, &mut state.torques);
+    state.stats = kernel(
+        &arrays,
+        &mut state.lists,
+        &state.bed,
+        &parameters.periodic,
+        &parameters.constants,
+        history_dt,
+        &mut state.forces,
+        &mut state.torques,
+    );
     state.primed = true;
     let worst = state.stats.worst_grain as u32;
     let fail = state.stats.max_overlap_ratio > parameters.max_overlap_fraction;

@@ -12,7 +12,17 @@ pub fn integrate_first_half(
     clock: Res<Clock>,
     parameters: Res<DemParameters>,
     mut health: ResMut<Health>,
-    mut grains: Query<(Entity, &GrainIndex, &mut Position, &mut Velocity, &mut AngularVelocity, &Force, &Torque, &Mass, &Radius)>,
+    mut grains: Query<(
+        Entity,
+        &GrainIndex,
+        &mut Position,
+        &mut Velocity,
+        &mut AngularVelocity,
+        &Force,
+        &Torque,
+        &Mass,
+        &Radius,
+    )>,
 ) {
     let dt = clock.dem_step;
     let periodic = parameters.periodic;
@@ -21,16 +31,29 @@ pub fn integrate_first_half(
         kick(&mut w.0, t.0, 1.0 / m.inertia, 0.5 * dt);
         let moved = drift(x.0, v.0, dt);
         let problem = if !(moved.is_finite() && v.0.is_finite() && w.0.is_finite()) {
-            Some(format!("non-finite state: position {moved:?}, velocity {:?}, angular velocity {:?}", v.0, w.0))
+            Some(format!(
+                "non-finite state: position {moved:?}, velocity {:?}, angular velocity {:?}",
+                v.0, w.0
+            ))
         } else if moved.z < 0.0 || moved.z > periodic.lz {
             Some(format!("left the domain: z = {:.6e} m outside [0, {:.6e}] (velocity {:?} m/s, radius {:.3e} m)", moved.z, periodic.lz, v.0, r.0))
         } else if (moved - x.0).length() > 0.5 * periodic.lx.min(periodic.ly) {
-            Some(format!("moved {:.3e} m in one step (velocity {:?} m/s): more than half the box", (moved - x.0).length(), v.0))
+            Some(format!(
+                "moved {:.3e} m in one step (velocity {:?} m/s): more than half the box",
+                (moved - x.0).length(),
+                v.0
+            ))
         } else {
             None
         };
         if let Some(what) = problem {
-            health.report(RunFailure { step: clock.step + 1, time: clock.time + dt, grain: index.0, entity: format!("{entity}"), what });
+            health.report(RunFailure {
+                step: clock.step + 1,
+                time: clock.time + dt,
+                grain: index.0,
+                entity: format!("{entity}"),
+                what,
+            });
         }
         x.0 = periodic.wrap(moved);
     }

@@ -6,7 +6,12 @@ use super::resources::{Clock, ContactState, Series};
 use crate::output::SeriesRow;
 use bevy_ecs::prelude::*;
 
-pub fn measure_series(clock: Res<Clock>, state: Res<ContactState>, mut series: ResMut<Series>, grains: Query<(&GrainIndex, &Velocity, &AngularVelocity, &Mass)>) {
+pub fn measure_series(
+    clock: Res<Clock>,
+    state: Res<ContactState>,
+    mut series: ResMut<Series>,
+    grains: Query<(&GrainIndex, &Velocity, &AngularVelocity, &Mass)>,
+) {
     if clock.step % series.every_steps != 0 {
         return;
     }
@@ -15,10 +20,16 @@ pub fn measure_series(clock: Res<Clock>, state: Res<ContactState>, mut series: R
 }
 
 /// The row for the current state; also used for the initial and the final row.
-pub fn series_row(clock: &Clock, state: &ContactState, series: &mut Series, grains: &Query<(&GrainIndex, &Velocity, &AngularVelocity, &Mass)>) -> SeriesRow {
+pub fn series_row(
+    clock: &Clock,
+    state: &ContactState,
+    series: &mut Series,
+    grains: &Query<(&GrainIndex, &Velocity, &AngularVelocity, &Mass)>,
+) -> SeriesRow {
     // Sum in grain-index order so the total does not depend on query order.
     for (index, v, w, m) in grains {
-        series.energy[index.0 as usize] = 0.5 * m.mass * v.0.length_squared() + 0.5 * m.inertia * w.0.length_squared();
+        series.energy[index.0 as usize] =
+            0.5 * m.mass * v.0.length_squared() + 0.5 * m.inertia * w.0.length_squared();
     }
     SeriesRow {
         step: clock.step,

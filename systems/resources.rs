@@ -72,7 +72,9 @@ impl Health {
     /// whatever order the grains were visited in.
     pub fn report(&mut self, failure: RunFailure) {
         match &self.failure {
-            Some(f) if f.step < failure.step || (f.step == failure.step && f.grain <= failure.grain) => {}
+            Some(f)
+                if f.step < failure.step
+                    || (f.step == failure.step && f.grain <= failure.grain) => {}
             _ => self.failure = Some(failure),
         }
     }

@@ -3,12 +3,25 @@
 use super::resources::{Clock, ContactState, DemParameters, Health, RunFailure};
 use bevy_ecs::prelude::*;
 
-pub fn update_neighbours(mut state: ResMut<ContactState>, parameters: Res<DemParameters>, clock: Res<Clock>, mut health: ResMut<Health>) {
+pub fn update_neighbours(
+    mut state: ResMut<ContactState>,
+    parameters: Res<DemParameters>,
+    clock: Res<Clock>,
+    mut health: ResMut<Health>,
+) {
     let state = &mut *state;
-    if !state.lists.needs_rebuild(&state.positions, &parameters.periodic) {
+    if !state
+        .lists
+        .needs_rebuild(&state.positions, &parameters.periodic)
+    {
         return;
     }
-    if let Err(o) = state.lists.rebuild(&state.positions, &state.radii, &parameters.periodic, &state.bed) {
+    if let Err(o) = state.lists.rebuild(
+        &state.positions,
+        &state.radii,
+        &parameters.periodic,
+        &state.bed,
+    ) {
         health.report(RunFailure {
             step: if state.primed { clock.step + 1 } else { 0 },
             time: if state.primed { clock.time + clock.dem_step } else { 0.0 },

@@ -4,7 +4,11 @@ use super::components::*;
 use super::resources::{Clock, Output};
 use bevy_ecs::prelude::*;
 
-pub fn write_snapshots(clock: Res<Clock>, mut output: ResMut<Output>, grains: Query<(&GrainIndex, &Position, &Velocity, &AngularVelocity)>) {
+pub fn write_snapshots(
+    clock: Res<Clock>,
+    mut output: ResMut<Output>,
+    grains: Query<(&GrainIndex, &Position, &Velocity, &AngularVelocity)>,
+) {
     if output.snapshot_every == 0 || clock.step % output.snapshot_every != 0 {
         return;
     }
@@ -12,16 +16,28 @@ pub fn write_snapshots(clock: Res<Clock>, mut output: ResMut<Output>, grains: Qu
 }
 
 /// Gather the current state by grain index and write it.
-pub fn write_snapshot_now(clock: &Clock, output: &mut Output, grains: &Query<(&GrainIndex, &Position, &Velocity, &AngularVelocity)>) {
+pub fn write_snapshot_now(
+    clock: &Clock,
+    output: &mut Output,
+    grains: &Query<(&GrainIndex, &Position, &Velocity, &AngularVelocity)>,
+) {
     let output = &mut *output;
-    let Some(file) = output.file.as_mut() else { return };
+    let Some(file) = output.file.as_mut() else {
+        return;
+    };
     for (index, x, v, w) in grains {
         let i = index.0 as usize;
         output.positions[i] = x.0;
         output.velocities[i] = v.0;
         output.angular_velocities[i] = w.0;
     }
-    if let Err(e) = file.write_snapshot(clock.step, clock.time, &output.positions, &output.velocities, &output.angular_velocities) {
+    if let Err(e) = file.write_snapshot(
+        clock.step,
+        clock.time,
+        &output.positions,
+        &output.velocities,
+        &output.angular_velocities,
+    ) {
         output.error = Some(e.to_string());
     }
 }
