@@ -57,6 +57,58 @@ impl PairConstants {
     }
 }
 
+/// The coefficients of Eqs. 18–23 for one kind of pair (grain–grain, grain–hemisphere,
+/// grain–wall), with everything that does not depend on the overlap folded in, so that a
+/// contact costs two square roots: a = √(R* δ) and √a.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairCoefficients {
+    /// R* (m), Eq. 27.
+    pub effective_radius: f64,
+    /// m* (kg), Eq. 28; the grain's own mass against a fixed body.
+    pub effective_mass: f64,
+    /// k_n = normal_stiffness · a with a = √(R* δ_n): (4/3) Y*, Eq. 18.
+    pub normal_stiffness: f64,
+    /// k_t = tangential_stiffness · a: 8 G*, Eq. 20.
+    pub tangential_stiffness: f64,
+    /// γ_n = normal_damping · √a: 2 √(5/6) |B| √(2 Y* m*), Eqs. 19 and 22.
+    pub normal_damping: f64,
+    /// γ_t = tangential_damping · √a: 2 √(5/6) |B| √(8 G* m*), Eqs. 21 and 23.
+    pub tangential_damping: f64,
+    pub friction: f64,
+    pub clip_attractive_normal: bool,
+}
+
+impl PairCoefficients {
+    pub fn new(constants: &PairConstants, effective_radius: f64, effective_mass: f64) -> Self {
+        let scale = 2.0 * (5.0f64 / 6.0).sqrt() * constants.damping_factor;
+        PairCoefficients {
+            effective_radius,
+            effective_mass,
+            normal_stiffness: (4.0 / 3.0) * constants.effective_youngs,
+            tangential_stiffness: 8.0 * constants.effective_shear,
+            normal_damping: scale * (2.0 * constants.effective_youngs * effective_mass).sqrt(),
+            tangential_damping: scale * (8.0 * constants.effective_shear * effective_mass).sqrt(),
+            friction: constants.friction,
+            clip_attractive_normal: constants.clip_attractive_normal,
+        }
+    }
+
+    /// Two spheres of radii r₁, r₂ and masses m₁, m₂.
+    pub fn spheres(constants: &PairConstants, r1: f64, m1: f64, r2: f64, m2: f64) -> Self {
+        Self::new(constants, r1 * r2 / (r1 + r2), m1 * m2 / (m1 + m2))
+    }
+
+    /// A sphere against a fixed body of radius `r_fixed` (infinite for a plane).
+    pub fn against_fixed(constants: &PairConstants, r: f64, m: f64, r_fixed: f64) -> Self {
+        let effective_radius = if r_fixed.is_finite() {
+            r * r_fixed / (r + r_fixed)
+        } else {
+            r
+        };
+        Self::new(constants, effective_radius, m)
+    }
+}
+
 /// Where two bodies touch, seen from body i (the one the force acts on).
 #[derive(Clone, Copy, Debug)]
 pub struct ContactGeometry {
@@ -64,15 +116,11 @@ pub struct ContactGeometry {
     pub normal: DVec3,
     /// δ_n > 0, the normal overlap (m).
     pub overlap: f64,
-    /// R* (m), Eq. 27.
-    pub effective_radius: f64,
-    /// m* (kg), Eq. 28; the grain's own mass against a fixed body.
-    pub effective_mass: f64,
     /// Velocity of i relative to j at the contact point, rotation included (m/s).
     pub relative_velocity: DVec3,
 }
 
-/// Force on body i and the updated tangential history.
+/// Force on body i.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactForce {
     pub normal_force: DVec3,
@@ -104,29 +152,24 @@ pub fn contact_point_velocity(
 #[inline(always)]
 pub fn hertz_mindlin(
     geometry: &ContactGeometry,
-    constants: &PairConstants,
+    pair: &PairCoefficients,
     history: &mut DVec3,
     dt: f64,
 ) -> ContactForce {
     let n = geometry.normal;
-    let contact_radius = (geometry.effective_radius * geometry.overlap).sqrt();
-    // Eqs. 18, 20, 22, 23.
-    let normal_stiffness = (4.0 / 3.0) * constants.effective_youngs * contact_radius;
-    let normal_tangent_stiffness = 2.0 * constants.effective_youngs * contact_radius;
-    let tangential_stiffness = 8.0 * constants.effective_shear * contact_radius;
-    // Eqs. 19, 21: γ = 2 sqrt(5/6) |B| sqrt(S m*).
-    let damping_scale = 2.0 * (5.0f64 / 6.0).sqrt() * constants.damping_factor;
-    let normal_damping =
-        damping_scale * (normal_tangent_stiffness * geometry.effective_mass).sqrt();
-    let tangential_damping =
-        damping_scale * (tangential_stiffness * geometry.effective_mass).sqrt();
+    let contact_radius = (pair.effective_radius * geometry.overlap).sqrt();
+    let root = contact_radius.sqrt();
+    let normal_stiffness = pair.normal_stiffness * contact_radius;
+    let tangential_stiffness = pair.tangential_stiffness * contact_radius;
+    let normal_damping = pair.normal_damping * root;
+    let tangential_damping = pair.tangential_damping * root;
 
     let normal_speed = geometry.relative_velocity.dot(n);
     let tangential_velocity = geometry.relative_velocity - normal_speed * n;
 
     // Eq. 16.
     let mut normal_magnitude = normal_stiffness * geometry.overlap - normal_damping * normal_speed;
-    if constants.clip_attractive_normal && normal_magnitude < 0.0 {
+    if pair.clip_attractive_normal && normal_magnitude < 0.0 {
         normal_magnitude = 0.0;
     }
 
@@ -134,7 +177,7 @@ pub fn hertz_mindlin(
     let mut xi = *history + tangential_velocity * dt;
     xi -= xi.dot(n) * n;
     let shear_force = -tangential_stiffness * xi;
-    let coulomb_limit = constants.friction * normal_magnitude.abs();
+    let coulomb_limit = pair.friction * normal_magnitude.abs();
     let tangential_force;
     if shear_force.length_squared() > coulomb_limit * coulomb_limit {
         // Sliding: the spring is cut back to the Coulomb limit and damping is off.
@@ -255,12 +298,10 @@ mod tests {
         let g = ContactGeometry {
             normal: DVec3::Z,
             overlap: 1e-6,
-            effective_radius: 4e-4,
-            effective_mass: 3e-7,
             relative_velocity: DVec3::new(1.0, 0.0, 0.0),
         };
         let mut xi = DVec3::new(1e-3, 0.0, 0.0);
-        let f = hertz_mindlin(&g, &c, &mut xi, 1e-7);
+        let f = hertz_mindlin(&g, &PairCoefficients::new(&c, 4e-4, 3e-7), &mut xi, 1e-7);
         let fn_mag = f.normal_magnitude;
         assert!((f.tangential_force.length() - 0.6 * fn_mag).abs() < 1e-12 * fn_mag);
         assert!(f.tangential_force.x < 0.0);
@@ -276,12 +317,10 @@ mod tests {
         let g = ContactGeometry {
             normal: DVec3::new(0.0, 0.6, 0.8),
             overlap: 1e-6,
-            effective_radius: 4e-4,
-            effective_mass: 3e-7,
             relative_velocity: DVec3::ZERO,
         };
         let mut xi = DVec3::new(0.0, 1e-9, 1e-9);
-        hertz_mindlin(&g, &c, &mut xi, 1e-7);
+        hertz_mindlin(&g, &PairCoefficients::new(&c, 4e-4, 3e-7), &mut xi, 1e-7);
         assert!(xi.dot(g.normal).abs() < 1e-24);
     }
 
@@ -299,8 +338,6 @@ mod tests {
         let gi = ContactGeometry {
             normal: n,
             overlap: 2e-6,
-            effective_radius: 2e-4,
-            effective_mass: 1.5e-7,
             relative_velocity: vij,
         };
         let gj = ContactGeometry {
@@ -309,11 +346,35 @@ mod tests {
             ..gi
         };
         let (mut hi, mut hj) = (DVec3::new(1e-9, 2e-9, 0.0), DVec3::new(-1e-9, -2e-9, 0.0));
-        let fi = hertz_mindlin(&gi, &c, &mut hi, 5e-7);
-        let fj = hertz_mindlin(&gj, &c, &mut hj, 5e-7);
+        let pair = PairCoefficients::new(&c, 2e-4, 1.5e-7);
+        let fi = hertz_mindlin(&gi, &pair, &mut hi, 5e-7);
+        let fj = hertz_mindlin(&gj, &pair, &mut hj, 5e-7);
         assert_eq!(fi.normal_force, -fj.normal_force);
         assert_eq!(fi.tangential_force, -fj.tangential_force);
         assert_eq!(hi, -hj);
+    }
+
+    /// The folded coefficients give Eqs. 18–23 as written: γ = 2 √(5/6) |B| √(S m*).
+    #[test]
+    fn folded_coefficients_match_the_equations() {
+        let c = PairConstants::between(&paper_material(0.01), &paper_material(0.01), false);
+        let (r, m, overlap) = (2e-4, 1.5e-7, 3e-6);
+        let p = PairCoefficients::new(&c, r, m);
+        let a = (r * overlap).sqrt();
+        let (sn, st) = (2.0 * c.effective_youngs * a, 8.0 * c.effective_shear * a);
+        let beta = -c.damping_factor;
+        let gamma_n = -2.0 * (5.0f64 / 6.0).sqrt() * beta * (sn * m).sqrt();
+        let gamma_t = -2.0 * (5.0f64 / 6.0).sqrt() * beta * (st * m).sqrt();
+        assert!((p.normal_damping * a.sqrt() / gamma_n - 1.0).abs() < 1e-14);
+        assert!((p.tangential_damping * a.sqrt() / gamma_t - 1.0).abs() < 1e-14);
+        let g = ContactGeometry {
+            normal: DVec3::Z,
+            overlap,
+            relative_velocity: DVec3::new(0.0, 0.0, -0.1),
+        };
+        let f = hertz_mindlin(&g, &p, &mut DVec3::default(), 1e-7);
+        let expected = (4.0 / 3.0) * c.effective_youngs * a * overlap + gamma_n * 0.1;
+        assert!((f.normal_magnitude / expected - 1.0).abs() < 1e-14);
     }
 
     #[test]

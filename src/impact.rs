@@ -2,7 +2,9 @@
 //! a grain hitting the wall head-on, or two grains hitting each other. Used by the tests
 //! and by `bedload bench` for restitution error against Δt_p.
 
-use crate::contact::{contact_point_velocity, hertz_mindlin, ContactGeometry, PairConstants};
+use crate::contact::{
+    contact_point_velocity, hertz_mindlin, ContactGeometry, PairCoefficients, PairConstants,
+};
 use crate::integrate::{drift, kick};
 use glam::DVec3;
 
@@ -36,6 +38,7 @@ pub fn head_on_impact(
     let mut overlap = 0.0f64;
     let mut velocity = -speed; // rate of change of the separation
     let mut history = DVec3::ZERO;
+    let pair = PairCoefficients::new(constants, effective_radius, effective_mass);
     let force_at = |overlap: f64, velocity: f64, history: &mut DVec3| -> f64 {
         if overlap <= 0.0 {
             *history = DVec3::ZERO;
@@ -44,8 +47,6 @@ pub fn head_on_impact(
         let geometry = ContactGeometry {
             normal: DVec3::Z,
             overlap,
-            effective_radius,
-            effective_mass,
             relative_velocity: contact_point_velocity(
                 DVec3::Z,
                 DVec3::new(0.0, 0.0, velocity),
@@ -56,9 +57,7 @@ pub fn head_on_impact(
                 DVec3::ZERO,
             ),
         };
-        hertz_mindlin(&geometry, constants, history, dt)
-            .normal_force
-            .z
+        hertz_mindlin(&geometry, &pair, history, dt).normal_force.z
     };
     let mut force = 0.0;
     let (mut peak_overlap, mut peak_force, mut steps) = (0.0f64, 0.0f64, 0u64);

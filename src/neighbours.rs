@@ -1,9 +1,11 @@
 //! Verlet neighbour lists built from cell lists, for grain–grain and grain–bed contacts.
 //!
-//! Lists are *full* (each pair appears in both grains' rows) and have a fixed stride per grain,
-//! so that every grain writes only its own force and rows are filled in parallel without
-//! any order that depends on the thread count. Each row is sorted by neighbour index; the
-//! tangential history of a pair is carried from the old row to the new one by merging.
+//! The grain list is a *half* list: pair (i, j) with i < j is listed once, in row i, so its
+//! contact is evaluated once. Rows have a fixed stride per grain and are filled in parallel;
+//! each is sorted by neighbour index, and the tangential history of a pair is carried from
+//! the old row to the new one by merging. A reverse index (for each grain j, the slots of
+//! the pairs (i, j) with i < j, in slot order) lets each grain gather the reactions of its
+//! pairs in a fixed order, so that forces have the same bits for any number of threads.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -48,9 +50,8 @@ impl PeriodicBox {
         } else if p.y < 0.0 {
             p.y += self.ly;
         }
-        // A grain that moved more than a box length in one step is caught by the run checks.
-        p.x = p.x.rem_euclid(self.lx);
-        p.y = p.y.rem_euclid(self.ly);
+        // A grain that moves more than half a box in one step stops the run before this
+        // matters (integrate_first_half), so one shift always suffices.
         p
     }
 }
@@ -86,6 +87,10 @@ pub struct Rows {
     pub count: Vec<u32>,
     pub index: Vec<u32>,
     pub history: Vec<DVec3>,
+    /// Only for the half grain list (empty for the bed): see `build_reverse`.
+    pub reverse_start: Vec<u32>,
+    pub reverse_slots: Vec<u32>,
+    reverse_fill: Vec<u32>,
 }
 
 impl Rows {
@@ -95,6 +100,7 @@ impl Rows {
             count: vec![0; grains],
             index: vec![0; grains * stride],
             history: vec![DVec3::ZERO; grains * stride],
+            ..Default::default()
         }
     }
 
@@ -107,10 +113,53 @@ impl Rows {
         )
     }
 
-    /// The tangential history of the pair (i, j), if listed.
+    /// The tangential history ξ of the pair (i, j) as seen from i, if listed. In a half
+    /// list the pair lives in row min(i, j), and ξ_ji = −ξ_ij.
     pub fn history_of(&self, i: usize, j: usize) -> Option<DVec3> {
-        let (idx, hist) = self.row(i);
-        idx.iter().position(|&k| k as usize == j).map(|k| hist[k])
+        let (row, other, sign) = if i < j || self.reverse_start.is_empty() {
+            (i, j, 1.0)
+        } else {
+            (j, i, -1.0)
+        };
+        let (idx, hist) = self.row(row);
+        idx.iter()
+            .position(|&k| k as usize == other)
+            .map(|k| sign * hist[k])
+    }
+
+    /// Index the slots by their second grain: `reverse_slots[reverse_start[j]..reverse_start[j + 1]]`
+    /// are the slots i * stride + k whose neighbour is j, in increasing slot order.
+    fn build_reverse(&mut self) {
+        let n = self.count.len();
+        self.reverse_start.clear();
+        self.reverse_start.resize(n + 1, 0);
+        for i in 0..n {
+            let start = i * self.stride;
+            for &j in &self.index[start..start + self.count[i] as usize] {
+                self.reverse_start[j as usize + 1] += 1;
+            }
+        }
+        for j in 0..n {
+            self.reverse_start[j + 1] += self.reverse_start[j];
+        }
+        let total = self.reverse_start[n] as usize;
+        self.reverse_slots.resize(total, 0);
+        self.reverse_fill.clear();
+        self.reverse_fill
+            .extend_from_slice(&self.reverse_start[..n]);
+        for i in 0..n {
+            let start = i * self.stride;
+            for k in 0..self.count[i] as usize {
+                let j = self.index[start + k] as usize;
+                self.reverse_slots[self.reverse_fill[j] as usize] = (start + k) as u32;
+                self.reverse_fill[j] += 1;
+            }
+        }
+    }
+
+    /// The slots of the pairs (i, j), i < j, that grain j takes part in as the second grain.
+    pub fn reverse(&self, j: usize) -> &[u32] {
+        &self.reverse_slots[self.reverse_start[j] as usize..self.reverse_start[j + 1] as usize]
     }
 }
 
@@ -291,7 +340,7 @@ impl NeighbourLists {
             cells.for_each_neighbour_cell(cells.coordinate(p), |items| {
                 for &j in items {
                     let j = j as usize;
-                    if j == i {
+                    if j <= i {
                         continue;
                     }
                     let reach = radii[i] + radii[j] + skin;
@@ -307,6 +356,7 @@ impl NeighbourLists {
             capacity,
             bed: false,
         })?;
+        self.grains.build_reverse();
 
         if !bed.centres.is_empty() {
             let bed_cutoff = max_radius + bed.max_radius + skin;
@@ -461,12 +511,22 @@ mod tests {
         for i in 0..positions.len() {
             let mut expected: Vec<u32> = (0..positions.len())
                 .filter(|&j| {
-                    j != i && periodic.minimum_image(positions[i] - positions[j]).length() < 9e-4
+                    j > i && periodic.minimum_image(positions[i] - positions[j]).length() < 9e-4
                 })
                 .map(|j| j as u32)
                 .collect();
             expected.sort();
             assert_eq!(lists.grains.row(i).0, &expected[..], "row {i}");
+        }
+        for j in 0..positions.len() {
+            let mut expected: Vec<u32> = Vec::new();
+            for i in 0..j {
+                let start = i * lists.grains.stride;
+                if let Some(k) = lists.grains.row(i).0.iter().position(|&n| n as usize == j) {
+                    expected.push((start + k) as u32);
+                }
+            }
+            assert_eq!(lists.grains.reverse(j), &expected[..], "reverse {j}");
         }
     }
 

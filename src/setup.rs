@@ -100,6 +100,22 @@ impl Derived {
         })
     }
 
+    /// Coefficients of grain–grain, grain–hemisphere (radius `bed_radius`) and grain–wall contacts.
+    pub fn contact_kinds(&self, bed_radius: f64) -> crate::contact_forces::ContactKinds {
+        use crate::contact::PairCoefficients;
+        let (r, m, c) = (self.radius, self.mass, &self.constants);
+        crate::contact_forces::ContactKinds {
+            grain_grain: PairCoefficients::spheres(c, r, m, r, m),
+            grain_bed: PairCoefficients::against_fixed(
+                c,
+                r,
+                m,
+                if bed_radius > 0.0 { bed_radius } else { r },
+            ),
+            grain_wall: PairCoefficients::against_fixed(c, r, m, f64::INFINITY),
+        }
+    }
+
     /// A warning when the step resolves a contact with few steps, or None.
     pub fn accuracy_warning(&self) -> Option<String> {
         let per_contact = self.contact_time / self.dem_step;

@@ -22,15 +22,15 @@ pub fn contact_forces(
         velocities: &state.velocities,
         angular_velocities: &state.angular_velocities,
         radii: &state.radii,
-        masses: &state.masses,
     };
     state.stats = kernel(
         &arrays,
         &mut state.lists,
         &state.bed,
         &parameters.periodic,
-        &parameters.constants,
+        &parameters.contact_kinds,
         history_dt,
+        &mut state.reactions,
         &mut state.forces,
         &mut state.torques,
     );

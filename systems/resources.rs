@@ -1,7 +1,6 @@
 //! Shared state of a run.
 
-use crate::contact::PairConstants;
-use crate::contact_forces::ContactStats;
+use crate::contact_forces::{ContactKinds, ContactStats, PairReactions};
 use crate::neighbours::{BedGeometry, NeighbourLists, PeriodicBox};
 use crate::output::{RunFile, SeriesRow};
 use bevy_ecs::prelude::*;
@@ -21,7 +20,7 @@ pub struct Clock {
 /// Constants the DEM systems read.
 #[derive(Resource, Clone, Debug)]
 pub struct DemParameters {
-    pub constants: PairConstants,
+    pub contact_kinds: ContactKinds,
     pub periodic: PeriodicBox,
     /// (1 − ρ_f/ρ_p) g (m/s²).
     pub buoyant_gravity: DVec3,
@@ -44,6 +43,7 @@ pub struct ContactState {
     pub masses: Vec<f64>,
     pub forces: Vec<DVec3>,
     pub torques: Vec<DVec3>,
+    pub reactions: PairReactions,
     pub stats: ContactStats,
     /// False until the forces of the initial state have been evaluated; histories do not
     /// advance in that evaluation.

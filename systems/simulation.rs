@@ -150,14 +150,17 @@ impl Simulation {
             step: 0,
         });
         world.insert_resource(DemParameters {
-            constants: derived.constants,
+            contact_kinds: derived.contact_kinds(bed.max_radius),
             periodic: derived.periodic,
             buoyant_gravity: derived.buoyant_gravity,
             max_overlap_fraction: scene.contact.max_overlap_fraction,
             predict_velocity: scene.contact.predict_velocity,
         });
+        let lists = NeighbourLists::new(n, derived.radius, derived.radius, skin, &bed);
+        let reactions = crate::contact_forces::PairReactions::new(lists.grains.index.len());
         world.insert_resource(ContactState {
-            lists: NeighbourLists::new(n, derived.radius, derived.radius, skin, &bed),
+            lists,
+            reactions,
             bed,
             positions: initial.positions.clone(),
             velocities: initial.velocities.clone(),
