@@ -13,15 +13,9 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
     let mut per_step_one_thread = None;
     let mut grains = 0usize;
     let mut scene = None;
-    println!(
-        "DEM throughput: {} ({} timed steps after 50 warm-up steps)",
-        scene_path.display(),
-        steps
-    );
+    println!("DEM throughput: {} ({} timed steps after 50 warm-up steps)", scene_path.display(), steps);
     for &n in threads {
-        let mut sim = match Simulation::from_scene_file(scene_path)
-            .and_then(|mut s| s.set_threads(n).map(|_| s))
-        {
+        let mut sim = match Simulation::from_scene_file(scene_path).and_then(|mut s| s.set_threads(n).map(|_| s)) {
             Ok(s) => s,
             Err(e) => {
                 eprintln!("error: {e}");
@@ -64,16 +58,7 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
     println!("  predicted: contact.predict_velocity = true (damping sees v_(n+1) estimated from the last force)");
     println!(
         "  {:>10} {:>12} {:>10} {:>12} {:>10} {:>12} {:>10} {:>12} {:>10} {:>14}",
-        "dt_p (s)",
-        "e=0.01",
-        "err",
-        "predicted",
-        "err",
-        "e=0.5",
-        "err",
-        "e=0.9",
-        "err",
-        "cost (s/s)"
+        "dt_p (s)", "e=0.01", "err", "predicted", "err", "e=0.5", "err", "e=0.9", "err", "cost (s/s)"
     );
     let radius = 0.5 * scene.grains.diameter;
     let mass = scene.grains.density * std::f64::consts::PI / 6.0 * scene.grains.diameter.powi(3);
@@ -88,11 +73,7 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
             };
             let c = PairConstants::between(&m, &m, scene.contact.clip_attractive_normal);
             let r = head_on_impact(&c, radius, mass, 0.1, dt, predict);
-            cells.push(format!(
-                "{:>12.5} {:>9.2}%",
-                r.restitution,
-                100.0 * (r.restitution - e) / e
-            ));
+            cells.push(format!("{:>12.5} {:>9.2}%", r.restitution, 100.0 * (r.restitution - e) / e));
         }
         // The bed's cost scales with the number of steps per simulated second.
         let cost = per_step / dt;

@@ -41,11 +41,8 @@ impl PairConstants {
     /// Constants for two bodies of materials `a` and `b` (Eqs. 24–26). Restitution and friction
     /// are properties of the pair; with one material per scene we take the first body's.
     pub fn between(a: &MaterialProperties, b: &MaterialProperties, clip: bool) -> Self {
-        let inv_y = (1.0 - a.poisson_ratio.powi(2)) / a.youngs_modulus
-            + (1.0 - b.poisson_ratio.powi(2)) / b.youngs_modulus;
-        let shear_term = |m: &MaterialProperties| {
-            2.0 * (2.0 - m.poisson_ratio) * (1.0 + m.poisson_ratio) / m.youngs_modulus
-        };
+        let inv_y = (1.0 - a.poisson_ratio.powi(2)) / a.youngs_modulus + (1.0 - b.poisson_ratio.powi(2)) / b.youngs_modulus;
+        let shear_term = |m: &MaterialProperties| 2.0 * (2.0 - m.poisson_ratio) * (1.0 + m.poisson_ratio) / m.youngs_modulus;
         let inv_g = shear_term(a) + shear_term(b);
         PairConstants {
             effective_youngs: 1.0 / inv_y,
@@ -100,11 +97,7 @@ impl PairCoefficients {
 
     /// A sphere against a fixed body of radius `r_fixed` (infinite for a plane).
     pub fn against_fixed(constants: &PairConstants, r: f64, m: f64, r_fixed: f64) -> Self {
-        let effective_radius = if r_fixed.is_finite() {
-            r * r_fixed / (r + r_fixed)
-        } else {
-            r
-        };
+        let effective_radius = if r_fixed.is_finite() { r * r_fixed / (r + r_fixed) } else { r };
         Self::new(constants, effective_radius, m)
     }
 }
@@ -150,12 +143,7 @@ pub fn contact_point_velocity(
 /// displacement; it is advanced by v_t dt, projected onto the current tangent plane and
 /// truncated at the Coulomb limit, as LIGGGHTS does.
 #[inline(always)]
-pub fn hertz_mindlin(
-    geometry: &ContactGeometry,
-    pair: &PairCoefficients,
-    history: &mut DVec3,
-    dt: f64,
-) -> ContactForce {
+pub fn hertz_mindlin(geometry: &ContactGeometry, pair: &PairCoefficients, history: &mut DVec3, dt: f64) -> ContactForce {
     let n = geometry.normal;
     let contact_radius = (pair.effective_radius * geometry.overlap).sqrt();
     let root = contact_radius.sqrt();
@@ -188,44 +176,21 @@ pub fn hertz_mindlin(
         tangential_force = shear_force - tangential_damping * tangential_velocity;
     }
     *history = xi;
-    ContactForce {
-        normal_force: normal_magnitude * n,
-        tangential_force,
-        normal_magnitude,
-    }
+    ContactForce { normal_force: normal_magnitude * n, tangential_force, normal_magnitude }
 }
 
 /// Hertz contact duration of an elastic impact at speed v: t_c = 2.868 (m*²/(R* Y*² v))^{1/5}.
-pub fn hertz_contact_time(
-    effective_mass: f64,
-    effective_radius: f64,
-    effective_youngs: f64,
-    speed: f64,
-) -> f64 {
-    2.868
-        * (effective_mass * effective_mass
-            / (effective_radius * effective_youngs * effective_youngs * speed))
-            .powf(0.2)
+pub fn hertz_contact_time(effective_mass: f64, effective_radius: f64, effective_youngs: f64, speed: f64) -> f64 {
+    2.868 * (effective_mass * effective_mass / (effective_radius * effective_youngs * effective_youngs * speed)).powf(0.2)
 }
 
 /// Peak overlap of an elastic Hertz impact at speed v: δ_max = (15 m* v² / (16 Y* √R*))^{2/5}.
-pub fn hertz_peak_overlap(
-    effective_mass: f64,
-    effective_radius: f64,
-    effective_youngs: f64,
-    speed: f64,
-) -> f64 {
-    (15.0 * effective_mass * speed * speed / (16.0 * effective_youngs * effective_radius.sqrt()))
-        .powf(0.4)
+pub fn hertz_peak_overlap(effective_mass: f64, effective_radius: f64, effective_youngs: f64, speed: f64) -> f64 {
+    (15.0 * effective_mass * speed * speed / (16.0 * effective_youngs * effective_radius.sqrt())).powf(0.4)
 }
 
 /// Peak force of an elastic Hertz impact: F_max = (4/3) Y* √R* δ_max^{3/2}.
-pub fn hertz_peak_force(
-    effective_mass: f64,
-    effective_radius: f64,
-    effective_youngs: f64,
-    speed: f64,
-) -> f64 {
+pub fn hertz_peak_force(effective_mass: f64, effective_radius: f64, effective_youngs: f64, speed: f64) -> f64 {
     let peak = hertz_peak_overlap(effective_mass, effective_radius, effective_youngs, speed);
     (4.0 / 3.0) * effective_youngs * effective_radius.sqrt() * peak.powf(1.5)
 }
@@ -233,8 +198,7 @@ pub fn hertz_peak_force(
 /// Rayleigh wave time of a sphere, t_R = π R sqrt(ρ/G) / (0.1631 ν + 0.8766).
 pub fn rayleigh_time(radius: f64, density: f64, youngs_modulus: f64, poisson_ratio: f64) -> f64 {
     let shear_modulus = youngs_modulus / (2.0 * (1.0 + poisson_ratio));
-    std::f64::consts::PI * radius * (density / shear_modulus).sqrt()
-        / (0.1631 * poisson_ratio + 0.8766)
+    std::f64::consts::PI * radius * (density / shear_modulus).sqrt() / (0.1631 * poisson_ratio + 0.8766)
 }
 
 /// Largest DEM step for which velocity Verlet stays stable through an impact at `speed`.
@@ -242,18 +206,8 @@ pub fn rayleigh_time(radius: f64, density: f64, youngs_modulus: f64, poisson_rat
 /// The tangent stiffness S_n = 2 Y* √(R* δ) is largest at the peak overlap; the damping ratio
 /// of the LIGGGHTS law, ζ = sqrt(5/6) |B|, does not depend on δ. A damped oscillator of
 /// frequency ω integrated explicitly is stable for ω Δt < 2 (sqrt(1 + ζ²) − ζ).
-pub fn stable_step_limit(
-    constants: &PairConstants,
-    effective_mass: f64,
-    effective_radius: f64,
-    speed: f64,
-) -> f64 {
-    let peak = hertz_peak_overlap(
-        effective_mass,
-        effective_radius,
-        constants.effective_youngs,
-        speed,
-    );
+pub fn stable_step_limit(constants: &PairConstants, effective_mass: f64, effective_radius: f64, speed: f64) -> f64 {
+    let peak = hertz_peak_overlap(effective_mass, effective_radius, constants.effective_youngs, speed);
     let stiffness = 2.0 * constants.effective_youngs * (effective_radius * peak).sqrt();
     let omega = (stiffness / effective_mass).sqrt();
     let zeta = (5.0f64 / 6.0).sqrt() * constants.damping_factor;
@@ -265,12 +219,7 @@ mod tests {
     use super::*;
 
     fn paper_material(e: f64) -> MaterialProperties {
-        MaterialProperties {
-            youngs_modulus: 2.5e7,
-            poisson_ratio: 0.45,
-            restitution: e,
-            friction: 0.6,
-        }
+        MaterialProperties { youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: e, friction: 0.6 }
     }
 
     #[test]
@@ -295,11 +244,7 @@ mod tests {
     fn sliding_contact_is_capped_at_coulomb_and_undamped() {
         let m = paper_material(0.5);
         let c = PairConstants::between(&m, &m, false);
-        let g = ContactGeometry {
-            normal: DVec3::Z,
-            overlap: 1e-6,
-            relative_velocity: DVec3::new(1.0, 0.0, 0.0),
-        };
+        let g = ContactGeometry { normal: DVec3::Z, overlap: 1e-6, relative_velocity: DVec3::new(1.0, 0.0, 0.0) };
         let mut xi = DVec3::new(1e-3, 0.0, 0.0);
         let f = hertz_mindlin(&g, &PairCoefficients::new(&c, 4e-4, 3e-7), &mut xi, 1e-7);
         let fn_mag = f.normal_magnitude;
@@ -314,11 +259,7 @@ mod tests {
     fn history_is_projected_onto_the_tangent_plane() {
         let m = paper_material(0.5);
         let c = PairConstants::between(&m, &m, false);
-        let g = ContactGeometry {
-            normal: DVec3::new(0.0, 0.6, 0.8),
-            overlap: 1e-6,
-            relative_velocity: DVec3::ZERO,
-        };
+        let g = ContactGeometry { normal: DVec3::new(0.0, 0.6, 0.8), overlap: 1e-6, relative_velocity: DVec3::ZERO };
         let mut xi = DVec3::new(0.0, 1e-9, 1e-9);
         hertz_mindlin(&g, &PairCoefficients::new(&c, 4e-4, 3e-7), &mut xi, 1e-7);
         assert!(xi.dot(g.normal).abs() < 1e-24);
@@ -335,16 +276,8 @@ mod tests {
         let vij = contact_point_velocity(n, vi, vj, ci, wi, cj, wj);
         let vji = contact_point_velocity(-n, vj, vi, cj, wj, ci, wi);
         assert_eq!(vij, -vji);
-        let gi = ContactGeometry {
-            normal: n,
-            overlap: 2e-6,
-            relative_velocity: vij,
-        };
-        let gj = ContactGeometry {
-            normal: -n,
-            relative_velocity: vji,
-            ..gi
-        };
+        let gi = ContactGeometry { normal: n, overlap: 2e-6, relative_velocity: vij };
+        let gj = ContactGeometry { normal: -n, relative_velocity: vji, ..gi };
         let (mut hi, mut hj) = (DVec3::new(1e-9, 2e-9, 0.0), DVec3::new(-1e-9, -2e-9, 0.0));
         let pair = PairCoefficients::new(&c, 2e-4, 1.5e-7);
         let fi = hertz_mindlin(&gi, &pair, &mut hi, 5e-7);
@@ -367,11 +300,7 @@ mod tests {
         let gamma_t = -2.0 * (5.0f64 / 6.0).sqrt() * beta * (st * m).sqrt();
         assert!((p.normal_damping * a.sqrt() / gamma_n - 1.0).abs() < 1e-14);
         assert!((p.tangential_damping * a.sqrt() / gamma_t - 1.0).abs() < 1e-14);
-        let g = ContactGeometry {
-            normal: DVec3::Z,
-            overlap,
-            relative_velocity: DVec3::new(0.0, 0.0, -0.1),
-        };
+        let g = ContactGeometry { normal: DVec3::Z, overlap, relative_velocity: DVec3::new(0.0, 0.0, -0.1) };
         let f = hertz_mindlin(&g, &p, &mut DVec3::default(), 1e-7);
         let expected = (4.0 / 3.0) * c.effective_youngs * a * overlap + gamma_n * 0.1;
         assert!((f.normal_magnitude / expected - 1.0).abs() < 1e-14);
@@ -381,11 +310,7 @@ mod tests {
     fn stability_limit_shrinks_with_damping_and_speed() {
         let a = PairConstants::between(&paper_material(0.9), &paper_material(0.9), false);
         let b = PairConstants::between(&paper_material(0.01), &paper_material(0.01), false);
-        assert!(
-            stable_step_limit(&b, 1.5e-7, 2e-4, 1.0) < stable_step_limit(&a, 1.5e-7, 2e-4, 1.0)
-        );
-        assert!(
-            stable_step_limit(&a, 1.5e-7, 2e-4, 1.0) < stable_step_limit(&a, 1.5e-7, 2e-4, 0.1)
-        );
+        assert!(stable_step_limit(&b, 1.5e-7, 2e-4, 1.0) < stable_step_limit(&a, 1.5e-7, 2e-4, 1.0));
+        assert!(stable_step_limit(&a, 1.5e-7, 2e-4, 1.0) < stable_step_limit(&a, 1.5e-7, 2e-4, 0.1));
     }
 }

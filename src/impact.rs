@@ -2,9 +2,7 @@
 //! a grain hitting the wall head-on, or two grains hitting each other. Used by the tests
 //! and by `bedload bench` for restitution error against Δt_p.
 
-use crate::contact::{
-    contact_point_velocity, hertz_mindlin, ContactGeometry, PairCoefficients, PairConstants,
-};
+use crate::contact::{contact_point_velocity, hertz_mindlin, ContactGeometry, PairCoefficients, PairConstants};
 use crate::integrate::{drift, kick};
 use glam::DVec3;
 
@@ -62,37 +60,17 @@ pub fn head_on_impact(
     let mut force = 0.0;
     let (mut peak_overlap, mut peak_force, mut steps) = (0.0f64, 0.0f64, 0u64);
     // Enough steps for a contact many times the elastic duration.
-    let limit = (1000.0
-        * crate::contact::hertz_contact_time(
-            effective_mass,
-            effective_radius,
-            constants.effective_youngs,
-            speed,
-        )
-        / dt) as u64
+    let limit = (1000.0 * crate::contact::hertz_contact_time(effective_mass, effective_radius, constants.effective_youngs, speed) / dt)
+        as u64
         + 1000;
     loop {
         let mut v = DVec3::new(0.0, 0.0, velocity);
-        kick(
-            &mut v,
-            DVec3::new(0.0, 0.0, force),
-            1.0 / effective_mass,
-            0.5 * dt,
-        );
+        kick(&mut v, DVec3::new(0.0, 0.0, force), 1.0 / effective_mass, 0.5 * dt);
         let gap = drift(DVec3::new(0.0, 0.0, -overlap), v, dt);
         overlap = -gap.z;
-        let damping_velocity = if predict_velocity {
-            v.z + 0.5 * dt * force / effective_mass
-        } else {
-            v.z
-        };
+        let damping_velocity = if predict_velocity { v.z + 0.5 * dt * force / effective_mass } else { v.z };
         force = force_at(overlap, damping_velocity, &mut history);
-        kick(
-            &mut v,
-            DVec3::new(0.0, 0.0, force),
-            1.0 / effective_mass,
-            0.5 * dt,
-        );
+        kick(&mut v, DVec3::new(0.0, 0.0, force), 1.0 / effective_mass, 0.5 * dt);
         velocity = v.z;
         steps += 1;
         peak_overlap = peak_overlap.max(overlap);
@@ -101,11 +79,5 @@ pub fn head_on_impact(
             break;
         }
     }
-    ImpactResult {
-        restitution: velocity / speed,
-        duration: steps as f64 * dt,
-        peak_overlap,
-        peak_force,
-        steps_in_contact: steps,
-    }
+    ImpactResult { restitution: velocity / speed, duration: steps as f64 * dt, peak_overlap, peak_force, steps_in_contact: steps }
 }

@@ -10,11 +10,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 #[derive(Parser)]
-#[command(
-    name = "bedload",
-    version,
-    about = "DEM (and, as it grows, DNS-coupled) simulation of bedload transport"
-)]
+#[command(name = "bedload", version, about = "DEM (and, as it grows, DNS-coupled) simulation of bedload transport")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -51,17 +47,9 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run {
-            scene,
-            out,
-            threads,
-        } => run(&scene, out, threads),
+        Command::Run { scene, out, threads } => run(&scene, out, threads),
         Command::Check { scene } => check(&scene),
-        Command::Bench {
-            scene,
-            steps,
-            threads,
-        } => bench(&scene, steps, &threads),
+        Command::Bench { scene, steps, threads } => bench(&scene, steps, &threads),
     }
 }
 
@@ -82,22 +70,12 @@ fn check(scene_path: &Path) -> ExitCode {
     let state = sim.contact_state();
     let n = state.positions.len();
     let bed_count = state.bed.centres.len();
-    let bed_top =
-        state.bed.centres.iter().map(|c| c.z).fold(0.0f64, f64::max) + state.bed.max_radius;
+    let bed_top = state.bed.centres.iter().map(|c| c.z).fold(0.0f64, f64::max) + state.bed.max_radius;
     let grains = sim.grains();
-    let top = grains
-        .positions
-        .iter()
-        .map(|p| p.z + d.radius)
-        .fold(0.0f64, f64::max);
+    let top = grains.positions.iter().map(|p| p.z + d.radius).fold(0.0f64, f64::max);
     let area = scene.domain.lx * scene.domain.ly;
     let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "scene            {} ({})",
-        scene.name,
-        scene_path.display()
-    );
+    let _ = writeln!(out, "scene            {} ({})", scene.name, scene_path.display());
     let _ = writeln!(
         out,
         "domain           {:.4e} × {:.4e} × {:.4e} m, periodic in x and y",
@@ -110,29 +88,40 @@ fn check(scene_path: &Path) -> ExitCode {
     );
     let _ = writeln!(out, "bed hemispheres  {bed_count}");
     if n > 0 && top > bed_top {
-        let _ = writeln!(out, "packing          {:.3} (solid fraction of the grains between the bed top {:.3e} m and the highest grain top {:.3e} m)", slab_solid_fraction(&grains.positions, d.radius, bed_top, top, area), bed_top, top);
+        let _ = writeln!(
+            out,
+            "packing          {:.3} (solid fraction of the grains between the bed top {:.3e} m and the highest grain top {:.3e} m)",
+            slab_solid_fraction(&grains.positions, d.radius, bed_top, top, area),
+            bed_top,
+            top
+        );
     }
-    let _ = writeln!(
-        out,
-        "buoyant gravity  {:.6} m/s² (|g|(1 − ρ_f/ρ_s))",
-        d.buoyant_gravity.length()
-    );
+    let _ = writeln!(out, "buoyant gravity  {:.6} m/s² (|g|(1 − ρ_f/ρ_s))", d.buoyant_gravity.length());
     let _ = writeln!(
         out,
         "contact time     {:.4e} s (Hertz, grain–grain at {} m/s); Rayleigh time {:.4e} s",
         d.contact_time, scene.time.impact_velocity, d.rayleigh_time
     );
-    let _ = writeln!(out, "DEM step         {:.4e} s = contact time / {:.1}; stability limit {:.4e} s ({:.1}× the step)", d.dem_step, d.contact_time / d.dem_step, d.stable_step, d.stable_step / d.dem_step);
     let _ = writeln!(
         out,
-        "steps            {} for {} s",
-        d.steps, scene.time.duration
+        "DEM step         {:.4e} s = contact time / {:.1}; stability limit {:.4e} s ({:.1}× the step)",
+        d.dem_step,
+        d.contact_time / d.dem_step,
+        d.stable_step,
+        d.stable_step / d.dem_step
     );
+    let _ = writeln!(out, "steps            {} for {} s", d.steps, scene.time.duration);
     if let Some(w) = d.accuracy_warning() {
         let _ = writeln!(out, "{w}");
     }
     let work = n as f64 * d.steps as f64;
-    let _ = writeln!(out, "estimated cost   {:.3e} particle-steps ≈ {:.0} s on one core at {:.0e} particle-steps/s (see `bedload bench`)", work, work / NOMINAL_THROUGHPUT, NOMINAL_THROUGHPUT);
+    let _ = writeln!(
+        out,
+        "estimated cost   {:.3e} particle-steps ≈ {:.0} s on one core at {:.0e} particle-steps/s (see `bedload bench`)",
+        work,
+        work / NOMINAL_THROUGHPUT,
+        NOMINAL_THROUGHPUT
+    );
     // A closed pipe (`bedload check scene | head`) is not an error worth a panic.
     let _ = std::io::Write::write_all(&mut std::io::stdout(), out.as_bytes());
     ExitCode::SUCCESS
@@ -153,13 +142,7 @@ fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>) -> ExitC
         }
     }
     let out = out
-        .or_else(|| {
-            sim.scene
-                .output
-                .path
-                .as_ref()
-                .map(|p| bedload::scene::Scene::resolve(scene_path, p))
-        })
+        .or_else(|| sim.scene.output.path.as_ref().map(|p| bedload::scene::Scene::resolve(scene_path, p)))
         .unwrap_or_else(|| PathBuf::from(format!("{}.h5", sim.scene.name)));
     if let Err(e) = sim.open_output(&out) {
         eprintln!("error: {e}");
@@ -182,10 +165,7 @@ fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>) -> ExitC
     let terminal = std::io::stderr().is_terminal();
     let bar = indicatif::ProgressBar::new(total);
     if terminal {
-        bar.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% {msg} ETA {eta}")
-                .expect("valid template"),
-        );
+        bar.set_style(indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% {msg} ETA {eta}").expect("valid template"));
     } else {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
@@ -194,20 +174,14 @@ fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>) -> ExitC
     let result = sim.run(every, |clock, _| {
         let elapsed = started.elapsed().as_secs_f64();
         let rate = clock.step as f64 / elapsed.max(1e-9);
-        let msg = format!(
-            "t = {:.4e}/{:.4e} s, {:.0} steps/s",
-            clock.time, duration, rate
-        );
+        let msg = format!("t = {:.4e}/{:.4e} s, {:.0} steps/s", clock.time, duration, rate);
         if terminal {
             bar.set_position(clock.step);
             bar.set_message(msg);
         } else if last_log.elapsed().as_secs_f64() > 10.0 {
             last_log = Instant::now();
             let eta = (total - clock.step) as f64 / rate;
-            eprintln!(
-                "{:5.1}% {msg}, ETA {eta:.0} s",
-                100.0 * clock.step as f64 / total as f64
-            );
+            eprintln!("{:5.1}% {msg}, ETA {eta:.0} s", 100.0 * clock.step as f64 / total as f64);
         }
     });
     bar.finish_and_clear();
@@ -220,16 +194,8 @@ fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>) -> ExitC
         return ExitCode::from(1);
     }
     match result {
-        Ok(()) => eprintln!(
-            "done: {} steps in {:.1} s; wrote {}",
-            sim.clock().step,
-            started.elapsed().as_secs_f64(),
-            out.display()
-        ),
-        Err(f) => eprintln!(
-            "error: run stopped at {f}\nthe file {} holds everything up to that step",
-            out.display()
-        ),
+        Ok(()) => eprintln!("done: {} steps in {:.1} s; wrote {}", sim.clock().step, started.elapsed().as_secs_f64(), out.display()),
+        Err(f) => eprintln!("error: run stopped at {f}\nthe file {} holds everything up to that step", out.display()),
     }
     code
 }

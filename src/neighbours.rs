@@ -107,24 +107,15 @@ impl Rows {
     pub fn row(&self, i: usize) -> (&[u32], &[DVec3]) {
         let start = i * self.stride;
         let n = self.count[i] as usize;
-        (
-            &self.index[start..start + n],
-            &self.history[start..start + n],
-        )
+        (&self.index[start..start + n], &self.history[start..start + n])
     }
 
     /// The tangential history ξ of the pair (i, j) as seen from i, if listed. In a half
     /// list the pair lives in row min(i, j), and ξ_ji = −ξ_ij.
     pub fn history_of(&self, i: usize, j: usize) -> Option<DVec3> {
-        let (row, other, sign) = if i < j || self.reverse_start.is_empty() {
-            (i, j, 1.0)
-        } else {
-            (j, i, -1.0)
-        };
+        let (row, other, sign) = if i < j || self.reverse_start.is_empty() { (i, j, 1.0) } else { (j, i, -1.0) };
         let (idx, hist) = self.row(row);
-        idx.iter()
-            .position(|&k| k as usize == other)
-            .map(|k| sign * hist[k])
+        idx.iter().position(|&k| k as usize == other).map(|k| sign * hist[k])
     }
 
     /// Index the slots by their second grain: `reverse_slots[reverse_start[j]..reverse_start[j + 1]]`
@@ -145,8 +136,7 @@ impl Rows {
         let total = self.reverse_start[n] as usize;
         self.reverse_slots.resize(total, 0);
         self.reverse_fill.clear();
-        self.reverse_fill
-            .extend_from_slice(&self.reverse_start[..n]);
+        self.reverse_fill.extend_from_slice(&self.reverse_start[..n]);
         for i in 0..n {
             let start = i * self.stride;
             for k in 0..self.count[i] as usize {
@@ -215,11 +205,7 @@ impl Cells {
 
     /// Visit the (up to 27, periodic in x, y) cells around a cell.
     #[inline]
-    fn for_each_neighbour_cell(
-        &self,
-        (cx, cy, cz): (usize, usize, usize),
-        mut visit: impl FnMut(&[u32]),
-    ) {
+    fn for_each_neighbour_cell(&self, (cx, cy, cz): (usize, usize, usize), mut visit: impl FnMut(&[u32])) {
         let xs = wrapped_range(cx, self.nx);
         let ys = wrapped_range(cy, self.ny);
         let z_lo = cz.saturating_sub(1);
@@ -260,8 +246,10 @@ pub struct NeighbourLists {
     /// Tangential history against the wall (z = 0) and against the lid (z = lz), per grain.
     pub wall_history: Vec<DVec3>,
     pub lid_history: Vec<DVec3>,
-    /// Positions at the last build, for the half-skin rebuild criterion.
-    reference: Vec<DVec3>,
+    /// Σ over steps since the last build of the largest one-step displacement: a bound on
+    /// how far any grain has moved since then (m).
+    pub drift_bound: f64,
+    built: bool,
     old: Rows,
     old_bed: Rows,
     cells: Cells,
@@ -270,22 +258,12 @@ pub struct NeighbourLists {
 }
 
 impl NeighbourLists {
-    pub fn new(
-        grains: usize,
-        min_radius: f64,
-        max_radius: f64,
-        skin: f64,
-        bed: &BedGeometry,
-    ) -> Self {
+    pub fn new(grains: usize, min_radius: f64, max_radius: f64, skin: f64, bed: &BedGeometry) -> Self {
         let grain_stride = neighbour_capacity(min_radius, 2.0 * max_radius + skin);
         let bed_stride = if bed.centres.is_empty() {
             0
         } else {
-            bed_capacity(
-                min_radius,
-                bed.radii.iter().cloned().fold(f64::INFINITY, f64::min),
-                max_radius + bed.max_radius + skin,
-            )
+            bed_capacity(min_radius, bed.radii.iter().cloned().fold(f64::INFINITY, f64::min), max_radius + bed.max_radius + skin)
         };
         NeighbourLists {
             skin,
@@ -293,7 +271,8 @@ impl NeighbourLists {
             bed: Rows::new(grains, bed_stride),
             wall_history: vec![DVec3::ZERO; grains],
             lid_history: vec![DVec3::ZERO; grains],
-            reference: Vec::with_capacity(grains),
+            drift_bound: 0.0,
+            built: false,
             old: Rows::new(grains, grain_stride),
             old_bed: Rows::new(grains, bed_stride),
             cells: Cells::default(),
@@ -302,17 +281,17 @@ impl NeighbourLists {
         }
     }
 
-    /// True when some grain moved more than half the skin since the last build.
-    pub fn needs_rebuild(&self, positions: &[DVec3], periodic: &PeriodicBox) -> bool {
-        if self.reference.len() != positions.len() {
-            return true;
-        }
-        let limit = 0.25 * self.skin * self.skin;
-        positions
-            .par_iter()
-            .zip(self.reference.par_iter())
-            .with_min_len(1024)
-            .any(|(&p, &r)| periodic.minimum_image(p - r).length_squared() > limit)
+    /// Add one step's largest grain displacement to the drift bound.
+    pub fn note_step(&mut self, largest_displacement: f64) {
+        self.drift_bound += largest_displacement;
+    }
+
+    /// True when some grain may have moved more than half the skin since the last build,
+    /// so that a pair now in contact might be missing from the lists. The bound is
+    /// conservative: it costs no pass over the grains, at the price of an occasional
+    /// early rebuild.
+    pub fn needs_rebuild(&self) -> bool {
+        !self.built || self.drift_bound > 0.5 * self.skin
     }
 
     /// Rebuild both lists, carrying the tangential history of pairs that stay listed.
@@ -325,12 +304,7 @@ impl NeighbourLists {
     ) -> Result<(), NeighbourOverflow> {
         let max_radius = radii.iter().cloned().fold(0.0, f64::max);
         let cutoff = 2.0 * max_radius + self.skin;
-        setup_cells(
-            &mut self.cells,
-            periodic,
-            cutoff,
-            positions.iter().map(|p| p.z),
-        );
+        setup_cells(&mut self.cells, periodic, cutoff, positions.iter().map(|p| p.z));
         self.cells.bin(positions);
         std::mem::swap(&mut self.grains, &mut self.old);
         let skin = self.skin;
@@ -350,33 +324,18 @@ impl NeighbourLists {
                 }
             });
         })
-        .map_err(|(grain, count, capacity)| NeighbourOverflow {
-            grain,
-            count,
-            capacity,
-            bed: false,
-        })?;
+        .map_err(|(grain, count, capacity)| NeighbourOverflow { grain, count, capacity, bed: false })?;
         self.grains.build_reverse();
 
         if !bed.centres.is_empty() {
             let bed_cutoff = max_radius + bed.max_radius + skin;
             if self.bed_cells.items.len() != bed.centres.len() {
-                setup_cells(
-                    &mut self.bed_cells,
-                    periodic,
-                    bed_cutoff,
-                    bed.centres.iter().map(|p| p.z),
-                );
+                setup_cells(&mut self.bed_cells, periodic, bed_cutoff, bed.centres.iter().map(|p| p.z));
                 self.bed_cells.bin(&bed.centres);
             }
             std::mem::swap(&mut self.bed, &mut self.old_bed);
             let bed_cells = &self.bed_cells;
-            let bed_top = bed
-                .centres
-                .iter()
-                .map(|c| c.z)
-                .fold(f64::NEG_INFINITY, f64::max)
-                + bed.max_radius;
+            let bed_top = bed.centres.iter().map(|c| c.z).fold(f64::NEG_INFINITY, f64::max) + bed.max_radius;
             fill_rows(&mut self.bed, &self.old_bed, |i, push| {
                 let p = positions[i];
                 if p.z - radii[i] - skin > bed_top {
@@ -387,42 +346,24 @@ impl NeighbourLists {
                     for &k in items {
                         let k = k as usize;
                         let reach = radii[i] + bed.radii[k] + skin;
-                        if periodic.minimum_image(p - bed.centres[k]).length_squared()
-                            < reach * reach
-                        {
+                        if periodic.minimum_image(p - bed.centres[k]).length_squared() < reach * reach {
                             push(k as u32);
                         }
                     }
                 });
             })
-            .map_err(|(grain, count, capacity)| NeighbourOverflow {
-                grain,
-                count,
-                capacity,
-                bed: true,
-            })?;
+            .map_err(|(grain, count, capacity)| NeighbourOverflow { grain, count, capacity, bed: true })?;
         }
-        self.reference.clear();
-        self.reference.extend_from_slice(positions);
+        self.drift_bound = 0.0;
+        self.built = true;
         self.builds += 1;
         Ok(())
     }
 }
 
-fn setup_cells(
-    cells: &mut Cells,
-    periodic: &PeriodicBox,
-    cutoff: f64,
-    z: impl Iterator<Item = f64>,
-) {
-    let (z_min, z_max) = z.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| {
-        (a.min(z), b.max(z))
-    });
-    let (z_min, z_max) = if z_min.is_finite() {
-        (z_min, z_max)
-    } else {
-        (0.0, 0.0)
-    };
+fn setup_cells(cells: &mut Cells, periodic: &PeriodicBox, cutoff: f64, z: impl Iterator<Item = f64>) {
+    let (z_min, z_max) = z.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| (a.min(z), b.max(z)));
+    let (z_min, z_max) = if z_min.is_finite() { (z_min, z_max) } else { (0.0, 0.0) };
     cells.nx = ((periodic.lx / cutoff) as usize).max(1);
     cells.ny = ((periodic.ly / cutoff) as usize).max(1);
     cells.size_x = periodic.lx / cells.nx as f64;
@@ -433,11 +374,7 @@ fn setup_cells(
 }
 
 /// Fill every row in parallel with `candidates`, sort it, and copy histories from `old`.
-fn fill_rows(
-    rows: &mut Rows,
-    old: &Rows,
-    candidates: impl Fn(usize, &mut dyn FnMut(u32)) + Sync,
-) -> Result<(), (usize, usize, usize)> {
+fn fill_rows(rows: &mut Rows, old: &Rows, candidates: impl Fn(usize, &mut dyn FnMut(u32)) + Sync) -> Result<(), (usize, usize, usize)> {
     let stride = rows.stride;
     rows.index
         .par_chunks_mut(stride)
@@ -465,11 +402,7 @@ fn fill_rows(
                 while k_old < old_index.len() && old_index[k_old] < j {
                     k_old += 1;
                 }
-                history[k] = if k_old < old_index.len() && old_index[k_old] == j {
-                    old_history[k_old]
-                } else {
-                    DVec3::ZERO
-                };
+                history[k] = if k_old < old_index.len() && old_index[k_old] == j { old_history[k_old] } else { DVec3::ZERO };
             }
             *count = n as u32;
             Ok(())
@@ -481,38 +414,23 @@ mod tests {
     use super::*;
 
     fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (*seed >> 11) as f64 / (1u64 << 53) as f64
     }
 
     #[test]
     fn lists_match_brute_force_with_periodic_images() {
-        let periodic = PeriodicBox {
-            lx: 0.01,
-            ly: 0.006,
-            lz: 0.01,
-        };
+        let periodic = PeriodicBox { lx: 0.01, ly: 0.006, lz: 0.01 };
         let mut seed = 3;
-        let positions: Vec<DVec3> = (0..400)
-            .map(|_| {
-                DVec3::new(
-                    lcg(&mut seed) * 0.01,
-                    lcg(&mut seed) * 0.006,
-                    lcg(&mut seed) * 0.004,
-                )
-            })
-            .collect();
+        let positions: Vec<DVec3> =
+            (0..400).map(|_| DVec3::new(lcg(&mut seed) * 0.01, lcg(&mut seed) * 0.006, lcg(&mut seed) * 0.004)).collect();
         let radii = vec![4e-4; positions.len()];
         let bed = BedGeometry::default();
         let mut lists = NeighbourLists::new(positions.len(), 4e-4, 4e-4, 1e-4, &bed);
         lists.rebuild(&positions, &radii, &periodic, &bed).unwrap();
         for i in 0..positions.len() {
             let mut expected: Vec<u32> = (0..positions.len())
-                .filter(|&j| {
-                    j > i && periodic.minimum_image(positions[i] - positions[j]).length() < 9e-4
-                })
+                .filter(|&j| j > i && periodic.minimum_image(positions[i] - positions[j]).length() < 9e-4)
                 .map(|j| j as u32)
                 .collect();
             expected.sort();
@@ -532,16 +450,8 @@ mod tests {
 
     #[test]
     fn history_survives_a_rebuild() {
-        let periodic = PeriodicBox {
-            lx: 0.01,
-            ly: 0.01,
-            lz: 0.01,
-        };
-        let positions = vec![
-            DVec3::new(0.0001, 0.005, 0.001),
-            DVec3::new(0.0098, 0.005, 0.001),
-            DVec3::new(0.005, 0.005, 0.001),
-        ];
+        let periodic = PeriodicBox { lx: 0.01, ly: 0.01, lz: 0.01 };
+        let positions = vec![DVec3::new(0.0001, 0.005, 0.001), DVec3::new(0.0098, 0.005, 0.001), DVec3::new(0.005, 0.005, 0.001)];
         let radii = vec![4e-4; 3];
         let bed = BedGeometry::default();
         let mut lists = NeighbourLists::new(3, 4e-4, 4e-4, 1e-4, &bed);
@@ -549,20 +459,13 @@ mod tests {
         assert_eq!(lists.grains.row(0).0, &[1]);
         lists.grains.history[0] = DVec3::new(1.0, 2.0, 3.0);
         lists.rebuild(&positions, &radii, &periodic, &bed).unwrap();
-        assert_eq!(
-            lists.grains.history_of(0, 1),
-            Some(DVec3::new(1.0, 2.0, 3.0))
-        );
+        assert_eq!(lists.grains.history_of(0, 1), Some(DVec3::new(1.0, 2.0, 3.0)));
         assert_eq!(lists.builds, 2);
     }
 
     #[test]
     fn minimum_image_is_antisymmetric() {
-        let b = PeriodicBox {
-            lx: 0.12,
-            ly: 0.06,
-            lz: 0.04,
-        };
+        let b = PeriodicBox { lx: 0.12, ly: 0.06, lz: 0.04 };
         let d = DVec3::new(0.0700000001, -0.0300000001, 0.001);
         assert_eq!(b.minimum_image(d), -b.minimum_image(-d));
     }

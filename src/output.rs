@@ -64,29 +64,10 @@ impl RunFile {
         radii: &[f64],
         masses: &[f64],
     ) -> Result<RunFile, OutputError> {
-        let wrap = |source| OutputError {
-            path: path.to_path_buf(),
-            source,
-        };
+        let wrap = |source| OutputError { path: path.to_path_buf(), source };
         let file = hdf5::File::create(path).map_err(wrap)?;
-        let run = RunFile {
-            path: path.to_path_buf(),
-            file,
-            snapshots: Vec::new(),
-            grain_count: radii.len(),
-            bed_count: bed_centres.len(),
-        };
-        run.write_header(
-            scene_text,
-            scene_name,
-            dem_step,
-            seed,
-            bed_centres,
-            bed_radii,
-            radii,
-            masses,
-        )
-        .map_err(wrap)?;
+        let run = RunFile { path: path.to_path_buf(), file, snapshots: Vec::new(), grain_count: radii.len(), bed_count: bed_centres.len() };
+        run.write_header(scene_text, scene_name, dem_step, seed, bed_centres, bed_radii, radii, masses).map_err(wrap)?;
         Ok(run)
     }
 
@@ -106,44 +87,25 @@ impl RunFile {
         self.string_attr("scene_name", scene_name)?;
         self.string_attr("bedload_version", env!("CARGO_PKG_VERSION"))?;
         self.string_attr("status", "running")?;
-        self.file
-            .new_attr::<f64>()
-            .create("dem_step")?
-            .write_scalar(&dem_step)?;
-        self.file
-            .new_attr::<u64>()
-            .create("seed")?
-            .write_scalar(&seed)?;
+        self.file.new_attr::<f64>().create("dem_step")?.write_scalar(&dem_step)?;
+        self.file.new_attr::<u64>().create("seed")?.write_scalar(&seed)?;
         let bed = self.file.create_group("bed")?;
         write_vectors(&bed, "centres", bed_centres)?;
-        bed.new_dataset_builder()
-            .with_data(bed_radii)
-            .create("radii")?;
+        bed.new_dataset_builder().with_data(bed_radii).create("radii")?;
         let grains = self.file.create_group("grains")?;
-        grains
-            .new_dataset_builder()
-            .with_data(radii)
-            .create("radius")?;
-        grains
-            .new_dataset_builder()
-            .with_data(masses)
-            .create("mass")?;
+        grains.new_dataset_builder().with_data(radii).create("radius")?;
+        grains.new_dataset_builder().with_data(masses).create("mass")?;
         self.file.create_group("snapshots")?;
         self.file.create_group("series")?;
         Ok(())
     }
 
     fn string_attr(&self, name: &str, value: &str) -> hdf5::Result<()> {
-        let v: VarLenUnicode = value
-            .parse()
-            .map_err(|e| hdf5::Error::from(format!("{e:?}")))?;
+        let v: VarLenUnicode = value.parse().map_err(|e| hdf5::Error::from(format!("{e:?}")))?;
         if self.file.attr(name).is_ok() {
             self.file.delete_attr(name)?;
         }
-        self.file
-            .new_attr::<VarLenUnicode>()
-            .create(name)?
-            .write_scalar(&v)
+        self.file.new_attr::<VarLenUnicode>().create(name)?.write_scalar(&v)
     }
 
     pub fn path(&self) -> &Path {
@@ -164,27 +126,15 @@ impl RunFile {
         angular: &[DVec3],
     ) -> Result<(), OutputError> {
         let result = (|| -> hdf5::Result<()> {
-            let group = self
-                .file
-                .group("snapshots")?
-                .create_group(&format!("{:06}", self.snapshots.len()))?;
-            group
-                .new_attr::<f64>()
-                .create("time")?
-                .write_scalar(&time)?;
-            group
-                .new_attr::<u64>()
-                .create("step")?
-                .write_scalar(&step)?;
+            let group = self.file.group("snapshots")?.create_group(&format!("{:06}", self.snapshots.len()))?;
+            group.new_attr::<f64>().create("time")?.write_scalar(&time)?;
+            group.new_attr::<u64>().create("step")?.write_scalar(&step)?;
             write_vectors(&group, "position", positions)?;
             write_vectors(&group, "velocity", velocities)?;
             write_vectors(&group, "angular_velocity", angular)?;
             self.file.flush()
         })();
-        result.map_err(|source| OutputError {
-            path: self.path.clone(),
-            source,
-        })?;
+        result.map_err(|source| OutputError { path: self.path.clone(), source })?;
         self.snapshots.push((step, time));
         self.write_xdmf();
         Ok(())
@@ -196,66 +146,38 @@ impl RunFile {
             let series = self.file.group("series")?;
             let f64s: [(&str, Vec<f64>); 4] = [
                 ("time", rows.iter().map(|r| r.time).collect()),
-                (
-                    "kinetic_energy",
-                    rows.iter().map(|r| r.kinetic_energy).collect(),
-                ),
-                (
-                    "max_overlap_ratio",
-                    rows.iter().map(|r| r.max_overlap_ratio).collect(),
-                ),
-                (
-                    "wall_seconds",
-                    rows.iter().map(|r| r.wall_seconds).collect(),
-                ),
+                ("kinetic_energy", rows.iter().map(|r| r.kinetic_energy).collect()),
+                ("max_overlap_ratio", rows.iter().map(|r| r.max_overlap_ratio).collect()),
+                ("wall_seconds", rows.iter().map(|r| r.wall_seconds).collect()),
             ];
             let u64s: [(&str, Vec<u64>); 3] = [
                 ("step", rows.iter().map(|r| r.step).collect()),
                 ("contacts", rows.iter().map(|r| r.contacts).collect()),
-                (
-                    "neighbour_builds",
-                    rows.iter().map(|r| r.neighbour_builds).collect(),
-                ),
+                ("neighbour_builds", rows.iter().map(|r| r.neighbour_builds).collect()),
             ];
             for (name, data) in f64s.iter() {
                 if series.link_exists(name) {
                     series.unlink(name)?;
                 }
-                series
-                    .new_dataset_builder()
-                    .with_data(&data[..])
-                    .create(*name)?;
+                series.new_dataset_builder().with_data(&data[..]).create(*name)?;
             }
             for (name, data) in u64s.iter() {
                 if series.link_exists(name) {
                     series.unlink(name)?;
                 }
-                series
-                    .new_dataset_builder()
-                    .with_data(&data[..])
-                    .create(*name)?;
+                series.new_dataset_builder().with_data(&data[..]).create(*name)?;
             }
             self.string_attr("status", status)?;
             self.file.flush()
         })();
-        result.map_err(|source| OutputError {
-            path: self.path.clone(),
-            source,
-        })
+        result.map_err(|source| OutputError { path: self.path.clone(), source })
     }
 
     /// The XDMF sidecar beside the HDF5 file (`run.h5` → `run.xmf`); best effort, since
     /// the HDF5 file is the record and the sidecar only a viewer's index into it.
     fn write_xdmf(&self) {
-        let h5 = self
-            .path
-            .file_name()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let _ = std::fs::write(
-            self.path.with_extension("xmf"),
-            xdmf_text(&h5, self.grain_count, self.bed_count, &self.snapshots),
-        );
+        let h5 = self.path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let _ = std::fs::write(self.path.with_extension("xmf"), xdmf_text(&h5, self.grain_count, self.bed_count, &self.snapshots));
     }
 }
 

@@ -81,11 +81,7 @@ pub struct Grains {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 pub enum Placement {
     /// `count` grains at random, non-overlapping, centres in z_min ≤ z ≤ z_max, at rest.
-    Random {
-        count: usize,
-        z_min: f64,
-        z_max: f64,
-    },
+    Random { count: usize, z_min: f64, z_max: f64 },
     /// Rows `x,y,z[,u,v,w]` (SI, header line optional); a relative path is taken from the
     /// scene file's folder.
     Csv { path: String },
@@ -212,45 +208,21 @@ fn default_impact_velocity() -> f64 {
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
     #[error("{path}: cannot read: {source}")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Io { path: PathBuf, source: std::io::Error },
     #[error("{path}:{line}:{column}: {message}")]
-    Syntax {
-        path: PathBuf,
-        line: usize,
-        column: usize,
-        message: String,
-    },
+    Syntax { path: PathBuf, line: usize, column: usize, message: String },
     #[error("{path}{location}: field `{field}` = {value}: {allowed}")]
-    Invalid {
-        path: PathBuf,
-        location: String,
-        field: String,
-        value: String,
-        allowed: String,
-    },
+    Invalid { path: PathBuf, location: String, field: String, value: String, allowed: String },
     #[error("{path}:{line}: {message}")]
-    DataFile {
-        path: PathBuf,
-        line: usize,
-        message: String,
-    },
+    DataFile { path: PathBuf, line: usize, message: String },
     #[error("{path}{location}: field `{field}`: {source}")]
-    InFile {
-        path: PathBuf,
-        location: String,
-        field: String,
-        source: Box<SceneError>,
-    },
+    InFile { path: PathBuf, location: String, field: String, source: Box<SceneError> },
 }
 
 impl Scene {
     /// Parse a scene from RON text; `path` is used in messages only.
     pub fn from_str(text: &str, path: &Path) -> Result<Scene, SceneError> {
-        let options = ron::Options::default()
-            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+        let options = ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
         let scene: Scene = options.from_str(text).map_err(|e| SceneError::Syntax {
             path: path.to_path_buf(),
             line: e.span.start.line,
@@ -262,10 +234,7 @@ impl Scene {
     }
 
     pub fn from_file(path: &Path) -> Result<(Scene, String), SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
         Ok((Scene::from_str(&text, path)?, text))
     }
 
@@ -273,9 +242,7 @@ impl Scene {
     fn validate(&self, text: &str, path: &Path) -> Result<(), SceneError> {
         let fail = |field: &str, value: String, allowed: &str| SceneError::Invalid {
             path: path.to_path_buf(),
-            location: locate_field(text, field)
-                .map(|(l, c)| format!(":{l}:{c}"))
-                .unwrap_or_default(),
+            location: locate_field(text, field).map(|(l, c)| format!(":{l}:{c}")).unwrap_or_default(),
             field: field.to_string(),
             value,
             allowed: allowed.to_string(),
@@ -297,10 +264,7 @@ impl Scene {
                 return Err(fail(
                     "fluid.density",
                     format!("{}", f.density),
-                    &format!(
-                        "must be below the grain density {} for grains to settle",
-                        self.grains.density
-                    ),
+                    &format!("must be below the grain density {} for grains to settle", self.grains.density),
                 ));
             }
         }
@@ -311,51 +275,26 @@ impl Scene {
         let m = &self.material;
         positive("material.youngs_modulus", m.youngs_modulus)?;
         if !(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5) {
-            return Err(fail(
-                "material.poisson_ratio",
-                format!("{}", m.poisson_ratio),
-                "must lie in (−1, 0.5)",
-            ));
+            return Err(fail("material.poisson_ratio", format!("{}", m.poisson_ratio), "must lie in (−1, 0.5)"));
         }
         if !(m.restitution > 0.0 && m.restitution <= 1.0) {
-            return Err(fail(
-                "material.restitution",
-                format!("{}", m.restitution),
-                "must lie in (0, 1]",
-            ));
+            return Err(fail("material.restitution", format!("{}", m.restitution), "must lie in (0, 1]"));
         }
         if !(m.friction >= 0.0 && m.friction.is_finite()) {
-            return Err(fail(
-                "material.friction",
-                format!("{}", m.friction),
-                "must be ≥ 0",
-            ));
+            return Err(fail("material.friction", format!("{}", m.friction), "must be ≥ 0"));
         }
         positive("grains.diameter", self.grains.diameter)?;
         positive("grains.density", self.grains.density)?;
         let d = self.grains.diameter;
-        if let Placement::Random {
-            count,
-            z_min,
-            z_max,
-        } = self.grains.placement
-        {
+        if let Placement::Random { count, z_min, z_max } = self.grains.placement {
             if count == 0 {
-                return Err(fail(
-                    "grains.placement.count",
-                    "0".into(),
-                    "must be ≥ 1 (a flow-only scene leaves out nothing here yet)",
-                ));
+                return Err(fail("grains.placement.count", "0".into(), "must be ≥ 1 (a flow-only scene leaves out nothing here yet)"));
             }
             if !(z_min >= 0.5 * d && z_min <= z_max && z_max <= self.domain.lz - 0.5 * d) {
                 return Err(fail(
                     "grains.placement.z_min",
                     format!("{z_min:e}..{z_max:e}"),
-                    &format!(
-                        "need d/2 = {:e} ≤ z_min ≤ z_max ≤ z_L − d/2 = {:e}",
-                        0.5 * d,
-                        self.domain.lz - 0.5 * d
-                    ),
+                    &format!("need d/2 = {:e} ≤ z_min ≤ z_max ≤ z_L − d/2 = {:e}", 0.5 * d, self.domain.lz - 0.5 * d),
                 ));
             }
         }
@@ -363,11 +302,7 @@ impl Scene {
             positive("bed.radius", bed.radius)?;
             if let BedLayout::Grid { nx, ny } = bed.layout {
                 if nx == 0 || ny == 0 {
-                    return Err(fail(
-                        "bed.layout",
-                        format!("Grid(nx: {nx}, ny: {ny})"),
-                        "nx and ny must be ≥ 1",
-                    ));
+                    return Err(fail("bed.layout", format!("Grid(nx: {nx}, ny: {ny})"), "nx and ny must be ≥ 1"));
                 }
             }
         }
@@ -375,11 +310,7 @@ impl Scene {
             DemStep::Fixed(dt) => positive("time.dem_step", dt)?,
             DemStep::Auto(f) => {
                 if !(f > 0.0 && f <= crate::setup::MAX_AUTO_FRACTION) {
-                    return Err(fail(
-                        "time.dem_step",
-                        format!("Auto({f})"),
-                        "Auto(fraction) needs 0 < fraction ≤ 0.2 of the contact time",
-                    ));
+                    return Err(fail("time.dem_step", format!("Auto({f})"), "Auto(fraction) needs 0 < fraction ≤ 0.2 of the contact time"));
                 }
             }
         }
@@ -388,18 +319,10 @@ impl Scene {
         let c = &self.contact;
         positive("contact.skin_fraction", c.skin_fraction)?;
         if !(c.max_overlap_fraction > 0.0 && c.max_overlap_fraction < 1.0) {
-            return Err(fail(
-                "contact.max_overlap_fraction",
-                format!("{}", c.max_overlap_fraction),
-                "must lie in (0, 1)",
-            ));
+            return Err(fail("contact.max_overlap_fraction", format!("{}", c.max_overlap_fraction), "must lie in (0, 1)"));
         }
         if !(c.initial_overlap_fraction >= 0.0 && c.initial_overlap_fraction < 0.5) {
-            return Err(fail(
-                "contact.initial_overlap_fraction",
-                format!("{}", c.initial_overlap_fraction),
-                "must lie in [0, 0.5)",
-            ));
+            return Err(fail("contact.initial_overlap_fraction", format!("{}", c.initial_overlap_fraction), "must lie in [0, 0.5)"));
         }
         if let Some(dt) = self.output.snapshot_interval {
             positive("output.snapshot_interval", dt)?;
@@ -410,11 +333,7 @@ impl Scene {
         let mut seen = Vec::new();
         for f in &self.forces {
             if seen.contains(f) {
-                return Err(fail(
-                    "forces",
-                    format!("{f:?} twice"),
-                    "each force may be listed once",
-                ));
+                return Err(fail("forces", format!("{f:?} twice"), "each force may be listed once"));
             }
             seen.push(*f);
         }
@@ -441,9 +360,7 @@ pub fn locate_field(text: &str, dotted: &str) -> Option<(usize, usize)> {
         let mut search = from;
         loop {
             let k = text[search..].find(name)? + search;
-            let before_ok = k == 0
-                || !text.as_bytes()[k - 1].is_ascii_alphanumeric()
-                    && text.as_bytes()[k - 1] != b'_';
+            let before_ok = k == 0 || !text.as_bytes()[k - 1].is_ascii_alphanumeric() && text.as_bytes()[k - 1] != b'_';
             let after = text[k + name.len()..].trim_start();
             if before_ok && after.starts_with(':') {
                 found = Some(k);
@@ -482,9 +399,7 @@ mod tests {
     #[test]
     fn unknown_field_names_line_and_alternatives() {
         let text = MINIMAL.replace("lz: 0.02", "lz: 0.02, lw: 1");
-        let e = Scene::from_str(&text, Path::new("t.ron"))
-            .unwrap_err()
-            .to_string();
+        let e = Scene::from_str(&text, Path::new("t.ron")).unwrap_err().to_string();
         assert!(e.starts_with("t.ron:3:"), "{e}");
         assert!(e.contains("lw") && e.contains("lz"), "{e}");
     }
@@ -492,27 +407,14 @@ mod tests {
     #[test]
     fn negative_size_names_the_field_and_its_line() {
         let text = MINIMAL.replace("ly: 0.01", "ly: -0.01");
-        let e = Scene::from_str(&text, Path::new("t.ron"))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("t.ron:3:30")
-                && e.contains("`domain.ly`")
-                && e.contains("-1e-2")
-                && e.contains("> 0"),
-            "{e}"
-        );
+        let e = Scene::from_str(&text, Path::new("t.ron")).unwrap_err().to_string();
+        assert!(e.contains("t.ron:3:30") && e.contains("`domain.ly`") && e.contains("-1e-2") && e.contains("> 0"), "{e}");
     }
 
     #[test]
     fn restitution_out_of_range_is_refused() {
         let text = MINIMAL.replace("restitution: 0.5", "restitution: 1.5");
-        let e = Scene::from_str(&text, Path::new("t.ron"))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("material.restitution") && e.contains("(0, 1]"),
-            "{e}"
-        );
+        let e = Scene::from_str(&text, Path::new("t.ron")).unwrap_err().to_string();
+        assert!(e.contains("material.restitution") && e.contains("(0, 1]"), "{e}");
     }
 }

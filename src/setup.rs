@@ -48,14 +48,12 @@ impl Derived {
         let volume = std::f64::consts::PI / 6.0 * scene.grains.diameter.powi(3);
         let mass = scene.grains.density * volume;
         let material = material_properties(scene);
-        let constants =
-            PairConstants::between(&material, &material, scene.contact.clip_attractive_normal);
+        let constants = PairConstants::between(&material, &material, scene.contact.clip_attractive_normal);
         let fluid_density = scene.fluid.map(|f| f.density).unwrap_or(0.0);
         let g = DVec3::new(scene.gravity.0, scene.gravity.1, scene.gravity.2);
         let v = scene.time.impact_velocity;
         // Grain–grain: m* = m/2, R* = R/2. Grain–wall: m* = m, R* = R.
-        let contact_time =
-            contact::hertz_contact_time(0.5 * mass, 0.5 * radius, constants.effective_youngs, v);
+        let contact_time = contact::hertz_contact_time(0.5 * mass, 0.5 * radius, constants.effective_youngs, v);
         let stable_step = contact::stable_step_limit(&constants, 0.5 * mass, 0.5 * radius, v)
             .min(contact::stable_step_limit(&constants, mass, radius, v));
         let dem_step = match scene.time.dem_step {
@@ -92,11 +90,7 @@ impl Derived {
             stable_step,
             dem_step,
             steps,
-            periodic: PeriodicBox {
-                lx: scene.domain.lx,
-                ly: scene.domain.ly,
-                lz: scene.domain.lz,
-            },
+            periodic: PeriodicBox { lx: scene.domain.lx, ly: scene.domain.ly, lz: scene.domain.lz },
         })
     }
 
@@ -106,12 +100,7 @@ impl Derived {
         let (r, m, c) = (self.radius, self.mass, &self.constants);
         crate::contact_forces::ContactKinds {
             grain_grain: PairCoefficients::spheres(c, r, m, r, m),
-            grain_bed: PairCoefficients::against_fixed(
-                c,
-                r,
-                m,
-                if bed_radius > 0.0 { bed_radius } else { r },
-            ),
+            grain_bed: PairCoefficients::against_fixed(c, r, m, if bed_radius > 0.0 { bed_radius } else { r }),
             grain_wall: PairCoefficients::against_fixed(c, r, m, f64::INFINITY),
         }
     }
@@ -139,18 +128,10 @@ pub fn material_properties(scene: &Scene) -> MaterialProperties {
     }
 }
 
-fn invalid(
-    scene_path: &Path,
-    text: &str,
-    field: &str,
-    value: String,
-    allowed: String,
-) -> SceneError {
+fn invalid(scene_path: &Path, text: &str, field: &str, value: String, allowed: String) -> SceneError {
     SceneError::Invalid {
         path: scene_path.to_path_buf(),
-        location: crate::scene::locate_field(text, field)
-            .map(|(l, c)| format!(":{l}:{c}"))
-            .unwrap_or_default(),
+        location: crate::scene::locate_field(text, field).map(|(l, c)| format!(":{l}:{c}")).unwrap_or_default(),
         field: field.into(),
         value,
         allowed,
@@ -161,9 +142,7 @@ fn invalid(
 fn referenced(scene_path: &Path, text: &str, field: &str, source: SceneError) -> SceneError {
     SceneError::InFile {
         path: scene_path.to_path_buf(),
-        location: crate::scene::locate_field(text, field)
-            .map(|(l, c)| format!(":{l}:{c}"))
-            .unwrap_or_default(),
+        location: crate::scene::locate_field(text, field).map(|(l, c)| format!(":{l}:{c}")).unwrap_or_default(),
         field: field.into(),
         source: Box::new(source),
     }
@@ -179,12 +158,7 @@ pub fn build_bed(scene: &Scene, scene_path: &Path, text: &str) -> Result<BedGeom
     let centres: Vec<DVec3> = match &bed.layout {
         BedLayout::Grid { nx, ny } => {
             let (ax, ay) = (lx / *nx as f64, ly / *ny as f64);
-            (0..*ny)
-                .flat_map(|j| {
-                    (0..*nx)
-                        .map(move |i| DVec3::new((i as f64 + 0.5) * ax, (j as f64 + 0.5) * ay, 0.0))
-                })
-                .collect()
+            (0..*ny).flat_map(|j| (0..*nx).map(move |i| DVec3::new((i as f64 + 0.5) * ax, (j as f64 + 0.5) * ay, 0.0))).collect()
         }
         BedLayout::Hexagonal => {
             let nx = (lx / (2.0 * r)).round().max(1.0) as usize;
@@ -217,66 +191,41 @@ pub fn build_bed(scene: &Scene, scene_path: &Path, text: &str) -> Result<BedGeom
                 text,
                 "bed.layout",
                 format!("hemisphere {k} at ({:e}, {:e}, {:e})", c.x, c.y, c.z),
-                format!(
-                    "centres must lie in [0, {lx:e}) × [0, {ly:e}) with |z| ≤ the bed radius {r:e}"
-                ),
+                format!("centres must lie in [0, {lx:e}) × [0, {ly:e}) with |z| ≤ the bed radius {r:e}"),
             ));
         }
     }
     let n = centres.len();
-    Ok(BedGeometry {
-        centres,
-        radii: vec![r; n],
-        max_radius: r,
-    })
+    Ok(BedGeometry { centres, radii: vec![r; n], max_radius: r })
 }
 
 fn hexagonal(nx: usize, ny: usize, lx: f64, ly: f64, r: f64) -> BedGeometry {
     let (ax, ay) = (lx / nx as f64, ly / ny as f64);
     let centres: Vec<DVec3> = (0..ny)
-        .flat_map(|j| {
-            (0..nx).map(move |i| {
-                DVec3::new(
-                    ((i as f64 + 0.25 + 0.5 * (j % 2) as f64) * ax) % lx,
-                    (j as f64 + 0.5) * ay,
-                    0.0,
-                )
-            })
-        })
+        .flat_map(|j| (0..nx).map(move |i| DVec3::new(((i as f64 + 0.25 + 0.5 * (j % 2) as f64) * ax) % lx, (j as f64 + 0.5) * ay, 0.0)))
         .collect();
     let n = centres.len();
-    BedGeometry {
-        centres,
-        radii: vec![r; n],
-        max_radius: r,
-    }
+    BedGeometry { centres, radii: vec![r; n], max_radius: r }
 }
 
 /// Numeric CSV rows with at least `min_columns` columns; a first line that does not parse
 /// as numbers is taken as a header. Errors give the line number.
 pub fn read_csv_rows(path: &Path, min_columns: usize) -> Result<Vec<Vec<f64>>, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
     let mut rows = Vec::new();
     for (k, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let parsed: Result<Vec<f64>, _> =
-            line.split(',').map(|s| s.trim().parse::<f64>()).collect();
+        let parsed: Result<Vec<f64>, _> = line.split(',').map(|s| s.trim().parse::<f64>()).collect();
         match parsed {
             Ok(v) if v.len() >= min_columns && v.iter().all(|x| x.is_finite()) => rows.push(v),
             Ok(v) => {
                 return Err(SceneError::DataFile {
                     path: path.to_path_buf(),
                     line: k + 1,
-                    message: format!(
-                        "{} finite numbers found, {min_columns} or more expected",
-                        v.iter().filter(|x| x.is_finite()).count()
-                    ),
+                    message: format!("{} finite numbers found, {min_columns} or more expected", v.iter().filter(|x| x.is_finite()).count()),
                 })
             }
             Err(_) if rows.is_empty() && k == 0 => continue,
@@ -290,22 +239,13 @@ pub fn read_csv_rows(path: &Path, min_columns: usize) -> Result<Vec<Vec<f64>>, S
         }
     }
     if rows.is_empty() {
-        return Err(SceneError::DataFile {
-            path: path.to_path_buf(),
-            line: 1,
-            message: "no data rows".into(),
-        });
+        return Err(SceneError::DataFile { path: path.to_path_buf(), line: 1, message: "no data rows".into() });
     }
     Ok(rows)
 }
 
 /// Place the grains as the scene says.
-pub fn place_grains(
-    scene: &Scene,
-    scene_path: &Path,
-    text: &str,
-    bed: &BedGeometry,
-) -> Result<InitialGrains, SceneError> {
+pub fn place_grains(scene: &Scene, scene_path: &Path, text: &str, bed: &BedGeometry) -> Result<InitialGrains, SceneError> {
     let mut grains = InitialGrains::default();
     let v3 = |t: (f64, f64, f64)| DVec3::new(t.0, t.1, t.2);
     match &scene.grains.placement {
@@ -318,51 +258,26 @@ pub fn place_grains(
         }
         Placement::Csv { path } => {
             let file = Scene::resolve(scene_path, path);
-            for row in read_csv_rows(&file, 3)
-                .map_err(|e| referenced(scene_path, text, "grains.placement.path", e))?
-            {
+            for row in read_csv_rows(&file, 3).map_err(|e| referenced(scene_path, text, "grains.placement.path", e))? {
                 grains.positions.push(DVec3::new(row[0], row[1], row[2]));
-                grains.velocities.push(if row.len() >= 6 {
-                    DVec3::new(row[3], row[4], row[5])
-                } else {
-                    DVec3::ZERO
-                });
+                grains.velocities.push(if row.len() >= 6 { DVec3::new(row[3], row[4], row[5]) } else { DVec3::ZERO });
                 grains.angular_velocities.push(DVec3::ZERO);
             }
         }
-        Placement::Random {
-            count,
-            z_min,
-            z_max,
-        } => {
-            random_layer(
-                scene,
-                scene_path,
-                text,
-                bed,
-                *count,
-                *z_min,
-                *z_max,
-                &mut grains,
-            )?;
+        Placement::Random { count, z_min, z_max } => {
+            random_layer(scene, scene_path, text, bed, *count, *z_min, *z_max, &mut grains)?;
         }
     }
     let r = 0.5 * scene.grains.diameter;
     let d = &scene.domain;
     for (i, p) in grains.positions.iter().enumerate() {
-        if !(p.x >= 0.0 && p.x < d.lx && p.y >= 0.0 && p.y < d.ly && p.z >= 0.0 && p.z <= d.lz - r)
-        {
+        if !(p.x >= 0.0 && p.x < d.lx && p.y >= 0.0 && p.y < d.ly && p.z >= 0.0 && p.z <= d.lz - r) {
             return Err(invalid(
                 scene_path,
                 text,
                 "grains.placement",
                 format!("grain {i} at ({:e}, {:e}, {:e})", p.x, p.y, p.z),
-                format!(
-                    "centres must lie in [0, {:e}) × [0, {:e}) × [0, z_L − d/2 = {:e}]",
-                    d.lx,
-                    d.ly,
-                    d.lz - r
-                ),
+                format!("centres must lie in [0, {:e}) × [0, {:e}) × [0, z_L − d/2 = {:e}]", d.lx, d.ly, d.lz - r),
             ));
         }
     }
@@ -392,11 +307,7 @@ fn random_layer(
         let needed = count as f64 * grain_volume / (fraction_limit * lx * ly) - d + z_min;
         return Err(invalid(scene_path, text, "grains.placement", format!("{count} grains in z ∈ [{z_min:e}, {z_max:e}]"), format!("cannot fit at a random solid fraction ≤ {fraction_limit}: raise z_max to at least {needed:.4e} m (≤ z_L − d/2) or place at most {} grains", (fraction_limit * layer / grain_volume) as usize)));
     }
-    let periodic = PeriodicBox {
-        lx,
-        ly,
-        lz: scene.domain.lz,
-    };
+    let periodic = PeriodicBox { lx, ly, lz: scene.domain.lz };
     let cell = d;
     let (nx, ny) = (((lx / cell) as usize).max(1), ((ly / cell) as usize).max(1));
     let nz = (((z_max - z_min) / cell) as usize + 1).max(1);
@@ -414,13 +325,15 @@ fn random_layer(
     while grains.positions.len() < count {
         attempts += 1;
         if attempts > max_attempts {
-            return Err(invalid(scene_path, text, "grains.placement", format!("{count} grains"), format!("only {} could be placed without overlap after {max_attempts} attempts: thicken the layer", grains.positions.len())));
+            return Err(invalid(
+                scene_path,
+                text,
+                "grains.placement",
+                format!("{count} grains"),
+                format!("only {} could be placed without overlap after {max_attempts} attempts: thicken the layer", grains.positions.len()),
+            ));
         }
-        let p = DVec3::new(
-            rng.uniform() * lx,
-            rng.uniform() * ly,
-            z_min + rng.uniform() * (z_max - z_min),
-        );
+        let p = DVec3::new(rng.uniform() * lx, rng.uniform() * ly, z_min + rng.uniform() * (z_max - z_min));
         let (i, j, k) = cell_of(p);
         let mut free = true;
         'search: for dk in -1i64..=1 {
@@ -433,11 +346,7 @@ fn random_layer(
                     let ii = (i as i64 + di).rem_euclid(nx as i64) as usize;
                     let jj = (j as i64 + dj).rem_euclid(ny as i64) as usize;
                     for &q in &cells[(kk as usize * ny + jj) * nx + ii] {
-                        if periodic
-                            .minimum_image(p - grains.positions[q as usize])
-                            .length_squared()
-                            < d * d
-                        {
+                        if periodic.minimum_image(p - grains.positions[q as usize]).length_squared() < d * d {
                             free = false;
                             break 'search;
                         }
@@ -446,10 +355,10 @@ fn random_layer(
             }
         }
         if free
-            && bed.centres.iter().any(|c| {
-                c.z + bed.max_radius + 0.5 * d > p.z
-                    && periodic.minimum_image(p - *c).length() < bed.max_radius + 0.5 * d
-            })
+            && bed
+                .centres
+                .iter()
+                .any(|c| c.z + bed.max_radius + 0.5 * d > p.z && periodic.minimum_image(p - *c).length() < bed.max_radius + 0.5 * d)
         {
             free = false;
         }
@@ -464,22 +373,11 @@ fn random_layer(
 }
 
 /// The largest initial overlap, as a fraction of the smaller diameter, and where it is.
-pub fn largest_initial_overlap(
-    positions: &[DVec3],
-    radius: f64,
-    periodic: &PeriodicBox,
-    bed: &BedGeometry,
-) -> Option<(f64, String)> {
+pub fn largest_initial_overlap(positions: &[DVec3], radius: f64, periodic: &PeriodicBox, bed: &BedGeometry) -> Option<(f64, String)> {
     let radii = vec![radius; positions.len()];
     let mut lists = NeighbourLists::new(positions.len(), radius, radius, 0.0, bed);
     if let Err(o) = lists.rebuild(positions, &radii, periodic, bed) {
-        return Some((
-            f64::INFINITY,
-            format!(
-                "grain {} has {} neighbours within contact (room for {})",
-                o.grain, o.count, o.capacity
-            ),
-        ));
+        return Some((f64::INFINITY, format!("grain {} has {} neighbours within contact (room for {})", o.grain, o.count, o.capacity)));
     }
     let mut worst: Option<(f64, String)> = None;
     let mut consider = |ratio: f64, what: String| {
@@ -491,30 +389,17 @@ pub fn largest_initial_overlap(
         for &j in lists.grains.row(i).0 {
             let j = j as usize;
             if j > i {
-                let overlap =
-                    2.0 * radius - periodic.minimum_image(positions[i] - positions[j]).length();
+                let overlap = 2.0 * radius - periodic.minimum_image(positions[i] - positions[j]).length();
                 consider(overlap / (2.0 * radius), format!("grains {i} and {j}"));
             }
         }
         for &k in lists.bed.row(i).0 {
             let k = k as usize;
-            let overlap = radius + bed.radii[k]
-                - periodic
-                    .minimum_image(positions[i] - bed.centres[k])
-                    .length();
-            consider(
-                overlap / (2.0 * radius.min(bed.radii[k])),
-                format!("grain {i} and hemisphere {k}"),
-            );
+            let overlap = radius + bed.radii[k] - periodic.minimum_image(positions[i] - bed.centres[k]).length();
+            consider(overlap / (2.0 * radius.min(bed.radii[k])), format!("grain {i} and hemisphere {k}"));
         }
-        consider(
-            (radius - positions[i].z) / (2.0 * radius),
-            format!("grain {i} and the wall"),
-        );
-        consider(
-            (positions[i].z + radius - periodic.lz) / (2.0 * radius),
-            format!("grain {i} and the lid"),
-        );
+        consider((radius - positions[i].z) / (2.0 * radius), format!("grain {i} and the wall"));
+        consider((positions[i].z + radius - periodic.lz) / (2.0 * radius), format!("grain {i} and the lid"));
     }
     worst
 }
@@ -526,10 +411,7 @@ pub fn slab_solid_fraction(positions: &[DVec3], radius: f64, z0: f64, z1: f64, a
         let h = h.clamp(0.0, 2.0 * radius);
         std::f64::consts::PI * h * h * (3.0 * radius - h) / 3.0
     };
-    let solid: f64 = positions
-        .iter()
-        .map(|p| cap(z1 - (p.z - radius)) - cap(z0 - (p.z - radius)))
-        .sum();
+    let solid: f64 = positions.iter().map(|p| cap(z1 - (p.z - radius)) - cap(z0 - (p.z - radius))).sum();
     solid / (area * (z1 - z0))
 }
 
@@ -555,11 +437,7 @@ mod tests {
     #[test]
     fn hexagonal_bed_has_touching_neighbours_and_no_overlap() {
         let bed = hexagonal(10, 12, 0.01, 10.0 * 0.0005 * 3f64.sqrt() * 1.2, 0.0005);
-        let periodic = PeriodicBox {
-            lx: 0.01,
-            ly: bed.centres[0].y * 24.0,
-            lz: 1.0,
-        };
+        let periodic = PeriodicBox { lx: 0.01, ly: bed.centres[0].y * 24.0, lz: 1.0 };
         let mut nearest = f64::INFINITY;
         for (a, &p) in bed.centres.iter().enumerate() {
             for &q in &bed.centres[a + 1..] {

@@ -5,6 +5,7 @@ use super::components::*;
 use super::resources::{Clock, ContactState, DemParameters, Health, RunFailure};
 use crate::contact_forces::{contact_forces as kernel, GrainArrays};
 use bevy_ecs::prelude::*;
+use rayon::prelude::*;
 
 pub fn contact_forces(
     mut state: ResMut<ContactState>,
@@ -37,19 +38,26 @@ pub fn contact_forces(
     state.primed = true;
     let worst = state.stats.worst_grain as u32;
     let fail = state.stats.max_overlap_ratio > parameters.max_overlap_fraction;
-    for (entity, index, mut f, mut t) in &mut grains {
-        let i = index.0 as usize;
-        f.0 += state.forces[i];
-        t.0 += state.torques[i];
-        if fail && index.0 == worst {
+    let (forces, torques) = (&state.forces, &state.torques);
+    for (entities, index, mut f, mut t) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
+        f.bypass_change_detection()
+            .par_iter_mut()
+            .zip(t.bypass_change_detection().par_iter_mut())
+            .zip(index.par_iter())
+            .with_min_len(1024)
+            .for_each(|((f, t), index)| {
+                f.0 += forces[index.0 as usize];
+                t.0 += torques[index.0 as usize];
+            });
+        if let Some(p) = index.iter().position(|i| fail && i.0 == worst) {
             health.report(RunFailure {
                 step,
                 time: step as f64 * clock.dem_step,
                 grain: worst,
-                entity: format!("{entity}"),
+                entity: format!("{}", entities[p]),
                 what: format!(
                     "overlap {:.4} of the radius exceeds contact.max_overlap_fraction = {} (velocity {:?} m/s): lower time.dem_step or the impact speed",
-                    state.stats.max_overlap_ratio, parameters.max_overlap_fraction, state.velocities[i]
+                    state.stats.max_overlap_ratio, parameters.max_overlap_fraction, state.velocities[worst as usize]
                 ),
             });
         }

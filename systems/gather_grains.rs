@@ -12,22 +12,10 @@ pub fn gather_grains(
     mut state: ResMut<ContactState>,
     parameters: Res<DemParameters>,
     clock: Res<Clock>,
-    grains: Query<(
-        &GrainIndex,
-        &Position,
-        &Velocity,
-        &AngularVelocity,
-        &Force,
-        &Torque,
-        &Mass,
-    )>,
+    grains: Query<(&GrainIndex, &Position, &Velocity, &AngularVelocity, &Force, &Torque, &Mass)>,
 ) {
     let state = &mut *state;
-    let half = if parameters.predict_velocity {
-        0.5 * clock.dem_step
-    } else {
-        0.0
-    };
+    let half = if parameters.predict_velocity { 0.5 * clock.dem_step } else { 0.0 };
     for (index, x, v, w, f, t, m) in &grains {
         let i = index.0 as usize;
         state.positions[i] = x.0;

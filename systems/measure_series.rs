@@ -28,8 +28,7 @@ pub fn series_row(
 ) -> SeriesRow {
     // Sum in grain-index order so the total does not depend on query order.
     for (index, v, w, m) in grains {
-        series.energy[index.0 as usize] =
-            0.5 * m.mass * v.0.length_squared() + 0.5 * m.inertia * w.0.length_squared();
+        series.energy[index.0 as usize] = 0.5 * m.mass * v.0.length_squared() + 0.5 * m.inertia * w.0.length_squared();
     }
     SeriesRow {
         step: clock.step,

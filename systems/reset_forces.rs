@@ -4,8 +4,8 @@ use super::components::{Force, Torque};
 use bevy_ecs::prelude::*;
 
 pub fn reset_forces(mut grains: Query<(&mut Force, &mut Torque)>) {
-    for (mut f, mut t) in &mut grains {
-        f.0 = glam::DVec3::ZERO;
-        t.0 = glam::DVec3::ZERO;
+    for (mut f, mut t) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
+        f.bypass_change_detection().fill(Force::default());
+        t.bypass_change_detection().fill(Torque::default());
     }
 }

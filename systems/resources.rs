@@ -50,6 +50,11 @@ pub struct ContactState {
     pub primed: bool,
 }
 
+/// The largest displacement of any grain in the current step (m), from the drift; the
+/// neighbour update adds it to the lists' drift bound.
+#[derive(Resource, Clone, Copy, Debug, Default)]
+pub struct StepDisplacement(pub f64);
+
 /// Why a run stopped early: the step, the entity and the numbers.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("step {step} (t = {time:.6e} s): grain {grain} (entity {entity}): {what}")]
@@ -72,9 +77,7 @@ impl Health {
     /// whatever order the grains were visited in.
     pub fn report(&mut self, failure: RunFailure) {
         match &self.failure {
-            Some(f)
-                if f.step < failure.step
-                    || (f.step == failure.step && f.grain <= failure.grain) => {}
+            Some(f) if f.step < failure.step || (f.step == failure.step && f.grain <= failure.grain) => {}
             _ => self.failure = Some(failure),
         }
     }

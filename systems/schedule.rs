@@ -46,23 +46,12 @@ pub struct EvaluateForces;
 fn strict(schedule: &mut Schedule) {
     // Two systems touching the same data in an undefined order would make results depend
     // on scheduling: refuse to build such a schedule.
-    schedule.set_build_settings(ScheduleBuildSettings {
-        ambiguity_detection: LogLevel::Error,
-        ..Default::default()
-    });
+    schedule.set_build_settings(ScheduleBuildSettings { ambiguity_detection: LogLevel::Error, ..Default::default() });
 }
 
 fn add_force_evaluation(schedule: &mut Schedule, forces: &[ForceSpec]) {
-    schedule.add_systems(
-        (gather_grains, update_neighbours)
-            .chain()
-            .in_set(DemSet::Neighbours),
-    );
-    schedule.add_systems(
-        reset_forces
-            .in_set(DemSet::ParticleForces)
-            .before(ForceSlot(0)),
-    );
+    schedule.add_systems((gather_grains, update_neighbours).chain().in_set(DemSet::Neighbours));
+    schedule.add_systems(reset_forces.in_set(DemSet::ParticleForces).before(ForceSlot(0)));
     for (k, &force) in forces.iter().enumerate() {
         schedule.configure_sets(ForceSlot(k).in_set(DemSet::ParticleForces));
         if k > 0 {
@@ -91,11 +80,7 @@ pub fn dem_step_schedule(forces: &[ForceSpec]) -> Schedule {
     );
     schedule.add_systems(integrate_first_half.in_set(DemSet::IntegrateFirstHalf));
     add_force_evaluation(&mut schedule, forces);
-    schedule.add_systems(
-        (integrate_second_half, advance_clock)
-            .chain()
-            .in_set(DemSet::IntegrateSecondHalf),
-    );
+    schedule.add_systems((integrate_second_half, advance_clock).chain().in_set(DemSet::IntegrateSecondHalf));
     schedule.add_systems(measure_series.in_set(DemSet::Measure));
     schedule.add_systems(write_snapshots.in_set(DemSet::Output));
     schedule

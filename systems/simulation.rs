@@ -55,31 +55,11 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, SetupError> 
     if let Some(n) = threads {
         builder = builder.num_threads(n.max(1));
     }
-    builder
-        .build()
-        .map_err(|e| SetupError::Schedule(format!("cannot start the worker threads: {e}")))
+    builder.build().map_err(|e| SetupError::Schedule(format!("cannot start the worker threads: {e}")))
 }
 
-type SeriesQuery<'w, 's> = Query<
-    'w,
-    's,
-    (
-        &'static GrainIndex,
-        &'static Velocity,
-        &'static AngularVelocity,
-        &'static Mass,
-    ),
->;
-type SnapshotQuery<'w, 's> = Query<
-    'w,
-    's,
-    (
-        &'static GrainIndex,
-        &'static Position,
-        &'static Velocity,
-        &'static AngularVelocity,
-    ),
->;
+type SeriesQuery<'w, 's> = Query<'w, 's, (&'static GrainIndex, &'static Velocity, &'static AngularVelocity, &'static Mass)>;
+type SnapshotQuery<'w, 's> = Query<'w, 's, (&'static GrainIndex, &'static Position, &'static Velocity, &'static AngularVelocity)>;
 
 impl Simulation {
     pub fn from_scene_file(path: &Path) -> Result<Simulation, SetupError> {
@@ -99,42 +79,42 @@ impl Simulation {
         let reach = 2.0 * derived.radius + derived.skin(&scene);
         let invalid = |field: &str, value: String, allowed: String| SceneError::Invalid {
             path: path.to_path_buf(),
-            location: crate::scene::locate_field(&text, field)
-                .map(|(l, c)| format!(":{l}:{c}"))
-                .unwrap_or_default(),
+            location: crate::scene::locate_field(&text, field).map(|(l, c)| format!(":{l}:{c}")).unwrap_or_default(),
             field: field.into(),
             value,
             allowed,
         };
         if scene.domain.lx <= 2.0 * reach || scene.domain.ly <= 2.0 * reach {
-            return Err(invalid("domain", format!("lx = {:e}, ly = {:e}", scene.domain.lx, scene.domain.ly), format!("both must exceed twice the contact reach 2(d + skin) = {:e} m for periodic images to be unique", 2.0 * reach)).into());
+            return Err(invalid(
+                "domain",
+                format!("lx = {:e}, ly = {:e}", scene.domain.lx, scene.domain.ly),
+                format!("both must exceed twice the contact reach 2(d + skin) = {:e} m for periodic images to be unique", 2.0 * reach),
+            )
+            .into());
         }
-        if let Some((ratio, what)) =
-            largest_initial_overlap(&initial.positions, derived.radius, &derived.periodic, &bed)
-        {
+        if let Some((ratio, what)) = largest_initial_overlap(&initial.positions, derived.radius, &derived.periodic, &bed) {
             if ratio > scene.contact.initial_overlap_fraction {
-                return Err(invalid("grains.placement", format!("{what} overlap by {ratio:.4} d"), format!("initial overlaps must not exceed contact.initial_overlap_fraction = {} of the diameter", scene.contact.initial_overlap_fraction)).into());
+                return Err(invalid(
+                    "grains.placement",
+                    format!("{what} overlap by {ratio:.4} d"),
+                    format!(
+                        "initial overlaps must not exceed contact.initial_overlap_fraction = {} of the diameter",
+                        scene.contact.initial_overlap_fraction
+                    ),
+                )
+                .into());
             }
         }
 
         let n = initial.positions.len();
         let mut world = World::new();
-        for (i, ((&x, &v), &w)) in initial
-            .positions
-            .iter()
-            .zip(&initial.velocities)
-            .zip(&initial.angular_velocities)
-            .enumerate()
-        {
+        for (i, ((&x, &v), &w)) in initial.positions.iter().zip(&initial.velocities).zip(&initial.angular_velocities).enumerate() {
             world.spawn((
                 GrainIndex(i as u32),
                 Position(x),
                 Velocity(v),
                 AngularVelocity(w),
-                Mass {
-                    mass: derived.mass,
-                    inertia: derived.inertia,
-                },
+                Mass { mass: derived.mass, inertia: derived.inertia },
                 Radius(derived.radius),
                 Force::default(),
                 Torque::default(),
@@ -144,11 +124,7 @@ impl Simulation {
             world.spawn((Position(c), Radius(r), Roughness(k as u32)));
         }
         let skin = derived.skin(&scene);
-        world.insert_resource(Clock {
-            dem_step: derived.dem_step,
-            time: 0.0,
-            step: 0,
-        });
+        world.insert_resource(Clock { dem_step: derived.dem_step, time: 0.0, step: 0 });
         world.insert_resource(DemParameters {
             contact_kinds: derived.contact_kinds(bed.max_radius),
             periodic: derived.periodic,
@@ -173,23 +149,16 @@ impl Simulation {
             primed: false,
         });
         world.insert_resource(Health::default());
-        let series_every = scene
-            .output
-            .series_interval
-            .map(|t| (t / derived.dem_step).round() as u64)
-            .unwrap_or(derived.steps / 200)
-            .max(1);
+        world.insert_resource(StepDisplacement::default());
+        let series_every =
+            scene.output.series_interval.map(|t| (t / derived.dem_step).round() as u64).unwrap_or(derived.steps / 200).max(1);
         world.insert_resource(Series {
             every_steps: series_every,
             rows: Vec::new(),
             started: std::time::Instant::now(),
             energy: vec![0.0; n],
         });
-        let snapshot_every = scene
-            .output
-            .snapshot_interval
-            .map(|t| ((t / derived.dem_step).round() as u64).max(1))
-            .unwrap_or(0);
+        let snapshot_every = scene.output.snapshot_interval.map(|t| ((t / derived.dem_step).round() as u64).max(1)).unwrap_or(0);
         world.insert_resource(Output {
             file: None,
             snapshot_every,
@@ -200,13 +169,9 @@ impl Simulation {
         });
 
         let mut step_schedule = dem_step_schedule(&scene.forces);
-        step_schedule
-            .initialize(&mut world)
-            .map_err(|e| SetupError::Schedule(format!("{e:?}")))?;
+        step_schedule.initialize(&mut world).map_err(|e| SetupError::Schedule(format!("{e:?}")))?;
         let mut evaluate = force_evaluation_schedule(&scene.forces);
-        evaluate
-            .initialize(&mut world)
-            .map_err(|e| SetupError::Schedule(format!("{e:?}")))?;
+        evaluate.initialize(&mut world).map_err(|e| SetupError::Schedule(format!("{e:?}")))?;
         evaluate.run(&mut world);
 
         let mut sim = Simulation {
@@ -220,12 +185,7 @@ impl Simulation {
         };
         sim.push_series_row();
         if let Some(f) = sim.world.resource_mut::<Health>().failure.take() {
-            return Err(invalid(
-                "grains.placement",
-                f.to_string(),
-                "the initial state must be valid".into(),
-            )
-            .into());
+            return Err(invalid("grains.placement", f.to_string(), "the initial state must be valid".into()).into());
         }
         Ok(sim)
     }
@@ -254,20 +214,14 @@ impl Simulation {
     }
 
     fn write_snapshot(&mut self) {
-        let mut state: SystemState<(Res<Clock>, ResMut<Output>, SnapshotQuery)> =
-            SystemState::new(&mut self.world);
-        let (clock, mut output, grains) = state
-            .get_mut(&mut self.world)
-            .expect("resources are inserted at setup");
+        let mut state: SystemState<(Res<Clock>, ResMut<Output>, SnapshotQuery)> = SystemState::new(&mut self.world);
+        let (clock, mut output, grains) = state.get_mut(&mut self.world).expect("resources are inserted at setup");
         write_snapshot_now(&clock, &mut output, &grains);
     }
 
     fn push_series_row(&mut self) {
-        let mut state: SystemState<(Res<Clock>, Res<ContactState>, ResMut<Series>, SeriesQuery)> =
-            SystemState::new(&mut self.world);
-        let (clock, contact, mut series, grains) = state
-            .get_mut(&mut self.world)
-            .expect("resources are inserted at setup");
+        let mut state: SystemState<(Res<Clock>, Res<ContactState>, ResMut<Series>, SeriesQuery)> = SystemState::new(&mut self.world);
+        let (clock, contact, mut series, grains) = state.get_mut(&mut self.world).expect("resources are inserted at setup");
         let row = series_row(&clock, &contact, &mut series, &grains);
         if series.rows.last().map(|r| r.step) != Some(row.step) {
             series.rows.push(row);
@@ -302,26 +256,12 @@ impl Simulation {
     }
 
     /// Run the scene's duration; `progress` is called every `every` steps.
-    pub fn run(
-        &mut self,
-        every: u64,
-        progress: impl FnMut(&Clock, &Series) + Send,
-    ) -> Result<(), RunFailure> {
+    pub fn run(&mut self, every: u64, progress: impl FnMut(&Clock, &Series) + Send) -> Result<(), RunFailure> {
         self.run_to_step(self.derived.steps, every, progress)
     }
 
-    fn run_to_step(
-        &mut self,
-        target: u64,
-        every: u64,
-        mut progress: impl FnMut(&Clock, &Series) + Send,
-    ) -> Result<(), RunFailure> {
-        let Simulation {
-            world,
-            step_schedule,
-            pool,
-            ..
-        } = self;
+    fn run_to_step(&mut self, target: u64, every: u64, mut progress: impl FnMut(&Clock, &Series) + Send) -> Result<(), RunFailure> {
+        let Simulation { world, step_schedule, pool, .. } = self;
         pool.install(|| {
             while world.resource::<Clock>().step < target {
                 step_schedule.run(world);
@@ -330,13 +270,7 @@ impl Simulation {
                 }
                 if let Some(what) = world.resource_mut::<Output>().error.take() {
                     let clock = world.resource::<Clock>();
-                    return Err(RunFailure {
-                        step: clock.step,
-                        time: clock.time,
-                        grain: 0,
-                        entity: "-".into(),
-                        what,
-                    });
+                    return Err(RunFailure { step: clock.step, time: clock.time, grain: 0, entity: "-".into(), what });
                 }
                 let step = world.resource::<Clock>().step;
                 if step % every.max(1) == 0 {
@@ -351,12 +285,7 @@ impl Simulation {
     /// stopped). The file is valid whatever the status.
     pub fn finish(&mut self, status: &str) -> Result<(), OutputError> {
         self.push_series_row();
-        let last_snapshot_step = self
-            .world
-            .resource::<Output>()
-            .file
-            .as_ref()
-            .map(|f| f.snapshot_count());
+        let last_snapshot_step = self.world.resource::<Output>().file.as_ref().map(|f| f.snapshot_count());
         if last_snapshot_step.is_some() {
             let every = self.world.resource::<Output>().snapshot_every;
             let step = self.clock().step;
@@ -384,24 +313,15 @@ impl Simulation {
     }
 
     pub fn output_path(&self) -> Option<&Path> {
-        self.world
-            .resource::<Output>()
-            .file
-            .as_ref()
-            .map(|f| f.path())
+        self.world.resource::<Output>().file.as_ref().map(|f| f.path())
     }
 
     /// The grain state in grain-index order.
     pub fn grains(&mut self) -> GrainState {
         let n = self.world.resource::<ContactState>().positions.len();
-        let mut s = GrainState {
-            positions: vec![DVec3::ZERO; n],
-            velocities: vec![DVec3::ZERO; n],
-            angular_velocities: vec![DVec3::ZERO; n],
-        };
-        let mut q = self
-            .world
-            .query::<(&GrainIndex, &Position, &Velocity, &AngularVelocity)>();
+        let mut s =
+            GrainState { positions: vec![DVec3::ZERO; n], velocities: vec![DVec3::ZERO; n], angular_velocities: vec![DVec3::ZERO; n] };
+        let mut q = self.world.query::<(&GrainIndex, &Position, &Velocity, &AngularVelocity)>();
         for (i, x, v, w) in q.iter(&self.world) {
             s.positions[i.0 as usize] = x.0;
             s.velocities[i.0 as usize] = v.0;
@@ -414,10 +334,6 @@ impl Simulation {
     pub fn kinetic_energy(&mut self) -> f64 {
         let s = self.grains();
         let (m, i) = (self.derived.mass, self.derived.inertia);
-        s.velocities
-            .iter()
-            .zip(&s.angular_velocities)
-            .map(|(v, w)| 0.5 * m * v.length_squared() + 0.5 * i * w.length_squared())
-            .sum()
+        s.velocities.iter().zip(&s.angular_velocities).map(|(v, w)| 0.5 * m * v.length_squared() + 0.5 * i * w.length_squared()).sum()
     }
 }

@@ -1,6 +1,6 @@
-//! Rebuild the Verlet lists when a grain has moved more than half the skin.
+//! Rebuild the Verlet lists when a grain may have moved more than half the skin.
 
-use super::resources::{Clock, ContactState, DemParameters, Health, RunFailure};
+use super::resources::{Clock, ContactState, DemParameters, Health, RunFailure, StepDisplacement};
 use bevy_ecs::prelude::*;
 
 pub fn update_neighbours(
@@ -8,20 +8,14 @@ pub fn update_neighbours(
     parameters: Res<DemParameters>,
     clock: Res<Clock>,
     mut health: ResMut<Health>,
+    mut displacement: ResMut<StepDisplacement>,
 ) {
     let state = &mut *state;
-    if !state
-        .lists
-        .needs_rebuild(&state.positions, &parameters.periodic)
-    {
+    state.lists.note_step(std::mem::take(&mut displacement.0));
+    if !state.lists.needs_rebuild() {
         return;
     }
-    if let Err(o) = state.lists.rebuild(
-        &state.positions,
-        &state.radii,
-        &parameters.periodic,
-        &state.bed,
-    ) {
+    if let Err(o) = state.lists.rebuild(&state.positions, &state.radii, &parameters.periodic, &state.bed) {
         health.report(RunFailure {
             step: if state.primed { clock.step + 1 } else { 0 },
             time: if state.primed { clock.time + clock.dem_step } else { 0.0 },

@@ -16,11 +16,7 @@ pub fn write_snapshots(
 }
 
 /// Gather the current state by grain index and write it.
-pub fn write_snapshot_now(
-    clock: &Clock,
-    output: &mut Output,
-    grains: &Query<(&GrainIndex, &Position, &Velocity, &AngularVelocity)>,
-) {
+pub fn write_snapshot_now(clock: &Clock, output: &mut Output, grains: &Query<(&GrainIndex, &Position, &Velocity, &AngularVelocity)>) {
     let output = &mut *output;
     let Some(file) = output.file.as_mut() else {
         return;
@@ -31,13 +27,7 @@ pub fn write_snapshot_now(
         output.velocities[i] = v.0;
         output.angular_velocities[i] = w.0;
     }
-    if let Err(e) = file.write_snapshot(
-        clock.step,
-        clock.time,
-        &output.positions,
-        &output.velocities,
-        &output.angular_velocities,
-    ) {
+    if let Err(e) = file.write_snapshot(clock.step, clock.time, &output.positions, &output.velocities, &output.angular_velocities) {
         output.error = Some(e.to_string());
     }
 }

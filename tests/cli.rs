@@ -6,15 +6,8 @@ use std::path::Path;
 use std::process::Command;
 
 fn bedload(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_bedload"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    let out = Command::new(env!("CARGO_BIN_EXE_bedload")).args(args).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
 const GOOD: &str = r#"Scene(
@@ -33,10 +26,7 @@ fn refused(dir: &Path, name: &str, text: &str, expected: &[&str]) {
         let (code, _, err) = bedload(&[command, path.to_str().unwrap()]);
         assert_eq!(code, 2, "{command} {name}: {err}");
         assert!(!err.contains("panicked"), "{err}");
-        assert!(
-            err.starts_with(&format!("error: {}", path.display())),
-            "{name}: {err}"
-        );
+        assert!(err.starts_with(&format!("error: {}", path.display())), "{name}: {err}");
         for e in expected {
             assert!(err.contains(e), "{name}: expected `{e}` in: {err}");
         }
@@ -47,71 +37,36 @@ fn refused(dir: &Path, name: &str, text: &str, expected: &[&str]) {
 fn bad_scenes_are_refused_with_where_and_why() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    refused(
-        d,
-        "syntax.ron",
-        &GOOD.replace("lz: 0.01),", "lz: 0.01"),
-        &[":4:"],
-    );
-    refused(
-        d,
-        "unknown.ron",
-        &GOOD.replace("friction: 0.6", "friction: 0.6, colour: 3"),
-        &[":4:", "colour", "friction"],
-    );
-    refused(
-        d,
-        "negative.ron",
-        &GOOD.replace("diameter: 8e-4", "diameter: -8e-4"),
-        &[":5:", "grains.diameter", "-8e-4", "> 0"],
-    );
-    refused(
-        d,
-        "crowded.ron",
-        &GOOD.replace("count: 20", "count: 2000"),
-        &["grains.placement", "2000 grains", "raise z_max to at least"],
-    );
-    refused(
-        d,
-        "step.ron",
-        &GOOD.replace("Auto(0.02)", "Fixed(1e-4)"),
-        &[":6:", "time.dem_step", "stability limit", "use Fixed("],
-    );
+    refused(d, "syntax.ron", &GOOD.replace("lz: 0.01),", "lz: 0.01"), &[":4:"]);
+    refused(d, "unknown.ron", &GOOD.replace("friction: 0.6", "friction: 0.6, colour: 3"), &[":4:", "colour", "friction"]);
+    refused(d, "negative.ron", &GOOD.replace("diameter: 8e-4", "diameter: -8e-4"), &[":5:", "grains.diameter", "-8e-4", "> 0"]);
+    refused(d, "crowded.ron", &GOOD.replace("count: 20", "count: 2000"), &["grains.placement", "2000 grains", "raise z_max to at least"]);
+    refused(d, "step.ron", &GOOD.replace("Auto(0.02)", "Fixed(1e-4)"), &[":6:", "time.dem_step", "stability limit", "use Fixed("]);
     refused(
         d,
         "overlap.ron",
-        &GOOD.replace("Random(count: 20, z_min: 0.001, z_max: 0.005)", "List([GrainInit(position: (0.005, 0.005, 0.002)), GrainInit(position: (0.0055, 0.005, 0.002))])"),
+        &GOOD.replace(
+            "Random(count: 20, z_min: 0.001, z_max: 0.005)",
+            "List([GrainInit(position: (0.005, 0.005, 0.002)), GrainInit(position: (0.0055, 0.005, 0.002))])",
+        ),
         &["grains.placement", "grains 0 and 1 overlap by 0.3750 d", "initial_overlap_fraction"],
     );
     refused(
         d,
         "missing.ron",
-        &GOOD.replace(
-            "Random(count: 20, z_min: 0.001, z_max: 0.005)",
-            "Csv(path: \"nowhere.csv\")",
-        ),
+        &GOOD.replace("Random(count: 20, z_min: 0.001, z_max: 0.005)", "Csv(path: \"nowhere.csv\")"),
         &["nowhere.csv", "cannot read"],
     );
-    std::fs::write(
-        d.join("bad.csv"),
-        "x,y,z\n0.005,0.005,0.002\n0.001,oops,0.003\n",
-    )
-    .unwrap();
+    std::fs::write(d.join("bad.csv"), "x,y,z\n0.005,0.005,0.002\n0.001,oops,0.003\n").unwrap();
     refused(
         d,
         "badcsv.ron",
-        &GOOD.replace(
-            "Random(count: 20, z_min: 0.001, z_max: 0.005)",
-            "Csv(path: \"bad.csv\")",
-        ),
+        &GOOD.replace("Random(count: 20, z_min: 0.001, z_max: 0.005)", "Csv(path: \"bad.csv\")"),
         &["bad.csv:3", "oops"],
     );
     let (code, _, err) = bedload(&["check", d.join("absent.ron").to_str().unwrap()]);
     assert_eq!(code, 2);
-    assert!(
-        err.contains("absent.ron") && err.contains("cannot read"),
-        "{err}"
-    );
+    assert!(err.contains("absent.ron") && err.contains("cannot read"), "{err}");
 }
 
 #[test]
@@ -138,14 +93,7 @@ fn run_writes_the_file_and_a_stopped_run_leaves_a_valid_one() {
     let good = dir.path().join("good.ron");
     std::fs::write(&good, GOOD).unwrap();
     let out = dir.path().join("good.h5");
-    let (code, _, err) = bedload(&[
-        "run",
-        good.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--threads",
-        "2",
-    ]);
+    let (code, _, err) = bedload(&["run", good.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "2"]);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("done:"), "{err}");
     assert!(hdf5::File::open(&out).is_ok() && out.with_extension("xmf").exists());
@@ -162,15 +110,8 @@ fn run_writes_the_file_and_a_stopped_run_leaves_a_valid_one() {
     let out = dir.path().join("escape.h5");
     let (code, _, err) = bedload(&["run", bad.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert_eq!(code, 1, "{err}");
-    assert!(
-        err.contains("run stopped at step 1") && err.contains("left the domain"),
-        "{err}"
-    );
+    assert!(err.contains("run stopped at step 1") && err.contains("left the domain"), "{err}");
     let file = hdf5::File::open(&out).unwrap();
     let status: hdf5::types::VarLenUnicode = file.attr("status").unwrap().read_scalar().unwrap();
-    assert!(
-        status.as_str().starts_with("stopped: step 1"),
-        "{}",
-        status.as_str()
-    );
+    assert!(status.as_str().starts_with("stopped: step 1"), "{}", status.as_str());
 }

@@ -2,19 +2,12 @@
 //! Appendix 1), at the kernel level and through the engine.
 
 mod common;
-use bedload::contact::{
-    hertz_contact_time, hertz_peak_force, hertz_peak_overlap, MaterialProperties, PairConstants,
-};
+use bedload::contact::{hertz_contact_time, hertz_peak_force, hertz_peak_overlap, MaterialProperties, PairConstants};
 use bedload::impact::head_on_impact;
 use common::*;
 
 fn constants(e: f64) -> PairConstants {
-    let m = MaterialProperties {
-        youngs_modulus: 2.5e7,
-        poisson_ratio: 0.45,
-        restitution: e,
-        friction: 0.6,
-    };
+    let m = MaterialProperties { youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: e, friction: 0.6 };
     PairConstants::between(&m, &m, false)
 }
 
@@ -30,10 +23,7 @@ fn restitution_converges_to_the_input_value() {
             let measured = |dt: f64| head_on_impact(&c, rs, ms, 0.1, dt, false).restitution;
             let (fine, finer) = (measured(1e-7), measured(5e-8));
             let limit = 2.0 * finer - fine;
-            assert!(
-                (limit - e).abs() < 1e-3 * e,
-                "{label} e = {e}: Richardson limit {limit}"
-            );
+            assert!((limit - e).abs() < 1e-3 * e, "{label} e = {e}: Richardson limit {limit}");
             if e == 0.01 {
                 // First order: halving Δt_p halves the error.
                 let (coarse, half) = (measured(1e-6) - limit, measured(5e-7) - limit);
@@ -51,17 +41,9 @@ fn restitution_converges_to_the_input_value() {
 fn restitution_at_the_default_step() {
     let (r, m) = (RADIUS, mass());
     let dt = 0.02 * hertz_contact_time(0.5 * m, 0.5 * r, constants(0.5).effective_youngs, 1.0);
-    for (e, predict, tolerance) in [
-        (0.5, false, 2e-3),
-        (0.9, false, 2e-3),
-        (0.01, false, 0.12),
-        (0.01, true, 0.01),
-    ] {
+    for (e, predict, tolerance) in [(0.5, false, 2e-3), (0.9, false, 2e-3), (0.01, false, 0.12), (0.01, true, 0.01)] {
         let measured = head_on_impact(&constants(e), r, m, 0.1, dt, predict).restitution;
-        assert!(
-            ((measured - e) / e).abs() < tolerance,
-            "e = {e} (predict {predict}): measured {measured} at dt {dt:e}"
-        );
+        assert!(((measured - e) / e).abs() < tolerance, "e = {e} (predict {predict}): measured {measured} at dt {dt:e}");
     }
 }
 
@@ -73,24 +55,12 @@ fn elastic_hertz_impact() {
     for speed in [0.05, 0.3, 1.0] {
         let tc = hertz_contact_time(m, r, c.effective_youngs, speed);
         let result = head_on_impact(&c, r, m, speed, tc / 2000.0, false);
-        assert!(
-            (result.duration / tc - 1.0).abs() < 2e-3,
-            "duration {} vs {tc}",
-            result.duration
-        );
+        assert!((result.duration / tc - 1.0).abs() < 2e-3, "duration {} vs {tc}", result.duration);
         let f = hertz_peak_force(m, r, c.effective_youngs, speed);
-        assert!(
-            (result.peak_force / f - 1.0).abs() < 1e-4,
-            "peak force {} vs {f}",
-            result.peak_force
-        );
+        assert!((result.peak_force / f - 1.0).abs() < 1e-4, "peak force {} vs {f}", result.peak_force);
         let d = hertz_peak_overlap(m, r, c.effective_youngs, speed);
         assert!((result.peak_overlap / d - 1.0).abs() < 1e-4);
-        assert!(
-            (result.restitution - 1.0).abs() < 1e-5,
-            "restitution {}",
-            result.restitution
-        );
+        assert!((result.restitution - 1.0).abs() < 1e-5, "restitution {}", result.restitution);
     }
 }
 
@@ -111,12 +81,8 @@ fn grain_grain_impact_through_the_engine() {
         sim.run_until(0.01).unwrap();
         let g = sim.grains();
         let measured = (g.velocities[1].x - g.velocities[0].x) / 0.1;
-        let kernel =
-            head_on_impact(&constants(e), 0.5 * RADIUS, 0.5 * mass(), 0.1, 5e-7, false).restitution;
-        assert!(
-            (measured - kernel).abs() < 1e-3 * kernel,
-            "e = {e}: engine {measured}, kernel {kernel}"
-        );
+        let kernel = head_on_impact(&constants(e), 0.5 * RADIUS, 0.5 * mass(), 0.1, 5e-7, false).restitution;
+        assert!((measured - kernel).abs() < 1e-3 * kernel, "e = {e}: engine {measured}, kernel {kernel}");
         assert!((g.velocities[0].x + g.velocities[1].x).abs() < 1e-15);
     }
 }

@@ -18,15 +18,8 @@ fn resting_overlap(g: f64) -> f64 {
 fn sliding_sphere_starts_rolling_at_five_sevenths() {
     let (g, u0, mu) = (9.81, 0.1, 0.6);
     let z0 = RADIUS - resting_overlap(g);
-    let placement =
-        format!("List([GrainInit(position: (0.001, 0.005, {z0:e}), velocity: ({u0}, 0, 0))])");
-    let text = scene(
-        "slide",
-        (0.01, 0.01, 0.01),
-        0.5,
-        &placement,
-        "time: TimeStepping(dem_step: Fixed(2e-7), duration: 0.02)",
-    );
+    let placement = format!("List([GrainInit(position: (0.001, 0.005, {z0:e}), velocity: ({u0}, 0, 0))])");
+    let text = scene("slide", (0.01, 0.01, 0.01), 0.5, &placement, "time: TimeStepping(dem_step: Fixed(2e-7), duration: 0.02)");
     let mut sim = build(&text);
     let t_star = 2.0 * u0 / (7.0 * mu * g);
     let mut t_stick = None;
@@ -39,16 +32,9 @@ fn sliding_sphere_starts_rolling_at_five_sevenths() {
         }
     }
     let t_stick = t_stick.expect("never stopped slipping");
-    assert!(
-        (t_stick / t_star - 1.0).abs() < 0.02,
-        "stick at {t_stick:e} s, theory {t_star:e} s"
-    );
+    assert!((t_stick / t_star - 1.0).abs() < 0.02, "stick at {t_stick:e} s, theory {t_star:e} s");
     let s = sim.grains();
-    assert!(
-        (s.velocities[0].x / (5.0 / 7.0 * u0) - 1.0).abs() < 2e-3,
-        "rolling speed {}",
-        s.velocities[0].x
-    );
+    assert!((s.velocities[0].x / (5.0 / 7.0 * u0) - 1.0).abs() < 2e-3, "rolling speed {}", s.velocities[0].x);
     let slip = s.velocities[0].x - s.angular_velocities[0].y * s.positions[0].z;
     assert!(slip.abs() < 1e-3 * u0, "slip {slip}");
 }
@@ -74,48 +60,28 @@ fn grain_resting_on_three_hemispheres_does_not_drift() {
     let vertices: Vec<(f64, f64)> = (0..3)
         .map(|i| {
             let angle = a + i as f64 * 2.0 * std::f64::consts::PI / 3.0;
-            (
-                c.0 + k * angle.cos() * if i == 1 { 1.1 } else { 1.0 },
-                c.1 + k * angle.sin(),
-            )
+            (c.0 + k * angle.cos() * if i == 1 { 1.1 } else { 1.0 }, c.1 + k * angle.sin())
         })
         .collect();
     let bed = bed_csv(&vertices);
     let z = ((2.0 * RADIUS).powi(2) - k * k).sqrt() + 2e-6;
     let tilt = 10f64.to_radians();
     let placement = format!("List([GrainInit(position: ({}, {}, {z:e}))])", c.0, c.1);
-    let extra = format!(
+    let extra =
+        format!(
         "gravity: ({}, 0, {}), bed: Bed(radius: 4e-4, layout: Csv(path: \"{}\")), time: TimeStepping(dem_step: Fixed(5e-7), duration: 1.0)",
         9.81 * tilt.sin(), -9.81 * tilt.cos(), bed.path().display()
     );
-    let mut sim = build(&scene(
-        "pocket",
-        (0.01, 0.01, 0.01),
-        0.01,
-        &placement,
-        &extra,
-    ));
+    let mut sim = build(&scene("pocket", (0.01, 0.01, 0.01), 0.01, &placement, &extra));
     sim.run_until(0.1).unwrap();
     let before = sim.grains();
-    assert_eq!(
-        sim.contact_state().stats.contacts,
-        3,
-        "should rest on all three hemispheres"
-    );
+    assert_eq!(sim.contact_state().stats.contacts, 3, "should rest on all three hemispheres");
     sim.run_steps(50_000).unwrap();
     let after = sim.grains();
     let moved = (after.positions[0] - before.positions[0]).length();
     assert!(moved < 1e-12, "drifted {moved:e} m");
-    assert!(
-        after.velocities[0].length() < 1e-9,
-        "speed {:e}",
-        after.velocities[0].length()
-    );
-    assert!(
-        after.angular_velocities[0].length() < 1e-5,
-        "spin {:e}",
-        after.angular_velocities[0].length()
-    );
+    assert!(after.velocities[0].length() < 1e-9, "speed {:e}", after.velocities[0].length());
+    assert!(after.angular_velocities[0].length() < 1e-5, "spin {:e}", after.angular_velocities[0].length());
 }
 
 /// Two grains that collide obliquely while drifting at 2 m/s through the periodic boundary
@@ -128,19 +94,22 @@ fn contact_and_history_survive_the_periodic_boundary() {
             "List([GrainInit(position: ({x0}, 0.005, 0.005), velocity: (2.01, 0.02, 0)), GrainInit(position: ({}, 0.005, 0.005), velocity: (1.99, -0.02, 0))])",
             (x0 + 2.0 * RADIUS + 1e-9) % 0.01
         );
-        let text = scene("wrap", (0.01, 0.01, 0.01), 0.5, &placement, &format!("gravity: (0, 0, 0), contact: Contact(skin_fraction: {skin}), time: TimeStepping(dem_step: Fixed(5e-7), duration: 0.01)"));
+        let text = scene(
+            "wrap",
+            (0.01, 0.01, 0.01),
+            0.5,
+            &placement,
+            &format!(
+                "gravity: (0, 0, 0), contact: Contact(skin_fraction: {skin}), time: TimeStepping(dem_step: Fixed(5e-7), duration: 0.01)"
+            ),
+        );
         let mut sim = build(&text);
         let mut histories = Vec::new();
         let mut builds_in_contact = 0;
         for _ in 0..400 {
             let before = sim.contact_state().lists.builds;
             sim.step().unwrap();
-            let h = sim
-                .contact_state()
-                .lists
-                .grains
-                .history_of(0, 1)
-                .unwrap_or(DVec3::ZERO);
+            let h = sim.contact_state().lists.grains.history_of(0, 1).unwrap_or(DVec3::ZERO);
             if h != DVec3::ZERO {
                 builds_in_contact += sim.contact_state().lists.builds - before;
             }
@@ -157,34 +126,17 @@ fn contact_and_history_survive_the_periodic_boundary() {
     assert_eq!(unbuilt_builds, 0);
     let contact_steps = edge_history.iter().filter(|h| h.length() > 0.0).count();
     assert!(contact_steps > 100, "contact lasted {contact_steps} steps");
-    assert!(
-        builds >= 3,
-        "only {builds} list rebuilds during the contact"
-    );
-    assert!(
-        edge.positions[0].x < 0.001,
-        "grain 0 should have wrapped: x = {}",
-        edge.positions[0].x
-    );
+    assert!(builds >= 3, "only {builds} list rebuilds during the contact");
+    assert!(edge.positions[0].x < 0.001, "grain 0 should have wrapped: x = {}", edge.positions[0].x);
     // Rounding differs between coordinates near 0.01 and 0.005 m, by ~1e-9 of the overlap
     // per step; losing the history would differ at order one.
-    for ((a, b), c) in edge_history
-        .iter()
-        .zip(&middle_history)
-        .zip(&unbuilt_history)
-    {
-        assert!(
-            (*a - *b).length() <= 1e-6 * b.length(),
-            "history {a} vs {b}"
-        );
+    for ((a, b), c) in edge_history.iter().zip(&middle_history).zip(&unbuilt_history) {
+        assert!((*a - *b).length() <= 1e-6 * b.length(), "history {a} vs {b}");
         assert_eq!(b, c, "a rebuild changed the history");
     }
     for i in 0..2 {
         assert!((edge.velocities[i] - middle.velocities[i]).length() < 1e-9);
         assert!((edge.angular_velocities[i] - middle.angular_velocities[i]).length() < 1e-6);
     }
-    assert!(
-        edge.velocities[0].y.abs() < 0.02,
-        "friction should have slowed the sliding"
-    );
+    assert!(edge.velocities[0].y.abs() < 0.02, "friction should have slowed the sliding");
 }

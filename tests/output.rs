@@ -30,33 +30,17 @@ fn run_file_layout() {
     assert_eq!(position.shape(), vec![1, 3]);
     let z = position.read_raw::<f64>().unwrap()[2];
     // Free fall from 2.4 mm: z = z0 − g t²/2, exact for velocity Verlet.
-    assert!(
-        (z - (0.0024 - 0.5 * 9.81 * time * time)).abs() < 1e-15,
-        "z = {z}"
-    );
+    assert!((z - (0.0024 - 0.5 * 9.81 * time * time)).abs() < 1e-15, "z = {z}");
     let series = file.group("series").unwrap();
     let n = series.dataset("time").unwrap().shape()[0];
-    for name in [
-        "step",
-        "kinetic_energy",
-        "contacts",
-        "max_overlap_ratio",
-        "wall_seconds",
-        "neighbour_builds",
-    ] {
+    for name in ["step", "kinetic_energy", "contacts", "max_overlap_ratio", "wall_seconds", "neighbour_builds"] {
         assert_eq!(series.dataset(name).unwrap().shape(), vec![n], "{name}");
     }
     assert!(n >= 50);
     let xmf = std::fs::read_to_string(out.with_extension("xmf")).unwrap();
-    assert_eq!(
-        xmf.matches("<Grid Name=\"grains_").count(),
-        snapshots_expected
-    );
+    assert_eq!(xmf.matches("<Grid Name=\"grains_").count(), snapshots_expected);
     for reference in xmf.split("bounce.h5:").skip(1) {
         let path = &reference[..reference.find('<').unwrap()];
-        assert!(
-            file.dataset(path).is_ok(),
-            "sidecar names {path}, which is not in the file"
-        );
+        assert!(file.dataset(path).is_ok(), "sidecar names {path}, which is not in the file");
     }
 }

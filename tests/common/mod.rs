@@ -6,13 +6,7 @@ use std::path::Path;
 
 /// A scene with the paper's grain (d = 0.8 mm, ρ_s = 1161) and material (Y = 2.5e7 Pa,
 /// ν = 0.45, μ = 0.6); `placement`, `extra` (more fields) and restitution as given.
-pub fn scene(
-    name: &str,
-    domain: (f64, f64, f64),
-    restitution: f64,
-    placement: &str,
-    extra: &str,
-) -> String {
+pub fn scene(name: &str, domain: (f64, f64, f64), restitution: f64, placement: &str, extra: &str) -> String {
     format!(
         r#"Scene(
     name: "{name}",
