@@ -142,10 +142,13 @@ pub enum DemStep {
 }
 
 /// A particle force, applied by its own system in scene order.
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 pub enum ForceSpec {
     /// (ρ_p − ρ_f) ∀_p g: gravity with buoyancy (PAPER.md Eq. 4, first term).
     Gravity,
+    /// A uniform force per unit mass a (m/s²) on every grain, F = m a: a stand-in for a
+    /// driving flow in DEM-only tests (as LAMMPS's `fix addforce` in shared/bench/lammps).
+    BodyAcceleration((f64, f64, f64)),
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
@@ -332,10 +335,16 @@ impl Scene {
         }
         let mut seen = Vec::new();
         for f in &self.forces {
-            if seen.contains(f) {
+            let kind = std::mem::discriminant(f);
+            if seen.contains(&kind) {
                 return Err(fail("forces", format!("{f:?} twice"), "each force may be listed once"));
             }
-            seen.push(*f);
+            seen.push(kind);
+            if let ForceSpec::BodyAcceleration(a) = f {
+                if !(a.0.is_finite() && a.1.is_finite() && a.2.is_finite()) {
+                    return Err(fail("forces", format!("{f:?}"), "the acceleration must be finite"));
+                }
+            }
         }
         Ok(())
     }

@@ -7,6 +7,7 @@ pub mod schedule;
 pub mod simulation;
 
 pub mod advance_clock;
+pub mod body_acceleration;
 pub mod contact_forces;
 pub mod forces;
 pub mod gather_grains;

@@ -43,7 +43,7 @@ pub struct DemStep;
 #[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
 pub struct EvaluateForces;
 
-fn strict(schedule: &mut Schedule) {
+pub fn strict(schedule: &mut Schedule) {
     // Two systems touching the same data in an undefined order would make results depend
     // on scheduling: refuse to build such a schedule.
     schedule.set_build_settings(ScheduleBuildSettings { ambiguity_detection: LogLevel::Error, ..Default::default() });

@@ -168,6 +168,9 @@ impl Simulation {
             angular_velocities: vec![DVec3::ZERO; n],
         });
 
+        for &force in &scene.forces {
+            super::forces::insert_resources(force, &mut world);
+        }
         let mut step_schedule = dem_step_schedule(&scene.forces);
         step_schedule.initialize(&mut world).map_err(|e| SetupError::Schedule(format!("{e:?}")))?;
         let mut evaluate = force_evaluation_schedule(&scene.forces);

@@ -31,7 +31,13 @@ fn lists_find_every_contact_of_an_agitated_gas() {
             placed.push(p);
         }
     }
-    let text = scene("gas", (0.008, 0.008, 0.008), 0.9, &format!("List([{grains}])"), "gravity: (0, 0, 0), time: TimeStepping(dem_step: Auto(0.02), duration: 0.01)");
+    let text = scene(
+        "gas",
+        (0.008, 0.008, 0.008),
+        0.9,
+        &format!("List([{grains}])"),
+        "gravity: (0, 0, 0), time: TimeStepping(dem_step: Auto(0.02), duration: 0.01)",
+    );
     let mut sim = build(&text);
     let periodic = sim.derived.periodic;
     let mut checked_contacts = 0;
