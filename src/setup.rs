@@ -404,6 +404,21 @@ pub fn largest_initial_overlap(positions: &[DVec3], radius: f64, periodic: &Peri
     worst
 }
 
+/// Kernel slots for the grains: scene indices sorted by the cell (of side `cell`) that holds
+/// them, y slowest and z fastest, so that neighbours in space are near in memory. Ties keep
+/// the scene order, so the permutation is fixed by the scene.
+pub fn spatial_order(positions: &[DVec3], cell: f64, periodic: &PeriodicBox) -> Vec<usize> {
+    let nx = ((periodic.lx / cell) as usize).max(1);
+    let nz = ((periodic.lz / cell) as usize).max(1);
+    let key = |p: DVec3| {
+        let (cx, cy, cz) = ((p.x / cell) as usize, (p.y / cell) as usize, ((p.z / cell).max(0.0) as usize).min(nz));
+        (cy * (nx + 1) + cx) * (nz + 1) + cz
+    };
+    let mut order: Vec<usize> = (0..positions.len()).collect();
+    order.sort_by_key(|&i| (key(positions[i]), i));
+    order
+}
+
 /// Solid fraction of the grains inside the slab z0 ≤ z ≤ z1 (exact sphere–slab volumes).
 pub fn slab_solid_fraction(positions: &[DVec3], radius: f64, z0: f64, z1: f64, area: f64) -> f64 {
     // Volume of a sphere of radius r below height h above its lowest point (a cap).

@@ -35,9 +35,15 @@ pub struct Force(pub DVec3);
 #[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
 pub struct Torque(pub DVec3);
 
-/// The grain's slot in the contiguous arrays that the kernels use; fixed for the run.
+/// The grain's slot in the contiguous arrays that the kernels use; fixed for the run. Slots
+/// follow the grains' places in space (see `setup::spatial_order`), for cache locality.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub struct GrainIndex(pub u32);
+
+/// The grain's row in the scene's placement: its name in output files, in `Simulation::grains`
+/// and in diagnostics.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct GrainId(pub u32);
 
 /// Tag of a fixed roughness hemisphere of the bed, with its slot in the bed arrays.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]

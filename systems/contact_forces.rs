@@ -53,7 +53,7 @@ pub fn contact_forces(
             health.report(RunFailure {
                 step,
                 time: step as f64 * clock.dem_step,
-                grain: worst,
+                grain: state.ids[worst as usize],
                 entity: format!("{}", entities[p]),
                 what: format!(
                     "overlap {:.4} of the radius exceeds contact.max_overlap_fraction = {} (velocity {:?} m/s): lower time.dem_step or the impact speed",

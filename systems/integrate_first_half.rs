@@ -18,13 +18,13 @@ pub fn integrate_first_half(
     parameters: Res<DemParameters>,
     mut health: ResMut<Health>,
     mut displacement: ResMut<StepDisplacement>,
-    mut grains: Query<(Entity, &GrainIndex, &mut Position, &mut Velocity, &mut AngularVelocity, &Force, &Torque, &Mass, &Radius)>,
+    mut grains: Query<(Entity, &GrainId, &mut Position, &mut Velocity, &mut AngularVelocity, &Force, &Torque, &Mass, &Radius)>,
 ) {
     let dt = clock.dem_step;
     let periodic = parameters.periodic;
     let half_box_sq = (0.5 * periodic.lx.min(periodic.ly)).powi(2);
     let tables = grains.contiguous_iter_mut().expect("grain components are table-stored");
-    for (entities, index, mut x, mut v, mut w, f, t, m, r) in tables {
+    for (entities, ids, mut x, mut v, mut w, f, t, m, r) in tables {
         let (x, v, w) = (x.bypass_change_detection(), v.bypass_change_detection(), w.bypass_change_detection());
         let (largest_sq, problem) = x
             .par_iter_mut()
@@ -50,7 +50,7 @@ pub fn integrate_first_half(
                 };
                 let step_sq = (moved - x.0).length_squared();
                 x.0 = periodic.wrap(moved);
-                (step_sq, what.map(|what| (index[p].0, p, what)))
+                (step_sq, what.map(|what| (ids[p].0, p, what)))
             })
             // Largest displacement, and the failure of the lowest grain index: both
             // independent of how the grains were split among threads.

@@ -41,6 +41,8 @@ pub struct ContactState {
     pub angular_velocities: Vec<DVec3>,
     pub radii: Vec<f64>,
     pub masses: Vec<f64>,
+    /// The `GrainId` of each slot, for diagnostics.
+    pub ids: Vec<u32>,
     pub forces: Vec<DVec3>,
     pub torques: Vec<DVec3>,
     pub reactions: PairReactions,

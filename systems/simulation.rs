@@ -30,7 +30,7 @@ pub enum SetupError {
     Schedule(String),
 }
 
-/// Grain state in grain-index order.
+/// Grain state in scene order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GrainState {
     pub positions: Vec<DVec3>,
@@ -59,7 +59,7 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, SetupError> 
 }
 
 type SeriesQuery<'w, 's> = Query<'w, 's, (&'static GrainIndex, &'static Velocity, &'static AngularVelocity, &'static Mass)>;
-type SnapshotQuery<'w, 's> = Query<'w, 's, (&'static GrainIndex, &'static Position, &'static Velocity, &'static AngularVelocity)>;
+type SnapshotQuery<'w, 's> = Query<'w, 's, (&'static GrainId, &'static Position, &'static Velocity, &'static AngularVelocity)>;
 
 impl Simulation {
     pub fn from_scene_file(path: &Path) -> Result<Simulation, SetupError> {
@@ -107,10 +107,17 @@ impl Simulation {
         }
 
         let n = initial.positions.len();
+        let order = crate::setup::spatial_order(&initial.positions, reach, &derived.periodic);
+        let initial = crate::setup::InitialGrains {
+            positions: order.iter().map(|&s| initial.positions[s]).collect(),
+            velocities: order.iter().map(|&s| initial.velocities[s]).collect(),
+            angular_velocities: order.iter().map(|&s| initial.angular_velocities[s]).collect(),
+        };
         let mut world = World::new();
         for (i, ((&x, &v), &w)) in initial.positions.iter().zip(&initial.velocities).zip(&initial.angular_velocities).enumerate() {
             world.spawn((
                 GrainIndex(i as u32),
+                GrainId(order[i] as u32),
                 Position(x),
                 Velocity(v),
                 AngularVelocity(w),
@@ -143,6 +150,7 @@ impl Simulation {
             angular_velocities: initial.angular_velocities.clone(),
             radii: vec![derived.radius; n],
             masses: vec![derived.mass; n],
+            ids: order.iter().map(|&s| s as u32).collect(),
             forces: vec![DVec3::ZERO; n],
             torques: vec![DVec3::ZERO; n],
             stats: Default::default(),
@@ -319,12 +327,17 @@ impl Simulation {
         self.world.resource::<Output>().file.as_ref().map(|f| f.path())
     }
 
-    /// The grain state in grain-index order.
+    /// The kernel slot of the grain with this `GrainId` (its row in the scene).
+    pub fn slot_of(&self, id: usize) -> usize {
+        self.contact_state().ids.iter().position(|&s| s as usize == id).expect("a grain of the scene")
+    }
+
+    /// The grain state in scene order (by `GrainId`).
     pub fn grains(&mut self) -> GrainState {
         let n = self.world.resource::<ContactState>().positions.len();
         let mut s =
             GrainState { positions: vec![DVec3::ZERO; n], velocities: vec![DVec3::ZERO; n], angular_velocities: vec![DVec3::ZERO; n] };
-        let mut q = self.world.query::<(&GrainIndex, &Position, &Velocity, &AngularVelocity)>();
+        let mut q = self.world.query::<(&GrainId, &Position, &Velocity, &AngularVelocity)>();
         for (i, x, v, w) in q.iter(&self.world) {
             s.positions[i.0 as usize] = x.0;
             s.velocities[i.0 as usize] = v.0;

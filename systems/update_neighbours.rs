@@ -19,7 +19,7 @@ pub fn update_neighbours(
         health.report(RunFailure {
             step: if state.primed { clock.step + 1 } else { 0 },
             time: if state.primed { clock.time + clock.dem_step } else { 0.0 },
-            grain: o.grain as u32,
+            grain: state.ids[o.grain],
             entity: "-".into(),
             what: format!(
                 "{} {} within reach, room for {}: grains are piling into each other (runaway overlap)",

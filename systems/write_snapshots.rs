@@ -7,7 +7,7 @@ use bevy_ecs::prelude::*;
 pub fn write_snapshots(
     clock: Res<Clock>,
     mut output: ResMut<Output>,
-    grains: Query<(&GrainIndex, &Position, &Velocity, &AngularVelocity)>,
+    grains: Query<(&GrainId, &Position, &Velocity, &AngularVelocity)>,
 ) {
     if output.snapshot_every == 0 || clock.step % output.snapshot_every != 0 {
         return;
@@ -15,8 +15,8 @@ pub fn write_snapshots(
     write_snapshot_now(&clock, &mut output, &grains);
 }
 
-/// Gather the current state by grain index and write it.
-pub fn write_snapshot_now(clock: &Clock, output: &mut Output, grains: &Query<(&GrainIndex, &Position, &Velocity, &AngularVelocity)>) {
+/// Gather the current state in scene order (by `GrainId`) and write it.
+pub fn write_snapshot_now(clock: &Clock, output: &mut Output, grains: &Query<(&GrainId, &Position, &Velocity, &AngularVelocity)>) {
     let output = &mut *output;
     let Some(file) = output.file.as_mut() else {
         return;

@@ -109,7 +109,7 @@ fn contact_and_history_survive_the_periodic_boundary() {
         for _ in 0..400 {
             let before = sim.contact_state().lists.builds;
             sim.step().unwrap();
-            let h = sim.contact_state().lists.grains.history_of(0, 1).unwrap_or(DVec3::ZERO);
+            let h = sim.contact_state().lists.grains.history_of(sim.slot_of(0), sim.slot_of(1)).unwrap_or(DVec3::ZERO);
             if h != DVec3::ZERO {
                 builds_in_contact += sim.contact_state().lists.builds - before;
             }
