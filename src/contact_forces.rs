@@ -26,19 +26,17 @@ pub struct ContactKinds {
     pub grain_wall: PairCoefficients,
 }
 
-/// Per-slot reactions for pass 2, laid out like the neighbour rows (allocated once).
+/// What pass 1 leaves in each slot for pass 2 (resized with the lists; no allocation per step).
 #[derive(Clone, Debug, Default)]
-pub struct PairReactions {
-    /// Force on the second grain of the pair.
-    pub force: Vec<DVec3>,
-    /// Torque on the second grain of the pair.
-    pub torque: Vec<DVec3>,
-}
-
-impl PairReactions {
-    pub fn new(slots: usize) -> Self {
-        PairReactions { force: vec![DVec3::ZERO; slots], torque: vec![DVec3::ZERO; slots] }
-    }
+pub struct SlotTerms {
+    /// Grain–grain slots: the force on the row's grain (the partner gets its negative), the
+    /// arm n × F_t and δ_n/2, from which each side's torque −(R − δ_n/2) n × F_t follows.
+    pub pair_force: Vec<DVec3>,
+    pub pair_arm: Vec<DVec3>,
+    pub pair_half_overlap: Vec<f64>,
+    /// Grain–hemisphere slots: force and torque on the grain.
+    pub bed_force: Vec<DVec3>,
+    pub bed_torque: Vec<DVec3>,
 }
 
 /// What the contact pass saw, for the time series and the run checks.
@@ -74,109 +72,139 @@ pub fn contact_forces(
     periodic: &PeriodicBox,
     kinds: &ContactKinds,
     history_dt: f64,
-    reactions: &mut PairReactions,
+    terms: &mut SlotTerms,
     forces: &mut [DVec3],
     torques: &mut [DVec3],
 ) -> ContactStats {
-    let stride = lists.grains.stride;
-    let bed_stride = lists.bed.stride;
-    if bed_stride == 0 && lists.bed.history.len() != grains.positions.len() {
-        // No bed: one empty slot per grain keeps the rows aligned for the parallel zip.
-        lists.bed.history.resize(grains.positions.len(), DVec3::ZERO);
-    }
-    let (grain_count, grain_index) = (&lists.grains.count, &lists.grains.index);
-    let (bed_count, bed_index) = (&lists.bed.count, &lists.bed.index);
-    let stats = lists
-        .grains
+    let pairs = lists.grains.index.len();
+    terms.pair_force.resize(pairs, DVec3::ZERO);
+    terms.pair_arm.resize(pairs, DVec3::ZERO);
+    terms.pair_half_overlap.resize(pairs, 0.0);
+    let bed_slots = lists.bed.index.len();
+    terms.bed_force.resize(bed_slots, DVec3::ZERO);
+    terms.bed_torque.resize(bed_slots, DVec3::ZERO);
+    let merge = ContactStats::merge;
+
+    // Pass 1a: every grain–grain pair once.
+    let rows = &mut lists.grains;
+    let pair_stats = rows
         .history
-        .par_chunks_mut(stride)
-        .zip(reactions.force.par_chunks_mut(stride).zip(reactions.torque.par_chunks_mut(stride)))
-        .zip(lists.bed.history.par_chunks_mut(bed_stride.max(1)))
+        .par_iter_mut()
+        .zip(terms.pair_force.par_iter_mut().zip(terms.pair_arm.par_iter_mut()).zip(terms.pair_half_overlap.par_iter_mut()))
+        .zip(rows.index.par_iter().zip(rows.row_of.par_iter()))
+        .with_min_len(512)
+        .map(|((history, ((force, arm), half_overlap)), (&j, &i))| {
+            let (i, j) = (i as usize, j as usize);
+            let (ri, rj) = (grains.radii[i], grains.radii[j]);
+            let d = periodic.minimum_image(grains.positions[i] - grains.positions[j]);
+            let reach = ri + rj;
+            let distance_sq = d.length_squared();
+            if distance_sq >= reach * reach {
+                *history = DVec3::ZERO;
+                *force = DVec3::ZERO;
+                *arm = DVec3::ZERO;
+                *half_overlap = 0.0;
+                return ContactStats { worst_grain: i, ..Default::default() };
+            }
+            let distance = distance_sq.sqrt();
+            // One division: n_ji = (−d)·(1/r) stays the exact negation of n_ij.
+            let n = d * (1.0 / distance);
+            let overlap = reach - distance;
+            let geometry = ContactGeometry {
+                normal: n,
+                overlap,
+                relative_velocity: contact_point_velocity(
+                    n,
+                    grains.velocities[i],
+                    grains.velocities[j],
+                    ri - 0.5 * overlap,
+                    grains.angular_velocities[i],
+                    rj - 0.5 * overlap,
+                    grains.angular_velocities[j],
+                ),
+            };
+            let c = hertz_mindlin(&geometry, &kinds.grain_grain, history, history_dt);
+            *force = c.normal_force + c.tangential_force;
+            *arm = n.cross(c.tangential_force);
+            *half_overlap = 0.5 * overlap;
+            ContactStats { contacts: 1, max_overlap_ratio: overlap / ri.min(rj), worst_grain: i }
+        })
+        .reduce(ContactStats::default, merge);
+
+    // Pass 1b: every grain–hemisphere pair (infinite mass: m* = m_i, at rest).
+    let bed_rows = &mut lists.bed;
+    let bed_stats = bed_rows
+        .history
+        .par_iter_mut()
+        .zip(terms.bed_force.par_iter_mut().zip(terms.bed_torque.par_iter_mut()))
+        .zip(bed_rows.index.par_iter().zip(bed_rows.row_of.par_iter()))
+        .with_min_len(512)
+        .map(|((history, (force, torque)), (&b, &i))| {
+            let (i, b) = (i as usize, b as usize);
+            let (ri, rb) = (grains.radii[i], bed.radii[b]);
+            let d = periodic.minimum_image(grains.positions[i] - bed.centres[b]);
+            let reach = ri + rb;
+            let distance_sq = d.length_squared();
+            if distance_sq >= reach * reach {
+                *history = DVec3::ZERO;
+                *force = DVec3::ZERO;
+                *torque = DVec3::ZERO;
+                return ContactStats { worst_grain: i, ..Default::default() };
+            }
+            let distance = distance_sq.sqrt();
+            let overlap = reach - distance;
+            let (f, t) = against_fixed(d * (1.0 / distance), overlap, ri - 0.5 * overlap, grains, i, &kinds.grain_bed, history, history_dt);
+            *force = f;
+            *torque = t;
+            ContactStats { contacts: 1, max_overlap_ratio: overlap / ri.min(rb), worst_grain: i }
+        })
+        .reduce(ContactStats::default, merge);
+
+    // Pass 2: each grain sums its pairs in a fixed order (its row, its reverse slots, the bed),
+    // then adds the wall and the lid.
+    let terms = &*terms;
+    let rows = &lists.grains;
+    let bed_rows = &lists.bed;
+    let wall_stats = forces
+        .par_iter_mut()
+        .zip(torques.par_iter_mut())
         .zip(lists.wall_history.par_iter_mut().zip(lists.lid_history.par_iter_mut()))
-        .zip(forces.par_iter_mut().zip(torques.par_iter_mut()))
         .enumerate()
         .with_min_len(256)
-        .map(|(i, ((((pair_history, (reaction_force, reaction_torque)), bed_history), (wall_history, lid_history)), (force, torque)))| {
-            let mut f = DVec3::ZERO;
-            let mut t = DVec3::ZERO;
+        .map(|(i, ((force, torque), (wall_history, lid_history)))| {
+            let ri = grains.radii[i];
+            let (mut f, mut t) = (DVec3::ZERO, DVec3::ZERO);
+            for s in rows.range(i) {
+                f += terms.pair_force[s];
+                t -= (ri - terms.pair_half_overlap[s]) * terms.pair_arm[s];
+            }
+            for &s in rows.reverse(i) {
+                let s = s as usize;
+                // On the second grain: −F at lever c_j along +n, so its torque is −c_j n × F_t too.
+                f -= terms.pair_force[s];
+                t -= (ri - terms.pair_half_overlap[s]) * terms.pair_arm[s];
+            }
+            for s in bed_rows.range(i) {
+                f += terms.bed_force[s];
+                t += terms.bed_torque[s];
+            }
             let mut stats = ContactStats { worst_grain: i, ..Default::default() };
-            let (xi, vi, wi, ri) = (grains.positions[i], grains.velocities[i], grains.angular_velocities[i], grains.radii[i]);
-            let mut note = |overlap: f64, r_min: f64, counts: bool| {
-                stats.contacts += counts as u64;
-                stats.max_overlap_ratio = stats.max_overlap_ratio.max(overlap / r_min);
-            };
-            let start = i * stride;
-            for k in 0..grain_count[i] as usize {
-                let j = grain_index[start + k] as usize;
-                let d = periodic.minimum_image(xi - grains.positions[j]);
-                let rj = grains.radii[j];
-                let reach = ri + rj;
-                let distance_sq = d.length_squared();
-                if distance_sq >= reach * reach {
-                    pair_history[k] = DVec3::ZERO;
-                    reaction_force[k] = DVec3::ZERO;
-                    reaction_torque[k] = DVec3::ZERO;
-                    continue;
-                }
-                let distance = distance_sq.sqrt();
-                // One division: n_ji = (−d)·(1/r) stays the exact negation of n_ij.
-                let n = d * (1.0 / distance);
-                let overlap = reach - distance;
-                let (ci, cj) = (ri - 0.5 * overlap, rj - 0.5 * overlap);
-                let geometry = ContactGeometry {
-                    normal: n,
-                    overlap,
-                    relative_velocity: contact_point_velocity(n, vi, grains.velocities[j], ci, wi, cj, grains.angular_velocities[j]),
-                };
-                let c = hertz_mindlin(&geometry, &kinds.grain_grain, &mut pair_history[k], history_dt);
-                let total = c.normal_force + c.tangential_force;
-                let arm = n.cross(c.tangential_force);
-                f += total;
-                t -= ci * arm;
-                // On j: the force −F at lever c_j along +n, so the torque is −c_j n × F_t too.
-                reaction_force[k] = -total;
-                reaction_torque[k] = -cj * arm;
-                note(overlap, ri.min(rj), true);
-            }
-            // Fixed bodies: infinite mass (m* = m_i), at rest.
-            let mut fixed = |n: DVec3, overlap: f64, pair: &PairCoefficients, lever: f64, history: &mut DVec3| {
-                let geometry = ContactGeometry {
-                    normal: n,
-                    overlap,
-                    relative_velocity: contact_point_velocity(n, vi, DVec3::ZERO, lever, wi, 0.0, DVec3::ZERO),
-                };
-                let c = hertz_mindlin(&geometry, pair, history, history_dt);
-                f += c.normal_force + c.tangential_force;
-                t -= lever * n.cross(c.tangential_force);
-            };
-            let start = i * bed_stride;
-            for k in 0..if bed_stride > 0 { bed_count[i] as usize } else { 0 } {
-                let b = bed_index[start + k] as usize;
-                let d = periodic.minimum_image(xi - bed.centres[b]);
-                let rb = bed.radii[b];
-                let reach = ri + rb;
-                let distance_sq = d.length_squared();
-                if distance_sq >= reach * reach {
-                    bed_history[k] = DVec3::ZERO;
-                    continue;
-                }
-                let distance = distance_sq.sqrt();
-                let overlap = reach - distance;
-                fixed(d * (1.0 / distance), overlap, &kinds.grain_bed, ri - 0.5 * overlap, &mut bed_history[k]);
-                note(overlap, ri.min(rb), true);
-            }
             // The wall and the lid are planes: R* = R_i, lever = distance to the plane.
-            let wall_overlap = ri - xi.z;
+            let z = grains.positions[i].z;
+            let wall_overlap = ri - z;
             if wall_overlap > 0.0 {
-                fixed(DVec3::Z, wall_overlap, &kinds.grain_wall, xi.z, wall_history);
-                note(wall_overlap, ri, true);
+                let (wf, wt) = against_fixed(DVec3::Z, wall_overlap, z, grains, i, &kinds.grain_wall, wall_history, history_dt);
+                (f, t) = (f + wf, t + wt);
+                stats = merge(stats, ContactStats { contacts: 1, max_overlap_ratio: wall_overlap / ri, worst_grain: i });
             } else {
                 *wall_history = DVec3::ZERO;
             }
-            let lid_overlap = xi.z + ri - periodic.lz;
+            let lid_overlap = z + ri - periodic.lz;
             if lid_overlap > 0.0 {
-                fixed(DVec3::NEG_Z, lid_overlap, &kinds.grain_wall, periodic.lz - xi.z, lid_history);
-                note(lid_overlap, ri, true);
+                let (lf, lt) =
+                    against_fixed(DVec3::NEG_Z, lid_overlap, periodic.lz - z, grains, i, &kinds.grain_wall, lid_history, history_dt);
+                (f, t) = (f + lf, t + lt);
+                stats = merge(stats, ContactStats { contacts: 1, max_overlap_ratio: lid_overlap / ri, worst_grain: i });
             } else {
                 *lid_history = DVec3::ZERO;
             }
@@ -184,13 +212,36 @@ pub fn contact_forces(
             *torque = t;
             stats
         })
-        .reduce(ContactStats::default, ContactStats::merge);
-    let grain_rows = &lists.grains;
-    forces.par_iter_mut().zip(torques.par_iter_mut()).enumerate().with_min_len(256).for_each(|(j, (force, torque))| {
-        for &slot in grain_rows.reverse(j) {
-            *force += reactions.force[slot as usize];
-            *torque += reactions.torque[slot as usize];
-        }
-    });
-    stats
+        .reduce(ContactStats::default, merge);
+    merge(merge(pair_stats, bed_stats), wall_stats)
+}
+
+/// Force and torque on grain i from a fixed body (hemisphere or plane) touching it along `n`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn against_fixed(
+    n: DVec3,
+    overlap: f64,
+    lever: f64,
+    grains: &GrainArrays,
+    i: usize,
+    pair: &PairCoefficients,
+    history: &mut DVec3,
+    history_dt: f64,
+) -> (DVec3, DVec3) {
+    let geometry = ContactGeometry {
+        normal: n,
+        overlap,
+        relative_velocity: contact_point_velocity(
+            n,
+            grains.velocities[i],
+            DVec3::ZERO,
+            lever,
+            grains.angular_velocities[i],
+            0.0,
+            DVec3::ZERO,
+        ),
+    };
+    let c = hertz_mindlin(&geometry, pair, history, history_dt);
+    (c.normal_force + c.tangential_force, -lever * n.cross(c.tangential_force))
 }

@@ -1,7 +1,7 @@
 //! Verlet neighbour lists built from cell lists, for grain–grain and grain–bed contacts.
 //!
 //! The grain list is a *half* list: pair (i, j) with i < j is listed once, in row i, so its
-//! contact is evaluated once. Rows have a fixed stride per grain and are filled in parallel;
+//! contact is evaluated once. Rows are compact (CSR) and filled in parallel;
 //! each is sorted by neighbour index, and the tangential history of a pair is carried from
 //! the old row to the new one by merging. A reverse index (for each grain j, the slots of
 //! the pairs (i, j) with i < j, in slot order) lets each grain gather the reactions of its
@@ -80,34 +80,34 @@ pub struct NeighbourOverflow {
     pub bed: bool,
 }
 
-/// Fixed-stride rows: entry k of grain i is at i * stride + k.
+/// Compact rows (CSR): row i holds slots `start[i]..start[i + 1]`, each with its neighbour,
+/// its row and the tangential history of its pair. Slots follow the rows, which follow the
+/// grains' places in space, so a pass over slots walks memory in order.
 #[derive(Clone, Debug, Default)]
 pub struct Rows {
-    pub stride: usize,
-    pub count: Vec<u32>,
+    pub start: Vec<u32>,
     pub index: Vec<u32>,
+    pub row_of: Vec<u32>,
     pub history: Vec<DVec3>,
     /// Only for the half grain list (empty for the bed): see `build_reverse`.
     pub reverse_start: Vec<u32>,
     pub reverse_slots: Vec<u32>,
     reverse_fill: Vec<u32>,
+    counts: Vec<u32>,
 }
 
 impl Rows {
-    pub fn new(grains: usize, stride: usize) -> Self {
-        Rows {
-            stride,
-            count: vec![0; grains],
-            index: vec![0; grains * stride],
-            history: vec![DVec3::ZERO; grains * stride],
-            ..Default::default()
-        }
+    fn empty(rows: usize) -> Self {
+        Rows { start: vec![0; rows + 1], ..Default::default() }
+    }
+
+    pub fn range(&self, i: usize) -> std::ops::Range<usize> {
+        self.start[i] as usize..self.start[i + 1] as usize
     }
 
     pub fn row(&self, i: usize) -> (&[u32], &[DVec3]) {
-        let start = i * self.stride;
-        let n = self.count[i] as usize;
-        (&self.index[start..start + n], &self.history[start..start + n])
+        let r = self.range(i);
+        (&self.index[r.clone()], &self.history[r])
     }
 
     /// The tangential history ξ of the pair (i, j) as seen from i, if listed. In a half
@@ -118,32 +118,23 @@ impl Rows {
         idx.iter().position(|&k| k as usize == other).map(|k| sign * hist[k])
     }
 
-    /// Index the slots by their second grain: `reverse_slots[reverse_start[j]..reverse_start[j + 1]]`
-    /// are the slots i * stride + k whose neighbour is j, in increasing slot order.
-    fn build_reverse(&mut self) {
-        let n = self.count.len();
+    /// Index the slots by their second grain: `reverse(j)` lists the slots whose neighbour
+    /// is j, in increasing slot order.
+    fn build_reverse(&mut self, grains: usize) {
         self.reverse_start.clear();
-        self.reverse_start.resize(n + 1, 0);
-        for i in 0..n {
-            let start = i * self.stride;
-            for &j in &self.index[start..start + self.count[i] as usize] {
-                self.reverse_start[j as usize + 1] += 1;
-            }
+        self.reverse_start.resize(grains + 1, 0);
+        for &j in &self.index {
+            self.reverse_start[j as usize + 1] += 1;
         }
-        for j in 0..n {
+        for j in 0..grains {
             self.reverse_start[j + 1] += self.reverse_start[j];
         }
-        let total = self.reverse_start[n] as usize;
-        self.reverse_slots.resize(total, 0);
+        self.reverse_slots.resize(self.index.len(), 0);
         self.reverse_fill.clear();
-        self.reverse_fill.extend_from_slice(&self.reverse_start[..n]);
-        for i in 0..n {
-            let start = i * self.stride;
-            for k in 0..self.count[i] as usize {
-                let j = self.index[start + k] as usize;
-                self.reverse_slots[self.reverse_fill[j] as usize] = (start + k) as u32;
-                self.reverse_fill[j] += 1;
-            }
+        self.reverse_fill.extend_from_slice(&self.reverse_start[..grains]);
+        for (slot, &j) in self.index.iter().enumerate() {
+            self.reverse_slots[self.reverse_fill[j as usize] as usize] = slot as u32;
+            self.reverse_fill[j as usize] += 1;
         }
     }
 
@@ -206,13 +197,13 @@ impl Cells {
     /// Visit the (up to 27, periodic in x, y) cells around a cell.
     #[inline]
     fn for_each_neighbour_cell(&self, (cx, cy, cz): (usize, usize, usize), mut visit: impl FnMut(&[u32])) {
-        let xs = wrapped_range(cx, self.nx);
-        let ys = wrapped_range(cy, self.ny);
+        let (xs, nxs) = wrapped_range(cx, self.nx);
+        let (ys, nys) = wrapped_range(cy, self.ny);
         let z_lo = cz.saturating_sub(1);
         let z_hi = (cz + 1).min(self.nz - 1);
         for z in z_lo..=z_hi {
-            for &y in &ys[..] {
-                for &x in &xs[..] {
+            for &y in &ys[..nys] {
+                for &x in &xs[..nxs] {
                     let c = self.flat(x, y, z);
                     visit(&self.items[self.start[c] as usize..self.start[c + 1] as usize]);
                 }
@@ -221,12 +212,18 @@ impl Cells {
     }
 }
 
-/// Neighbouring cell indices along one periodic axis, without duplicates when n < 3.
-fn wrapped_range(c: usize, n: usize) -> Vec<usize> {
-    let mut v = vec![(c + n - 1) % n, c, (c + 1) % n];
-    v.sort_unstable();
-    v.dedup();
-    v
+/// Neighbouring cell indices along one periodic axis, without duplicates when n < 3, in
+/// increasing order; the second value is how many there are.
+fn wrapped_range(c: usize, n: usize) -> ([usize; 3], usize) {
+    match n {
+        1 => ([0, 0, 0], 1),
+        2 => ([0, 1, 0], 2),
+        _ => {
+            let mut v = [(c + n - 1) % n, c, (c + 1) % n];
+            v.sort_unstable();
+            (v, 3)
+        }
+    }
 }
 
 /// The fixed bed: sphere centres (on or near the wall) and radii.
@@ -241,6 +238,9 @@ pub struct BedGeometry {
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourLists {
     pub skin: f64,
+    /// Most candidates a grain may have before the lists call it a runaway overlap.
+    pub grain_capacity: usize,
+    pub bed_capacity: usize,
     pub grains: Rows,
     pub bed: Rows,
     /// Tangential history against the wall (z = 0) and against the lid (z = lz), per grain.
@@ -259,22 +259,23 @@ pub struct NeighbourLists {
 
 impl NeighbourLists {
     pub fn new(grains: usize, min_radius: f64, max_radius: f64, skin: f64, bed: &BedGeometry) -> Self {
-        let grain_stride = neighbour_capacity(min_radius, 2.0 * max_radius + skin);
-        let bed_stride = if bed.centres.is_empty() {
-            0
-        } else {
-            bed_capacity(min_radius, bed.radii.iter().cloned().fold(f64::INFINITY, f64::min), max_radius + bed.max_radius + skin)
-        };
+        let bed_min_radius = bed.radii.iter().cloned().fold(f64::INFINITY, f64::min);
         NeighbourLists {
             skin,
-            grains: Rows::new(grains, grain_stride),
-            bed: Rows::new(grains, bed_stride),
+            grain_capacity: neighbour_capacity(min_radius, 2.0 * max_radius + skin),
+            bed_capacity: if bed.centres.is_empty() {
+                0
+            } else {
+                bed_capacity(min_radius, bed_min_radius, max_radius + bed.max_radius + skin)
+            },
+            grains: Rows::empty(grains),
+            bed: Rows::empty(grains),
             wall_history: vec![DVec3::ZERO; grains],
             lid_history: vec![DVec3::ZERO; grains],
             drift_bound: 0.0,
             built: false,
-            old: Rows::new(grains, grain_stride),
-            old_bed: Rows::new(grains, bed_stride),
+            old: Rows::empty(grains),
+            old_bed: Rows::empty(grains),
             cells: Cells::default(),
             bed_cells: Cells::default(),
             builds: 0,
@@ -309,7 +310,7 @@ impl NeighbourLists {
         std::mem::swap(&mut self.grains, &mut self.old);
         let skin = self.skin;
         let cells = &self.cells;
-        fill_rows(&mut self.grains, &self.old, |i, push| {
+        fill_rows(&mut self.grains, &self.old, positions.len(), self.grain_capacity, |i, push| {
             let p = positions[i];
             cells.for_each_neighbour_cell(cells.coordinate(p), |items| {
                 for &j in items {
@@ -325,7 +326,7 @@ impl NeighbourLists {
             });
         })
         .map_err(|(grain, count, capacity)| NeighbourOverflow { grain, count, capacity, bed: false })?;
-        self.grains.build_reverse();
+        self.grains.build_reverse(positions.len());
 
         if !bed.centres.is_empty() {
             let bed_cutoff = max_radius + bed.max_radius + skin;
@@ -336,7 +337,7 @@ impl NeighbourLists {
             std::mem::swap(&mut self.bed, &mut self.old_bed);
             let bed_cells = &self.bed_cells;
             let bed_top = bed.centres.iter().map(|c| c.z).fold(f64::NEG_INFINITY, f64::max) + bed.max_radius;
-            fill_rows(&mut self.bed, &self.old_bed, |i, push| {
+            fill_rows(&mut self.bed, &self.old_bed, positions.len(), self.bed_capacity, |i, push| {
                 let p = positions[i];
                 if p.z - radii[i] - skin > bed_top {
                     return;
@@ -373,40 +374,75 @@ fn setup_cells(cells: &mut Cells, periodic: &PeriodicBox, cutoff: f64, z: impl I
     cells.nz = (((z_max - z_min) / cutoff) as usize + 1).max(1);
 }
 
-/// Fill every row in parallel with `candidates`, sort it, and copy histories from `old`.
-fn fill_rows(rows: &mut Rows, old: &Rows, candidates: impl Fn(usize, &mut dyn FnMut(u32)) + Sync) -> Result<(), (usize, usize, usize)> {
-    let stride = rows.stride;
-    rows.index
-        .par_chunks_mut(stride)
-        .zip(rows.history.par_chunks_mut(stride))
-        .zip(rows.count.par_iter_mut())
-        .enumerate()
-        .with_min_len(256)
-        .try_for_each(|(i, ((index, history), count))| {
-            let mut n = 0usize;
+/// Fill every row with `candidates` (two parallel passes: count, then fill), sort each row,
+/// and copy the histories of surviving pairs from `old`. Allocates only when the lists grow,
+/// and a list of row blocks, at each rebuild (not at each step).
+fn fill_rows(
+    rows: &mut Rows,
+    old: &Rows,
+    grains: usize,
+    capacity: usize,
+    candidates: impl Fn(usize, &mut dyn FnMut(u32)) + Sync,
+) -> Result<(), (usize, usize, usize)> {
+    rows.counts.resize(grains, 0);
+    rows.counts.par_iter_mut().enumerate().with_min_len(256).try_for_each(|(i, count)| {
+        let mut n = 0usize;
+        candidates(i, &mut |_| n += 1);
+        *count = n as u32;
+        if n > capacity {
+            Err((i, n, capacity))
+        } else {
+            Ok(())
+        }
+    })?;
+    rows.start.resize(grains + 1, 0);
+    rows.start[0] = 0;
+    for i in 0..grains {
+        rows.start[i + 1] = rows.start[i] + rows.counts[i];
+    }
+    let total = rows.start[grains] as usize;
+    rows.index.resize(total, 0);
+    rows.row_of.resize(total, 0);
+    rows.history.resize(total, DVec3::ZERO);
+
+    // Blocks of rows own disjoint runs of slots, so they can be filled in parallel.
+    const BLOCK: usize = 512;
+    let mut blocks = Vec::with_capacity(grains / BLOCK + 1);
+    let (mut index, mut row_of, mut history) = (&mut rows.index[..], &mut rows.row_of[..], &mut rows.history[..]);
+    for first in (0..grains).step_by(BLOCK) {
+        let last = (first + BLOCK).min(grains);
+        let len = (rows.start[last] - rows.start[first]) as usize;
+        let (i, rest_i) = index.split_at_mut(len);
+        let (r, rest_r) = row_of.split_at_mut(len);
+        let (h, rest_h) = history.split_at_mut(len);
+        blocks.push((first, last, i, r, h));
+        (index, row_of, history) = (rest_i, rest_r, rest_h);
+    }
+    let start = &rows.start;
+    blocks.into_par_iter().for_each(|(first, last, index, row_of, history)| {
+        let base = start[first] as usize;
+        for i in first..last {
+            let slots = start[i] as usize - base..start[i + 1] as usize - base;
+            let row = &mut index[slots.clone()];
+            let mut n = 0;
             candidates(i, &mut |j| {
-                if n < stride {
-                    index[n] = j;
-                }
+                row[n] = j;
                 n += 1;
             });
-            if n > stride {
-                return Err((i, n, stride));
-            }
-            let index = &mut index[..n];
-            index.sort_unstable();
+            row.sort_unstable();
+            row_of[slots.clone()].fill(i as u32);
             // Merge with the old sorted row to carry the history of surviving pairs.
-            let (old_index, old_history) = old.row(i);
+            let (old_index, old_history) = if i + 1 < old.start.len() { old.row(i) } else { (&[][..], &[][..]) };
             let mut k_old = 0;
-            for (k, &j) in index.iter().enumerate() {
+            for (k, &j) in row.iter().enumerate() {
                 while k_old < old_index.len() && old_index[k_old] < j {
                     k_old += 1;
                 }
-                history[k] = if k_old < old_index.len() && old_index[k_old] == j { old_history[k_old] } else { DVec3::ZERO };
+                history[slots.start + k] = if k_old < old_index.len() && old_index[k_old] == j { old_history[k_old] } else { DVec3::ZERO };
             }
-            *count = n as u32;
-            Ok(())
-        })
+        }
+    });
+    Ok(())
 }
 
 #[cfg(test)]
@@ -439,7 +475,7 @@ mod tests {
         for j in 0..positions.len() {
             let mut expected: Vec<u32> = Vec::new();
             for i in 0..j {
-                let start = i * lists.grains.stride;
+                let start = lists.grains.range(i).start;
                 if let Some(k) = lists.grains.row(i).0.iter().position(|&n| n as usize == j) {
                     expected.push((start + k) as u32);
                 }
@@ -457,7 +493,8 @@ mod tests {
         let mut lists = NeighbourLists::new(3, 4e-4, 4e-4, 1e-4, &bed);
         lists.rebuild(&positions, &radii, &periodic, &bed).unwrap();
         assert_eq!(lists.grains.row(0).0, &[1]);
-        lists.grains.history[0] = DVec3::new(1.0, 2.0, 3.0);
+        let first = lists.grains.range(0).start;
+        lists.grains.history[first] = DVec3::new(1.0, 2.0, 3.0);
         lists.rebuild(&positions, &radii, &periodic, &bed).unwrap();
         assert_eq!(lists.grains.history_of(0, 1), Some(DVec3::new(1.0, 2.0, 3.0)));
         assert_eq!(lists.builds, 2);

@@ -31,7 +31,7 @@ pub fn contact_forces(
         &parameters.periodic,
         &parameters.contact_kinds,
         history_dt,
-        &mut state.reactions,
+        &mut state.terms,
         &mut state.forces,
         &mut state.torques,
     );

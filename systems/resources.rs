@@ -1,6 +1,6 @@
 //! Shared state of a run.
 
-use crate::contact_forces::{ContactKinds, ContactStats, PairReactions};
+use crate::contact_forces::{ContactKinds, ContactStats, SlotTerms};
 use crate::neighbours::{BedGeometry, NeighbourLists, PeriodicBox};
 use crate::output::{RunFile, SeriesRow};
 use bevy_ecs::prelude::*;
@@ -45,7 +45,7 @@ pub struct ContactState {
     pub ids: Vec<u32>,
     pub forces: Vec<DVec3>,
     pub torques: Vec<DVec3>,
-    pub reactions: PairReactions,
+    pub terms: SlotTerms,
     pub stats: ContactStats,
     /// False until the forces of the initial state have been evaluated; histories do not
     /// advance in that evaluation.

@@ -140,10 +140,9 @@ impl Simulation {
             predict_velocity: scene.contact.predict_velocity,
         });
         let lists = NeighbourLists::new(n, derived.radius, derived.radius, skin, &bed);
-        let reactions = crate::contact_forces::PairReactions::new(lists.grains.index.len());
         world.insert_resource(ContactState {
             lists,
-            reactions,
+            terms: Default::default(),
             bed,
             positions: initial.positions.clone(),
             velocities: initial.velocities.clone(),

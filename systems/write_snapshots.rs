@@ -4,11 +4,7 @@ use super::components::*;
 use super::resources::{Clock, Output};
 use bevy_ecs::prelude::*;
 
-pub fn write_snapshots(
-    clock: Res<Clock>,
-    mut output: ResMut<Output>,
-    grains: Query<(&GrainId, &Position, &Velocity, &AngularVelocity)>,
-) {
+pub fn write_snapshots(clock: Res<Clock>, mut output: ResMut<Output>, grains: Query<(&GrainId, &Position, &Velocity, &AngularVelocity)>) {
     if output.snapshot_every == 0 || clock.step % output.snapshot_every != 0 {
         return;
     }
