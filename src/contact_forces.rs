@@ -34,9 +34,10 @@ pub struct SlotTerms {
     pub pair_force: Vec<DVec3>,
     pub pair_arm: Vec<DVec3>,
     pub pair_half_overlap: Vec<f64>,
-    /// Grain–hemisphere slots: force and torque on the grain.
+    /// Grain–hemisphere slots: force and torque on the grain, and δ_n (0 when apart).
     pub bed_force: Vec<DVec3>,
     pub bed_torque: Vec<DVec3>,
+    pub bed_overlap: Vec<f64>,
 }
 
 /// What the contact pass saw, for the time series and the run checks.
@@ -83,17 +84,16 @@ pub fn contact_forces(
     let bed_slots = lists.bed.index.len();
     terms.bed_force.resize(bed_slots, DVec3::ZERO);
     terms.bed_torque.resize(bed_slots, DVec3::ZERO);
-    let merge = ContactStats::merge;
+    terms.bed_overlap.resize(bed_slots, 0.0);
 
     // Pass 1a: every grain–grain pair once.
     let rows = &mut lists.grains;
-    let pair_stats = rows
-        .history
+    rows.history
         .par_iter_mut()
         .zip(terms.pair_force.par_iter_mut().zip(terms.pair_arm.par_iter_mut()).zip(terms.pair_half_overlap.par_iter_mut()))
         .zip(rows.index.par_iter().zip(rows.row_of.par_iter()))
         .with_min_len(512)
-        .map(|((history, ((force, arm), half_overlap)), (&j, &i))| {
+        .for_each(|((history, ((force, arm), half_overlap)), (&j, &i))| {
             let (i, j) = (i as usize, j as usize);
             let (ri, rj) = (grains.radii[i], grains.radii[j]);
             let d = periodic.minimum_image(grains.positions[i] - grains.positions[j]);
@@ -104,7 +104,7 @@ pub fn contact_forces(
                 *force = DVec3::ZERO;
                 *arm = DVec3::ZERO;
                 *half_overlap = 0.0;
-                return ContactStats { worst_grain: i, ..Default::default() };
+                return;
             }
             let distance = distance_sq.sqrt();
             // One division: n_ji = (−d)·(1/r) stays the exact negation of n_ij.
@@ -127,19 +127,17 @@ pub fn contact_forces(
             *force = c.normal_force + c.tangential_force;
             *arm = n.cross(c.tangential_force);
             *half_overlap = 0.5 * overlap;
-            ContactStats { contacts: 1, max_overlap_ratio: overlap / ri.min(rj), worst_grain: i }
-        })
-        .reduce(ContactStats::default, merge);
+        });
 
     // Pass 1b: every grain–hemisphere pair (infinite mass: m* = m_i, at rest).
     let bed_rows = &mut lists.bed;
-    let bed_stats = bed_rows
+    bed_rows
         .history
         .par_iter_mut()
-        .zip(terms.bed_force.par_iter_mut().zip(terms.bed_torque.par_iter_mut()))
+        .zip(terms.bed_force.par_iter_mut().zip(terms.bed_torque.par_iter_mut()).zip(terms.bed_overlap.par_iter_mut()))
         .zip(bed_rows.index.par_iter().zip(bed_rows.row_of.par_iter()))
         .with_min_len(512)
-        .map(|((history, (force, torque)), (&b, &i))| {
+        .for_each(|((history, ((force, torque), bed_overlap)), (&b, &i))| {
             let (i, b) = (i as usize, b as usize);
             let (ri, rb) = (grains.radii[i], bed.radii[b]);
             let d = periodic.minimum_image(grains.positions[i] - bed.centres[b]);
@@ -149,23 +147,23 @@ pub fn contact_forces(
                 *history = DVec3::ZERO;
                 *force = DVec3::ZERO;
                 *torque = DVec3::ZERO;
-                return ContactStats { worst_grain: i, ..Default::default() };
+                *bed_overlap = 0.0;
+                return;
             }
             let distance = distance_sq.sqrt();
             let overlap = reach - distance;
             let (f, t) = against_fixed(d * (1.0 / distance), overlap, ri - 0.5 * overlap, grains, i, &kinds.grain_bed, history, history_dt);
             *force = f;
             *torque = t;
-            ContactStats { contacts: 1, max_overlap_ratio: overlap / ri.min(rb), worst_grain: i }
-        })
-        .reduce(ContactStats::default, merge);
+            *bed_overlap = overlap;
+        });
 
     // Pass 2: each grain sums its pairs in a fixed order (its row, its reverse slots, the bed),
-    // then adds the wall and the lid.
+    // then adds the wall and the lid; the statistics count each grain–grain pair in its row.
     let terms = &*terms;
     let rows = &lists.grains;
     let bed_rows = &lists.bed;
-    let wall_stats = forces
+    forces
         .par_iter_mut()
         .zip(torques.par_iter_mut())
         .zip(lists.wall_history.par_iter_mut().zip(lists.lid_history.par_iter_mut()))
@@ -174,9 +172,15 @@ pub fn contact_forces(
         .map(|(i, ((force, torque), (wall_history, lid_history)))| {
             let ri = grains.radii[i];
             let (mut f, mut t) = (DVec3::ZERO, DVec3::ZERO);
+            let (mut contacts, mut largest) = (0u64, 0.0f64);
             for s in rows.range(i) {
+                let half_overlap = terms.pair_half_overlap[s];
                 f += terms.pair_force[s];
-                t -= (ri - terms.pair_half_overlap[s]) * terms.pair_arm[s];
+                t -= (ri - half_overlap) * terms.pair_arm[s];
+                if half_overlap > 0.0 {
+                    contacts += 1;
+                    largest = largest.max(2.0 * half_overlap / ri.min(grains.radii[rows.index[s] as usize]));
+                }
             }
             for &s in rows.reverse(i) {
                 let s = s as usize;
@@ -187,15 +191,20 @@ pub fn contact_forces(
             for s in bed_rows.range(i) {
                 f += terms.bed_force[s];
                 t += terms.bed_torque[s];
+                let overlap = terms.bed_overlap[s];
+                if overlap > 0.0 {
+                    contacts += 1;
+                    largest = largest.max(overlap / ri.min(bed.radii[bed_rows.index[s] as usize]));
+                }
             }
-            let mut stats = ContactStats { worst_grain: i, ..Default::default() };
             // The wall and the lid are planes: R* = R_i, lever = distance to the plane.
             let z = grains.positions[i].z;
             let wall_overlap = ri - z;
             if wall_overlap > 0.0 {
                 let (wf, wt) = against_fixed(DVec3::Z, wall_overlap, z, grains, i, &kinds.grain_wall, wall_history, history_dt);
                 (f, t) = (f + wf, t + wt);
-                stats = merge(stats, ContactStats { contacts: 1, max_overlap_ratio: wall_overlap / ri, worst_grain: i });
+                contacts += 1;
+                largest = largest.max(wall_overlap / ri);
             } else {
                 *wall_history = DVec3::ZERO;
             }
@@ -204,16 +213,16 @@ pub fn contact_forces(
                 let (lf, lt) =
                     against_fixed(DVec3::NEG_Z, lid_overlap, periodic.lz - z, grains, i, &kinds.grain_wall, lid_history, history_dt);
                 (f, t) = (f + lf, t + lt);
-                stats = merge(stats, ContactStats { contacts: 1, max_overlap_ratio: lid_overlap / ri, worst_grain: i });
+                contacts += 1;
+                largest = largest.max(lid_overlap / ri);
             } else {
                 *lid_history = DVec3::ZERO;
             }
             *force = f;
             *torque = t;
-            stats
+            ContactStats { contacts, max_overlap_ratio: largest, worst_grain: i }
         })
-        .reduce(ContactStats::default, merge);
-    merge(merge(pair_stats, bed_stats), wall_stats)
+        .reduce(ContactStats::default, ContactStats::merge)
 }
 
 /// Force and torque on grain i from a fixed body (hemisphere or plane) touching it along `n`.
