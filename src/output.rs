@@ -51,50 +51,48 @@ fn flat(v: &[DVec3]) -> Vec<f64> {
     v.iter().flat_map(|p| [p.x, p.y, p.z]).collect()
 }
 
+/// What never changes during a run, written once when the file is created.
+pub struct RunHeader<'a> {
+    pub scene_text: &'a str,
+    pub scene_name: &'a str,
+    pub dem_step: f64,
+    pub seed: u64,
+    pub bed_centres: &'a [DVec3],
+    pub bed_radii: &'a [f64],
+    /// Per grain, in scene order.
+    pub radii: &'a [f64],
+    pub masses: &'a [f64],
+}
+
 impl RunFile {
-    /// Create the file and write what never changes: scene, bed, grain properties.
-    pub fn create(
-        path: &Path,
-        scene_text: &str,
-        scene_name: &str,
-        dem_step: f64,
-        seed: u64,
-        bed_centres: &[DVec3],
-        bed_radii: &[f64],
-        radii: &[f64],
-        masses: &[f64],
-    ) -> Result<RunFile, OutputError> {
+    /// Create the file and write the header: scene, bed, grain properties.
+    pub fn create(path: &Path, header: &RunHeader) -> Result<RunFile, OutputError> {
         let wrap = |source| OutputError { path: path.to_path_buf(), source };
         let file = hdf5::File::create(path).map_err(wrap)?;
-        let run = RunFile { path: path.to_path_buf(), file, snapshots: Vec::new(), grain_count: radii.len(), bed_count: bed_centres.len() };
-        run.write_header(scene_text, scene_name, dem_step, seed, bed_centres, bed_radii, radii, masses).map_err(wrap)?;
+        let run = RunFile {
+            path: path.to_path_buf(),
+            file,
+            snapshots: Vec::new(),
+            grain_count: header.radii.len(),
+            bed_count: header.bed_centres.len(),
+        };
+        run.write_header(header).map_err(wrap)?;
         Ok(run)
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn write_header(
-        &self,
-        scene_text: &str,
-        scene_name: &str,
-        dem_step: f64,
-        seed: u64,
-        bed_centres: &[DVec3],
-        bed_radii: &[f64],
-        radii: &[f64],
-        masses: &[f64],
-    ) -> hdf5::Result<()> {
-        self.string_attr("scene", scene_text)?;
-        self.string_attr("scene_name", scene_name)?;
+    fn write_header(&self, h: &RunHeader) -> hdf5::Result<()> {
+        self.string_attr("scene", h.scene_text)?;
+        self.string_attr("scene_name", h.scene_name)?;
         self.string_attr("bedload_version", env!("CARGO_PKG_VERSION"))?;
         self.string_attr("status", "running")?;
-        self.file.new_attr::<f64>().create("dem_step")?.write_scalar(&dem_step)?;
-        self.file.new_attr::<u64>().create("seed")?.write_scalar(&seed)?;
+        self.file.new_attr::<f64>().create("dem_step")?.write_scalar(&h.dem_step)?;
+        self.file.new_attr::<u64>().create("seed")?.write_scalar(&h.seed)?;
         let bed = self.file.create_group("bed")?;
-        write_vectors(&bed, "centres", bed_centres)?;
-        bed.new_dataset_builder().with_data(bed_radii).create("radii")?;
+        write_vectors(&bed, "centres", h.bed_centres)?;
+        bed.new_dataset_builder().with_data(h.bed_radii).create("radii")?;
         let grains = self.file.create_group("grains")?;
-        grains.new_dataset_builder().with_data(radii).create("radius")?;
-        grains.new_dataset_builder().with_data(masses).create("mass")?;
+        grains.new_dataset_builder().with_data(h.radii).create("radius")?;
+        grains.new_dataset_builder().with_data(h.masses).create("mass")?;
         self.file.create_group("snapshots")?;
         self.file.create_group("series")?;
         Ok(())
@@ -144,29 +142,13 @@ impl RunFile {
     pub fn write_series(&mut self, rows: &[SeriesRow], status: &str) -> Result<(), OutputError> {
         let result = (|| -> hdf5::Result<()> {
             let series = self.file.group("series")?;
-            let f64s: [(&str, Vec<f64>); 4] = [
-                ("time", rows.iter().map(|r| r.time).collect()),
-                ("kinetic_energy", rows.iter().map(|r| r.kinetic_energy).collect()),
-                ("max_overlap_ratio", rows.iter().map(|r| r.max_overlap_ratio).collect()),
-                ("wall_seconds", rows.iter().map(|r| r.wall_seconds).collect()),
-            ];
-            let u64s: [(&str, Vec<u64>); 3] = [
-                ("step", rows.iter().map(|r| r.step).collect()),
-                ("contacts", rows.iter().map(|r| r.contacts).collect()),
-                ("neighbour_builds", rows.iter().map(|r| r.neighbour_builds).collect()),
-            ];
-            for (name, data) in f64s.iter() {
-                if series.link_exists(name) {
-                    series.unlink(name)?;
-                }
-                series.new_dataset_builder().with_data(&data[..]).create(*name)?;
-            }
-            for (name, data) in u64s.iter() {
-                if series.link_exists(name) {
-                    series.unlink(name)?;
-                }
-                series.new_dataset_builder().with_data(&data[..]).create(*name)?;
-            }
+            replace(&series, "time", rows.iter().map(|r| r.time))?;
+            replace(&series, "kinetic_energy", rows.iter().map(|r| r.kinetic_energy))?;
+            replace(&series, "max_overlap_ratio", rows.iter().map(|r| r.max_overlap_ratio))?;
+            replace(&series, "wall_seconds", rows.iter().map(|r| r.wall_seconds))?;
+            replace(&series, "step", rows.iter().map(|r| r.step))?;
+            replace(&series, "contacts", rows.iter().map(|r| r.contacts))?;
+            replace(&series, "neighbour_builds", rows.iter().map(|r| r.neighbour_builds))?;
             self.string_attr("status", status)?;
             self.file.flush()
         })();
@@ -179,6 +161,16 @@ impl RunFile {
         let h5 = self.path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let _ = std::fs::write(self.path.with_extension("xmf"), xdmf_text(&h5, self.grain_count, self.bed_count, &self.snapshots));
     }
+}
+
+/// Write `values` as the 1-D dataset `name`, replacing any dataset of that name.
+fn replace<T: hdf5::H5Type>(group: &hdf5::Group, name: &str, values: impl Iterator<Item = T>) -> hdf5::Result<()> {
+    let data: Vec<T> = values.collect();
+    if group.link_exists(name) {
+        group.unlink(name)?;
+    }
+    group.new_dataset_builder().with_data(&data[..]).create(name)?;
+    Ok(())
 }
 
 fn write_vectors(group: &hdf5::Group, name: &str, v: &[DVec3]) -> hdf5::Result<()> {

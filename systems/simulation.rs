@@ -12,7 +12,7 @@ use super::resources::*;
 use super::schedule::{dem_step_schedule, force_evaluation_schedule};
 use super::write_snapshots::write_snapshot_now;
 use crate::neighbours::NeighbourLists;
-use crate::output::{OutputError, RunFile};
+use crate::output::{OutputError, RunFile, RunHeader};
 use crate::scene::{Scene, SceneError};
 use crate::setup::{build_bed, largest_initial_overlap, place_grains, Derived};
 use bevy_ecs::prelude::*;
@@ -203,17 +203,23 @@ impl Simulation {
     /// Write the run to `path`: the header and the initial snapshot now, the rest as it runs.
     pub fn open_output(&mut self, path: &Path) -> Result<(), SetupError> {
         let state = self.world.resource::<ContactState>();
-        let file = RunFile::create(
-            path,
-            &self.scene_text,
-            &self.scene.name,
-            self.derived.dem_step,
-            self.scene.seed,
-            &state.bed.centres,
-            &state.bed.radii,
-            &state.radii,
-            &state.masses,
-        )?;
+        let in_scene_order = |by_slot: &[f64]| {
+            let mut v = vec![0.0; by_slot.len()];
+            state.ids.iter().zip(by_slot).for_each(|(&id, &x)| v[id as usize] = x);
+            v
+        };
+        let (radii, masses) = (in_scene_order(&state.radii), in_scene_order(&state.masses));
+        let header = RunHeader {
+            scene_text: &self.scene_text,
+            scene_name: &self.scene.name,
+            dem_step: self.derived.dem_step,
+            seed: self.scene.seed,
+            bed_centres: &state.bed.centres,
+            bed_radii: &state.bed.radii,
+            radii: &radii,
+            masses: &masses,
+        };
+        let file = RunFile::create(path, &header)?;
         self.world.resource_mut::<Output>().file = Some(file);
         self.write_snapshot();
         let rows = self.world.resource::<Series>().rows.clone();
