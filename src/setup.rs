@@ -161,19 +161,11 @@ pub fn build_bed(scene: &Scene, scene_path: &Path, text: &str) -> Result<BedGeom
             (0..*ny).flat_map(|j| (0..*nx).map(move |i| DVec3::new((i as f64 + 0.5) * ax, (j as f64 + 0.5) * ay, 0.0))).collect()
         }
         BedLayout::Hexagonal => {
-            let nx = (lx / (2.0 * r)).round().max(1.0) as usize;
-            // An even number of rows keeps the staggered pattern periodic in y.
-            let mut ny = (ly / (3f64.sqrt() * r)).round().max(2.0) as usize;
-            ny += ny % 2;
-            let (ax, ay) = (lx / nx as f64, ly / ny as f64);
-            if ax < 2.0 * r * (1.0 - 1e-9) || ay < 3f64.sqrt() * r * (1.0 - 1e-9) {
-                // Rounding up would squeeze the hemispheres into each other; use one fewer.
-                let nx = (lx / (2.0 * r)).floor().max(1.0) as usize;
-                let mut ny = (ly / (3f64.sqrt() * r)).floor().max(2.0) as usize;
-                ny -= ny % 2;
-                return Ok(hexagonal(nx, ny.max(2), lx, ly, r));
-            }
-            return Ok(hexagonal(nx, ny, lx, ly, r));
+            // Whole rows and columns that fit, so that no two hemispheres overlap; an even
+            // number of rows keeps the staggered pattern periodic in y.
+            let nx = (lx / (2.0 * r)).floor().max(1.0) as usize;
+            let ny = ((ly / (3f64.sqrt() * r)).floor() as usize / 2 * 2).max(2);
+            hexagonal(nx, ny, lx, ly)
         }
         BedLayout::Csv { path } => {
             let file = Scene::resolve(scene_path, path);
@@ -199,13 +191,12 @@ pub fn build_bed(scene: &Scene, scene_path: &Path, text: &str) -> Result<BedGeom
     Ok(BedGeometry { centres, radii: vec![r; n], max_radius: r })
 }
 
-fn hexagonal(nx: usize, ny: usize, lx: f64, ly: f64, r: f64) -> BedGeometry {
+/// Centres of an nx × ny staggered (close-packed when the box fits it) pattern.
+fn hexagonal(nx: usize, ny: usize, lx: f64, ly: f64) -> Vec<DVec3> {
     let (ax, ay) = (lx / nx as f64, ly / ny as f64);
-    let centres: Vec<DVec3> = (0..ny)
+    (0..ny)
         .flat_map(|j| (0..nx).map(move |i| DVec3::new(((i as f64 + 0.25 + 0.5 * (j % 2) as f64) * ax) % lx, (j as f64 + 0.5) * ay, 0.0)))
-        .collect();
-    let n = centres.len();
-    BedGeometry { centres, radii: vec![r; n], max_radius: r }
+        .collect()
 }
 
 /// Numeric CSV rows with at least `min_columns` columns; a first line that does not parse
@@ -451,11 +442,11 @@ mod tests {
 
     #[test]
     fn hexagonal_bed_has_touching_neighbours_and_no_overlap() {
-        let bed = hexagonal(10, 12, 0.01, 10.0 * 0.0005 * 3f64.sqrt() * 1.2, 0.0005);
-        let periodic = PeriodicBox { lx: 0.01, ly: bed.centres[0].y * 24.0, lz: 1.0 };
+        let centres = hexagonal(10, 12, 0.01, 12.0 * 0.0005 * 3f64.sqrt());
+        let periodic = PeriodicBox { lx: 0.01, ly: 12.0 * 0.0005 * 3f64.sqrt(), lz: 1.0 };
         let mut nearest = f64::INFINITY;
-        for (a, &p) in bed.centres.iter().enumerate() {
-            for &q in &bed.centres[a + 1..] {
+        for (a, &p) in centres.iter().enumerate() {
+            for &q in &centres[a + 1..] {
                 nearest = nearest.min(periodic.minimum_image(p - q).length());
             }
         }

@@ -12,7 +12,7 @@ pub fn measure_series(
     mut series: ResMut<Series>,
     grains: Query<(&GrainIndex, &Velocity, &AngularVelocity, &Mass)>,
 ) {
-    if clock.step % series.every_steps != 0 {
+    if !clock.step.is_multiple_of(series.every_steps) {
         return;
     }
     let row = series_row(&clock, &state, &mut series, &grains);

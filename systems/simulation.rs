@@ -305,7 +305,7 @@ impl Simulation {
         if last_snapshot_step.is_some() {
             let every = self.world.resource::<Output>().snapshot_every;
             let step = self.clock().step;
-            if every == 0 || step % every != 0 {
+            if every == 0 || !step.is_multiple_of(every) {
                 self.write_snapshot();
             }
         }

@@ -5,7 +5,7 @@ use super::resources::{Clock, Output};
 use bevy_ecs::prelude::*;
 
 pub fn write_snapshots(clock: Res<Clock>, mut output: ResMut<Output>, grains: Query<(&GrainId, &Position, &Velocity, &AngularVelocity)>) {
-    if output.snapshot_every == 0 || clock.step % output.snapshot_every != 0 {
+    if output.snapshot_every == 0 || !clock.step.is_multiple_of(output.snapshot_every) {
         return;
     }
     write_snapshot_now(&clock, &mut output, &grains);
