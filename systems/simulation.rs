@@ -59,6 +59,7 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, SetupError> 
 }
 
 type SeriesQuery<'w, 's> = Query<'w, 's, (&'static GrainIndex, &'static Velocity, &'static AngularVelocity, &'static Mass)>;
+type SeriesParams = (Res<'static, Clock>, Res<'static, ContactState>, ResMut<'static, Series>, SeriesQuery<'static, 'static>);
 type SnapshotQuery<'w, 's> = Query<'w, 's, (&'static GrainId, &'static Position, &'static Velocity, &'static AngularVelocity)>;
 
 impl Simulation {
@@ -236,7 +237,7 @@ impl Simulation {
     }
 
     fn push_series_row(&mut self) {
-        let mut state: SystemState<(Res<Clock>, Res<ContactState>, ResMut<Series>, SeriesQuery)> = SystemState::new(&mut self.world);
+        let mut state: SystemState<SeriesParams> = SystemState::new(&mut self.world);
         let (clock, contact, mut series, grains) = state.get_mut(&mut self.world).expect("resources are inserted at setup");
         let row = series_row(&clock, &contact, &mut series, &grains);
         if series.rows.last().map(|r| r.step) != Some(row.step) {
