@@ -1,9 +1,11 @@
 //! Sum the contact forces on every grain: grain–grain, grain–bed hemisphere, grain–wall
-//! (z = 0) and grain–lid (z = z_L). Pass 1 evaluates each listed pair once, in the row of
-//! its lower grain, and keeps the reaction for the partner in a slot of its own; pass 2 lets
-//! every grain gather the reactions of its pairs through the reverse index, in slot order.
-//! No grain writes another's force, so the sums have the same bits for any number of
-//! threads. One grain species per scene: every pair of a kind shares its coefficients.
+//! (z = 0) and grain–lid (z = z_L). Pass 1 runs over blocks of rows in parallel: each grain
+//! evaluates its own row of pairs (each pair once, in the row of its lower slot), its
+//! hemispheres and the walls, sums them, and leaves in each pair's slot what the partner
+//! needs. Pass 2 lets every grain add the reactions of the pairs where it is the second
+//! grain, through the reverse index, in slot order. No grain writes another's force, so the
+//! sums have the same bits for any number of threads. One grain species per scene: every
+//! pair of a kind shares its coefficients.
 
 use crate::contact::{contact_point_velocity, hertz_mindlin, ContactGeometry, PairCoefficients};
 use crate::neighbours::{BedGeometry, NeighbourLists, PeriodicBox};
@@ -26,18 +28,14 @@ pub struct ContactKinds {
     pub grain_wall: PairCoefficients,
 }
 
-/// What pass 1 leaves in each slot for pass 2 (resized with the lists; no allocation per step).
+/// What pass 1 leaves in each grain–grain slot for the partner (resized with the lists; no
+/// allocation per step): the force on the row's grain (the partner gets its negative), the arm
+/// n × F_t and δ_n/2, from which each side's torque −(R − δ_n/2) n × F_t follows.
 #[derive(Clone, Debug, Default)]
 pub struct SlotTerms {
-    /// Grain–grain slots: the force on the row's grain (the partner gets its negative), the
-    /// arm n × F_t and δ_n/2, from which each side's torque −(R − δ_n/2) n × F_t follows.
     pub pair_force: Vec<DVec3>,
     pub pair_arm: Vec<DVec3>,
     pub pair_half_overlap: Vec<f64>,
-    /// Grain–hemisphere slots: force and torque on the grain, and δ_n (0 when apart).
-    pub bed_force: Vec<DVec3>,
-    pub bed_torque: Vec<DVec3>,
-    pub bed_overlap: Vec<f64>,
 }
 
 /// What the contact pass saw, for the time series and the run checks.
@@ -81,176 +79,232 @@ pub fn contact_forces(
     terms.pair_force.resize(pairs, DVec3::ZERO);
     terms.pair_arm.resize(pairs, DVec3::ZERO);
     terms.pair_half_overlap.resize(pairs, 0.0);
-    let bed_slots = lists.bed.index.len();
-    terms.bed_force.resize(bed_slots, DVec3::ZERO);
-    terms.bed_torque.resize(bed_slots, DVec3::ZERO);
-    terms.bed_overlap.resize(bed_slots, 0.0);
-
-    // Pass 1a: every grain–grain pair once.
+    let setting = Setting { grains, bed, periodic, kinds, history_dt };
     let rows = &mut lists.grains;
-    rows.history
-        .par_iter_mut()
-        .zip(terms.pair_force.par_iter_mut().zip(terms.pair_arm.par_iter_mut()).zip(terms.pair_half_overlap.par_iter_mut()))
-        .zip(rows.index.par_iter().zip(rows.row_of.par_iter()))
-        .with_min_len(512)
-        .for_each(|((history, ((force, arm), half_overlap)), (&j, &i))| {
-            let (i, j) = (i as usize, j as usize);
-            let (ri, rj) = (grains.radii[i], grains.radii[j]);
-            let d = periodic.minimum_image(grains.positions[i] - grains.positions[j]);
-            let reach = ri + rj;
-            let distance_sq = d.length_squared();
-            if distance_sq >= reach * reach {
-                *history = DVec3::ZERO;
-                *force = DVec3::ZERO;
-                *arm = DVec3::ZERO;
-                *half_overlap = 0.0;
-                return;
-            }
-            let distance = distance_sq.sqrt();
-            // One division: n_ji = (−d)·(1/r) stays the exact negation of n_ij.
-            let n = d * (1.0 / distance);
-            let overlap = reach - distance;
-            let geometry = ContactGeometry {
-                normal: n,
-                overlap,
-                relative_velocity: contact_point_velocity(
-                    n,
-                    grains.velocities[i],
-                    grains.velocities[j],
-                    ri - 0.5 * overlap,
-                    grains.angular_velocities[i],
-                    rj - 0.5 * overlap,
-                    grains.angular_velocities[j],
-                ),
-            };
-            let c = hertz_mindlin(&geometry, &kinds.grain_grain, history, history_dt);
-            *force = c.normal_force + c.tangential_force;
-            *arm = n.cross(c.tangential_force);
-            *half_overlap = 0.5 * overlap;
-        });
-
-    // Pass 1b: every grain–hemisphere pair (infinite mass: m* = m_i, at rest).
     let bed_rows = &mut lists.bed;
-    bed_rows
-        .history
-        .par_iter_mut()
-        .zip(terms.bed_force.par_iter_mut().zip(terms.bed_torque.par_iter_mut()).zip(terms.bed_overlap.par_iter_mut()))
-        .zip(bed_rows.index.par_iter().zip(bed_rows.row_of.par_iter()))
-        .with_min_len(512)
-        .for_each(|((history, ((force, torque), bed_overlap)), (&b, &i))| {
-            let (i, b) = (i as usize, b as usize);
-            let (ri, rb) = (grains.radii[i], bed.radii[b]);
-            let d = periodic.minimum_image(grains.positions[i] - bed.centres[b]);
-            let reach = ri + rb;
-            let distance_sq = d.length_squared();
-            if distance_sq >= reach * reach {
-                *history = DVec3::ZERO;
-                *force = DVec3::ZERO;
-                *torque = DVec3::ZERO;
-                *bed_overlap = 0.0;
-                return;
-            }
-            let distance = distance_sq.sqrt();
-            let overlap = reach - distance;
-            let (f, t) = against_fixed(d * (1.0 / distance), overlap, ri - 0.5 * overlap, grains, i, &kinds.grain_bed, history, history_dt);
-            *force = f;
-            *torque = t;
-            *bed_overlap = overlap;
-        });
+    let block = Block {
+        first: 0,
+        pair_start: &rows.start,
+        pair_index: &rows.index,
+        pair_history: &mut rows.history,
+        pair_force: &mut terms.pair_force,
+        pair_arm: &mut terms.pair_arm,
+        pair_half_overlap: &mut terms.pair_half_overlap,
+        bed_start: &bed_rows.start,
+        bed_index: &bed_rows.index,
+        bed_history: &mut bed_rows.history,
+        wall_history: &mut lists.wall_history,
+        lid_history: &mut lists.lid_history,
+        forces: &mut *forces,
+        torques: &mut *torques,
+    };
+    let stats = own_contacts(&setting, block);
 
-    // Pass 2: each grain sums its pairs in a fixed order (its row, its reverse slots, the bed),
-    // then adds the wall and the lid; the statistics count each grain–grain pair in its row.
-    let terms = &*terms;
-    let rows = &lists.grains;
-    let bed_rows = &lists.bed;
-    forces
-        .par_iter_mut()
-        .zip(torques.par_iter_mut())
-        .zip(lists.wall_history.par_iter_mut().zip(lists.lid_history.par_iter_mut()))
-        .enumerate()
-        .with_min_len(256)
-        .map(|(i, ((force, torque), (wall_history, lid_history)))| {
-            let ri = grains.radii[i];
-            let (mut f, mut t) = (DVec3::ZERO, DVec3::ZERO);
-            let (mut contacts, mut largest) = (0u64, 0.0f64);
-            for s in rows.range(i) {
-                let half_overlap = terms.pair_half_overlap[s];
-                f += terms.pair_force[s];
-                t -= (ri - half_overlap) * terms.pair_arm[s];
-                if half_overlap > 0.0 {
-                    contacts += 1;
-                    largest = largest.max(2.0 * half_overlap / ri.min(grains.radii[rows.index[s] as usize]));
-                }
-            }
-            for &s in rows.reverse(i) {
-                let s = s as usize;
-                // On the second grain: −F at lever c_j along +n, so its torque is −c_j n × F_t too.
-                f -= terms.pair_force[s];
-                t -= (ri - terms.pair_half_overlap[s]) * terms.pair_arm[s];
-            }
-            for s in bed_rows.range(i) {
-                f += terms.bed_force[s];
-                t += terms.bed_torque[s];
-                let overlap = terms.bed_overlap[s];
-                if overlap > 0.0 {
-                    contacts += 1;
-                    largest = largest.max(overlap / ri.min(bed.radii[bed_rows.index[s] as usize]));
-                }
-            }
-            // The wall and the lid are planes: R* = R_i, lever = distance to the plane.
-            let z = grains.positions[i].z;
-            let wall_overlap = ri - z;
-            if wall_overlap > 0.0 {
-                let (wf, wt) = against_fixed(DVec3::Z, wall_overlap, z, grains, i, &kinds.grain_wall, wall_history, history_dt);
-                (f, t) = (f + wf, t + wt);
-                contacts += 1;
-                largest = largest.max(wall_overlap / ri);
-            } else {
-                *wall_history = DVec3::ZERO;
-            }
-            let lid_overlap = z + ri - periodic.lz;
-            if lid_overlap > 0.0 {
-                let (lf, lt) =
-                    against_fixed(DVec3::NEG_Z, lid_overlap, periodic.lz - z, grains, i, &kinds.grain_wall, lid_history, history_dt);
-                (f, t) = (f + lf, t + lt);
-                contacts += 1;
-                largest = largest.max(lid_overlap / ri);
-            } else {
-                *lid_history = DVec3::ZERO;
-            }
-            *force = f;
-            *torque = t;
-            ContactStats { contacts, max_overlap_ratio: largest, worst_grain: i }
-        })
-        .reduce(ContactStats::default, ContactStats::merge)
+    // Pass 2: the reactions of the pairs where a grain is the second one, in slot order.
+    let (terms, rows) = (&*terms, &lists.grains);
+    forces.par_iter_mut().zip(torques.par_iter_mut()).enumerate().with_min_len(512).for_each(|(j, (force, torque))| {
+        let rj = grains.radii[j];
+        for &s in rows.reverse(j) {
+            let s = s as usize;
+            // On the second grain: −F at lever c_j along +n, so its torque is −c_j n × F_t too.
+            *force -= terms.pair_force[s];
+            *torque -= (rj - terms.pair_half_overlap[s]) * terms.pair_arm[s];
+        }
+    });
+    stats
 }
 
-/// Force and torque on grain i from a fixed body (hemisphere or plane) touching it along `n`.
+/// What every contact evaluation reads.
+struct Setting<'a> {
+    grains: &'a GrainArrays<'a>,
+    bed: &'a BedGeometry,
+    periodic: &'a PeriodicBox,
+    kinds: &'a ContactKinds,
+    history_dt: f64,
+}
+
+/// The grains first..first + forces.len() with their pair slots and bed slots.
+struct Block<'a> {
+    first: usize,
+    pair_start: &'a [u32],
+    pair_index: &'a [u32],
+    pair_history: &'a mut [DVec3],
+    pair_force: &'a mut [DVec3],
+    pair_arm: &'a mut [DVec3],
+    pair_half_overlap: &'a mut [f64],
+    bed_start: &'a [u32],
+    bed_index: &'a [u32],
+    bed_history: &'a mut [DVec3],
+    wall_history: &'a mut [DVec3],
+    lid_history: &'a mut [DVec3],
+    forces: &'a mut [DVec3],
+    torques: &'a mut [DVec3],
+}
+
+impl<'a> Block<'a> {
+    /// Split into the grains before and from `first + at`.
+    fn split(self, at: usize) -> (Block<'a>, Block<'a>) {
+        let mid = self.first + at;
+        let pair_at = (self.pair_start[mid] - self.pair_start[self.first]) as usize;
+        let bed_at = (self.bed_start[mid] - self.bed_start[self.first]) as usize;
+        let (ph0, ph1) = self.pair_history.split_at_mut(pair_at);
+        let (pf0, pf1) = self.pair_force.split_at_mut(pair_at);
+        let (pa0, pa1) = self.pair_arm.split_at_mut(pair_at);
+        let (po0, po1) = self.pair_half_overlap.split_at_mut(pair_at);
+        let (bh0, bh1) = self.bed_history.split_at_mut(bed_at);
+        let (w0, w1) = self.wall_history.split_at_mut(at);
+        let (l0, l1) = self.lid_history.split_at_mut(at);
+        let (f0, f1) = self.forces.split_at_mut(at);
+        let (t0, t1) = self.torques.split_at_mut(at);
+        let shared = |first| (first, self.pair_start, self.pair_index, self.bed_start, self.bed_index);
+        let make = |(first, pair_start, pair_index, bed_start, bed_index), ph, pf, pa, po, bh, w, l, f, t| Block {
+            first,
+            pair_start,
+            pair_index,
+            pair_history: ph,
+            pair_force: pf,
+            pair_arm: pa,
+            pair_half_overlap: po,
+            bed_start,
+            bed_index,
+            bed_history: bh,
+            wall_history: w,
+            lid_history: l,
+            forces: f,
+            torques: t,
+        };
+        (make(shared(self.first), ph0, pf0, pa0, po0, bh0, w0, l0, f0, t0), make(shared(mid), ph1, pf1, pa1, po1, bh1, w1, l1, f1, t1))
+    }
+}
+
+/// Pass 1 over a block: halve it until it is small, then evaluate its grains in order.
+fn own_contacts(setting: &Setting, block: Block) -> ContactStats {
+    const LEAF: usize = 256;
+    let n = block.forces.len();
+    if n > LEAF {
+        let (left, right) = block.split(n / 2);
+        let (a, b) = rayon::join(|| own_contacts(setting, left), || own_contacts(setting, right));
+        return ContactStats::merge(a, b);
+    }
+    let mut stats = ContactStats { worst_grain: block.first, ..Default::default() };
+    let (pair_base, bed_base) = (block.pair_start[block.first] as usize, block.bed_start[block.first] as usize);
+    for k in 0..n {
+        let i = block.first + k;
+        let pairs = block.pair_start[i] as usize..block.pair_start[i + 1] as usize;
+        let beds = block.bed_start[i] as usize..block.bed_start[i + 1] as usize;
+        let grain = one_grain(
+            setting,
+            i,
+            &block.pair_index[pairs.clone()],
+            &mut block.pair_history[pairs.start - pair_base..pairs.end - pair_base],
+            &mut block.pair_force[pairs.start - pair_base..pairs.end - pair_base],
+            &mut block.pair_arm[pairs.start - pair_base..pairs.end - pair_base],
+            &mut block.pair_half_overlap[pairs.start - pair_base..pairs.end - pair_base],
+            &block.bed_index[beds.clone()],
+            &mut block.bed_history[beds.start - bed_base..beds.end - bed_base],
+            &mut block.wall_history[k],
+            &mut block.lid_history[k],
+        );
+        block.forces[k] = grain.0;
+        block.torques[k] = grain.1;
+        stats = ContactStats::merge(stats, grain.2);
+    }
+    stats
+}
+
+/// Grain i against its own row of grains, its hemispheres, the wall and the lid.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn against_fixed(
-    n: DVec3,
-    overlap: f64,
-    lever: f64,
-    grains: &GrainArrays,
+fn one_grain(
+    setting: &Setting,
     i: usize,
-    pair: &PairCoefficients,
-    history: &mut DVec3,
-    history_dt: f64,
-) -> (DVec3, DVec3) {
-    let geometry = ContactGeometry {
-        normal: n,
-        overlap,
-        relative_velocity: contact_point_velocity(
-            n,
-            grains.velocities[i],
-            DVec3::ZERO,
-            lever,
-            grains.angular_velocities[i],
-            0.0,
-            DVec3::ZERO,
-        ),
+    pair_index: &[u32],
+    pair_history: &mut [DVec3],
+    pair_force: &mut [DVec3],
+    pair_arm: &mut [DVec3],
+    pair_half_overlap: &mut [f64],
+    bed_index: &[u32],
+    bed_history: &mut [DVec3],
+    wall_history: &mut DVec3,
+    lid_history: &mut DVec3,
+) -> (DVec3, DVec3, ContactStats) {
+    let Setting { grains, bed, periodic, kinds, history_dt } = *setting;
+    let (xi, vi, wi, ri) = (grains.positions[i], grains.velocities[i], grains.angular_velocities[i], grains.radii[i]);
+    let (mut f, mut t) = (DVec3::ZERO, DVec3::ZERO);
+    let mut stats = ContactStats { worst_grain: i, ..Default::default() };
+    let mut note = |overlap: f64, r_min: f64| {
+        stats.contacts += 1;
+        stats.max_overlap_ratio = stats.max_overlap_ratio.max(overlap / r_min);
     };
-    let c = hertz_mindlin(&geometry, pair, history, history_dt);
-    (c.normal_force + c.tangential_force, -lever * n.cross(c.tangential_force))
+    for k in 0..pair_index.len() {
+        let j = pair_index[k] as usize;
+        let rj = grains.radii[j];
+        let d = periodic.minimum_image(xi - grains.positions[j]);
+        let reach = ri + rj;
+        let distance_sq = d.length_squared();
+        if distance_sq >= reach * reach {
+            pair_history[k] = DVec3::ZERO;
+            pair_force[k] = DVec3::ZERO;
+            pair_arm[k] = DVec3::ZERO;
+            pair_half_overlap[k] = 0.0;
+            continue;
+        }
+        let distance = distance_sq.sqrt();
+        // One division: n_ji = (−d)·(1/r) stays the exact negation of n_ij.
+        let n = d * (1.0 / distance);
+        let overlap = reach - distance;
+        let ci = ri - 0.5 * overlap;
+        let geometry = ContactGeometry {
+            normal: n,
+            overlap,
+            relative_velocity: contact_point_velocity(n, vi, grains.velocities[j], ci, wi, rj - 0.5 * overlap, grains.angular_velocities[j]),
+        };
+        let c = hertz_mindlin(&geometry, &kinds.grain_grain, &mut pair_history[k], history_dt);
+        let total = c.normal_force + c.tangential_force;
+        let arm = n.cross(c.tangential_force);
+        f += total;
+        t -= ci * arm;
+        pair_force[k] = total;
+        pair_arm[k] = arm;
+        pair_half_overlap[k] = 0.5 * overlap;
+        note(overlap, ri.min(rj));
+    }
+    // Fixed bodies: infinite mass (m* = m_i), at rest.
+    let mut fixed = |n: DVec3, overlap: f64, lever: f64, pair: &PairCoefficients, history: &mut DVec3| {
+        let geometry = ContactGeometry { normal: n, overlap, relative_velocity: contact_point_velocity(n, vi, DVec3::ZERO, lever, wi, 0.0, DVec3::ZERO) };
+        let c = hertz_mindlin(&geometry, pair, history, history_dt);
+        f += c.normal_force + c.tangential_force;
+        t -= lever * n.cross(c.tangential_force);
+    };
+    for k in 0..bed_index.len() {
+        let b = bed_index[k] as usize;
+        let rb = bed.radii[b];
+        let d = periodic.minimum_image(xi - bed.centres[b]);
+        let reach = ri + rb;
+        let distance_sq = d.length_squared();
+        if distance_sq >= reach * reach {
+            bed_history[k] = DVec3::ZERO;
+            continue;
+        }
+        let distance = distance_sq.sqrt();
+        let overlap = reach - distance;
+        fixed(d * (1.0 / distance), overlap, ri - 0.5 * overlap, &kinds.grain_bed, &mut bed_history[k]);
+        note(overlap, ri.min(rb));
+    }
+    // The wall and the lid are planes: R* = R_i, lever = distance to the plane.
+    let wall_overlap = ri - xi.z;
+    if wall_overlap > 0.0 {
+        fixed(DVec3::Z, wall_overlap, xi.z, &kinds.grain_wall, wall_history);
+        note(wall_overlap, ri);
+    } else {
+        *wall_history = DVec3::ZERO;
+    }
+    let lid_overlap = xi.z + ri - periodic.lz;
+    if lid_overlap > 0.0 {
+        fixed(DVec3::NEG_Z, lid_overlap, periodic.lz - xi.z, &kinds.grain_wall, lid_history);
+        note(lid_overlap, ri);
+    } else {
+        *lid_history = DVec3::ZERO;
+    }
+    (f, t, stats)
 }
