@@ -31,11 +31,17 @@ pub struct ContactKinds {
 /// What pass 1 leaves in each grain–grain slot for the partner (resized with the lists; no
 /// allocation per step): the force on the row's grain (the partner gets its negative), the arm
 /// n × F_t and δ_n/2, from which each side's torque −(R − δ_n/2) n × F_t follows.
+/// One slot's terms together, so that the partner reads one cache line.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SlotTerm {
+    pub force: DVec3,
+    pub arm: DVec3,
+    pub half_overlap: f64,
+}
+
 #[derive(Clone, Debug, Default)]
 pub struct SlotTerms {
-    pub pair_force: Vec<DVec3>,
-    pub pair_arm: Vec<DVec3>,
-    pub pair_half_overlap: Vec<f64>,
+    pub pairs: Vec<SlotTerm>,
 }
 
 /// What the contact pass saw, for the time series and the run checks.
@@ -76,9 +82,7 @@ pub fn contact_forces(
     torques: &mut [DVec3],
 ) -> ContactStats {
     let pairs = lists.grains.index.len();
-    terms.pair_force.resize(pairs, DVec3::ZERO);
-    terms.pair_arm.resize(pairs, DVec3::ZERO);
-    terms.pair_half_overlap.resize(pairs, 0.0);
+    terms.pairs.resize(pairs, SlotTerm::default());
     let setting = Setting { grains, bed, periodic, kinds, history_dt };
     let rows = &mut lists.grains;
     let bed_rows = &mut lists.bed;
@@ -87,9 +91,7 @@ pub fn contact_forces(
         pair_start: &rows.start,
         pair_index: &rows.index,
         pair_history: &mut rows.history,
-        pair_force: &mut terms.pair_force,
-        pair_arm: &mut terms.pair_arm,
-        pair_half_overlap: &mut terms.pair_half_overlap,
+        pair_terms: &mut terms.pairs,
         bed_start: &bed_rows.start,
         bed_index: &bed_rows.index,
         bed_history: &mut bed_rows.history,
@@ -107,8 +109,9 @@ pub fn contact_forces(
         for &s in rows.reverse(j) {
             let s = s as usize;
             // On the second grain: −F at lever c_j along +n, so its torque is −c_j n × F_t too.
-            *force -= terms.pair_force[s];
-            *torque -= (rj - terms.pair_half_overlap[s]) * terms.pair_arm[s];
+            let term = &terms.pairs[s];
+            *force -= term.force;
+            *torque -= (rj - term.half_overlap) * term.arm;
         }
     });
     stats
@@ -129,9 +132,7 @@ struct Block<'a> {
     pair_start: &'a [u32],
     pair_index: &'a [u32],
     pair_history: &'a mut [DVec3],
-    pair_force: &'a mut [DVec3],
-    pair_arm: &'a mut [DVec3],
-    pair_half_overlap: &'a mut [f64],
+    pair_terms: &'a mut [SlotTerm],
     bed_start: &'a [u32],
     bed_index: &'a [u32],
     bed_history: &'a mut [DVec3],
@@ -148,23 +149,19 @@ impl<'a> Block<'a> {
         let pair_at = (self.pair_start[mid] - self.pair_start[self.first]) as usize;
         let bed_at = (self.bed_start[mid] - self.bed_start[self.first]) as usize;
         let (ph0, ph1) = self.pair_history.split_at_mut(pair_at);
-        let (pf0, pf1) = self.pair_force.split_at_mut(pair_at);
-        let (pa0, pa1) = self.pair_arm.split_at_mut(pair_at);
-        let (po0, po1) = self.pair_half_overlap.split_at_mut(pair_at);
+        let (pt0, pt1) = self.pair_terms.split_at_mut(pair_at);
         let (bh0, bh1) = self.bed_history.split_at_mut(bed_at);
         let (w0, w1) = self.wall_history.split_at_mut(at);
         let (l0, l1) = self.lid_history.split_at_mut(at);
         let (f0, f1) = self.forces.split_at_mut(at);
         let (t0, t1) = self.torques.split_at_mut(at);
         let shared = |first| (first, self.pair_start, self.pair_index, self.bed_start, self.bed_index);
-        let make = |(first, pair_start, pair_index, bed_start, bed_index), ph, pf, pa, po, bh, w, l, f, t| Block {
+        let make = |(first, pair_start, pair_index, bed_start, bed_index), ph, pt, bh, w, l, f, t| Block {
             first,
             pair_start,
             pair_index,
             pair_history: ph,
-            pair_force: pf,
-            pair_arm: pa,
-            pair_half_overlap: po,
+            pair_terms: pt,
             bed_start,
             bed_index,
             bed_history: bh,
@@ -173,7 +170,7 @@ impl<'a> Block<'a> {
             forces: f,
             torques: t,
         };
-        (make(shared(self.first), ph0, pf0, pa0, po0, bh0, w0, l0, f0, t0), make(shared(mid), ph1, pf1, pa1, po1, bh1, w1, l1, f1, t1))
+        (make(shared(self.first), ph0, pt0, bh0, w0, l0, f0, t0), make(shared(mid), ph1, pt1, bh1, w1, l1, f1, t1))
     }
 }
 
@@ -197,9 +194,7 @@ fn own_contacts(setting: &Setting, block: Block) -> ContactStats {
             i,
             &block.pair_index[pairs.clone()],
             &mut block.pair_history[pairs.start - pair_base..pairs.end - pair_base],
-            &mut block.pair_force[pairs.start - pair_base..pairs.end - pair_base],
-            &mut block.pair_arm[pairs.start - pair_base..pairs.end - pair_base],
-            &mut block.pair_half_overlap[pairs.start - pair_base..pairs.end - pair_base],
+            &mut block.pair_terms[pairs.start - pair_base..pairs.end - pair_base],
             &block.bed_index[beds.clone()],
             &mut block.bed_history[beds.start - bed_base..beds.end - bed_base],
             &mut block.wall_history[k],
@@ -220,9 +215,7 @@ fn one_grain(
     i: usize,
     pair_index: &[u32],
     pair_history: &mut [DVec3],
-    pair_force: &mut [DVec3],
-    pair_arm: &mut [DVec3],
-    pair_half_overlap: &mut [f64],
+    pair_terms: &mut [SlotTerm],
     bed_index: &[u32],
     bed_history: &mut [DVec3],
     wall_history: &mut DVec3,
@@ -244,9 +237,7 @@ fn one_grain(
         let distance_sq = d.length_squared();
         if distance_sq >= reach * reach {
             pair_history[k] = DVec3::ZERO;
-            pair_force[k] = DVec3::ZERO;
-            pair_arm[k] = DVec3::ZERO;
-            pair_half_overlap[k] = 0.0;
+            pair_terms[k] = SlotTerm::default();
             continue;
         }
         let distance = distance_sq.sqrt();
@@ -264,9 +255,7 @@ fn one_grain(
         let arm = n.cross(c.tangential_force);
         f += total;
         t -= ci * arm;
-        pair_force[k] = total;
-        pair_arm[k] = arm;
-        pair_half_overlap[k] = 0.5 * overlap;
+        pair_terms[k] = SlotTerm { force: total, arm, half_overlap: 0.5 * overlap };
         note(overlap, ri.min(rj));
     }
     // Fixed bodies: infinite mass (m* = m_i), at rest.
