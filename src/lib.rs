@@ -11,3 +11,4 @@ pub mod bench;
 pub mod impact;
 #[path = "../systems/mod.rs"]
 pub mod systems;
+pub mod analysis;

@@ -1,0 +1,8 @@
+//! Transport statistics of `../shared/ANALYSIS.md`: plain functions on slices, no ECS, usable
+//! on our runs and on data that experimentalists bring.
+
+pub mod fits;
+pub mod flux;
+pub mod special;
+pub mod stats;
+pub mod trajectories;

@@ -1,0 +1,50 @@
+//! Digamma ψ and trigamma ψ′ for positive arguments: the recurrence ψ(x) = ψ(x + 1) − 1/x
+//! lifts the argument above 20, where the asymptotic (Bernoulli) series converges to round-off.
+
+/// ψ(x) = d ln Γ(x)/dx, for x > 0.
+pub fn digamma(mut x: f64) -> f64 {
+    let mut result = 0.0;
+    while x < 20.0 {
+        result -= 1.0 / x;
+        x += 1.0;
+    }
+    let inv = 1.0 / x;
+    let inv2 = inv * inv;
+    // ln x − 1/(2x) − Σ B_2k / (2k x^{2k}).
+    let series = inv2 * (1.0 / 12.0 - inv2 * (1.0 / 120.0 - inv2 * (1.0 / 252.0 - inv2 * (1.0 / 240.0 - inv2 * (1.0 / 132.0)))));
+    result + x.ln() - 0.5 * inv - series
+}
+
+/// ψ′(x), for x > 0.
+pub fn trigamma(mut x: f64) -> f64 {
+    let mut result = 0.0;
+    while x < 20.0 {
+        result += 1.0 / (x * x);
+        x += 1.0;
+    }
+    let inv = 1.0 / x;
+    let inv2 = inv * inv;
+    // 1/x + 1/(2x²) + Σ B_2k / x^{2k+1}.
+    let series = inv * inv2 * (1.0 / 6.0 - inv2 * (1.0 / 30.0 - inv2 * (1.0 / 42.0 - inv2 * (1.0 / 30.0 - inv2 * (5.0 / 66.0)))));
+    result + inv + 0.5 * inv2 + series
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    const EULER: f64 = 0.577_215_664_901_532_9;
+
+    #[test]
+    fn known_values() {
+        let pi2 = std::f64::consts::PI.powi(2);
+        assert!((digamma(1.0) + EULER).abs() < 1e-14);
+        assert!((digamma(0.5) + EULER + 2.0 * 2f64.ln()).abs() < 1e-14);
+        assert!((trigamma(1.0) - pi2 / 6.0).abs() < 1e-14);
+        assert!((trigamma(0.5) - pi2 / 2.0).abs() < 1e-13);
+        // Recurrences at other points.
+        for x in [0.013, 0.7, 3.3, 42.0, 1e4] {
+            assert!((digamma(x + 1.0) - digamma(x) - 1.0 / x).abs() < 1e-12 * (1.0 + 1.0 / x));
+            assert!((trigamma(x) - trigamma(x + 1.0) - 1.0 / (x * x)).abs() < 1e-12 * (1.0 + 1.0 / (x * x)));
+        }
+    }
+}
