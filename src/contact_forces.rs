@@ -248,7 +248,15 @@ fn one_grain(
         let geometry = ContactGeometry {
             normal: n,
             overlap,
-            relative_velocity: contact_point_velocity(n, vi, grains.velocities[j], ci, wi, rj - 0.5 * overlap, grains.angular_velocities[j]),
+            relative_velocity: contact_point_velocity(
+                n,
+                vi,
+                grains.velocities[j],
+                ci,
+                wi,
+                rj - 0.5 * overlap,
+                grains.angular_velocities[j],
+            ),
         };
         let c = hertz_mindlin(&geometry, &kinds.grain_grain, &mut pair_history[k], history_dt);
         let total = c.normal_force + c.tangential_force;
@@ -260,7 +268,11 @@ fn one_grain(
     }
     // Fixed bodies: infinite mass (m* = m_i), at rest.
     let mut fixed = |n: DVec3, overlap: f64, lever: f64, pair: &PairCoefficients, history: &mut DVec3| {
-        let geometry = ContactGeometry { normal: n, overlap, relative_velocity: contact_point_velocity(n, vi, DVec3::ZERO, lever, wi, 0.0, DVec3::ZERO) };
+        let geometry = ContactGeometry {
+            normal: n,
+            overlap,
+            relative_velocity: contact_point_velocity(n, vi, DVec3::ZERO, lever, wi, 0.0, DVec3::ZERO),
+        };
         let c = hertz_mindlin(&geometry, pair, history, history_dt);
         f += c.normal_force + c.tangential_force;
         t -= lever * n.cross(c.tangential_force);

@@ -7,8 +7,8 @@ pub mod rng;
 pub mod scene;
 pub mod setup;
 
+pub mod analysis;
 pub mod bench;
 pub mod impact;
 #[path = "../systems/mod.rs"]
 pub mod systems;
-pub mod analysis;

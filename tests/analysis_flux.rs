@@ -50,7 +50,8 @@ fn binomial_cascade_spectrum_is_exact() {
     let q = default_q();
     let spec = spectrum(&s, &scales, &q, Partition::Box).unwrap();
     let zeta = |q: f64| -(p.powf(q) + (1.0 - p).powf(q)).log2();
-    let alpha = |q: f64| -(p.powf(q) * p.ln() + (1.0 - p).powf(q) * (1.0 - p).ln()) / ((p.powf(q) + (1.0 - p).powf(q)) * std::f64::consts::LN_2);
+    let alpha =
+        |q: f64| -(p.powf(q) * p.ln() + (1.0 - p).powf(q) * (1.0 - p).ln()) / ((p.powf(q) + (1.0 - p).powf(q)) * std::f64::consts::LN_2);
     let mut worst_legendre = 0.0f64;
     for (k, &qk) in q.iter().enumerate() {
         assert!((spec.zeta[k] - zeta(qk)).abs() < 1e-9, "ζ({qk})");

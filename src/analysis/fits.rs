@@ -60,7 +60,11 @@ pub fn fit_gamma(samples: &[f64]) -> Result<GammaFit, FitError> {
     }
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        if g(mid) > 0.0 { lo = mid } else { hi = mid }
+        if g(mid) > 0.0 {
+            lo = mid
+        } else {
+            hi = mid
+        }
         if hi - lo <= 1e-13 * hi {
             break;
         }
@@ -130,7 +134,11 @@ pub fn fit_negative_binomial(counts: &[u64]) -> Result<NegativeBinomialFit, Stri
     }
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        if score(mid.exp()) > 0.0 { lo = mid } else { hi = mid }
+        if score(mid.exp()) > 0.0 {
+            lo = mid
+        } else {
+            hi = mid
+        }
         if hi - lo < 1e-14 {
             break;
         }
