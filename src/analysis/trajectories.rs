@@ -1,1 +1,245 @@
-//! (in progress)
+//! Particle trajectories (ANALYSIS.md §1–4, 6, 7): read `particle_id,t,x,y,z,u,v,w` rows in
+//! any order, put every particle on the common grid of output times, unwrap x, and derive the
+//! activity, the velocity samples, the jumps and the plane crossings.
+
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Every particle on the same N_t output times; arrays are particle-major (p · N_t + n).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectories {
+    /// Δt, the output step (s).
+    pub dt: f64,
+    pub particle_ids: Vec<u64>,
+    /// The output times round(t/Δt), shared by every particle.
+    pub time_index: Vec<i64>,
+    /// Unwrapped streamwise position X (§2).
+    pub x: Vec<f64>,
+    pub u: Vec<f64>,
+    pub v: Vec<f64>,
+    pub w: Vec<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TrajectoryError {
+    #[error("line 1: the header must be `particle_id,t,x,y,z,u,v,w`, found `{0}`")]
+    Header(String),
+    #[error("line {line}: {message}")]
+    Row { line: usize, message: String },
+    #[error("the file has no data rows")]
+    Empty,
+    #[error("particle {particle} has {found} samples on its own times, but particle {reference} has {expected}: every particle must share the same output times (first difference at t = {at})")]
+    TimeGrid { particle: u64, found: usize, reference: u64, expected: usize, at: String },
+    #[error("particle {particle} has two rows at output time index {index} (t ≈ {t})")]
+    Duplicate { particle: u64, index: i64, t: f64 },
+    #[error("cannot tell the output step: {0}")]
+    Step(String),
+}
+
+impl Trajectories {
+    pub fn samples(&self) -> usize {
+        self.time_index.len()
+    }
+
+    /// Parse the CSV text, with the output step `dt` if known (else the median gap between
+    /// distinct times) and the periodic length `lx` for unwrapping.
+    pub fn from_csv(text: &str, dt: Option<f64>, lx: f64) -> Result<Trajectories, TrajectoryError> {
+        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+        let (_, header) = lines.next().ok_or(TrajectoryError::Empty)?;
+        let names: Vec<&str> = header.split(',').map(|s| s.trim()).collect();
+        if names != ["particle_id", "t", "x", "y", "z", "u", "v", "w"] {
+            return Err(TrajectoryError::Header(header.trim().to_string()));
+        }
+        let mut rows: Vec<(u64, f64, [f64; 4], usize)> = Vec::new();
+        for (k, line) in lines {
+            let fields: Vec<&str> = line.split(',').map(|s| s.trim()).collect();
+            if fields.len() != 8 {
+                return Err(TrajectoryError::Row {
+                    line: k + 1,
+                    message: format!("{} columns, 8 expected (particle_id,t,x,y,z,u,v,w)", fields.len()),
+                });
+            }
+            let id: u64 = fields[0].parse().map_err(|_| TrajectoryError::Row {
+                line: k + 1,
+                message: format!("particle_id `{}` is not a non-negative integer", fields[0]),
+            })?;
+            let mut numbers = [0.0; 7];
+            for (c, name) in ["t", "x", "y", "z", "u", "v", "w"].iter().enumerate() {
+                numbers[c] = fields[c + 1].parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| TrajectoryError::Row {
+                    line: k + 1,
+                    message: format!("{name} = `{}` is not a finite number", fields[c + 1]),
+                })?;
+            }
+            rows.push((id, numbers[0], [numbers[1], numbers[4], numbers[5], numbers[6]], k + 1));
+        }
+        if rows.is_empty() {
+            return Err(TrajectoryError::Empty);
+        }
+        let dt = match dt {
+            Some(dt) if dt > 0.0 => dt,
+            Some(dt) => return Err(TrajectoryError::Step(format!("the given step {dt} is not positive"))),
+            None => {
+                // The median gap between distinct times: robust to jitter in the times and
+                // to particles that miss an output.
+                let mut times: Vec<f64> = rows.iter().map(|r| r.1).collect();
+                times.sort_by(f64::total_cmp);
+                times.dedup();
+                let mut gaps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).filter(|&d| d > 0.0).collect();
+                if gaps.is_empty() {
+                    return Err(TrajectoryError::Step("all rows share one time; give --dt".into()));
+                }
+                gaps.sort_by(f64::total_cmp);
+                gaps[gaps.len() / 2]
+            }
+        };
+        // Group by particle, order by output time.
+        let mut by_particle: BTreeMap<u64, Vec<(i64, f64, [f64; 4])>> = BTreeMap::new();
+        for (id, t, values, _) in rows {
+            by_particle.entry(id).or_default().push(((t / dt).round() as i64, t, values));
+        }
+        let mut reference: Option<(u64, Vec<i64>)> = None;
+        let mut out = Trajectories {
+            dt,
+            particle_ids: Vec::new(),
+            time_index: Vec::new(),
+            x: Vec::new(),
+            u: Vec::new(),
+            v: Vec::new(),
+            w: Vec::new(),
+        };
+        for (id, mut samples) in by_particle {
+            samples.sort_by_key(|s| s.0);
+            if let Some(pair) = samples.windows(2).find(|p| p[0].0 == p[1].0) {
+                return Err(TrajectoryError::Duplicate { particle: id, index: pair[1].0, t: pair[1].1 });
+            }
+            let indices: Vec<i64> = samples.iter().map(|s| s.0).collect();
+            match &reference {
+                None => reference = Some((id, indices.clone())),
+                Some((ref_id, ref_indices)) if *ref_indices != indices => {
+                    let at = ref_indices
+                        .iter()
+                        .zip(&indices)
+                        .find(|(a, b)| a != b)
+                        .map(|(a, b)| format!("{} vs {}", *a as f64 * dt, *b as f64 * dt))
+                        .unwrap_or_else(|| "the end".into());
+                    return Err(TrajectoryError::TimeGrid {
+                        particle: id,
+                        found: indices.len(),
+                        reference: *ref_id,
+                        expected: ref_indices.len(),
+                        at,
+                    });
+                }
+                _ => {}
+            }
+            out.particle_ids.push(id);
+            // X_0 = x_0, X_n = X_{n−1} + d − L round(d/L), d = x_n − x_{n−1} (§2).
+            let mut previous: Option<(f64, f64)> = None;
+            for (_, _, [x, u, v, w]) in samples {
+                let unwrapped = match previous {
+                    None => x,
+                    Some((x_prev, unwrapped_prev)) => {
+                        let d = x - x_prev;
+                        unwrapped_prev + d - lx * (d / lx).round()
+                    }
+                };
+                previous = Some((x, unwrapped));
+                out.x.push(unwrapped);
+                out.u.push(u);
+                out.v.push(v);
+                out.w.push(w);
+            }
+        }
+        out.time_index = reference.map(|r| r.1).unwrap_or_default();
+        Ok(out)
+    }
+
+    /// A_n = #{particles with |v| ≥ v_cr} at each output time (§4, inclusive).
+    pub fn activity(&self, v_cr: f64) -> Vec<u64> {
+        let n_t = self.samples();
+        let mut a = vec![0u64; n_t];
+        for k in 0..self.u.len() {
+            if (self.u[k].powi(2) + self.v[k].powi(2) + self.w[k].powi(2)).sqrt() >= v_cr {
+                a[k % n_t] += 1;
+            }
+        }
+        a
+    }
+
+    /// Jumps (§6): maximal runs a..b of u ≥ v_cr per particle, λ = (X_b − X_a)/D; runs
+    /// that start at the first sample, end at the last, or are one sample long are excluded
+    /// and reported with the reason (checked in that order).
+    pub fn jumps(&self, v_cr: f64, diameter: f64) -> (Vec<Jump>, Vec<Jump>) {
+        let n_t = self.samples();
+        let (mut kept, mut excluded) = (Vec::new(), Vec::new());
+        for (p, &id) in self.particle_ids.iter().enumerate() {
+            let base = p * n_t;
+            let mut n = 0;
+            while n < n_t {
+                if self.u[base + n] < v_cr {
+                    n += 1;
+                    continue;
+                }
+                let a = n;
+                while n + 1 < n_t && self.u[base + n + 1] >= v_cr {
+                    n += 1;
+                }
+                let b = n;
+                n += 1;
+                let reason = if a == 0 {
+                    Some("left-censored")
+                } else if b == n_t - 1 {
+                    Some("right-censored")
+                } else if a == b {
+                    Some("single-sample")
+                } else {
+                    None
+                };
+                let jump = Jump {
+                    particle_id: id,
+                    start_index: a,
+                    end_index: b,
+                    t_start: self.time_index[a] as f64 * self.dt,
+                    t_end: self.time_index[b] as f64 * self.dt,
+                    lambda_d: (self.x[base + b] - self.x[base + a]) / diameter,
+                    reason,
+                };
+                match reason {
+                    None => kept.push(jump),
+                    Some(_) => excluded.push(jump),
+                }
+            }
+        }
+        (kept, excluded)
+    }
+
+    /// s_n for the T = N_t − 1 intervals (§7): downstream crossings of the plane's periodic
+    /// images x_p + m L, per particle, with upstream ones discarded (not subtracted).
+    pub fn crossings(&self, plane: f64, lx: f64) -> Vec<u64> {
+        let n_t = self.samples();
+        let mut s = vec![0u64; n_t.saturating_sub(1)];
+        for p in 0..self.particle_ids.len() {
+            let x = &self.x[p * n_t..(p + 1) * n_t];
+            for n in 1..n_t {
+                let c = ((x[n] - plane) / lx).floor() - ((x[n - 1] - plane) / lx).floor();
+                if c > 0.0 {
+                    s[n - 1] += c as u64;
+                }
+            }
+        }
+        s
+    }
+}
+
+/// One episode of u ≥ v_cr: positions in the record, times, and its length in diameters.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Jump {
+    pub particle_id: u64,
+    pub start_index: usize,
+    pub end_index: usize,
+    pub t_start: f64,
+    pub t_end: f64,
+    pub lambda_d: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<&'static str>,
+}
