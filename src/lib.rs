@@ -8,6 +8,7 @@ pub mod scene;
 pub mod setup;
 
 pub mod analysis;
+pub mod analyze;
 pub mod bench;
 pub mod impact;
 #[path = "../systems/mod.rs"]

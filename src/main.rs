@@ -30,6 +30,11 @@ enum Command {
     },
     /// Validate a scene and print the numbers derived from it.
     Check { scene: PathBuf },
+    /// Transport statistics of a flux series, an activity series or particle trajectories.
+    Analyze {
+        #[command(subcommand)]
+        what: Analyze,
+    },
     /// DEM throughput on a settled bed, and restitution error against Δt_p.
     Bench {
         /// Scene of the bed to time.
@@ -44,12 +49,63 @@ enum Command {
     },
 }
 
+#[derive(Subcommand)]
+enum Analyze {
+    /// One non-negative integer per line (grains crossing the plane per step): D0 and the
+    /// multifractal spectrum of the staircase.
+    Flux {
+        file: PathBuf,
+        /// Scales r in steps (default: powers of 2 up to T/16).
+        #[arg(long, value_delimiter = ',')]
+        scales: Option<Vec<u64>>,
+        #[arg(long, default_value_t = -5.0, allow_hyphen_values = true)]
+        q_min: f64,
+        #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
+        q_max: f64,
+        #[arg(long, default_value_t = 0.25)]
+        q_step: f64,
+        /// box (default) or event (the paper's Eq. 11).
+        #[arg(long, default_value = "box")]
+        partition: String,
+        #[arg(long)]
+        json: bool,
+    },
+    /// One value per line (active grains per step): Gamma and negative-binomial fits.
+    Activity {
+        file: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+    /// CSV `particle_id,t,x,y,z,u,v,w` (SI): jumps, activity, crossings, velocity statistics.
+    Trajectories {
+        file: PathBuf,
+        /// Periodic streamwise length (m).
+        #[arg(long)]
+        lx: f64,
+        /// Grain diameter (m), the unit of jump lengths.
+        #[arg(long)]
+        diameter: f64,
+        /// Critical velocity (m/s).
+        #[arg(long, default_value_t = 0.0125)]
+        vcr: f64,
+        /// Control plane x (m); default L/2.
+        #[arg(long)]
+        plane: Option<f64>,
+        /// Output step (s); default: the median gap between distinct times.
+        #[arg(long)]
+        dt: Option<f64>,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Run { scene, out, threads } => run(&scene, out, threads),
         Command::Check { scene } => check(&scene),
         Command::Bench { scene, steps, threads } => bench(&scene, steps, &threads),
+        Command::Analyze { what } => analyze(what),
     }
 }
 
@@ -202,4 +258,88 @@ fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>) -> ExitC
 
 fn bench(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
     bedload::bench::run(scene_path, steps, threads)
+}
+
+fn analyze(what: Analyze) -> ExitCode {
+    use bedload::analyze as a;
+    let printed = match what {
+        Analyze::Flux { file, scales, q_min, q_max, q_step, partition, json } => {
+            let partition = match partition.as_str() {
+                "box" => bedload::analysis::flux::Partition::Box,
+                "event" => bedload::analysis::flux::Partition::Event,
+                other => {
+                    eprintln!("error: --partition {other}: allowed values are box and event");
+                    return ExitCode::from(2);
+                }
+            };
+            a::flux(&file, &a::FluxOptions { scales, q_min, q_max, q_step, partition }).map(|r| {
+                if json {
+                    to_json(&r)
+                } else {
+                    let mut out = format!("{} steps, {} crossings; D0 = {:.4} (R² = {:.4}) over scales {:?}\n", r.steps, r.total_flux, r.d0, r.r2, r.scales);
+                    let _ = writeln!(out, "{:>7} {:>10} {:>8} {:>8} {:>8}", "q", "zeta", "R2", "alpha", "f");
+                    for k in 0..r.q.len() {
+                        let _ = writeln!(out, "{:>7.2} {:>10.5} {:>8.4} {:>8.4} {:>8.4}", r.q[k], r.zeta[k], r.zeta_r2[k], r.alpha[k], r.f[k]);
+                    }
+                    for w in &r.warnings {
+                        let _ = writeln!(out, "warning: {w}");
+                    }
+                    out
+                }
+            })
+        }
+        Analyze::Activity { file, json } => a::activity(&file).map(|r| {
+            if json {
+                to_json(&r)
+            } else {
+                let g = &r.gamma;
+                let nb = match (&r.negative_binomial, &r.negative_binomial_reason) {
+                    (Some(nb), _) => format!("negative binomial r = {:.4}, p = {:.4}", nb.r, nb.p),
+                    (None, Some(why)) => format!("negative binomial: none ({why})"),
+                    _ => String::new(),
+                };
+                format!(
+                    "{} samples, mean {:.4}\nGamma k = {:.4} ± {:.4}, β = {:.4} ± {:.4} ({} fitted, zero fraction {:.4})\n{nb}\n",
+                    r.samples, r.mean, g.k, g.k_stderr, g.beta, g.beta_stderr, g.n_fitted, g.zero_fraction
+                )
+            }
+        }),
+        Analyze::Trajectories { file, lx, diameter, vcr, plane, dt, json } => a::trajectories(&file, &a::TrajectoryOptions { lx, diameter, v_cr: vcr, plane, dt }).map(|r| {
+            if json {
+                to_json(&r)
+            } else {
+                let mean_jump = if r.jumps.is_empty() { f64::NAN } else { r.jumps.iter().map(|j| j.lambda_d).sum::<f64>() / r.jumps.len() as f64 };
+                format!(
+                    "{} particles × {} output times (Δt = {:.4e} s)\n{} jumps (mean λ = {:.3} d), {} excluded episodes\ncrossings of x = {}: {} in {} intervals\nskewness u {:?}, v {:?}, w {:?}; P(w≥0)/P(w<0) = {:?}\n",
+                    r.particles,
+                    r.output_times,
+                    r.dt,
+                    r.jumps.len(),
+                    mean_jump,
+                    r.excluded.len(),
+                    r.plane,
+                    r.crossings.iter().sum::<u64>(),
+                    r.crossings.len(),
+                    r.skewness.u,
+                    r.skewness.v,
+                    r.skewness.w,
+                    r.w_up_down_ratio
+                )
+            }
+        }),
+    };
+    match printed {
+        Ok(text) => {
+            let _ = std::io::Write::write_all(&mut std::io::stdout(), text.as_bytes());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn to_json(value: &impl serde::Serialize) -> String {
+    serde_json::to_string_pretty(value).map(|s| s + "\n").unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}\n"))
 }

@@ -1,0 +1,116 @@
+//! `bedload analyze`: the documented JSON keys, and bad input refused with the line number.
+
+use std::process::Command;
+
+fn bedload(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_bedload")).args(args).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+fn keys(json: &str) -> Vec<String> {
+    let v: serde_json::Value = serde_json::from_str(json).unwrap();
+    let mut k: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
+    k.sort();
+    k
+}
+
+#[test]
+fn flux_json_of_a_cantor_staircase() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("flux.txt");
+    let s: Vec<String> = (0..3u64.pow(8))
+        .map(|mut n| {
+            while n > 0 {
+                if n % 3 == 1 {
+                    return "0".to_string();
+                }
+                n /= 3;
+            }
+            "1".to_string()
+        })
+        .collect();
+    std::fs::write(&path, s.join("\n")).unwrap();
+    let (code, out, err) = bedload(&["analyze", "flux", path.to_str().unwrap(), "--scales", "1,3,9,27,81,243", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    for key in ["d0", "scales", "cover_counts", "local_slopes", "r2", "q", "zeta", "zeta_r2", "alpha", "f", "alpha_cj", "f_cj"] {
+        assert!(keys(&out).contains(&key.to_string()), "missing {key}");
+    }
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!((v["d0"].as_f64().unwrap() - 2f64.ln() / 3f64.ln()).abs() < 1e-12);
+    assert_eq!(v["q"].as_array().unwrap().len(), 41);
+    let (code, out, _) = bedload(&["analyze", "flux", path.to_str().unwrap(), "--partition", "event", "--scales", "1,3,9,27", "--json"]);
+    assert_eq!(code, 0);
+    assert_eq!(serde_json::from_str::<serde_json::Value>(&out).unwrap()["partition"], "event");
+}
+
+#[test]
+fn activity_json_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("activity.txt");
+    std::fs::write(&path, "0\n3\n1\n7\n0\n12\n2\n4\n").unwrap();
+    let (code, out, err) = bedload(&["analyze", "activity", path.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for key in ["k", "beta", "k_stderr", "beta_stderr", "n_fitted", "zero_fraction"] {
+        assert!(v["gamma"].get(key).is_some(), "gamma.{key}");
+    }
+    assert_eq!(v["gamma"]["n_fitted"], 6);
+    assert!(v["negative_binomial"]["r"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn trajectories_json_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.csv");
+    let mut text = String::from("particle_id,t,x,y,z,u,v,w\n");
+    for n in 0..6 {
+        let u = if (2..4).contains(&n) { 0.05 } else { 0.0 };
+        text += &format!(
+            "7,{},{},0,0.001,{u},0,0\n",
+            n as f64 * 0.1,
+            0.01 + if n >= 3 { 0.004 } else { 0.0 } + if n >= 4 { 0.002 } else { 0.0 }
+        );
+    }
+    std::fs::write(&path, text).unwrap();
+    let (code, out, err) = bedload(&["analyze", "trajectories", path.to_str().unwrap(), "--lx", "0.1", "--diameter", "0.001", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    for key in ["jumps", "excluded", "activity", "crossings", "w_up_down_ratio", "skewness", "velocities", "moving_velocities"] {
+        assert!(keys(&out).contains(&key.to_string()), "missing {key}");
+    }
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["jumps"][0]["lambda_d"].as_f64().unwrap().round(), 4.0);
+    assert_eq!(v["jumps"][0]["start_index"], 2);
+}
+
+#[test]
+fn bad_inputs_name_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let (a, b, c, d, e, f, g) = (
+        file("a.txt", "1\n2\nx\n"),
+        file("b.txt", "1\n-2\n"),
+        file("c.txt", "\n"),
+        file("d.txt", "1\n0\n1\n"),
+        file("e.txt", "1.5\nnan\n"),
+        file("f.csv", "particle_id,t,x,y,z,u,v\n"),
+        file("g.csv", "particle_id,t,x,y,z,u,v,w\n1,0,0,0,0,0,0\n"),
+    );
+    let cases = [
+        (vec!["analyze", "flux", &a], ":3: `x` is not a non-negative integer"),
+        (vec!["analyze", "flux", &b], ":2: `-2` is not a non-negative integer"),
+        (vec!["analyze", "flux", &c], "the file is empty"),
+        (vec!["analyze", "flux", &d, "--scales", "1,8"], "scale 8 is not allowed"),
+        (vec!["analyze", "activity", &e], ":2: `nan` is not a finite number"),
+        (vec!["analyze", "trajectories", &f, "--lx", "0.1", "--diameter", "0.001"], "the header must be"),
+        (vec!["analyze", "trajectories", &g, "--lx", "0.1", "--diameter", "0.001"], "line 2: 7 columns"),
+    ];
+    for (args, expected) in cases {
+        let (code, _, err) = bedload(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(expected) && !err.contains("panicked"), "{args:?}: {err}");
+    }
+}
