@@ -33,7 +33,7 @@ pub fn fit_gamma(samples: &[f64]) -> Result<GammaFit, FitError> {
     if samples.is_empty() {
         return Err(FitError::Empty);
     }
-    if let Some((index, &value)) = samples.iter().enumerate().find(|(_, &x)| !(x >= 0.0)) {
+    if let Some((index, &value)) = samples.iter().enumerate().find(|(_, &x)| x.is_nan() || x < 0.0) {
         return Err(FitError::Negative { index, value });
     }
     let positive: Vec<f64> = samples.iter().cloned().filter(|&x| x > 0.0).collect();
@@ -44,7 +44,7 @@ pub fn fit_gamma(samples: &[f64]) -> Result<GammaFit, FitError> {
     let mean = positive.iter().sum::<f64>() / n;
     let mean_log = positive.iter().map(|x| x.ln()).sum::<f64>() / n;
     let s = mean.ln() - mean_log;
-    if !(s > 1e-14) {
+    if s.is_nan() || s <= 1e-14 {
         return Err(FitError::AllEqual(positive.len()));
     }
     // ln k − ψ(k) decreases monotonically from +∞ to 0: bracket the root around the
