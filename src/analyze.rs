@@ -3,9 +3,12 @@
 
 use crate::analysis::fits::{fit_gamma, fit_negative_binomial, GammaFit, NegativeBinomialFit};
 use crate::analysis::flux::{box_counting, default_q, default_scales, spectrum, BoxCounting, Partition, Spectrum};
+use crate::analysis::special::ln_gamma;
 use crate::analysis::stats::{histogram_of, skewness, up_down_ratio, Histogram};
 use crate::analysis::trajectories::{Jump, Trajectories};
+use crate::plots::{render, Chart, Curve, Style};
 use serde::Serialize;
+use std::fmt::Write as _;
 use std::path::Path;
 
 /// What went wrong, with the file and (where there is one) the line.
@@ -83,9 +86,13 @@ pub struct FluxReport {
     pub warnings: Vec<String>,
 }
 
-pub fn flux(path: &Path, options: &FluxOptions) -> Result<FluxReport, AnalyzeError> {
+pub fn flux(path: &Path, options: &FluxOptions, plots: Option<&Path>) -> Result<FluxReport, AnalyzeError> {
     let s = read_column(path, true)?;
-    flux_of(&s, options).map_err(|m| error(path, None, m))
+    let report = flux_of(&s, options).map_err(|m| error(path, None, m))?;
+    if let Some(dir) = plots {
+        plot_flux(&report, &s, dir).map_err(|m| error(dir, None, m))?;
+    }
+    Ok(report)
 }
 
 /// The flux statistics of a series s (crossings per step).
@@ -146,9 +153,13 @@ pub struct ActivityReport {
     pub histogram: Histogram,
 }
 
-pub fn activity(path: &Path) -> Result<ActivityReport, AnalyzeError> {
+pub fn activity(path: &Path, plots: Option<&Path>) -> Result<ActivityReport, AnalyzeError> {
     let a = read_column(path, false)?;
-    activity_of(&a).map_err(|m| error(path, None, m))
+    let report = activity_of(&a).map_err(|m| error(path, None, m))?;
+    if let Some(dir) = plots {
+        plot_activity(&report, dir).map_err(|m| error(dir, None, m))?;
+    }
+    Ok(report)
 }
 
 pub fn activity_of(a: &[f64]) -> Result<ActivityReport, String> {
@@ -227,7 +238,15 @@ fn velocity_stats(u: &[f64], v: &[f64], w: &[f64]) -> VelocityStats {
     }
 }
 
-pub fn trajectories(path: &Path, options: &TrajectoryOptions) -> Result<TrajectoryReport, AnalyzeError> {
+pub fn trajectories(path: &Path, options: &TrajectoryOptions, plots: Option<&Path>) -> Result<TrajectoryReport, AnalyzeError> {
+    let report = trajectory_report(path, options)?;
+    if let Some(dir) = plots {
+        plot_trajectories(&report, options, dir).map_err(|m| error(dir, None, m))?;
+    }
+    Ok(report)
+}
+
+fn trajectory_report(path: &Path, options: &TrajectoryOptions) -> Result<TrajectoryReport, AnalyzeError> {
     if !(options.lx > 0.0 && options.diameter > 0.0 && options.v_cr >= 0.0) {
         return Err(error(
             path,
@@ -261,4 +280,204 @@ pub fn trajectories(path: &Path, options: &TrajectoryOptions) -> Result<Trajecto
         moving_velocities: velocity_stats(&pick(&t.u), &pick(&t.v), &pick(&t.w)),
         velocities: all,
     })
+}
+
+fn prepare(dir: &Path) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create the plots folder: {e}"))
+}
+
+fn write_report(dir: &Path, text: &str) -> Result<(), String> {
+    std::fs::write(dir.join("report.md"), text).map_err(|e| format!("cannot write report.md: {e}"))
+}
+
+/// Bin centres and densities of a histogram, as step points (left edges plus the last edge).
+fn steps(h: &Histogram) -> Vec<(f64, f64)> {
+    let mut p: Vec<(f64, f64)> = h.edges.iter().zip(&h.density).map(|(&e, &d)| (e, d)).collect();
+    if let (Some(&last), Some(&d)) = (h.edges.last(), h.density.last()) {
+        p.push((last, d));
+    }
+    p
+}
+
+fn centres(h: &Histogram) -> Vec<(f64, f64)> {
+    h.edges.windows(2).zip(&h.density).map(|(e, &d)| (0.5 * (e[0] + e[1]), d)).collect()
+}
+
+/// The staircase with a zoom, N(r) with its fit, ζ(q), f(α); and report.md.
+pub fn plot_flux(r: &FluxReport, s: &[f64], dir: &Path) -> Result<(), String> {
+    prepare(dir)?;
+    let mut staircase = Vec::with_capacity(s.len() + 1);
+    let mut total = 0.0;
+    staircase.push((0.0, 0.0));
+    for (n, &x) in s.iter().enumerate() {
+        total += x;
+        staircase.push(((n + 1) as f64, total));
+    }
+    let zoom = (s.len() / 20).max(16).min(s.len());
+    let stair = |title: &str, pts: Vec<(f64, f64)>| Chart {
+        title: title.into(),
+        x_label: "step n".into(),
+        y_label: "S(n), grains".into(),
+        curves: vec![Curve::new("", pts, Style::Line)],
+        ..Default::default()
+    };
+    render(
+        &[stair("Devil's staircase S(n)", staircase.clone()), stair(&format!("first {zoom} steps"), staircase[..=zoom].to_vec())],
+        &dir.join("staircase"),
+    )?;
+    let x: Vec<f64> = r.scales.iter().map(|&v| (v as f64).ln()).collect();
+    let y: Vec<f64> = r.cover_counts.iter().map(|v| v.ln()).collect();
+    let (slope, intercept, _) = crate::analysis::stats::least_squares(&x, &y);
+    let fit: Vec<(f64, f64)> = r.scales.iter().map(|&v| (v as f64, (intercept + slope * (v as f64).ln()).exp())).collect();
+    render(
+        &[Chart {
+            title: "Box counting of the no-transport plateaus".into(),
+            x_label: "scale r (steps)".into(),
+            y_label: "N(r)".into(),
+            log_x: true,
+            log_y: true,
+            curves: vec![
+                Curve::new("N(r)", r.scales.iter().zip(&r.cover_counts).map(|(&a, &b)| (a as f64, b)).collect(), Style::Points),
+                Curve::new(format!("fit, D0 = {:.3}", r.d0), fit, Style::Line),
+            ],
+            ..Default::default()
+        }],
+        &dir.join("box_counting"),
+    )?;
+    render(
+        &[Chart {
+            title: format!("Moment exponents ({:?} partition)", r.partition).to_lowercase(),
+            x_label: "q".into(),
+            y_label: "zeta(q)".into(),
+            curves: vec![
+                Curve::new("zeta(q)", r.q.iter().cloned().zip(r.zeta.iter().cloned()).collect(), Style::Line),
+                Curve::new("q - 1 (monofractal, D0 = 1)", r.q.iter().map(|&q| (q, q - 1.0)).collect(), Style::Line),
+            ],
+            ..Default::default()
+        }],
+        &dir.join("zeta"),
+    )?;
+    let mut spectra = vec![Curve::new("Legendre", r.alpha.iter().cloned().zip(r.f.iter().cloned()).collect(), Style::Line)];
+    if !r.alpha_cj.is_empty() {
+        spectra.push(Curve::new("Chhabra-Jensen", r.alpha_cj.iter().cloned().zip(r.f_cj.iter().cloned()).collect(), Style::Points));
+    }
+    render(
+        &[Chart {
+            title: "Multifractal spectrum".into(),
+            x_label: "Hoelder exponent alpha".into(),
+            y_label: "f(alpha)".into(),
+            curves: spectra,
+            ..Default::default()
+        }],
+        &dir.join("spectrum"),
+    )?;
+    let mut md = format!("# Flux analysis\n\n{} steps, {} crossings; partition: {:?}.\n\n", r.steps, r.total_flux, r.partition);
+    let _ = writeln!(
+        md,
+        "![staircase](staircase.png)\n\n![box counting](box_counting.png)\n\n**D0 = {:.4}** (R² = {:.4}) over scales {:?}.\n",
+        r.d0, r.r2, r.scales
+    );
+    let _ = writeln!(md, "| r | N(r) | local slope |\n|---|---|---|");
+    for (k, (&sc, &n)) in r.scales.iter().zip(&r.cover_counts).enumerate() {
+        let _ = writeln!(md, "| {sc} | {n:.2} | {} |", if k > 0 { format!("{:.4}", r.local_slopes[k - 1]) } else { "".into() });
+    }
+    let _ = writeln!(
+        md,
+        "\n![zeta](zeta.png) ![spectrum](spectrum.png)\n\n| q | ζ(q) | R² | α | f(α) | α (CJ) | f (CJ) |\n|---|---|---|---|---|---|---|"
+    );
+    for k in 0..r.q.len() {
+        let cj = |v: &Vec<f64>| v.get(k).map(|x| format!("{x:.4}")).unwrap_or_default();
+        let _ = writeln!(
+            md,
+            "| {:.2}{} | {:.4} | {:.4} | {:.4} | {:.4} | {} | {} |",
+            r.q[k],
+            if r.q[k] < 0.0 { " (low confidence)" } else { "" },
+            r.zeta[k],
+            r.zeta_r2[k],
+            r.alpha[k],
+            r.f[k],
+            cj(&r.alpha_cj),
+            cj(&r.f_cj)
+        );
+    }
+    for w in &r.warnings {
+        let _ = writeln!(md, "\nWarning: {w}");
+    }
+    write_report(dir, &md)
+}
+
+/// The activity pdf with the Gamma fit over it; and report.md.
+pub fn plot_activity(r: &ActivityReport, dir: &Path) -> Result<(), String> {
+    prepare(dir)?;
+    let g = &r.gamma;
+    let lo = r.histogram.edges.first().cloned().unwrap_or(0.0).max(1e-9);
+    let hi = r.histogram.edges.last().cloned().unwrap_or(1.0);
+    // The Gamma density describes the positive samples: scale it by their fraction.
+    let pdf: Vec<(f64, f64)> = (0..200)
+        .map(|k| lo + (hi - lo) * k as f64 / 199.0)
+        .filter(|&x| x > 0.0)
+        .map(|x| (x, (1.0 - g.zero_fraction) * ((g.k - 1.0) * x.ln() - x / g.beta - g.k * g.beta.ln() - ln_gamma(g.k)).exp()))
+        .collect();
+    render(
+        &[Chart {
+            title: "Activity".into(),
+            x_label: "active grains A".into(),
+            y_label: "pdf".into(),
+            curves: vec![
+                Curve::new("data", steps(&r.histogram), Style::Steps),
+                Curve::new(format!("Gamma k = {:.3}, beta = {:.3}", g.k, g.beta), pdf, Style::Line),
+            ],
+            ..Default::default()
+        }],
+        &dir.join("activity_pdf"),
+    )?;
+    let nb = match (&r.negative_binomial, &r.negative_binomial_reason) {
+        (Some(nb), _) => format!("Negative binomial: r = {:.4}, p = {:.4}.", nb.r, nb.p),
+        (None, Some(why)) => format!("Negative binomial: none ({why})."),
+        _ => String::new(),
+    };
+    write_report(
+        dir,
+        &format!(
+            "# Activity\n\n![activity pdf](activity_pdf.png)\n\n{} samples, mean {:.4}.\n\nGamma (MLE of the positive samples): **k = {:.4} ± {:.4}**, β = {:.4} ± {:.4}; {} fitted, zero fraction {:.4}. k < 1: often nothing moves; k > 1: something always moves.\n\n{nb}\n",
+            r.samples, r.mean, g.k, g.k_stderr, g.beta, g.beta_stderr, g.n_fitted, g.zero_fraction
+        ),
+    )
+}
+
+/// Velocity pdfs on semi-log axes with ±v_cr, jump-length pdfs (linear and semi-log); report.md.
+pub fn plot_trajectories(r: &TrajectoryReport, options: &TrajectoryOptions, dir: &Path) -> Result<(), String> {
+    prepare(dir)?;
+    let v = &r.velocities;
+    let markers = vec![(-options.v_cr, "-v_cr".to_string()), (options.v_cr, "+v_cr".to_string())];
+    let pdf = |title: &str, h: &Histogram| Chart {
+        title: title.into(),
+        x_label: "velocity (m/s)".into(),
+        y_label: "pdf (s/m)".into(),
+        log_y: true,
+        curves: vec![Curve::new("all samples", centres(h), Style::Line)],
+        markers: markers.clone(),
+        ..Default::default()
+    };
+    render(&[pdf("streamwise u_p", &v.u), pdf("spanwise v_p", &v.v), pdf("vertical w_p", &v.w)], &dir.join("velocity_pdfs"))?;
+    let lambdas: Vec<f64> = r.jumps.iter().map(|j| j.lambda_d).collect();
+    let h = crate::analysis::stats::histogram_of(&lambdas, 30);
+    let jump = |log_y: bool| Chart {
+        title: if log_y { "jump lengths (semi-log)" } else { "jump lengths" }.into(),
+        x_label: "lambda / d".into(),
+        y_label: "pdf".into(),
+        log_y,
+        curves: vec![Curve::new("", centres(&h), if log_y { Style::Points } else { Style::Steps })],
+        ..Default::default()
+    };
+    render(&[jump(false), jump(true)], &dir.join("jump_lengths"))?;
+    let mean = if lambdas.is_empty() { f64::NAN } else { lambdas.iter().sum::<f64>() / lambdas.len() as f64 };
+    write_report(
+        dir,
+        &format!(
+            "# Trajectories\n\n{} particles × {} output times (Δt = {:.4e} s), v_cr = {} m/s.\n\n![velocity pdfs](velocity_pdfs.png)\n\nSkewness (all samples): u {:?}, v {:?}, w {:?}; P(w ≥ 0)/P(w < 0) = {:?}. Moving samples: {} (skewness u {:?}).\n\n![jump lengths](jump_lengths.png)\n\n{} jumps, mean λ = {:.3} d; {} episodes excluded (censored or single-sample). Crossings of x = {} m: {} in {} intervals.\n",
+            r.particles, r.output_times, r.dt, r.v_cr, r.skewness.u, r.skewness.v, r.skewness.w, r.w_up_down_ratio, r.moving_velocities.samples, r.moving_velocities.skewness.u,
+            r.jumps.len(), mean, r.excluded.len(), r.plane, r.crossings.iter().sum::<u64>(), r.crossings.len()
+        ),
+    )
 }

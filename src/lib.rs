@@ -11,5 +11,6 @@ pub mod analysis;
 pub mod analyze;
 pub mod bench;
 pub mod impact;
+pub mod plots;
 #[path = "../systems/mod.rs"]
 pub mod systems;

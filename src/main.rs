@@ -69,12 +69,17 @@ enum Analyze {
         partition: String,
         #[arg(long)]
         json: bool,
+        /// Write PNG and SVG figures and report.md into this folder.
+        #[arg(long)]
+        plots: Option<PathBuf>,
     },
     /// One value per line (active grains per step): Gamma and negative-binomial fits.
     Activity {
         file: PathBuf,
         #[arg(long)]
         json: bool,
+        #[arg(long)]
+        plots: Option<PathBuf>,
     },
     /// CSV `particle_id,t,x,y,z,u,v,w` (SI): jumps, activity, crossings, velocity statistics.
     Trajectories {
@@ -96,6 +101,8 @@ enum Analyze {
         dt: Option<f64>,
         #[arg(long)]
         json: bool,
+        #[arg(long)]
+        plots: Option<PathBuf>,
     },
 }
 
@@ -263,7 +270,7 @@ fn bench(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
 fn analyze(what: Analyze) -> ExitCode {
     use bedload::analyze as a;
     let printed = match what {
-        Analyze::Flux { file, scales, q_min, q_max, q_step, partition, json } => {
+        Analyze::Flux { file, scales, q_min, q_max, q_step, partition, json, plots } => {
             let partition = match partition.as_str() {
                 "box" => bedload::analysis::flux::Partition::Box,
                 "event" => bedload::analysis::flux::Partition::Event,
@@ -272,7 +279,7 @@ fn analyze(what: Analyze) -> ExitCode {
                     return ExitCode::from(2);
                 }
             };
-            a::flux(&file, &a::FluxOptions { scales, q_min, q_max, q_step, partition }).map(|r| {
+            a::flux(&file, &a::FluxOptions { scales, q_min, q_max, q_step, partition }, plots.as_deref()).map(|r| {
                 if json {
                     to_json(&r)
                 } else {
@@ -288,7 +295,7 @@ fn analyze(what: Analyze) -> ExitCode {
                 }
             })
         }
-        Analyze::Activity { file, json } => a::activity(&file).map(|r| {
+        Analyze::Activity { file, json, plots } => a::activity(&file, plots.as_deref()).map(|r| {
             if json {
                 to_json(&r)
             } else {
@@ -304,7 +311,7 @@ fn analyze(what: Analyze) -> ExitCode {
                 )
             }
         }),
-        Analyze::Trajectories { file, lx, diameter, vcr, plane, dt, json } => a::trajectories(&file, &a::TrajectoryOptions { lx, diameter, v_cr: vcr, plane, dt }).map(|r| {
+        Analyze::Trajectories { file, lx, diameter, vcr, plane, dt, json, plots } => a::trajectories(&file, &a::TrajectoryOptions { lx, diameter, v_cr: vcr, plane, dt }, plots.as_deref()).map(|r| {
             if json {
                 to_json(&r)
             } else {

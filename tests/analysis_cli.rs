@@ -114,3 +114,50 @@ fn bad_inputs_name_the_line() {
         assert!(err.contains(expected) && !err.contains("panicked"), "{args:?}: {err}");
     }
 }
+
+/// `--plots DIR` writes each figure as PNG and SVG, and a report.md whose images exist.
+#[test]
+fn plots_and_report_are_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let flux = dir.path().join("flux.txt");
+    std::fs::write(&flux, (0..4096).map(|n| if (n / 64) % 3 == 0 { "0" } else { "2" }).collect::<Vec<_>>().join("\n")).unwrap();
+    let activity = dir.path().join("activity.txt");
+    std::fs::write(&activity, (0..500).map(|n| ((n * 7919) % 23).to_string()).collect::<Vec<_>>().join("\n")).unwrap();
+    let traj = dir.path().join("t.csv");
+    let mut text = String::from("particle_id,t,x,y,z,u,v,w\n");
+    for p in 0..3 {
+        for n in 0..50 {
+            let u = if (n / 5 + p) % 3 == 0 { 0.05 } else { 0.001 };
+            text += &format!(
+                "{p},{},{},0,0.001,{u},0.001,{}\n",
+                n as f64 * 0.01,
+                (0.01 * p as f64 + 0.0005 * n as f64) % 0.1,
+                if n % 2 == 0 { 0.002 } else { -0.001 }
+            );
+        }
+    }
+    std::fs::write(&traj, text).unwrap();
+    let runs: [(Vec<&str>, &str, &[&str]); 3] = [
+        (vec!["analyze", "flux", flux.to_str().unwrap()], "f", &["staircase", "box_counting", "zeta", "spectrum"]),
+        (vec!["analyze", "activity", activity.to_str().unwrap()], "a", &["activity_pdf"]),
+        (
+            vec!["analyze", "trajectories", traj.to_str().unwrap(), "--lx", "0.1", "--diameter", "0.001"],
+            "t",
+            &["velocity_pdfs", "jump_lengths"],
+        ),
+    ];
+    for (mut args, name, figures) in runs {
+        let out = dir.path().join(name);
+        args.extend(["--plots", out.to_str().unwrap()]);
+        let (code, _, err) = bedload(&args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+        for figure in figures.iter() {
+            let png = std::fs::read(out.join(format!("{figure}.png"))).unwrap();
+            assert_eq!(&png[..4], b"\x89PNG", "{figure}.png");
+            let svg = std::fs::read_to_string(out.join(format!("{figure}.svg"))).unwrap();
+            assert!(svg.starts_with("<svg") && svg.contains("</svg>") && svg.contains("<text"), "{figure}.svg");
+            assert!(report.contains(&format!("({figure}.png)")), "report.md does not show {figure}");
+        }
+    }
+}
