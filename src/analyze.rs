@@ -259,13 +259,17 @@ fn trajectory_report(path: &Path, options: &TrajectoryOptions) -> Result<Traject
         // Row errors already say "line N: …"; keep the file in front.
         error(path, None, text)
     })?;
+    Ok(trajectory_summary(&t, options))
+}
+
+fn trajectory_summary(t: &Trajectories, options: &TrajectoryOptions) -> TrajectoryReport {
     let plane = options.plane.unwrap_or(0.5 * options.lx);
     let (jumps, excluded) = t.jumps(options.v_cr, options.diameter);
     let moving: Vec<usize> =
         (0..t.u.len()).filter(|&k| (t.u[k].powi(2) + t.v[k].powi(2) + t.w[k].powi(2)).sqrt() >= options.v_cr).collect();
     let pick = |a: &[f64]| moving.iter().map(|&k| a[k]).collect::<Vec<f64>>();
     let all = velocity_stats(&t.u, &t.v, &t.w);
-    Ok(TrajectoryReport {
+    TrajectoryReport {
         particles: t.particle_ids.len(),
         output_times: t.samples(),
         dt: t.dt,
@@ -279,7 +283,7 @@ fn trajectory_report(path: &Path, options: &TrajectoryOptions) -> Result<Traject
         skewness: Skewness { u: all.skewness.u, v: all.skewness.v, w: all.skewness.w },
         moving_velocities: velocity_stats(&pick(&t.u), &pick(&t.v), &pick(&t.w)),
         velocities: all,
-    })
+    }
 }
 
 fn prepare(dir: &Path) -> Result<(), String> {
@@ -480,4 +484,99 @@ pub fn plot_trajectories(r: &TrajectoryReport, options: &TrajectoryOptions, dir:
             r.jumps.len(), mean, r.excluded.len(), r.plane, r.crossings.iter().sum::<u64>(), r.crossings.len()
         ),
     )
+}
+
+/// Everything `analyze run` can say about a run file today: its snapshots as trajectories,
+/// the Gamma/NB fits of their activity, and the flux statistics of their plane crossings.
+#[derive(Serialize)]
+pub struct RunReport {
+    /// Where the samples came from ("snapshots", until runs record online statistics).
+    pub source: String,
+    pub snapshots_used: usize,
+    pub snapshots_skipped: usize,
+    pub trajectories: TrajectoryReport,
+    pub activity_fit: Option<ActivityReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub activity_fit_reason: Option<String>,
+    pub flux: Option<FluxReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub flux_reason: Option<String>,
+}
+
+pub fn run(path: &Path, v_cr: f64, plane: Option<f64>, plots: Option<&Path>) -> Result<RunReport, AnalyzeError> {
+    let fail = |m: String| error(path, None, m);
+    let file = hdf5::File::open(path).map_err(|e| fail(format!("cannot open as HDF5: {e}")))?;
+    let scene_text: hdf5::types::VarLenUnicode =
+        file.attr("scene").and_then(|a| a.read_scalar()).map_err(|e| fail(format!("no scene attribute: {e}")))?;
+    let scene =
+        crate::scene::Scene::from_str(scene_text.as_str(), path).map_err(|e| fail(format!("the stored scene does not parse: {e}")))?;
+    let snapshots = file.group("snapshots").map_err(|e| fail(format!("no /snapshots: {e}")))?;
+    let mut names = snapshots.member_names().map_err(|e| fail(e.to_string()))?;
+    names.sort();
+    let mut frames = Vec::new();
+    for name in &names {
+        let g = snapshots.group(name).map_err(|e| fail(e.to_string()))?;
+        let time: f64 = g.attr("time").and_then(|a| a.read_scalar()).map_err(|e| fail(format!("/snapshots/{name}: {e}")))?;
+        let x = g.dataset("position").and_then(|d| d.read_raw::<f64>()).map_err(|e| fail(format!("/snapshots/{name}/position: {e}")))?;
+        let v = g.dataset("velocity").and_then(|d| d.read_raw::<f64>()).map_err(|e| fail(format!("/snapshots/{name}/velocity: {e}")))?;
+        frames.push((time, x, v));
+    }
+    if frames.len() < 3 {
+        return Err(fail(format!("{} snapshots: at least 3 are needed (set output.snapshot_interval)", frames.len())));
+    }
+    // The snapshot grid: the median gap; a last snapshot off the grid (the run's end) is skipped.
+    let mut gaps: Vec<f64> = frames.windows(2).map(|w| w[1].0 - w[0].0).collect();
+    gaps.sort_by(f64::total_cmp);
+    let dt = gaps[gaps.len() / 2];
+    let total = frames.len();
+    frames.retain(|(t, _, _)| ((t / dt) - (t / dt).round()).abs() < 1e-6);
+    let n = frames[0].1.len() / 3;
+    let n_t = frames.len();
+    let (mut x, mut u, mut v, mut w) = (vec![0.0; n * n_t], vec![0.0; n * n_t], vec![0.0; n * n_t], vec![0.0; n * n_t]);
+    for (k, (_, pos, vel)) in frames.iter().enumerate() {
+        for p in 0..n {
+            x[p * n_t + k] = pos[3 * p];
+            (u[p * n_t + k], v[p * n_t + k], w[p * n_t + k]) = (vel[3 * p], vel[3 * p + 1], vel[3 * p + 2]);
+        }
+    }
+    let lx = scene.domain.lx;
+    let diameter = scene.grains.diameter;
+    let t =
+        Trajectories::from_grid(dt, (0..n as u64).collect(), frames.iter().map(|f| (f.0 / dt).round() as i64).collect(), &x, u, v, w, lx);
+    let options = TrajectoryOptions { lx, diameter, v_cr, plane, dt: Some(dt) };
+    let trajectories = trajectory_summary(&t, &options);
+    let activity: Vec<f64> = trajectories.activity.iter().map(|&a| a as f64).collect();
+    let (activity_fit, activity_fit_reason) = match activity_of(&activity) {
+        Ok(r) => (Some(r), None),
+        Err(why) => (None, Some(why)),
+    };
+    let crossings: Vec<f64> = trajectories.crossings.iter().map(|&c| c as f64).collect();
+    let flux_options = FluxOptions { scales: None, q_min: -5.0, q_max: 5.0, q_step: 0.25, partition: Partition::Box };
+    let (flux, flux_reason) = if crossings.len() < 32 {
+        (None, Some(format!("{} intervals: at least 32 are needed for the scales", crossings.len())))
+    } else {
+        match flux_of(&crossings, &flux_options) {
+            Ok(r) => (Some(r), None),
+            Err(why) => (None, Some(why)),
+        }
+    };
+    if let Some(dir) = plots {
+        plot_trajectories(&trajectories, &options, dir).map_err(|m| error(dir, None, m))?;
+        if let Some(a) = &activity_fit {
+            plot_activity(a, &dir.join("activity")).map_err(|m| error(dir, None, m))?;
+        }
+        if let Some(f) = &flux {
+            plot_flux(f, &crossings, &dir.join("flux")).map_err(|m| error(dir, None, m))?;
+        }
+    }
+    Ok(RunReport {
+        source: "snapshots".into(),
+        snapshots_used: n_t,
+        snapshots_skipped: total - n_t,
+        trajectories,
+        activity_fit,
+        activity_fit_reason,
+        flux,
+        flux_reason,
+    })
 }

@@ -81,6 +81,19 @@ enum Analyze {
         #[arg(long)]
         plots: Option<PathBuf>,
     },
+    /// A run's HDF5 file: its snapshots as trajectories, their activity fits and flux statistics.
+    Run {
+        file: PathBuf,
+        #[arg(long, default_value_t = 0.0125)]
+        vcr: f64,
+        /// Control plane x (m); default L/2.
+        #[arg(long)]
+        plane: Option<f64>,
+        #[arg(long)]
+        json: bool,
+        #[arg(long)]
+        plots: Option<PathBuf>,
+    },
     /// CSV `particle_id,t,x,y,z,u,v,w` (SI): jumps, activity, crossings, velocity statistics.
     Trajectories {
         file: PathBuf,
@@ -309,6 +322,25 @@ fn analyze(what: Analyze) -> ExitCode {
                     "{} samples, mean {:.4}\nGamma k = {:.4} ± {:.4}, β = {:.4} ± {:.4} ({} fitted, zero fraction {:.4})\n{nb}\n",
                     r.samples, r.mean, g.k, g.k_stderr, g.beta, g.beta_stderr, g.n_fitted, g.zero_fraction
                 )
+            }
+        }),
+        Analyze::Run { file, vcr, plane, json, plots } => a::run(&file, vcr, plane, plots.as_deref()).map(|r| {
+            if json {
+                to_json(&r)
+            } else {
+                let t = &r.trajectories;
+                let mut out = format!("{} snapshots ({} skipped) of {} grains, Δt = {:.4e} s\n{} jumps, {} excluded; {} crossings of x = {}\n", r.snapshots_used, r.snapshots_skipped, t.particles, t.dt, t.jumps.len(), t.excluded.len(), t.crossings.iter().sum::<u64>(), t.plane);
+                match (&r.activity_fit, &r.activity_fit_reason) {
+                    (Some(a), _) => out += &format!("activity: Gamma k = {:.4} ± {:.4}, β = {:.4}\n", a.gamma.k, a.gamma.k_stderr, a.gamma.beta),
+                    (None, Some(why)) => out += &format!("activity: no fit ({why})\n"),
+                    _ => {}
+                }
+                match (&r.flux, &r.flux_reason) {
+                    (Some(f), _) => out += &format!("flux: D0 = {:.4}\n", f.d0),
+                    (None, Some(why)) => out += &format!("flux: none ({why})\n"),
+                    _ => {}
+                }
+                out
             }
         }),
         Analyze::Trajectories { file, lx, diameter, vcr, plane, dt, json, plots } => a::trajectories(&file, &a::TrajectoryOptions { lx, diameter, v_cr: vcr, plane, dt }, plots.as_deref()).map(|r| {

@@ -161,3 +161,39 @@ fn plots_and_report_are_written() {
         }
     }
 }
+
+/// `analyze run` on a run whose grain accelerates at a = 1 m/s² from rest at x = 1 mm: it
+/// crosses the plane x = 5 mm once, at t = √(2 · 4 mm / a) = 89.4 ms; it is active from
+/// t = v_cr/a = 12.5 ms on, in one episode that reaches the end of the record (censored).
+#[test]
+fn analyze_run_reads_the_snapshots() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("accelerate.ron");
+    std::fs::write(
+        &scene,
+        r#"Scene(
+    name: "accelerate",
+    domain: Domain(lx: 0.01, ly: 0.01, lz: 0.01),
+    material: Material(youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: 0.5, friction: 0.6),
+    grains: Grains(diameter: 8e-4, density: 1161, placement: List([GrainInit(position: (0.001, 0.005, 0.005))])),
+    forces: [BodyAcceleration((1, 0, 0))],
+    time: TimeStepping(dem_step: Fixed(1e-6), duration: 0.1),
+    output: Output(snapshot_interval: 0.001),
+)"#,
+    )
+    .unwrap();
+    let out = dir.path().join("accelerate.h5");
+    let (code, _, err) = bedload(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let (code, json, err) = bedload(&["analyze", "run", out.to_str().unwrap(), "--plane", "0.005", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["source"], "snapshots");
+    assert_eq!(v["snapshots_used"], 101);
+    let crossings: Vec<u64> = v["trajectories"]["crossings"].as_array().unwrap().iter().map(|c| c.as_u64().unwrap()).collect();
+    assert_eq!(crossings.iter().sum::<u64>(), 1);
+    assert_eq!(crossings.iter().position(|&c| c == 1), Some(89), "the crossing falls in (89, 90] ms");
+    let activity: Vec<u64> = v["trajectories"]["activity"].as_array().unwrap().iter().map(|c| c.as_u64().unwrap()).collect();
+    assert_eq!(activity.iter().position(|&a| a == 1), Some(13), "active from the first snapshot after 12.5 ms");
+    assert_eq!(v["trajectories"]["excluded"][0]["reason"], "right-censored");
+}

@@ -138,10 +138,7 @@ impl Trajectories {
             for (_, _, [x, u, v, w]) in samples {
                 let unwrapped = match previous {
                     None => x,
-                    Some((x_prev, unwrapped_prev)) => {
-                        let d = x - x_prev;
-                        unwrapped_prev + d - lx * (d / lx).round()
-                    }
+                    Some((x_prev, unwrapped_prev)) => unwrap_step(unwrapped_prev, x_prev, x, lx),
                 };
                 previous = Some((x, unwrapped));
                 out.x.push(unwrapped);
@@ -152,6 +149,30 @@ impl Trajectories {
         }
         out.time_index = reference.map(|r| r.1).unwrap_or_default();
         Ok(out)
+    }
+
+    /// From arrays already on a common time grid (particle-major, wrapped x), e.g. a run's
+    /// snapshots; x is unwrapped here.
+    #[allow(clippy::too_many_arguments)]
+    pub fn from_grid(
+        dt: f64,
+        particle_ids: Vec<u64>,
+        time_index: Vec<i64>,
+        x: &[f64],
+        u: Vec<f64>,
+        v: Vec<f64>,
+        w: Vec<f64>,
+        lx: f64,
+    ) -> Trajectories {
+        let n_t = time_index.len();
+        let mut unwrapped = Vec::with_capacity(x.len());
+        for p in 0..particle_ids.len() {
+            let track = &x[p * n_t..(p + 1) * n_t];
+            for n in 0..n_t {
+                unwrapped.push(if n == 0 { track[0] } else { unwrap_step(unwrapped[p * n_t + n - 1], track[n - 1], track[n], lx) });
+            }
+        }
+        Trajectories { dt, particle_ids, time_index, x: unwrapped, u, v, w }
     }
 
     /// A_n = #{particles with |v| ≥ v_cr} at each output time (§4, inclusive).
@@ -229,6 +250,12 @@ impl Trajectories {
         }
         s
     }
+}
+
+/// X_n = X_{n−1} + d − L round(d/L), d = x_n − x_{n−1} (ANALYSIS.md §2).
+fn unwrap_step(unwrapped_previous: f64, x_previous: f64, x: f64, lx: f64) -> f64 {
+    let d = x - x_previous;
+    unwrapped_previous + d - lx * (d / lx).round()
 }
 
 /// One episode of u ≥ v_cr: positions in the record, times, and its length in diameters.
