@@ -129,7 +129,12 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Res
     if !x0.is_finite() {
         (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
     }
-    let pad = |a: f64, b: f64| if b > a { 0.05 * (b - a) } else { 0.5 };
+    // A span below 1e-6 of the values is round-off (a monofractal's single f(α) point):
+    // show a window of ±5 % around it instead.
+    let pad = |a: f64, b: f64| {
+        let scale = a.abs().max(b.abs());
+        if b - a > 1e-6 * scale { 0.05 * (b - a) } else if scale > 0.0 { 0.05 * scale } else { 0.5 }
+    };
     let (px, py) = (pad(x0, x1), pad(y0, y1));
     let mut ctx = ChartBuilder::on(area)
         .caption(&chart.title, ("sans-serif", 20))
