@@ -254,7 +254,8 @@ fn trajectory_report(path: &Path, options: &TrajectoryOptions) -> Result<Traject
             format!("need --lx > 0, --diameter > 0 and --vcr ≥ 0 (got {}, {}, {})", options.lx, options.diameter, options.v_cr),
         ));
     }
-    let t = Trajectories::from_csv(&read(path)?, options.dt, options.lx).map_err(|e| {
+    let file = std::fs::File::open(path).map_err(|e| error(path, None, format!("cannot read: {e}")))?;
+    let t = Trajectories::from_reader(std::io::BufReader::with_capacity(1 << 20, file), options.dt, options.lx).map_err(|e| {
         let text = e.to_string();
         // Row errors already say "line N: …"; keep the file in front.
         error(path, None, text)

@@ -44,35 +44,52 @@ impl Trajectories {
     /// Parse the CSV text, with the output step `dt` if known (else the median gap between
     /// distinct times) and the periodic length `lx` for unwrapping.
     pub fn from_csv(text: &str, dt: Option<f64>, lx: f64) -> Result<Trajectories, TrajectoryError> {
-        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-        let (_, header) = lines.next().ok_or(TrajectoryError::Empty)?;
-        let names: Vec<&str> = header.split(',').map(|s| s.trim()).collect();
-        if names != ["particle_id", "t", "x", "y", "z", "u", "v", "w"] {
-            return Err(TrajectoryError::Header(header.trim().to_string()));
-        }
-        let mut rows: Vec<(u64, f64, [f64; 4], usize)> = Vec::new();
-        for (k, line) in lines {
-            let fields: Vec<&str> = line.split(',').map(|s| s.trim()).collect();
-            if fields.len() != 8 {
-                return Err(TrajectoryError::Row {
-                    line: k + 1,
-                    message: format!("{} columns, 8 expected (particle_id,t,x,y,z,u,v,w)", fields.len()),
-                });
+        Self::from_reader(std::io::BufReader::new(text.as_bytes()), dt, lx)
+    }
+
+    /// As `from_csv`, reading line by line: memory holds the samples, not the text.
+    pub fn from_reader(reader: impl std::io::BufRead, dt: Option<f64>, lx: f64) -> Result<Trajectories, TrajectoryError> {
+        let mut header_seen = false;
+        let mut by_particle: BTreeMap<u64, Vec<(f64, [f64; 4])>> = BTreeMap::new();
+        let mut count = 0usize;
+        for (k, line) in reader.lines().enumerate() {
+            let line = line.map_err(|e| TrajectoryError::Row { line: k + 1, message: format!("cannot read: {e}") })?;
+            let line = line.trim();
+            if line.is_empty() {
+                continue;
             }
-            let id: u64 = fields[0].parse().map_err(|_| TrajectoryError::Row {
-                line: k + 1,
-                message: format!("particle_id `{}` is not a non-negative integer", fields[0]),
-            })?;
-            let mut numbers = [0.0; 7];
-            for (c, name) in ["t", "x", "y", "z", "u", "v", "w"].iter().enumerate() {
-                numbers[c] = fields[c + 1].parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| TrajectoryError::Row {
-                    line: k + 1,
-                    message: format!("{name} = `{}` is not a finite number", fields[c + 1]),
-                })?;
+            if !header_seen {
+                let names: Vec<&str> = line.split(',').map(|s| s.trim()).collect();
+                if names != ["particle_id", "t", "x", "y", "z", "u", "v", "w"] {
+                    return Err(TrajectoryError::Header(line.to_string()));
+                }
+                header_seen = true;
+                continue;
             }
-            rows.push((id, numbers[0], [numbers[1], numbers[4], numbers[5], numbers[6]], k + 1));
+            let mut fields = line.split(',').map(|s| s.trim());
+            let mut next = |name: &str| fields.next().ok_or_else(|| name.to_string());
+            let parsed = (|| -> Result<(u64, [f64; 7]), String> {
+                let id_text = next("particle_id")?;
+                let id: u64 = id_text.parse().map_err(|_| format!("particle_id `{id_text}` is not a non-negative integer"))?;
+                let mut numbers = [0.0; 7];
+                for (c, name) in ["t", "x", "y", "z", "u", "v", "w"].iter().enumerate() {
+                    let text = next(name)?;
+                    numbers[c] = text.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| format!("{name} = `{text}` is not a finite number"))?;
+                }
+                Ok((id, numbers))
+            })();
+            let columns = line.split(',').count();
+            let (id, n) = match parsed {
+                Ok(_) | Err(_) if columns != 8 => {
+                    return Err(TrajectoryError::Row { line: k + 1, message: format!("{columns} columns, 8 expected (particle_id,t,x,y,z,u,v,w)") })
+                }
+                Ok(v) => v,
+                Err(message) => return Err(TrajectoryError::Row { line: k + 1, message }),
+            };
+            by_particle.entry(id).or_default().push((n[0], [n[1], n[4], n[5], n[6]]));
+            count += 1;
         }
-        if rows.is_empty() {
+        if count == 0 {
             return Err(TrajectoryError::Empty);
         }
         let dt = match dt {
@@ -81,7 +98,7 @@ impl Trajectories {
             None => {
                 // The median gap between distinct times: robust to jitter in the times and
                 // to particles that miss an output.
-                let mut times: Vec<f64> = rows.iter().map(|r| r.1).collect();
+                let mut times: Vec<f64> = by_particle.values().flatten().map(|s| s.0).collect();
                 times.sort_by(f64::total_cmp);
                 times.dedup();
                 let mut gaps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).filter(|&d| d > 0.0).collect();
@@ -92,27 +109,14 @@ impl Trajectories {
                 gaps[gaps.len() / 2]
             }
         };
-        // Group by particle, order by output time.
-        let mut by_particle: BTreeMap<u64, Vec<(i64, f64, [f64; 4])>> = BTreeMap::new();
-        for (id, t, values, _) in rows {
-            by_particle.entry(id).or_default().push(((t / dt).round() as i64, t, values));
-        }
         let mut reference: Option<(u64, Vec<i64>)> = None;
-        let mut out = Trajectories {
-            dt,
-            particle_ids: Vec::new(),
-            time_index: Vec::new(),
-            x: Vec::new(),
-            u: Vec::new(),
-            v: Vec::new(),
-            w: Vec::new(),
-        };
+        let mut out = Trajectories { dt, particle_ids: Vec::new(), time_index: Vec::new(), x: Vec::with_capacity(count), u: Vec::with_capacity(count), v: Vec::with_capacity(count), w: Vec::with_capacity(count) };
         for (id, mut samples) in by_particle {
-            samples.sort_by_key(|s| s.0);
-            if let Some(pair) = samples.windows(2).find(|p| p[0].0 == p[1].0) {
-                return Err(TrajectoryError::Duplicate { particle: id, index: pair[1].0, t: pair[1].1 });
+            samples.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let indices: Vec<i64> = samples.iter().map(|s| (s.0 / dt).round() as i64).collect();
+            if let Some(k) = indices.windows(2).position(|p| p[0] == p[1]) {
+                return Err(TrajectoryError::Duplicate { particle: id, index: indices[k + 1], t: samples[k + 1].0 });
             }
-            let indices: Vec<i64> = samples.iter().map(|s| s.0).collect();
             match &reference {
                 None => reference = Some((id, indices.clone())),
                 Some((ref_id, ref_indices)) if *ref_indices != indices => {
@@ -122,20 +126,13 @@ impl Trajectories {
                         .find(|(a, b)| a != b)
                         .map(|(a, b)| format!("{} vs {}", *a as f64 * dt, *b as f64 * dt))
                         .unwrap_or_else(|| "the end".into());
-                    return Err(TrajectoryError::TimeGrid {
-                        particle: id,
-                        found: indices.len(),
-                        reference: *ref_id,
-                        expected: ref_indices.len(),
-                        at,
-                    });
+                    return Err(TrajectoryError::TimeGrid { particle: id, found: indices.len(), reference: *ref_id, expected: ref_indices.len(), at });
                 }
                 _ => {}
             }
             out.particle_ids.push(id);
-            // X_0 = x_0, X_n = X_{n−1} + d − L round(d/L), d = x_n − x_{n−1} (§2).
             let mut previous: Option<(f64, f64)> = None;
-            for (_, _, [x, u, v, w]) in samples {
+            for (_, [x, u, v, w]) in samples {
                 let unwrapped = match previous {
                     None => x,
                     Some((x_prev, unwrapped_prev)) => unwrap_step(unwrapped_prev, x_prev, x, lx),
