@@ -68,19 +68,12 @@ pub struct FluxOptions {
 pub struct FluxReport {
     pub steps: usize,
     pub total_flux: f64,
-    pub partition: Partition,
-    pub d0: f64,
-    pub scales: Vec<u64>,
-    pub cover_counts: Vec<f64>,
-    pub local_slopes: Vec<f64>,
-    pub r2: f64,
-    pub q: Vec<f64>,
-    pub zeta: Vec<f64>,
-    pub zeta_r2: Vec<f64>,
-    pub alpha: Vec<f64>,
-    pub f: Vec<f64>,
-    pub alpha_cj: Vec<f64>,
-    pub f_cj: Vec<f64>,
+    /// `scales`, `cover_counts`, `d0`, `local_slopes`, `r2`.
+    #[serde(flatten)]
+    pub boxes: BoxCounting,
+    /// `partition`, `q`, `zeta`, `zeta_r2`, `alpha`, `f`, `alpha_cj`, `f_cj`.
+    #[serde(flatten)]
+    pub spectrum: Spectrum,
     /// q < 0 is dominated by the emptiest boxes: flagged as low confidence.
     pub low_confidence_q: Vec<f64>,
     pub warnings: Vec<String>,
@@ -119,25 +112,14 @@ pub fn flux_of(s: &[f64], options: &FluxOptions) -> Result<FluxReport, String> {
     } else {
         (0..count).map(|k| options.q_min + k as f64 * options.q_step).collect()
     };
-    let boxes: BoxCounting = box_counting(s, &scales).map_err(|e| e.to_string())?;
-    let spec: Spectrum = spectrum(s, &scales, &q, options.partition).map_err(|e| e.to_string())?;
+    let boxes = box_counting(s, &scales).map_err(|e| e.to_string())?;
+    let spectrum = spectrum(s, &scales, &q, options.partition).map_err(|e| e.to_string())?;
     Ok(FluxReport {
         steps: s.len(),
         total_flux: s.iter().sum(),
-        partition: options.partition,
-        d0: boxes.d0,
-        scales: boxes.scales,
-        cover_counts: boxes.cover_counts,
-        local_slopes: boxes.local_slopes,
-        r2: boxes.r2,
+        boxes,
         low_confidence_q: q.iter().cloned().filter(|&q| q < 0.0).collect(),
-        q,
-        zeta: spec.zeta,
-        zeta_r2: spec.zeta_r2,
-        alpha: spec.alpha,
-        f: spec.f,
-        alpha_cj: spec.alpha_cj,
-        f_cj: spec.f_cj,
+        spectrum,
         warnings,
     })
 }
@@ -309,8 +291,9 @@ fn centres(h: &Histogram) -> Vec<(f64, f64)> {
 }
 
 /// The staircase with a zoom, N(r) with its fit, ζ(q), f(α); and report.md.
-pub fn plot_flux(r: &FluxReport, s: &[f64], dir: &Path) -> Result<(), String> {
+pub fn plot_flux(report: &FluxReport, s: &[f64], dir: &Path) -> Result<(), String> {
     prepare(dir)?;
+    let (b, r) = (&report.boxes, &report.spectrum);
     let mut staircase = Vec::with_capacity(s.len() + 1);
     let mut total = 0.0;
     staircase.push((0.0, 0.0));
@@ -330,10 +313,10 @@ pub fn plot_flux(r: &FluxReport, s: &[f64], dir: &Path) -> Result<(), String> {
         &[stair("Devil's staircase S(n)", staircase.clone()), stair(&format!("first {zoom} steps"), staircase[..=zoom].to_vec())],
         &dir.join("staircase"),
     )?;
-    let x: Vec<f64> = r.scales.iter().map(|&v| (v as f64).ln()).collect();
-    let y: Vec<f64> = r.cover_counts.iter().map(|v| v.ln()).collect();
+    let x: Vec<f64> = b.scales.iter().map(|&v| (v as f64).ln()).collect();
+    let y: Vec<f64> = b.cover_counts.iter().map(|v| v.ln()).collect();
     let (slope, intercept, _) = crate::analysis::stats::least_squares(&x, &y);
-    let fit: Vec<(f64, f64)> = r.scales.iter().map(|&v| (v as f64, (intercept + slope * (v as f64).ln()).exp())).collect();
+    let fit: Vec<(f64, f64)> = b.scales.iter().map(|&v| (v as f64, (intercept + slope * (v as f64).ln()).exp())).collect();
     render(
         &[Chart {
             title: "Box counting of the no-transport plateaus".into(),
@@ -342,8 +325,8 @@ pub fn plot_flux(r: &FluxReport, s: &[f64], dir: &Path) -> Result<(), String> {
             log_x: true,
             log_y: true,
             curves: vec![
-                Curve::new("N(r)", r.scales.iter().zip(&r.cover_counts).map(|(&a, &b)| (a as f64, b)).collect(), Style::Points),
-                Curve::new(format!("fit, D0 = {:.3}", r.d0), fit, Style::Line),
+                Curve::new("N(r)", b.scales.iter().zip(&b.cover_counts).map(|(&a, &n)| (a as f64, n)).collect(), Style::Points),
+                Curve::new(format!("fit, D0 = {:.3}", b.d0), fit, Style::Line),
             ],
             ..Default::default()
         }],
@@ -376,15 +359,15 @@ pub fn plot_flux(r: &FluxReport, s: &[f64], dir: &Path) -> Result<(), String> {
         }],
         &dir.join("spectrum"),
     )?;
-    let mut md = format!("# Flux analysis\n\n{} steps, {} crossings; partition: {:?}.\n\n", r.steps, r.total_flux, r.partition);
+    let mut md = format!("# Flux analysis\n\n{} steps, {} crossings; partition: {:?}.\n\n", report.steps, report.total_flux, r.partition);
     let _ = writeln!(
         md,
         "![staircase](staircase.png)\n\n![box counting](box_counting.png)\n\n**D0 = {:.4}** (R² = {:.4}) over scales {:?}.\n",
-        r.d0, r.r2, r.scales
+        b.d0, b.r2, b.scales
     );
     let _ = writeln!(md, "| r | N(r) | local slope |\n|---|---|---|");
-    for (k, (&sc, &n)) in r.scales.iter().zip(&r.cover_counts).enumerate() {
-        let _ = writeln!(md, "| {sc} | {n:.2} | {} |", if k > 0 { format!("{:.4}", r.local_slopes[k - 1]) } else { "".into() });
+    for (k, (&sc, &n)) in b.scales.iter().zip(&b.cover_counts).enumerate() {
+        let _ = writeln!(md, "| {sc} | {n:.2} | {} |", if k > 0 { format!("{:.4}", b.local_slopes[k - 1]) } else { "".into() });
     }
     let _ = writeln!(
         md,
@@ -405,7 +388,7 @@ pub fn plot_flux(r: &FluxReport, s: &[f64], dir: &Path) -> Result<(), String> {
             cj(&r.f_cj)
         );
     }
-    for w in &r.warnings {
+    for w in &report.warnings {
         let _ = writeln!(md, "\nWarning: {w}");
     }
     write_report(dir, &md)

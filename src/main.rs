@@ -296,10 +296,11 @@ fn analyze(what: Analyze) -> ExitCode {
                 if json {
                     to_json(&r)
                 } else {
-                    let mut out = format!("{} steps, {} crossings; D0 = {:.4} (R² = {:.4}) over scales {:?}\n", r.steps, r.total_flux, r.d0, r.r2, r.scales);
+                    let (b, sp) = (&r.boxes, &r.spectrum);
+                    let mut out = format!("{} steps, {} crossings; D0 = {:.4} (R² = {:.4}) over scales {:?}\n", r.steps, r.total_flux, b.d0, b.r2, b.scales);
                     let _ = writeln!(out, "{:>7} {:>10} {:>8} {:>8} {:>8}", "q", "zeta", "R2", "alpha", "f");
-                    for k in 0..r.q.len() {
-                        let _ = writeln!(out, "{:>7.2} {:>10.5} {:>8.4} {:>8.4} {:>8.4}", r.q[k], r.zeta[k], r.zeta_r2[k], r.alpha[k], r.f[k]);
+                    for k in 0..sp.q.len() {
+                        let _ = writeln!(out, "{:>7.2} {:>10.5} {:>8.4} {:>8.4} {:>8.4}", sp.q[k], sp.zeta[k], sp.zeta_r2[k], sp.alpha[k], sp.f[k]);
                     }
                     for w in &r.warnings {
                         let _ = writeln!(out, "warning: {w}");
@@ -336,7 +337,7 @@ fn analyze(what: Analyze) -> ExitCode {
                     _ => {}
                 }
                 match (&r.flux, &r.flux_reason) {
-                    (Some(f), _) => out += &format!("flux: D0 = {:.4}\n", f.d0),
+                    (Some(f), _) => out += &format!("flux: D0 = {:.4}\n", f.boxes.d0),
                     (None, Some(why)) => out += &format!("flux: none ({why})\n"),
                     _ => {}
                 }

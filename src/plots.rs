@@ -133,7 +133,13 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Res
     // show a window of ±5 % around it instead.
     let pad = |a: f64, b: f64| {
         let scale = a.abs().max(b.abs());
-        if b - a > 1e-6 * scale { 0.05 * (b - a) } else if scale > 0.0 { 0.05 * scale } else { 0.5 }
+        if b - a > 1e-6 * scale {
+            0.05 * (b - a)
+        } else if scale > 0.0 {
+            0.05 * scale
+        } else {
+            0.5
+        }
     };
     let (px, py) = (pad(x0, x1), pad(y0, y1));
     let mut ctx = ChartBuilder::on(area)

@@ -74,14 +74,21 @@ impl Trajectories {
                 let mut numbers = [0.0; 7];
                 for (c, name) in ["t", "x", "y", "z", "u", "v", "w"].iter().enumerate() {
                     let text = next(name)?;
-                    numbers[c] = text.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| format!("{name} = `{text}` is not a finite number"))?;
+                    numbers[c] = text
+                        .parse::<f64>()
+                        .ok()
+                        .filter(|x| x.is_finite())
+                        .ok_or_else(|| format!("{name} = `{text}` is not a finite number"))?;
                 }
                 Ok((id, numbers))
             })();
             let columns = line.split(',').count();
             let (id, n) = match parsed {
                 Ok(_) | Err(_) if columns != 8 => {
-                    return Err(TrajectoryError::Row { line: k + 1, message: format!("{columns} columns, 8 expected (particle_id,t,x,y,z,u,v,w)") })
+                    return Err(TrajectoryError::Row {
+                        line: k + 1,
+                        message: format!("{columns} columns, 8 expected (particle_id,t,x,y,z,u,v,w)"),
+                    })
                 }
                 Ok(v) => v,
                 Err(message) => return Err(TrajectoryError::Row { line: k + 1, message }),
@@ -110,7 +117,15 @@ impl Trajectories {
             }
         };
         let mut reference: Option<(u64, Vec<i64>)> = None;
-        let mut out = Trajectories { dt, particle_ids: Vec::new(), time_index: Vec::new(), x: Vec::with_capacity(count), u: Vec::with_capacity(count), v: Vec::with_capacity(count), w: Vec::with_capacity(count) };
+        let mut out = Trajectories {
+            dt,
+            particle_ids: Vec::new(),
+            time_index: Vec::new(),
+            x: Vec::with_capacity(count),
+            u: Vec::with_capacity(count),
+            v: Vec::with_capacity(count),
+            w: Vec::with_capacity(count),
+        };
         for (id, mut samples) in by_particle {
             samples.sort_by(|a, b| a.0.total_cmp(&b.0));
             let indices: Vec<i64> = samples.iter().map(|s| (s.0 / dt).round() as i64).collect();
@@ -126,7 +141,13 @@ impl Trajectories {
                         .find(|(a, b)| a != b)
                         .map(|(a, b)| format!("{} vs {}", *a as f64 * dt, *b as f64 * dt))
                         .unwrap_or_else(|| "the end".into());
-                    return Err(TrajectoryError::TimeGrid { particle: id, found: indices.len(), reference: *ref_id, expected: ref_indices.len(), at });
+                    return Err(TrajectoryError::TimeGrid {
+                        particle: id,
+                        found: indices.len(),
+                        reference: *ref_id,
+                        expected: ref_indices.len(),
+                        at,
+                    });
                 }
                 _ => {}
             }
