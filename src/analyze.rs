@@ -564,3 +564,105 @@ pub fn run(path: &Path, v_cr: f64, plane: Option<f64>, plots: Option<&Path>) -> 
         flux_reason,
     })
 }
+
+/// One run of a sweep: its θ and the statistics that trace the threshold of motion.
+#[derive(Serialize)]
+pub struct SweepRow {
+    pub file: String,
+    pub theta: f64,
+    pub k: Option<f64>,
+    pub beta: Option<f64>,
+    pub d0: Option<f64>,
+    pub skewness_u: Option<f64>,
+    pub skewness_w: Option<f64>,
+    pub w_up_down_ratio: Option<f64>,
+}
+
+#[derive(Serialize)]
+pub struct SweepReport {
+    pub runs: Vec<SweepRow>,
+    /// θ where the Gamma shape k crosses 1 (from "something always moves" to "often nothing
+    /// moves"), by linear interpolation between runs; empty if it does not.
+    pub theta_k_equals_1: Vec<f64>,
+}
+
+/// `analyze sweep`: θ from each file's `theta` attribute, or from `thetas` in file order.
+pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, plots: Option<&Path>) -> Result<SweepReport, AnalyzeError> {
+    if let Some(t) = thetas {
+        if t.len() != files.len() {
+            return Err(AnalyzeError {
+                path: "--theta".into(),
+                line: None,
+                message: format!("{} values for {} files", t.len(), files.len()),
+            });
+        }
+    }
+    let mut runs = Vec::new();
+    for (k, file) in files.iter().enumerate() {
+        let stored = hdf5::File::open(file).ok().and_then(|f| f.attr("theta").ok()).and_then(|a| a.read_scalar::<f64>().ok());
+        let theta = match (thetas.map(|t| t[k]), stored) {
+            (Some(t), _) | (None, Some(t)) => t,
+            (None, None) => return Err(error(file, None, "no `theta` attribute in the file: give --theta, one value per file")),
+        };
+        let r = run(file, v_cr, None, None)?;
+        runs.push(SweepRow {
+            file: file.display().to_string(),
+            theta,
+            k: r.activity_fit.as_ref().map(|a| a.gamma.k),
+            beta: r.activity_fit.as_ref().map(|a| a.gamma.beta),
+            d0: r.flux.as_ref().map(|f| f.boxes.d0),
+            skewness_u: r.trajectories.skewness.u,
+            skewness_w: r.trajectories.skewness.w,
+            w_up_down_ratio: r.trajectories.w_up_down_ratio,
+        });
+    }
+    runs.sort_by(|a, b| a.theta.total_cmp(&b.theta));
+    let k_points: Vec<(f64, f64)> = runs.iter().filter_map(|r| Some((r.theta, r.k?))).collect();
+    let report = SweepReport { theta_k_equals_1: crate::analysis::stats::crossings_of(&k_points, 1.0), runs };
+    if let Some(dir) = plots {
+        plot_sweep(&report, dir).map_err(|m| error(dir, None, m))?;
+    }
+    Ok(report)
+}
+
+fn plot_sweep(r: &SweepReport, dir: &Path) -> Result<(), String> {
+    prepare(dir)?;
+    let series =
+        |pick: &dyn Fn(&SweepRow) -> Option<f64>| r.runs.iter().filter_map(|row| Some((row.theta, pick(row)?))).collect::<Vec<_>>();
+    let panel = |title: &str, y: &str, points: Vec<(f64, f64)>| Chart {
+        title: title.into(),
+        x_label: "Shields number theta".into(),
+        y_label: y.into(),
+        curves: vec![Curve::new("", points, Style::Line)],
+        ..Default::default()
+    };
+    let mut k = panel("Gamma shape k", "k", series(&|row| row.k));
+    k.curves.push(Curve::new("k = 1", r.runs.iter().map(|row| (row.theta, 1.0)).collect(), Style::Line));
+    render(&[k, panel("Gamma scale beta", "beta (grains)", series(&|row| row.beta))], &dir.join("sweep_gamma"))?;
+    render(
+        &[
+            panel("box-counting dimension", "D0", series(&|row| row.d0)),
+            panel("skewness of u_p", "g1", series(&|row| row.skewness_u)),
+            panel("P(w >= 0) / P(w < 0)", "ratio", series(&|row| row.w_up_down_ratio)),
+        ],
+        &dir.join("sweep_statistics"),
+    )?;
+    let mut md = String::from("# Sweep\n\n![k and beta](sweep_gamma.png)\n\n![D0, skewness, ratio](sweep_statistics.png)\n\n| θ | k | β | D0 | skew u | skew w | P(w≥0)/P(w<0) | file |\n|---|---|---|---|---|---|---|---|\n");
+    let cell = |v: Option<f64>| v.map(|x| format!("{x:.4}")).unwrap_or_else(|| "–".into());
+    for row in &r.runs {
+        let _ = writeln!(
+            md,
+            "| {:.4} | {} | {} | {} | {} | {} | {} | {} |",
+            row.theta,
+            cell(row.k),
+            cell(row.beta),
+            cell(row.d0),
+            cell(row.skewness_u),
+            cell(row.skewness_w),
+            cell(row.w_up_down_ratio),
+            row.file
+        );
+    }
+    let _ = writeln!(md, "\nk crosses 1 at θ = {:?}.", r.theta_k_equals_1);
+    write_report(dir, &md)
+}

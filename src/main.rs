@@ -94,6 +94,19 @@ enum Analyze {
         #[arg(long)]
         plots: Option<PathBuf>,
     },
+    /// Several runs: k(θ), β(θ), D0(θ), skewness(θ), P(w≥0)/P(w<0) against θ, and where k = 1.
+    Sweep {
+        files: Vec<PathBuf>,
+        /// θ of each file, in order (default: each file's `theta` attribute).
+        #[arg(long, value_delimiter = ',')]
+        theta: Option<Vec<f64>>,
+        #[arg(long, default_value_t = 0.0125)]
+        vcr: f64,
+        #[arg(long)]
+        json: bool,
+        #[arg(long)]
+        plots: Option<PathBuf>,
+    },
     /// CSV `particle_id,t,x,y,z,u,v,w` (SI): jumps, activity, crossings, velocity statistics.
     Trajectories {
         file: PathBuf,
@@ -341,6 +354,19 @@ fn analyze(what: Analyze) -> ExitCode {
                     (None, Some(why)) => out += &format!("flux: none ({why})\n"),
                     _ => {}
                 }
+                out
+            }
+        }),
+        Analyze::Sweep { files, theta, vcr, json, plots } => a::sweep(&files, theta.as_deref(), vcr, plots.as_deref()).map(|r| {
+            if json {
+                to_json(&r)
+            } else {
+                let mut out = format!("{:>8} {:>8} {:>10} {:>7} {:>8}  file\n", "theta", "k", "beta", "D0", "skew_u");
+                let cell = |v: Option<f64>| v.map(|x| format!("{x:.4}")).unwrap_or_else(|| "-".into());
+                for row in &r.runs {
+                    let _ = writeln!(out, "{:>8.4} {:>8} {:>10} {:>7} {:>8}  {}", row.theta, cell(row.k), cell(row.beta), cell(row.d0), cell(row.skewness_u), row.file);
+                }
+                let _ = writeln!(out, "k crosses 1 at theta = {:?}", r.theta_k_equals_1);
                 out
             }
         }),

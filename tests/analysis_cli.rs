@@ -197,3 +197,54 @@ fn analyze_run_reads_the_snapshots() {
     assert_eq!(activity.iter().position(|&a| a == 1), Some(13), "active from the first snapshot after 12.5 ms");
     assert_eq!(v["trajectories"]["excluded"][0]["reason"], "right-censored");
 }
+
+/// `analyze sweep` over two runs of bouncing grains given θ on the command line: rows sorted by
+/// θ, each with its Gamma k, and the k = 1 crossing where the interpolation puts it.
+#[test]
+fn sweep_over_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut files = Vec::new();
+    for (name, e) in [("lively", 0.8), ("dull", 0.3)] {
+        let grains: String =
+            (0..8).map(|k| format!("GrainInit(position: ({}, 0.005, {})),", 0.001 + 0.001 * k as f64, 0.001 + 0.0007 * k as f64)).collect();
+        let scene = dir.path().join(format!("{name}.ron"));
+        std::fs::write(
+            &scene,
+            format!(
+                r#"Scene(
+    name: "{name}",
+    domain: Domain(lx: 0.01, ly: 0.01, lz: 0.01),
+    material: Material(youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: {e}, friction: 0.6),
+    grains: Grains(diameter: 8e-4, density: 1161, placement: List([{grains}])),
+    time: TimeStepping(dem_step: Auto(0.02), duration: 0.2, impact_velocity: 0.5),
+    output: Output(snapshot_interval: 0.002),
+)"#
+            ),
+        )
+        .unwrap();
+        let out = dir.path().join(format!("{name}.h5"));
+        let (code, _, err) = bedload(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        assert_eq!(code, 0, "{err}");
+        files.push(out.to_str().unwrap().to_string());
+    }
+    let plots = dir.path().join("sweep");
+    let (code, json, err) =
+        bedload(&["analyze", "sweep", &files[0], &files[1], "--theta", "0.09,0.04", "--json", "--plots", plots.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs[0]["theta"], 0.04);
+    assert!(runs[0]["file"].as_str().unwrap().ends_with("dull.h5"));
+    let k: Vec<f64> = runs.iter().map(|r| r["k"].as_f64().expect("a Gamma fit per run")).collect();
+    let crossing = v["theta_k_equals_1"].as_array().unwrap();
+    if (k[0] - 1.0) * (k[1] - 1.0) < 0.0 {
+        let expected = 0.04 + 0.05 * (k[0] - 1.0) / (k[0] - k[1]);
+        assert!((crossing[0].as_f64().unwrap() - expected).abs() < 1e-12);
+    } else {
+        assert!(crossing.is_empty());
+    }
+    assert!(plots.join("sweep_gamma.png").exists() && plots.join("sweep_statistics.svg").exists() && plots.join("report.md").exists());
+    let (code, _, err) = bedload(&["analyze", "sweep", &files[0], &files[1], "--theta", "0.09"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("1 values for 2 files"), "{err}");
+}

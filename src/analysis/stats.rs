@@ -99,3 +99,38 @@ mod tests {
         assert_eq!(up_down_ratio(&[0.0, 1.0]), None);
     }
 }
+
+/// Where y(x) crosses `level`, by linear interpolation between consecutive points sorted by x:
+/// every crossing, in increasing x.
+pub fn crossings_of(points: &[(f64, f64)], level: f64) -> Vec<f64> {
+    let mut sorted: Vec<(f64, f64)> = points.iter().cloned().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
+    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+    sorted
+        .windows(2)
+        .filter_map(|w| {
+            let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+            let (a, b) = (y0 - level, y1 - level);
+            if a == 0.0 {
+                Some(x0)
+            } else if a * b < 0.0 {
+                Some(x0 + (x1 - x0) * a / (a - b))
+            } else {
+                None
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod crossing_tests {
+    use super::crossings_of;
+
+    #[test]
+    fn linear_interpolation_of_a_level_crossing() {
+        // k falls through 1 between θ = 0.06 (k = 1.5) and 0.08 (k = 0.5): at θ = 0.07.
+        let c = crossings_of(&[(0.08, 0.5), (0.03, 2.0), (0.06, 1.5), (0.12, 0.2)], 1.0);
+        assert_eq!(c.len(), 1);
+        assert!((c[0] - 0.07).abs() < 1e-15);
+        assert!(crossings_of(&[(0.0, 2.0), (1.0, 3.0)], 1.0).is_empty());
+    }
+}
