@@ -10,6 +10,7 @@ pub mod setup;
 pub mod analysis;
 pub mod analyze;
 pub mod bench;
+pub mod flow;
 pub mod impact;
 pub mod plots;
 #[path = "../systems/mod.rs"]
