@@ -20,8 +20,8 @@ pub struct Mode {
 /// i k_x û + i k_y v̂ + (ŵ_{k+1} − ŵ_k)/Δz_k at each cell.
 pub fn divergence(grid: &VerticalGrid, mode: &Mode, out: &mut [Complex64]) {
     let i = Complex64::i();
-    for k in 0..grid.cells() {
-        out[k] = i * mode.kx * mode.u[k] + i * mode.ky * mode.v[k] + (mode.w[k + 1] - mode.w[k]) / grid.widths[k];
+    for (k, d) in out.iter_mut().enumerate().take(grid.cells()) {
+        *d = i * mode.kx * mode.u[k] + i * mode.ky * mode.v[k] + (mode.w[k + 1] - mode.w[k]) / grid.widths[k];
     }
 }
 
@@ -70,9 +70,9 @@ pub fn project(grid: &VerticalGrid, mode: &mut Mode, scratch: &mut ProjectionScr
     tridiagonal::solve(&scratch.lower, &scratch.diagonal, &scratch.upper, &mut scratch.pressure, &mut scratch.thomas);
     let p = &scratch.pressure;
     let i = Complex64::i();
-    for k in 0..n {
-        mode.u[k] -= i * mode.kx * p[k];
-        mode.v[k] -= i * mode.ky * p[k];
+    for ((u, v), &pk) in mode.u.iter_mut().zip(mode.v.iter_mut()).zip(p.iter()) {
+        *u -= i * mode.kx * pk;
+        *v -= i * mode.ky * pk;
     }
     for k in 1..n {
         mode.w[k] -= (p[k] - p[k - 1]) / (z[k] - z[k - 1]);
