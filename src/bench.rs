@@ -82,3 +82,38 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
     println!("\nThe LAMMPS peer on the same bed: bash ../shared/bench/lammps/run.sh {grains} {steps} 5e-7");
     ExitCode::SUCCESS
 }
+
+/// The FFT floor of a flow step: one forward and one inverse horizontal transform of an
+/// nx × ny × nz field, for each thread count (`bedload bench --fft 128x256x128`).
+pub fn fft_floor(size: &str, threads: &[usize]) -> ExitCode {
+    let dims: Vec<usize> = size.split('x').filter_map(|v| v.parse().ok()).collect();
+    let [nx, ny, nz] = dims[..] else {
+        eprintln!("error: --fft {size}: expected NXxNYxNZ, e.g. 128x256x128");
+        return ExitCode::from(2);
+    };
+    let transform = crate::flow::spectral::HorizontalTransform::new(nx, ny, nz, 1.0, 1.0);
+    let physical: Vec<f64> = (0..nx * ny * nz).map(|k| ((k * 7919) % 1000) as f64 * 1e-3).collect();
+    let mut spectral = vec![rustfft::num_complex::Complex64::new(0.0, 0.0); transform.plane_len() * nz];
+    let mut back = vec![0.0; physical.len()];
+    println!("FFT floor: forward + inverse of one {nx} x {ny} x {nz} field ({} points)", nx * ny * nz);
+    for &n in threads {
+        let Ok(pool) = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build() else { return ExitCode::from(2) };
+        let seconds = pool.install(|| {
+            transform.forward(&physical, &mut spectral);
+            transform.inverse(&mut spectral, &mut back);
+            let started = Instant::now();
+            let repeats = 10;
+            for _ in 0..repeats {
+                transform.forward(&physical, &mut spectral);
+                transform.inverse(&mut spectral, &mut back);
+            }
+            started.elapsed().as_secs_f64() / repeats as f64
+        });
+        println!(
+            "  {n} thread(s): {:.2} ms per forward + inverse, {:.2} ns per grid point",
+            1e3 * seconds,
+            1e9 * seconds / (nx * ny * nz) as f64
+        );
+    }
+    ExitCode::SUCCESS
+}

@@ -46,6 +46,9 @@ enum Command {
         /// Thread counts to time.
         #[arg(long, value_delimiter = ',', default_value = "1,2")]
         threads: Vec<usize>,
+        /// Time the flow solver's FFT floor on an NXxNYxNZ grid instead (e.g. 128x256x128).
+        #[arg(long)]
+        fft: Option<String>,
     },
 }
 
@@ -137,7 +140,8 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Run { scene, out, threads } => run(&scene, out, threads),
         Command::Check { scene } => check(&scene),
-        Command::Bench { scene, steps, threads } => bench(&scene, steps, &threads),
+        Command::Bench { fft: Some(size), threads, .. } => bedload::bench::fft_floor(&size, &threads),
+        Command::Bench { scene, steps, threads, fft: None } => bench(&scene, steps, &threads),
         Command::Analyze { what } => analyze(what),
     }
 }

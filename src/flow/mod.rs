@@ -6,5 +6,6 @@
 pub mod grid;
 pub mod projection;
 pub mod rk3;
+pub mod spectral;
 pub mod startup;
 pub mod tridiagonal;
