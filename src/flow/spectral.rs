@@ -79,15 +79,7 @@ impl HorizontalTransform {
                         .process_with_scratch(&mut s.row, &mut plane[y * mx..(y + 1) * mx], &mut s.real_scratch)
                         .expect("lengths fixed at planning");
                 }
-                for m in 0..mx {
-                    for y in 0..ny {
-                        s.column[y] = plane[y * mx + m];
-                    }
-                    self.forward_y.process_with_scratch(&mut s.column, &mut s.fft_scratch);
-                    for y in 0..ny {
-                        plane[y * mx + m] = s.column[y];
-                    }
-                }
+                transform_columns(plane, mx, &*self.forward_y, s);
             },
         );
     }
@@ -99,15 +91,7 @@ impl HorizontalTransform {
         spectral.par_chunks_mut(self.plane_len()).zip(physical.par_chunks_mut(nx * ny)).zip(self.scratch.par_iter()).for_each(
             |((plane, field), scratch)| {
                 let s = &mut *scratch.lock().expect("one plane per thread");
-                for m in 0..mx {
-                    for y in 0..ny {
-                        s.column[y] = plane[y * mx + m];
-                    }
-                    self.inverse_y.process_with_scratch(&mut s.column, &mut s.fft_scratch);
-                    for y in 0..ny {
-                        plane[y * mx + m] = s.column[y];
-                    }
-                }
+                transform_columns(plane, mx, &*self.inverse_y, s);
                 for y in 0..ny {
                     let row = &mut plane[y * mx..(y + 1) * mx];
                     // A real signal's k_x = 0 and Nyquist coefficients are real; drop the round-off.
@@ -138,6 +122,19 @@ impl HorizontalTransform {
                 }
             }
         });
+    }
+}
+
+/// Apply `fft` along y to every k_x column of a plane (gathered, transformed, scattered back).
+fn transform_columns(plane: &mut [Complex64], mx: usize, fft: &dyn Fft<f64>, s: &mut PlaneScratch) {
+    for m in 0..mx {
+        for (y, c) in s.column.iter_mut().enumerate() {
+            *c = plane[y * mx + m];
+        }
+        fft.process_with_scratch(&mut s.column, &mut s.fft_scratch);
+        for (y, c) in s.column.iter().enumerate() {
+            plane[y * mx + m] = *c;
+        }
     }
 }
 
