@@ -4,6 +4,7 @@
 //! The spectral x–y part, the nonlinear terms and the ECS glue come next.
 
 pub mod grid;
+pub mod linear;
 pub mod projection;
 pub mod rk3;
 pub mod spectral;
