@@ -56,3 +56,28 @@ fn tollmien_schlichting_wave_grows_at_the_orszag_rate() {
     let extrapolated = (4.0 * rates[2] - rates[1]) / 3.0;
     assert!((extrapolated / exact - 1.0).abs() < 5e-3, "extrapolated {extrapolated} vs {exact}");
 }
+
+/// The open channel (no-slip bed, free-slip lid), U = 2ζ − ζ², Re = 10⁴, αh = 1: the least-damped
+/// mode decays at α c_i = −0.03516728 (shared/reference/README.md, §3: the odd plane-Poiseuille
+/// mode 0.96463092 − 0.03516728i). A neighbouring mode beats with it at the 1e-5 level, so the
+/// rate over 200 ≤ t ≤ 300 is compared to 0.2 % (0.07 % measured at n_z = 64).
+#[test]
+fn open_channel_least_damped_mode_decays_at_its_rate() {
+    let exact = -0.035_167_28;
+    let grid = VerticalGrid::stretched(64, 1.0, 1.5, Top::FreeSlip);
+    let psi = |z: f64| z * z * (1.0 - z) * (2.0 - z);
+    let dpsi = |z: f64| 2.0 * z * (1.0 - z) * (2.0 - z) - z * z * (2.0 - z) - z * z * (1.0 - z);
+    let u = grid.centres.iter().map(|&z| Complex64::new(dpsi(z), 0.0)).collect();
+    let w = grid.faces.iter().map(|&z| Complex64::new(0.0, -psi(z))).collect();
+    let mode = Mode { kx: 1.0, ky: 0.0, u, v: vec![Complex64::new(0.0, 0.0); 64], w };
+    let mut flow = LinearMode::new(grid, 1.0, 1e-4, |z| (2.0 * z - z * z, 2.0 - 2.0 * z), mode);
+    for _ in 0..20_000 {
+        flow.step(0.01);
+    }
+    let start = flow.energy();
+    for _ in 0..10_000 {
+        flow.step(0.01);
+    }
+    let rate = (flow.energy() / start).ln() / 200.0;
+    assert!((rate / exact - 1.0).abs() < 2e-3, "decay rate {rate} vs {exact}");
+}
