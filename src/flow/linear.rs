@@ -2,9 +2,9 @@
 //! parallel base flow U(z): the same staggered grid, RK3–Crank–Nicolson scheme and projection
 //! as the full solver, on the problem with a published answer (Orr–Sommerfeld; issue 3,
 //! test 5). Advection by U and the production −w dU/dz are explicit; viscous terms implicit.
-//! The projection after each substep carries no pressure into the predictor, which makes
-//! pressure-coupled modes first order in Δt (measured: 6.7e-6 on the growth rate at Δt = 0.01);
-//! an incremental pressure is the planned fix in the full solver.
+//! Pressure is incremental: each predictor carries the last substep's pressure gradient, the
+//! projection finds only the increment φ, and p ← p + φ/(Δt (γ_k + ζ_k)). Without it the
+//! splitting error makes pressure-coupled modes first order in Δt.
 
 use super::grid::VerticalGrid;
 use super::projection::{project, Mode, ProjectionScratch};
@@ -25,6 +25,8 @@ pub struct LinearMode {
     d2_face: (Vec<f64>, Vec<f64>, Vec<f64>),
     previous_u: Vec<Complex64>,
     previous_w: Vec<Complex64>,
+    /// The pressure (per unit density) of the last substep, carried into the next predictor.
+    pressure: Vec<Complex64>,
     projection: ProjectionScratch,
     work: Work,
 }
@@ -80,6 +82,7 @@ impl LinearMode {
             d2_face,
             previous_u: vec![zero(); n],
             previous_w: vec![zero(); n + 1],
+            pressure: vec![zero(); n],
             projection,
             work: Work {
                 explicit_u: vec![zero(); n],
@@ -119,13 +122,17 @@ impl LinearMode {
                 w.explicit_w[j] = -i * kx * self.base_face[j] * self.mode.w[j];
             }
             let (nu, nw) = (&w.explicit_u, &w.explicit_w);
+            // The old pressure gradient acts over this substep's span of time.
+            let span = dt * (GAMMA[k] + ZETA[k]);
+            let p = &self.pressure;
+            let z = &self.grid.centres;
             // u: (I − αΔtν(D2 − k²)) u* = (I + αΔtν(D2 − k²)) u + Δt (γ N + ζ N_prev).
             let (a, b, c) = &self.d2_centre;
             for r in 0..n {
                 let lap = (b[r] - kx * kx) * self.mode.u[r]
                     + if r > 0 { a[r] * self.mode.u[r - 1] } else { zero() }
                     + if r + 1 < n { c[r] * self.mode.u[r + 1] } else { zero() };
-                w.rhs[r] = self.mode.u[r] + lap * alpha + (nu[r] * GAMMA[k] + self.previous_u[r] * ZETA[k]) * dt;
+                w.rhs[r] = self.mode.u[r] + lap * alpha + (nu[r] * GAMMA[k] + self.previous_u[r] * ZETA[k]) * dt - i * kx * p[r] * span;
                 w.lower[r] = -alpha * a[r];
                 w.diagonal[r] = 1.0 - alpha * (b[r] - kx * kx);
                 w.upper[r] = -alpha * c[r];
@@ -136,7 +143,8 @@ impl LinearMode {
             let (a, b, c) = &self.d2_face;
             for j in 1..n {
                 let lap = (b[j] - kx * kx) * self.mode.w[j] + a[j] * self.mode.w[j - 1] + c[j] * self.mode.w[j + 1];
-                w.rhs[j] = self.mode.w[j] + lap * alpha + (nw[j] * GAMMA[k] + self.previous_w[j] * ZETA[k]) * dt;
+                w.rhs[j] = self.mode.w[j] + lap * alpha + (nw[j] * GAMMA[k] + self.previous_w[j] * ZETA[k]) * dt
+                    - (p[j] - p[j - 1]) * (span / (z[j] - z[j - 1]));
                 w.lower[j] = -alpha * a[j];
                 w.diagonal[j] = 1.0 - alpha * (b[j] - kx * kx);
                 w.upper[j] = -alpha * c[j];
@@ -144,6 +152,9 @@ impl LinearMode {
             tridiagonal::solve(&w.lower[1..n], &w.diagonal[1..n], &w.upper[1..n], &mut w.rhs[1..n], &mut w.thomas[1..n]);
             self.mode.w[1..n].copy_from_slice(&w.rhs[1..n]);
             project(&self.grid, &mut self.mode, &mut self.projection);
+            for (p, phi) in self.pressure.iter_mut().zip(self.projection.potential()) {
+                *p += phi / span;
+            }
             self.previous_u.copy_from_slice(&w.explicit_u);
             self.previous_w.copy_from_slice(&w.explicit_w);
         }

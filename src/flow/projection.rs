@@ -35,6 +35,11 @@ pub struct ProjectionScratch {
 }
 
 impl ProjectionScratch {
+    /// The potential φ of the last projection (u ← u − ∇φ), per cell.
+    pub fn potential(&self) -> &[Complex64] {
+        &self.pressure
+    }
+
     pub fn new(cells: usize) -> Self {
         ProjectionScratch {
             lower: vec![0.0; cells],
