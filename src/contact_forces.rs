@@ -233,17 +233,11 @@ fn one_grain(
         let j = pair_index[k] as usize;
         let rj = grains.radii[j];
         let d = periodic.minimum_image(xi - grains.positions[j]);
-        let reach = ri + rj;
-        let distance_sq = d.length_squared();
-        if distance_sq >= reach * reach {
+        let Some((n, overlap)) = touching(d, ri + rj) else {
             pair_history[k] = DVec3::ZERO;
             pair_terms[k] = SlotTerm::default();
             continue;
-        }
-        let distance = distance_sq.sqrt();
-        // One division: n_ji = (−d)·(1/r) stays the exact negation of n_ij.
-        let n = d * (1.0 / distance);
-        let overlap = reach - distance;
+        };
         let ci = ri - 0.5 * overlap;
         let geometry = ContactGeometry {
             normal: n,
@@ -281,15 +275,11 @@ fn one_grain(
         let b = bed_index[k] as usize;
         let rb = bed.radii[b];
         let d = periodic.minimum_image(xi - bed.centres[b]);
-        let reach = ri + rb;
-        let distance_sq = d.length_squared();
-        if distance_sq >= reach * reach {
+        let Some((n, overlap)) = touching(d, ri + rb) else {
             bed_history[k] = DVec3::ZERO;
             continue;
-        }
-        let distance = distance_sq.sqrt();
-        let overlap = reach - distance;
-        fixed(d * (1.0 / distance), overlap, ri - 0.5 * overlap, &kinds.grain_bed, &mut bed_history[k]);
+        };
+        fixed(n, overlap, ri - 0.5 * overlap, &kinds.grain_bed, &mut bed_history[k]);
         note(overlap, ri.min(rb));
     }
     // The wall and the lid are planes: R* = R_i, lever = distance to the plane.
@@ -308,4 +298,16 @@ fn one_grain(
         *lid_history = DVec3::ZERO;
     }
     (f, t, stats)
+}
+
+/// The unit normal and the overlap of two spheres whose centres are `d` apart and whose radii
+/// add to `reach`, if they touch. One division: for −d the normal is the exact negation.
+#[inline(always)]
+fn touching(d: DVec3, reach: f64) -> Option<(DVec3, f64)> {
+    let distance_sq = d.length_squared();
+    if distance_sq >= reach * reach {
+        return None;
+    }
+    let distance = distance_sq.sqrt();
+    Some((d * (1.0 / distance), reach - distance))
 }

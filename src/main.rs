@@ -141,7 +141,7 @@ fn main() -> ExitCode {
         Command::Run { scene, out, threads } => run(&scene, out, threads),
         Command::Check { scene } => check(&scene),
         Command::Bench { fft: Some(size), threads, .. } => bedload::bench::fft_floor(&size, &threads),
-        Command::Bench { scene, steps, threads, fft: None } => bench(&scene, steps, &threads),
+        Command::Bench { scene, steps, threads, fft: None } => bedload::bench::run(&scene, steps, &threads),
         Command::Analyze { what } => analyze(what),
     }
 }
@@ -291,10 +291,6 @@ fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>) -> ExitC
         Err(f) => eprintln!("error: run stopped at {f}\nthe file {} holds everything up to that step", out.display()),
     }
     code
-}
-
-fn bench(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
-    bedload::bench::run(scene_path, steps, threads)
 }
 
 fn analyze(what: Analyze) -> ExitCode {

@@ -157,6 +157,8 @@ struct Cells {
     start: Vec<u32>,
     items: Vec<u32>,
     cell_of: Vec<u32>,
+    /// The next free place in each cell while binning (kept to avoid an allocation per build).
+    fill: Vec<u32>,
 }
 
 impl Cells {
@@ -187,10 +189,11 @@ impl Cells {
             self.start[c + 1] += self.start[c];
         }
         self.items.resize(positions.len(), 0);
-        let mut fill: Vec<u32> = self.start[..ncells].to_vec();
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.start[..ncells]);
         for (i, &c) in self.cell_of.iter().enumerate() {
-            self.items[fill[c as usize] as usize] = i as u32;
-            fill[c as usize] += 1;
+            self.items[self.fill[c as usize] as usize] = i as u32;
+            self.fill[c as usize] += 1;
         }
     }
 

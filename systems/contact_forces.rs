@@ -49,7 +49,7 @@ pub fn contact_forces(
                 f.0 += forces[index.0 as usize];
                 t.0 += torques[index.0 as usize];
             });
-        if let Some(p) = index.iter().position(|i| fail && i.0 == worst) {
+        if let Some(p) = fail.then(|| index.iter().position(|i| i.0 == worst)).flatten() {
             health.report(RunFailure {
                 step,
                 time: step as f64 * clock.dem_step,
