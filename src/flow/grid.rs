@@ -97,4 +97,37 @@ impl VerticalGrid {
             .sum::<f64>()
             / self.height
     }
+
+    /// ∂²/∂z² on the interior faces 1 … n − 1 of face values, with w = 0 on the two end faces.
+    pub fn face_second_derivative(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let n = self.cells();
+        let (mut a, mut b, mut c) = (vec![0.0; n + 1], vec![0.0; n + 1], vec![0.0; n + 1]);
+        for j in 1..n {
+            let spacing = 1.0 / (self.centres[j] - self.centres[j - 1]);
+            let (up, down) = (1.0 / self.widths[j], 1.0 / self.widths[j - 1]);
+            a[j] = down * spacing;
+            c[j] = up * spacing;
+            b[j] = -(up + down) * spacing;
+        }
+        (a, b, c)
+    }
+
+    /// Weights w_k with `bulk_average(u) = Σ w_k u_k` (the average is linear in u).
+    pub fn bulk_weights(&self) -> Vec<f64> {
+        let n = self.cells();
+        (0..n)
+            .map(|k| {
+                let mut unit = vec![0.0; n];
+                unit[k] = 1.0;
+                self.bulk_average(&unit)
+            })
+            .collect()
+    }
+
+    /// du/dz at the wall z = 0 from the parabola through the wall value 0 and the first two
+    /// centres (the closure of `second_derivative`): the pair (w0, w1) with du/dz = w0 u0 + w1 u1.
+    pub fn wall_gradient_weights(&self) -> (f64, f64) {
+        let (z0, z1) = (self.centres[0], self.centres[1]);
+        (z1 / (z0 * (z1 - z0)), -z0 / (z1 * (z1 - z0)))
+    }
 }

@@ -45,20 +45,6 @@ fn zero() -> Complex64 {
     Complex64::new(0.0, 0.0)
 }
 
-/// ∂²/∂z² on the interior faces 1 … n − 1 with w = 0 on the two end faces.
-fn face_second_derivative(grid: &VerticalGrid) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    let n = grid.cells();
-    let (mut a, mut b, mut c) = (vec![0.0; n + 1], vec![0.0; n + 1], vec![0.0; n + 1]);
-    for j in 1..n {
-        let spacing = 1.0 / (grid.centres[j] - grid.centres[j - 1]);
-        let (up, down) = (1.0 / grid.widths[j], 1.0 / grid.widths[j - 1]);
-        a[j] = down * spacing;
-        c[j] = up * spacing;
-        b[j] = -(up + down) * spacing;
-    }
-    (a, b, c)
-}
-
 impl LinearMode {
     /// `base(z)` returns (U, dU/dz); `mode` holds the initial perturbation (projected here).
     pub fn new(grid: VerticalGrid, kx: f64, viscosity: f64, base: impl Fn(f64) -> (f64, f64), mode: Mode) -> Self {
@@ -67,7 +53,7 @@ impl LinearMode {
         let shear_centre = grid.centres.iter().map(|&z| base(z).1).collect();
         let base_face = grid.faces.iter().map(|&z| base(z).0).collect();
         let d2_centre = grid.second_derivative();
-        let d2_face = face_second_derivative(&grid);
+        let d2_face = grid.face_second_derivative();
         let mut projection = ProjectionScratch::new(n);
         let mut mode = mode;
         project(&grid, &mut mode, &mut projection);

@@ -7,6 +7,7 @@ pub mod grid;
 pub mod linear;
 pub mod projection;
 pub mod rk3;
+pub mod solver;
 pub mod spectral;
 pub mod startup;
 pub mod tridiagonal;

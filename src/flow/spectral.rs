@@ -8,6 +8,7 @@ use rayon::prelude::*;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::num_complex::Complex64;
 use rustfft::{Fft, FftPlanner};
+use std::ops::Range;
 use std::sync::{Arc, Mutex};
 
 /// Work arrays for one plane (allocated once, one per plane, so that transforms allocate nothing).
@@ -16,6 +17,7 @@ struct PlaneScratch {
     column: Vec<Complex64>,
     real_scratch: Vec<Complex64>,
     fft_scratch: Vec<Complex64>,
+    plane: Vec<Complex64>,
 }
 
 pub struct HorizontalTransform {
@@ -29,6 +31,7 @@ pub struct HorizontalTransform {
     forward_y: Arc<dyn Fft<f64>>,
     inverse_y: Arc<dyn Fft<f64>>,
     scratch: Vec<Mutex<PlaneScratch>>,
+    column_scratch: Vec<Mutex<ColumnScratch>>,
 }
 
 impl HorizontalTransform {
@@ -46,10 +49,19 @@ impl HorizontalTransform {
                     column: vec![Complex64::new(0.0, 0.0); ny],
                     real_scratch: vec![Complex64::new(0.0, 0.0); scratch_len],
                     fft_scratch: vec![Complex64::new(0.0, 0.0); fft_len],
+                    plane: vec![Complex64::new(0.0, 0.0); ny * (nx / 2 + 1)],
                 })
             })
             .collect();
-        HorizontalTransform { nx, ny, nz, lx, ly, forward_x, inverse_x, forward_y, inverse_y, scratch }
+        let column_scratch = (0..nx / 2 + 1)
+            .map(|_| {
+                Mutex::new(ColumnScratch {
+                    column: vec![Complex64::new(0.0, 0.0); ny],
+                    fft_scratch: vec![Complex64::new(0.0, 0.0); fft_len],
+                })
+            })
+            .collect();
+        HorizontalTransform { nx, ny, nz, lx, ly, forward_x, inverse_x, forward_y, inverse_y, scratch, column_scratch }
     }
 
     /// Complex values per plane: n_y (n_x/2 + 1).
@@ -119,6 +131,128 @@ impl HorizontalTransform {
                     if m > cut_x || signed > cut_y || m == self.nx / 2 || (ny % 2 == 0 && y == ny / 2) {
                         plane[y * mx + m] = Complex64::new(0.0, 0.0);
                     }
+                }
+            }
+        });
+    }
+}
+
+/// The Fourier modes the solver keeps: k_x columns m ≤ n_x/3 and k_y rows |n| ≤ n_y/3, Nyquist
+/// left out (the 2/3 rule). Solver state is stored for these modes only, column by column
+/// ("mode-major"): mode q = i n_rows + j holds column `columns[i]`, row `rows[j]`, and each
+/// field of a mode is a contiguous run of values in z.
+#[derive(Clone, Debug)]
+pub struct ModeSet {
+    pub columns: Vec<usize>,
+    pub rows: Vec<usize>,
+}
+
+impl ModeSet {
+    pub fn new(nx: usize, ny: usize) -> Self {
+        let columns = (0..=nx / 3).filter(|&m| 2 * m != nx || nx == 0).collect();
+        let rows = (0..ny).filter(|&n| n.min(ny - n) <= ny / 3 && 2 * n != ny).collect();
+        ModeSet { columns, rows }
+    }
+
+    pub fn len(&self) -> usize {
+        self.columns.len() * self.rows.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Work arrays for the y transforms of one k_x column (forward direction, one per column).
+struct ColumnScratch {
+    column: Vec<Complex64>,
+    fft_scratch: Vec<Complex64>,
+}
+
+impl HorizontalTransform {
+    /// The modes kept after dealiasing.
+    pub fn modes(&self) -> ModeSet {
+        ModeSet::new(self.nx, self.ny)
+    }
+
+    /// Inverse transform of planes `planes` of a mode-major field: the value of mode q at
+    /// plane z is `data[q * stride + offset + z]`. `physical` holds `planes.len()` planes.
+    /// Modes outside the set are zero.
+    pub fn to_physical(
+        &self,
+        modes: &ModeSet,
+        data: &[Complex64],
+        stride: usize,
+        offset: usize,
+        planes: Range<usize>,
+        physical: &mut [f64],
+    ) {
+        let (nx, ny, mx) = (self.nx, self.ny, self.nx / 2 + 1);
+        let norm = 1.0 / (nx * ny) as f64;
+        let rows = modes.rows.len();
+        physical.par_chunks_mut(nx * ny).zip(planes.into_par_iter()).for_each(|(field, z)| {
+            let s = &mut *self.scratch[z].lock().expect("one plane per thread");
+            s.plane.fill(Complex64::new(0.0, 0.0));
+            for (i, &m) in modes.columns.iter().enumerate() {
+                s.column.fill(Complex64::new(0.0, 0.0));
+                for (j, &n) in modes.rows.iter().enumerate() {
+                    s.column[n] = data[(i * rows + j) * stride + offset + z];
+                }
+                self.inverse_y.process_with_scratch(&mut s.column, &mut s.fft_scratch);
+                for (y, c) in s.column.iter().enumerate() {
+                    s.plane[y * mx + m] = *c;
+                }
+            }
+            for y in 0..ny {
+                let row = &mut s.plane[y * mx..(y + 1) * mx];
+                row[0].im = 0.0;
+                self.inverse_x
+                    .process_with_scratch(row, &mut field[y * nx..(y + 1) * nx], &mut s.real_scratch)
+                    .expect("lengths fixed at planning");
+                field[y * nx..(y + 1) * nx].iter_mut().for_each(|v| *v *= norm);
+            }
+        });
+    }
+
+    /// Forward transform of `physical` (`planes.len()` planes) into planes `planes` of a
+    /// mode-major field (layout as in `to_physical`); modes outside the set are dropped.
+    /// `staging` holds `planes.len()` complex planes between the x and the y transforms.
+    pub fn to_spectral(
+        &self,
+        modes: &ModeSet,
+        physical: &[f64],
+        planes: Range<usize>,
+        data: &mut [Complex64],
+        stride: usize,
+        offset: usize,
+        staging: &mut [Complex64],
+    ) {
+        let (nx, ny, mx) = (self.nx, self.ny, self.nx / 2 + 1);
+        let count = planes.len();
+        let staging = &mut staging[..count * self.plane_len()];
+        staging.par_chunks_mut(self.plane_len()).zip(physical.par_chunks(nx * ny)).zip(planes.clone().into_par_iter()).for_each(
+            |((plane, field), z)| {
+                let s = &mut *self.scratch[z].lock().expect("one plane per thread");
+                for y in 0..ny {
+                    s.row.copy_from_slice(&field[y * nx..(y + 1) * nx]);
+                    self.forward_x
+                        .process_with_scratch(&mut s.row, &mut plane[y * mx..(y + 1) * mx], &mut s.real_scratch)
+                        .expect("lengths fixed at planning");
+                }
+            },
+        );
+        let staging = &*staging;
+        let rows = modes.rows.len();
+        data.par_chunks_mut(rows * stride).zip(modes.columns.par_iter()).enumerate().for_each(|(i, (block, &m))| {
+            let s = &mut *self.column_scratch[i].lock().expect("one column per thread");
+            for (k, z) in planes.clone().enumerate() {
+                let plane = &staging[k * self.plane_len()..(k + 1) * self.plane_len()];
+                for (y, c) in s.column.iter_mut().enumerate() {
+                    *c = plane[y * mx + m];
+                }
+                self.forward_y.process_with_scratch(&mut s.column, &mut s.fft_scratch);
+                for (j, &n) in modes.rows.iter().enumerate() {
+                    block[j * stride + offset + z] = s.column[n];
                 }
             }
         });
