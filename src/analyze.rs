@@ -524,7 +524,7 @@ pub fn run(path: &Path, v_cr: f64, plane: Option<f64>, plots: Option<&Path>) -> 
         }
     }
     let lx = scene.domain.lx;
-    let diameter = scene.grains.diameter;
+    let diameter = scene.grains_spec().diameter;
     let t =
         Trajectories::from_grid(dt, (0..n as u64).collect(), frames.iter().map(|f| (f.0 / dt).round() as i64).collect(), &x, u, v, w, lx);
     let options = TrajectoryOptions { lx, diameter, v_cr, plane, dt: Some(dt) };

@@ -60,16 +60,16 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
         "  {:>10} {:>12} {:>10} {:>12} {:>10} {:>12} {:>10} {:>12} {:>10} {:>14}",
         "dt_p (s)", "e=0.01", "err", "predicted", "err", "e=0.5", "err", "e=0.9", "err", "cost (s/s)"
     );
-    let radius = 0.5 * scene.grains.diameter;
-    let mass = scene.grains.density * std::f64::consts::PI / 6.0 * scene.grains.diameter.powi(3);
+    let radius = 0.5 * scene.grains_spec().diameter;
+    let mass = scene.grains_spec().density * std::f64::consts::PI / 6.0 * scene.grains_spec().diameter.powi(3);
     for dt in [5e-8, 1e-7, 2e-7, 5e-7, 1e-6, 2e-6, 4e-6] {
         let mut cells = Vec::new();
         for (e, predict) in [(0.01, false), (0.01, true), (0.5, false), (0.9, false)] {
             let m = MaterialProperties {
-                youngs_modulus: scene.material.youngs_modulus,
-                poisson_ratio: scene.material.poisson_ratio,
+                youngs_modulus: scene.material_spec().youngs_modulus,
+                poisson_ratio: scene.material_spec().poisson_ratio,
                 restitution: e,
-                friction: scene.material.friction,
+                friction: scene.material_spec().friction,
             };
             let c = PairConstants::between(&m, &m, scene.contact.clip_attractive_normal);
             let r = head_on_impact(&c, radius, mass, 0.1, dt, predict);
@@ -83,36 +83,54 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-/// The FFT floor of a flow step: one forward and one inverse horizontal transform of an
-/// nx × ny × nz field, for each thread count (`bedload bench --fft 128x256x128`).
-pub fn fft_floor(size: &str, threads: &[usize]) -> ExitCode {
+/// Cost of the flow solver's RK3 step on an NXxNYxNZ closed channel with turbulent-like
+/// perturbations, for each thread count, next to its FFT floor: the 27 horizontal transforms
+/// a step makes (per substep u, v, w back and six products forward), timed alone
+/// (`bedload bench --flow 128x256x128`).
+pub fn flow_step(size: &str, steps: u64, threads: &[usize]) -> ExitCode {
+    use crate::flow::grid::Top;
+    use crate::flow::solver::{ChannelFlow, ChannelGeometry, Forcing, StepRule};
     let dims: Vec<usize> = size.split('x').filter_map(|v| v.parse().ok()).collect();
     let [nx, ny, nz] = dims[..] else {
-        eprintln!("error: --fft {size}: expected NXxNYxNZ, e.g. 128x256x128");
+        eprintln!("error: --flow {size}: expected NXxNYxNZ, e.g. 128x256x128");
         return ExitCode::from(2);
     };
-    let transform = crate::flow::spectral::HorizontalTransform::new(nx, ny, nz, 1.0, 1.0);
-    let physical: Vec<f64> = (0..nx * ny * nz).map(|k| ((k * 7919) % 1000) as f64 * 1e-3).collect();
-    let mut spectral = vec![rustfft::num_complex::Complex64::new(0.0, 0.0); transform.plane_len() * nz];
-    let mut back = vec![0.0; physical.len()];
-    println!("FFT floor: forward + inverse of one {nx} x {ny} x {nz} field ({} points)", nx * ny * nz);
+    if nx < 4 || ny < 4 || nz < 4 {
+        eprintln!("error: --flow {size}: each size must be at least 4");
+        return ExitCode::from(2);
+    }
+    let points = (nx * ny * nz) as f64;
+    println!("Flow step: {nx} x {ny} x {nz} = {points:.0} points, {steps} timed steps after 3 warm-up steps");
+    println!("  floor = the 27 horizontal FFTs of one RK3 step (3 substeps x (3 inverse + 6 forward)), timed alone");
+    let geometry = ChannelGeometry { nx, ny, nz, lx: 0.12, ly: 0.06, height: 0.04, stretching: 1.5, top: Top::NoSlip };
     for &n in threads {
         let Ok(pool) = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build() else { return ExitCode::from(2) };
-        let seconds = pool.install(|| {
-            transform.forward(&physical, &mut spectral);
-            transform.inverse(&mut spectral, &mut back);
-            let started = Instant::now();
-            let repeats = 10;
-            for _ in 0..repeats {
-                transform.forward(&physical, &mut spectral);
-                transform.inverse(&mut spectral, &mut back);
+        let (step, floor) = pool.install(|| {
+            let mut flow = ChannelFlow::new(geometry, 1e-6, Forcing::BulkVelocity(0.1));
+            flow.set_laminar();
+            flow.perturb(0.01, 1);
+            let rule = StepRule::Cfl { target: 1.0, max: 1e-2 };
+            for _ in 0..3 {
+                flow.step(rule).expect("a stable bench flow");
             }
-            started.elapsed().as_secs_f64() / repeats as f64
+            let started = Instant::now();
+            for _ in 0..steps {
+                flow.step(rule).expect("a stable bench flow");
+            }
+            let step = started.elapsed().as_secs_f64() / steps as f64;
+            let started = Instant::now();
+            for _ in 0..steps {
+                flow.transforms_of_one_step();
+            }
+            (step, started.elapsed().as_secs_f64() / steps as f64)
         });
         println!(
-            "  {n} thread(s): {:.2} ms per forward + inverse, {:.2} ns per grid point",
-            1e3 * seconds,
-            1e9 * seconds / (nx * ny * nz) as f64
+            "  {n} thread(s): {:8.2} ms per step ({:6.1} ns per point), FFT floor {:8.2} ms ({:6.1} ns per point): step = {:.2} x floor",
+            1e3 * step,
+            1e9 * step / points,
+            1e3 * floor,
+            1e9 * floor / points,
+            step / floor
         );
     }
     ExitCode::SUCCESS

@@ -1,6 +1,7 @@
 //! `bedload`: run, check and benchmark scenes.
 
 use bedload::setup::slab_solid_fraction;
+use bedload::systems::flow_simulation::FlowSimulation;
 use bedload::systems::simulation::Simulation;
 use clap::{Parser, Subcommand};
 use std::fmt::Write as _;
@@ -46,9 +47,10 @@ enum Command {
         /// Thread counts to time.
         #[arg(long, value_delimiter = ',', default_value = "1,2")]
         threads: Vec<usize>,
-        /// Time the flow solver's FFT floor on an NXxNYxNZ grid instead (e.g. 128x256x128).
+        /// Time the flow solver's RK3 step and its FFT floor on an NXxNYxNZ grid instead
+        /// (e.g. 128x256x128); `--steps` timed steps.
         #[arg(long)]
-        fft: Option<String>,
+        flow: Option<String>,
     },
 }
 
@@ -140,8 +142,8 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Run { scene, out, threads } => run(&scene, out, threads),
         Command::Check { scene } => check(&scene),
-        Command::Bench { fft: Some(size), threads, .. } => bedload::bench::fft_floor(&size, &threads),
-        Command::Bench { scene, steps, threads, fft: None } => bedload::bench::run(&scene, steps, &threads),
+        Command::Bench { flow: Some(size), steps, threads, .. } => bedload::bench::flow_step(&size, steps, &threads),
+        Command::Bench { scene, steps, threads, flow: None } => bedload::bench::run(&scene, steps, &threads),
         Command::Analyze { what } => analyze(what),
     }
 }
@@ -154,6 +156,9 @@ fn load(scene: &Path) -> Result<Simulation, ExitCode> {
 }
 
 fn check(scene_path: &Path) -> ExitCode {
+    if is_flow_only(scene_path) {
+        return check_flow(scene_path);
+    }
     let mut sim = match load(scene_path) {
         Ok(s) => s,
         Err(code) => return code,
@@ -177,7 +182,9 @@ fn check(scene_path: &Path) -> ExitCode {
     let _ = writeln!(
         out,
         "grains           {n} (d = {:.3e} m, ρ_s = {} kg/m³, m = {:.4e} kg)",
-        scene.grains.diameter, scene.grains.density, d.mass
+        scene.grains_spec().diameter,
+        scene.grains_spec().density,
+        d.mass
     );
     let _ = writeln!(out, "bed hemispheres  {bed_count}");
     if n > 0 && top > bed_top {
@@ -223,7 +230,139 @@ fn check(scene_path: &Path) -> ExitCode {
 /// A round figure from `bedload bench` on the 4,998-grain bed, for cost estimates only.
 const NOMINAL_THROUGHPUT: f64 = 5e6;
 
+/// Whether the scene at `path` is flow-only (read errors surface in the loader).
+fn is_flow_only(path: &Path) -> bool {
+    bedload::scene::Scene::from_file(path).map(|(s, _)| s.grains.is_none()).unwrap_or(false)
+}
+
+fn load_flow(scene: &Path) -> Result<FlowSimulation, ExitCode> {
+    FlowSimulation::from_scene_file(scene).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    })
+}
+
+fn check_flow(scene_path: &Path) -> ExitCode {
+    let sim = match load_flow(scene_path) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let solver = sim.solver();
+    let g = solver.geometry;
+    let grid = solver.grid();
+    let nu = solver.viscosity;
+    let (u_star, re_tau) = solver.friction();
+    let u_b = solver.bulk_velocity();
+    let mut out = String::new();
+    let _ = writeln!(out, "scene            {} ({})", sim.scene.name, scene_path.display());
+    let _ = writeln!(out, "domain           {:.4e} × {:.4e} × {:.4e} m, periodic in x and y, {:?} top", g.lx, g.ly, g.height, g.top);
+    let _ = writeln!(
+        out,
+        "grid             {} × {} Fourier modes × {} cells ({} modes kept by the 2/3 rule); Δz {:.3e} m at the wall, {:.3e} m largest",
+        g.nx,
+        g.ny,
+        g.nz,
+        solver.modes.len(),
+        grid.widths[0],
+        grid.widths.iter().fold(0.0f64, |a, &b| a.max(b))
+    );
+    let _ = writeln!(out, "forcing          {:?}", solver.forcing);
+    let _ = writeln!(
+        out,
+        "initial state    U_b {:.4e} m/s, Re_b = U_b h/ν = {:.1}, u* {:.4e} m/s, Re_τ {:.1}",
+        u_b,
+        u_b * g.height / nu,
+        u_star,
+        re_tau
+    );
+    if u_star > 0.0 {
+        let _ = writeln!(
+            out,
+            "wall units       ν/u* = {:.3e} m: Δx+ {:.2}, Δy+ {:.2}, first centre z+ {:.2} (initial u*; turbulence raises it)",
+            nu / u_star,
+            g.lx / g.nx as f64 * u_star / nu,
+            g.ly / g.ny as f64 * u_star / nu,
+            grid.centres[0] * u_star / nu
+        );
+    }
+    let _ = writeln!(out, "duration         {} s", sim.scene.time.duration);
+    let _ = std::io::Write::write_all(&mut std::io::stdout(), out.as_bytes());
+    ExitCode::SUCCESS
+}
+
+fn run_flow(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>) -> ExitCode {
+    let mut sim = match load_flow(scene_path) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    if let Some(n) = threads {
+        if let Err(e) = sim.set_threads(n) {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    }
+    let out = out
+        .or_else(|| sim.scene.output.path.as_ref().map(|p| bedload::scene::Scene::resolve(scene_path, p)))
+        .unwrap_or_else(|| PathBuf::from(format!("{}.h5", sim.scene.name)));
+    if let Err(e) = sim.open_output(&out) {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
+    let duration = sim.scene.time.duration;
+    let g = sim.solver().geometry;
+    eprintln!("bedload: {} — flow only, {} × {} × {} grid, {} s, writing {}", sim.scene.name, g.nx, g.ny, g.nz, duration, out.display());
+    let started = Instant::now();
+    let terminal = std::io::stderr().is_terminal();
+    let bar = indicatif::ProgressBar::new(1000);
+    if terminal {
+        bar.set_style(indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% {msg} ETA {eta}").expect("valid template"));
+    } else {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let mut last_log = Instant::now();
+    let result = sim.run(|s| {
+        let elapsed = started.elapsed().as_secs_f64();
+        let rate = s.step as f64 / elapsed.max(1e-9);
+        let (_, re_tau) = s.friction();
+        let msg = format!(
+            "t = {:.4e}/{:.4e} s, {:.1} steps/s, CFL {:.2}, U_b {:.4e}, Re_τ {:.1}",
+            s.time,
+            duration,
+            rate,
+            s.advection_rate * s.last_dt,
+            s.bulk_velocity(),
+            re_tau
+        );
+        let fraction = (s.time / duration).min(1.0);
+        if terminal {
+            bar.set_position((1000.0 * fraction) as u64);
+            bar.set_message(msg);
+        } else if last_log.elapsed().as_secs_f64() > 10.0 {
+            last_log = Instant::now();
+            let eta = elapsed * (1.0 - fraction) / fraction.max(1e-9);
+            eprintln!("{:5.1}% {msg}, ETA {eta:.0} s", 100.0 * fraction);
+        }
+    });
+    bar.finish_and_clear();
+    let (status, code) = match &result {
+        Ok(()) => ("complete".to_string(), ExitCode::SUCCESS),
+        Err(f) => (format!("stopped: {f}"), ExitCode::from(1)),
+    };
+    if let Err(e) = sim.finish(&status) {
+        eprintln!("error: {e}");
+        return ExitCode::from(1);
+    }
+    match result {
+        Ok(()) => eprintln!("done: {} flow steps in {:.1} s; wrote {}", sim.solver().step, started.elapsed().as_secs_f64(), out.display()),
+        Err(f) => eprintln!("error: run stopped at {f}\nthe file {} holds everything up to that step", out.display()),
+    }
+    code
+}
+
 fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>) -> ExitCode {
+    if is_flow_only(scene_path) {
+        return run_flow(scene_path, out, threads);
+    }
     let mut sim = match load(scene_path) {
         Ok(s) => s,
         Err(code) => return code,

@@ -18,9 +18,15 @@ pub struct Scene {
     /// Gravitational acceleration (m/s²). Default (0, 0, −9.81).
     #[serde(default = "default_gravity")]
     pub gravity: (f64, f64, f64),
-    /// One material for grains, bed and walls (the paper's setting).
-    pub material: Material,
-    pub grains: Grains,
+    /// One material for grains, bed and walls (the paper's setting). Needed with grains.
+    #[serde(default)]
+    pub material: Option<Material>,
+    /// The mobile grains. Absent: a flow-only scene (no DEM runs).
+    #[serde(default)]
+    pub grains: Option<Grains>,
+    /// The carrier-phase flow solver. Absent: a DEM-only scene (no flow solver runs).
+    #[serde(default)]
+    pub flow: Option<FlowSpec>,
     /// Fixed roughness hemispheres centred on the wall. Absent: a flat wall.
     #[serde(default)]
     pub bed: Option<Bed>,
@@ -121,8 +127,9 @@ pub enum BedLayout {
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct TimeStepping {
-    /// The DEM step Δt_p.
-    pub dem_step: DemStep,
+    /// The DEM step Δt_p. Needed with grains.
+    #[serde(default)]
+    pub dem_step: Option<DemStep>,
     /// Simulated time to run (s).
     pub duration: f64,
     /// The largest impact speed the run should withstand (m/s); it sets the Hertz contact
@@ -139,6 +146,83 @@ pub enum DemStep {
     /// This fraction of the Hertz contact time at `impact_velocity`: 0.02 resolves a contact
     /// with about 50 steps (restitution error ≲ 1 % for e ≥ 0.5; see the README's table).
     Auto(f64),
+}
+
+/// The flow solver of PAPER.md Eqs. 1–2 in the domain: the wall at z = 0, the top at z = lz.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "Flow")]
+pub struct FlowSpec {
+    /// Fourier modes in x and y (even, ≥ 4) and cells in z (≥ 4).
+    pub grid: FlowGrid,
+    /// γ of the tanh clustering of the z faces at the wall(s); 0 is uniform. Default 1.5.
+    #[serde(default = "default_stretching")]
+    pub stretching: f64,
+    /// Default FreeSlip (the open channel); NoSlip makes a closed channel.
+    #[serde(default)]
+    pub top: FlowTop,
+    pub forcing: FlowForcing,
+    pub step: FlowStep,
+    #[serde(default)]
+    pub initial: FlowInitial,
+    /// Mean profiles and rms are averaged over t ≥ this (s). Default 0.
+    #[serde(default)]
+    pub statistics_from: f64,
+    /// Simulated time between velocity-field snapshots (s). Default: first and last only.
+    #[serde(default)]
+    pub field_interval: Option<f64>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FlowGrid {
+    pub nx: usize,
+    pub ny: usize,
+    pub nz: usize,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Default)]
+pub enum FlowTop {
+    /// Rigid lid: w = 0, ∂u/∂z = ∂v/∂z = 0.
+    #[default]
+    FreeSlip,
+    /// A second wall (closed channel of height lz).
+    NoSlip,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+pub enum FlowForcing {
+    /// Hold the bulk velocity at U (m/s) by adjusting the mean pressure gradient every substep.
+    BulkVelocity(f64),
+    /// A constant mean pressure gradient −(1/ρ) dp/dx = G (m/s²).
+    PressureGradient(f64),
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+pub enum FlowStep {
+    /// Δt (s), refused if the initial field would exceed the RK3 limit CFL √3.
+    Fixed(f64),
+    /// Δt = cfl / (advection rate), at most `max` (s); cfl must be ≤ √3 (1.0 is a safe choice).
+    Cfl { cfl: f64, max: f64 },
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub enum FlowInitial {
+    /// The laminar profile of the forcing plus seeded divergence-free perturbations of rms
+    /// `perturbation` (m/s) in the lowest modes (0: the exact laminar state).
+    Laminar { perturbation: f64 },
+    /// The last velocity field of a run file written by an earlier run on the same grid
+    /// (relative to the scene file's folder).
+    File { path: String },
+}
+
+impl Default for FlowInitial {
+    fn default() -> Self {
+        FlowInitial::Laminar { perturbation: 0.0 }
+    }
+}
+
+fn default_stretching() -> f64 {
+    1.5
 }
 
 /// A particle force, applied by its own system in scene order.
@@ -263,43 +347,69 @@ impl Scene {
         if let Some(f) = &self.fluid {
             positive("fluid.density", f.density)?;
             positive("fluid.kinematic_viscosity", f.kinematic_viscosity)?;
-            if f.density >= self.grains.density {
-                return Err(fail(
-                    "fluid.density",
-                    format!("{}", f.density),
-                    &format!("must be below the grain density {} for grains to settle", self.grains.density),
-                ));
+            if let Some(grains) = &self.grains {
+                if f.density >= grains.density {
+                    return Err(fail(
+                        "fluid.density",
+                        format!("{}", f.density),
+                        &format!("must be below the grain density {} for grains to settle", grains.density),
+                    ));
+                }
             }
         }
         let g = self.gravity;
         if !(g.0.is_finite() && g.1.is_finite() && g.2.is_finite()) {
             return Err(fail("gravity", format!("{g:?}"), "must be finite"));
         }
-        let m = &self.material;
-        positive("material.youngs_modulus", m.youngs_modulus)?;
-        if !(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5) {
-            return Err(fail("material.poisson_ratio", format!("{}", m.poisson_ratio), "must lie in (−1, 0.5)"));
-        }
-        if !(m.restitution > 0.0 && m.restitution <= 1.0) {
-            return Err(fail("material.restitution", format!("{}", m.restitution), "must lie in (0, 1]"));
-        }
-        if !(m.friction >= 0.0 && m.friction.is_finite()) {
-            return Err(fail("material.friction", format!("{}", m.friction), "must be ≥ 0"));
-        }
-        positive("grains.diameter", self.grains.diameter)?;
-        positive("grains.density", self.grains.density)?;
-        let d = self.grains.diameter;
-        if let Placement::Random { count, z_min, z_max } = self.grains.placement {
-            if count == 0 {
-                return Err(fail("grains.placement.count", "0".into(), "must be ≥ 1 (a flow-only scene leaves out nothing here yet)"));
-            }
-            if !(z_min >= 0.5 * d && z_min <= z_max && z_max <= self.domain.lz - 0.5 * d) {
+        match (&self.grains, &self.flow) {
+            (None, None) => return Err(fail("grains", "absent".into(), "a scene needs grains, a flow, or both")),
+            (Some(_), _) if self.material.is_none() => {
                 return Err(fail(
-                    "grains.placement.z_min",
-                    format!("{z_min:e}..{z_max:e}"),
-                    &format!("need d/2 = {:e} ≤ z_min ≤ z_max ≤ z_L − d/2 = {:e}", 0.5 * d, self.domain.lz - 0.5 * d),
-                ));
+                    "material",
+                    "absent".into(),
+                    "grains need a material (youngs_modulus, poisson_ratio, restitution, friction)",
+                ))
             }
+            (Some(_), _) if self.time.dem_step.is_none() => {
+                return Err(fail(
+                    "time.dem_step",
+                    "absent".into(),
+                    "grains need a DEM step: Fixed(seconds) or Auto(fraction of the contact time)",
+                ))
+            }
+            _ => {}
+        }
+        if let Some(m) = &self.material {
+            positive("material.youngs_modulus", m.youngs_modulus)?;
+            if !(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5) {
+                return Err(fail("material.poisson_ratio", format!("{}", m.poisson_ratio), "must lie in (−1, 0.5)"));
+            }
+            if !(m.restitution > 0.0 && m.restitution <= 1.0) {
+                return Err(fail("material.restitution", format!("{}", m.restitution), "must lie in (0, 1]"));
+            }
+            if !(m.friction >= 0.0 && m.friction.is_finite()) {
+                return Err(fail("material.friction", format!("{}", m.friction), "must be ≥ 0"));
+            }
+        }
+        if let Some(grains) = &self.grains {
+            positive("grains.diameter", grains.diameter)?;
+            positive("grains.density", grains.density)?;
+            let d = grains.diameter;
+            if let Placement::Random { count, z_min, z_max } = grains.placement {
+                if count == 0 {
+                    return Err(fail("grains.placement.count", "0".into(), "must be ≥ 1 (leave `grains` out for a flow-only scene)"));
+                }
+                if !(z_min >= 0.5 * d && z_min <= z_max && z_max <= self.domain.lz - 0.5 * d) {
+                    return Err(fail(
+                        "grains.placement.z_min",
+                        format!("{z_min:e}..{z_max:e}"),
+                        &format!("need d/2 = {:e} ≤ z_min ≤ z_max ≤ z_L − d/2 = {:e}", 0.5 * d, self.domain.lz - 0.5 * d),
+                    ));
+                }
+            }
+        }
+        if let Some(flow) = &self.flow {
+            self.validate_flow(flow, &fail)?;
         }
         if let Some(bed) = &self.bed {
             positive("bed.radius", bed.radius)?;
@@ -310,12 +420,11 @@ impl Scene {
             }
         }
         match self.time.dem_step {
-            DemStep::Fixed(dt) => positive("time.dem_step", dt)?,
-            DemStep::Auto(f) => {
-                if !(f > 0.0 && f <= crate::setup::MAX_AUTO_FRACTION) {
-                    return Err(fail("time.dem_step", format!("Auto({f})"), "Auto(fraction) needs 0 < fraction ≤ 0.2 of the contact time"));
-                }
+            Some(DemStep::Fixed(dt)) => positive("time.dem_step", dt)?,
+            Some(DemStep::Auto(f)) if !(f > 0.0 && f <= crate::setup::MAX_AUTO_FRACTION) => {
+                return Err(fail("time.dem_step", format!("Auto({f})"), "Auto(fraction) needs 0 < fraction ≤ 0.2 of the contact time"));
             }
+            _ => {}
         }
         positive("time.duration", self.time.duration)?;
         positive("time.impact_velocity", self.time.impact_velocity)?;
@@ -347,6 +456,71 @@ impl Scene {
             }
         }
         Ok(())
+    }
+
+    fn validate_flow(&self, flow: &FlowSpec, fail: &dyn Fn(&str, String, &str) -> SceneError) -> Result<(), SceneError> {
+        if self.fluid.is_none() {
+            return Err(fail("fluid", "absent".into(), "a flow needs a fluid (density, kinematic_viscosity)"));
+        }
+        let FlowGrid { nx, ny, nz } = flow.grid;
+        if nx < 4 || ny < 4 || nx % 2 == 1 || ny % 2 == 1 {
+            return Err(fail("flow.grid", format!("nx: {nx}, ny: {ny}"), "nx and ny must be even and ≥ 4 (the 2/3 rule keeps n/3 modes)"));
+        }
+        if nz < 4 {
+            return Err(fail("flow.grid.nz", nz.to_string(), "must be ≥ 4 cells"));
+        }
+        if !(flow.stretching.is_finite() && (0.0..=4.0).contains(&flow.stretching)) {
+            return Err(fail("flow.stretching", flow.stretching.to_string(), "must lie in [0, 4] (0: uniform; 1.5–2.5 is typical)"));
+        }
+        match flow.forcing {
+            FlowForcing::BulkVelocity(u) if !(u.is_finite() && u > 0.0) => {
+                return Err(fail("flow.forcing", format!("BulkVelocity({u})"), "the bulk velocity must be > 0"))
+            }
+            FlowForcing::PressureGradient(g) if !g.is_finite() => {
+                return Err(fail("flow.forcing", format!("PressureGradient({g})"), "must be finite"))
+            }
+            _ => {}
+        }
+        match flow.step {
+            FlowStep::Fixed(dt) if !(dt.is_finite() && dt > 0.0) => return Err(fail("flow.step", format!("Fixed({dt})"), "must be > 0")),
+            FlowStep::Cfl { cfl, max } if !(cfl > 0.0 && cfl <= crate::flow::solver::CFL_LIMIT && max > 0.0) => {
+                return Err(fail(
+                    "flow.step",
+                    format!("Cfl(cfl: {cfl}, max: {max})"),
+                    "need 0 < cfl ≤ √3 (the RK3 limit; 1.0 is safe) and max > 0",
+                ))
+            }
+            _ => {}
+        }
+        if let FlowInitial::Laminar { perturbation } = flow.initial {
+            if !(perturbation.is_finite() && perturbation >= 0.0) {
+                return Err(fail("flow.initial", format!("Laminar(perturbation: {perturbation})"), "the perturbation must be ≥ 0"));
+            }
+        }
+        if !(flow.statistics_from.is_finite() && flow.statistics_from >= 0.0) {
+            return Err(fail("flow.statistics_from", flow.statistics_from.to_string(), "must be ≥ 0"));
+        }
+        if let Some(dt) = flow.field_interval {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(fail("flow.field_interval", dt.to_string(), "must be > 0"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The grains of a scene that has them. The DEM is only built for such scenes
+    /// (`Simulation::from_scene` refuses others), and validation guarantees that grains come
+    /// with a material and a DEM step.
+    pub fn grains_spec(&self) -> &Grains {
+        self.grains.as_ref().expect("the DEM is built only for scenes with grains")
+    }
+
+    pub fn material_spec(&self) -> &Material {
+        self.material.as_ref().expect("validated: grains come with a material")
+    }
+
+    pub fn dem_step_spec(&self) -> DemStep {
+        self.time.dem_step.expect("validated: grains come with a DEM step")
     }
 
     /// A path named in the scene, resolved against the scene file's folder.

@@ -44,9 +44,9 @@ pub struct Derived {
 
 impl Derived {
     pub fn from_scene(scene: &Scene, scene_path: &Path, text: &str) -> Result<Derived, SceneError> {
-        let radius = 0.5 * scene.grains.diameter;
-        let volume = std::f64::consts::PI / 6.0 * scene.grains.diameter.powi(3);
-        let mass = scene.grains.density * volume;
+        let radius = 0.5 * scene.grains_spec().diameter;
+        let volume = std::f64::consts::PI / 6.0 * scene.grains_spec().diameter.powi(3);
+        let mass = scene.grains_spec().density * volume;
         let material = material_properties(scene);
         let constants = PairConstants::between(&material, &material, scene.contact.clip_attractive_normal);
         let fluid_density = scene.fluid.map(|f| f.density).unwrap_or(0.0);
@@ -56,7 +56,7 @@ impl Derived {
         let contact_time = contact::hertz_contact_time(0.5 * mass, 0.5 * radius, constants.effective_youngs, v);
         let stable_step = contact::stable_step_limit(&constants, 0.5 * mass, 0.5 * radius, v)
             .min(contact::stable_step_limit(&constants, mass, radius, v));
-        let dem_step = match scene.time.dem_step {
+        let dem_step = match scene.dem_step_spec() {
             DemStep::Fixed(dt) => dt,
             DemStep::Auto(fraction) => fraction * contact_time,
         };
@@ -65,7 +65,7 @@ impl Derived {
                 path: scene_path.to_path_buf(),
                 location: crate::scene::locate_field(text, "time.dem_step").map(|(l, c)| format!(":{l}:{c}")).unwrap_or_default(),
                 field: "time.dem_step".into(),
-                value: format!("{:?} = {dem_step:.4e} s", scene.time.dem_step),
+                value: format!("{:?} = {dem_step:.4e} s", scene.dem_step_spec()),
                 allowed: format!(
                     "above the stability limit {stable_step:.4e} s for impacts at {v} m/s (contact time {contact_time:.4e} s); use Fixed({:.3e}) or less, or Auto({:.4})",
                     0.9 * stable_step,
@@ -78,14 +78,14 @@ impl Derived {
             radius,
             mass,
             inertia: 0.4 * mass * radius * radius,
-            buoyant_gravity: (1.0 - fluid_density / scene.grains.density) * g,
+            buoyant_gravity: (1.0 - fluid_density / scene.grains_spec().density) * g,
             constants,
             contact_time,
             rayleigh_time: contact::rayleigh_time(
                 radius,
-                scene.grains.density,
-                scene.material.youngs_modulus,
-                scene.material.poisson_ratio,
+                scene.grains_spec().density,
+                scene.material_spec().youngs_modulus,
+                scene.material_spec().poisson_ratio,
             ),
             stable_step,
             dem_step,
@@ -114,12 +114,12 @@ impl Derived {
     }
 
     pub fn skin(&self, scene: &Scene) -> f64 {
-        scene.contact.skin_fraction * scene.grains.diameter
+        scene.contact.skin_fraction * scene.grains_spec().diameter
     }
 }
 
 pub fn material_properties(scene: &Scene) -> MaterialProperties {
-    let m = &scene.material;
+    let m = scene.material_spec();
     MaterialProperties {
         youngs_modulus: m.youngs_modulus,
         poisson_ratio: m.poisson_ratio,
@@ -239,7 +239,7 @@ pub fn read_csv_rows(path: &Path, min_columns: usize) -> Result<Vec<Vec<f64>>, S
 pub fn place_grains(scene: &Scene, scene_path: &Path, text: &str, bed: &BedGeometry) -> Result<InitialGrains, SceneError> {
     let mut grains = InitialGrains::default();
     let v3 = |t: (f64, f64, f64)| DVec3::new(t.0, t.1, t.2);
-    match &scene.grains.placement {
+    match &scene.grains_spec().placement {
         Placement::List(list) => {
             for g in list {
                 grains.positions.push(v3(g.position));
@@ -259,7 +259,7 @@ pub fn place_grains(scene: &Scene, scene_path: &Path, text: &str, bed: &BedGeome
             random_layer(scene, scene_path, text, bed, *count, *z_min, *z_max, &mut grains)?;
         }
     }
-    let r = 0.5 * scene.grains.diameter;
+    let r = 0.5 * scene.grains_spec().diameter;
     let d = &scene.domain;
     for (i, p) in grains.positions.iter().enumerate() {
         if !(p.x >= 0.0 && p.x < d.lx && p.y >= 0.0 && p.y < d.ly && p.z >= 0.0 && p.z <= d.lz - r) {
@@ -288,7 +288,7 @@ fn random_layer(
     z_max: f64,
     grains: &mut InitialGrains,
 ) -> Result<(), SceneError> {
-    let d = scene.grains.diameter;
+    let d = scene.grains_spec().diameter;
     let (lx, ly) = (scene.domain.lx, scene.domain.ly);
     // Random sequential addition jams near a solid fraction of 0.38; stay well below it.
     let fraction_limit = 0.30;

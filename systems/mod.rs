@@ -2,6 +2,7 @@
 //! and the headless `Simulation`. Kernels live under `src/` and never name an ECS type.
 
 pub mod components;
+pub mod flow_simulation;
 pub mod resources;
 pub mod schedule;
 pub mod simulation;
@@ -9,6 +10,8 @@ pub mod simulation;
 pub mod advance_clock;
 pub mod body_acceleration;
 pub mod contact_forces;
+pub mod flow_solve;
+pub mod flow_statistics;
 pub mod forces;
 pub mod gather_grains;
 pub mod gravity;
@@ -17,4 +20,5 @@ pub mod integrate_second_half;
 pub mod measure_series;
 pub mod reset_forces;
 pub mod update_neighbours;
+pub mod write_flow_fields;
 pub mod write_snapshots;

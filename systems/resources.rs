@@ -1,6 +1,8 @@
 //! Shared state of a run.
 
 use crate::contact_forces::{ContactKinds, ContactStats, SlotTerms};
+use crate::flow::output::{FlowFile, FlowSeriesRow, Profiles};
+use crate::flow::solver::{ChannelFlow, FlowFailure, StepRule};
 use crate::neighbours::{BedGeometry, NeighbourLists, PeriodicBox};
 use crate::output::{RunFile, SeriesRow};
 use bevy_ecs::prelude::*;
@@ -106,4 +108,36 @@ pub struct Output {
     pub positions: Vec<DVec3>,
     pub velocities: Vec<DVec3>,
     pub angular_velocities: Vec<DVec3>,
+}
+
+/// The carrier-phase flow (PAPER.md Eqs. 1–2): the solver's spectral state, grid, transforms
+/// and body-force hook, and how its steps are chosen.
+#[derive(Resource)]
+pub struct FlowField {
+    pub solver: ChannelFlow,
+    pub rule: StepRule,
+}
+
+/// The first flow failure, if any. The solve records; the runner stops.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct FlowHealth {
+    pub failure: Option<FlowFailure>,
+}
+
+/// The flow's record: time series, averaged profiles, field snapshots and the file.
+#[derive(Resource)]
+pub struct FlowRecord {
+    pub rows: Vec<FlowSeriesRow>,
+    /// Simulated time between series rows (s), and the time of the next.
+    pub series_interval: f64,
+    pub next_series: f64,
+    pub profiles: Profiles,
+    /// Profiles are averaged over t ≥ this (s).
+    pub statistics_from: f64,
+    /// Simulated time between field snapshots (s); None: first and last only.
+    pub field_interval: Option<f64>,
+    pub next_field: f64,
+    pub file: Option<FlowFile>,
+    pub error: Option<String>,
+    pub started: std::time::Instant,
 }

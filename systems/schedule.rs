@@ -33,6 +33,28 @@ pub enum DemSet {
     Output,
 }
 
+/// One flow step of a flow-only scene: solve, measure, write.
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub enum FlowSet {
+    FlowSolve,
+    FlowMeasure,
+    FlowOutput,
+}
+
+#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct FlowStep;
+
+/// The schedule of one flow step.
+pub fn flow_step_schedule() -> Schedule {
+    let mut schedule = Schedule::new(FlowStep);
+    strict(&mut schedule);
+    schedule.configure_sets((FlowSet::FlowSolve, FlowSet::FlowMeasure, FlowSet::FlowOutput).chain());
+    schedule.add_systems(super::flow_solve::flow_solve.in_set(FlowSet::FlowSolve));
+    schedule.add_systems(super::flow_statistics::flow_statistics.in_set(FlowSet::FlowMeasure));
+    schedule.add_systems(super::write_flow_fields::write_flow_fields.in_set(FlowSet::FlowOutput));
+    schedule
+}
+
 /// The slot of the k-th force of the scene's list, inside `ParticleForces`.
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
 pub struct ForceSlot(pub usize);

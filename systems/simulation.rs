@@ -74,6 +74,12 @@ impl Simulation {
     }
 
     fn from_scene(scene: Scene, text: String, path: &Path) -> Result<Simulation, SetupError> {
+        if scene.grains.is_none() {
+            return Err(SetupError::Schedule(format!(
+                "{}: the scene has no grains; a flow-only scene runs as a FlowSimulation (bedload run chooses it)",
+                path.display()
+            )));
+        }
         let derived = Derived::from_scene(&scene, path, &text)?;
         let bed = build_bed(&scene, path, &text)?;
         let initial = place_grains(&scene, path, &text, &bed)?;

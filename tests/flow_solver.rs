@@ -7,6 +7,7 @@ use bedload::flow::solver::{ChannelFlow, ChannelGeometry, Forcing, StepRule};
 use bedload::flow::tridiagonal;
 use std::f64::consts::{PI, TAU};
 
+#[allow(clippy::too_many_arguments)]
 fn geometry(nx: usize, ny: usize, nz: usize, lx: f64, ly: f64, height: f64, stretching: f64, top: Top) -> ChannelGeometry {
     ChannelGeometry { nx, ny, nz, lx, ly, height, stretching, top }
 }

@@ -322,9 +322,10 @@ impl ChannelFlow {
         let (nz, plane) = (self.geometry.nz, self.geometry.nx * self.geometry.ny);
         let (mut u, mut v, mut w) = (vec![0.0; nz * plane], vec![0.0; nz * plane], vec![0.0; (nz + 1) * plane]);
         let (t, s, l) = (&self.transform, self.layout.stride(), self.layout);
-        t.to_physical(&self.modes, &self.state, s, StateLayout::U, 0..nz, &mut u);
-        t.to_physical(&self.modes, &self.state, s, l.v(), 0..nz, &mut v);
-        t.to_physical(&self.modes, &self.state, s, l.w(), 1..nz, &mut w[plane..nz * plane]);
+        let mut staging = vec![zero(); nz * t.plane_len()];
+        t.to_physical(&self.modes, &self.state, s, StateLayout::U, 0..nz, &mut u, &mut staging);
+        t.to_physical(&self.modes, &self.state, s, l.v(), 0..nz, &mut v, &mut staging);
+        t.to_physical(&self.modes, &self.state, s, l.w(), 1..nz, &mut w[plane..nz * plane], &mut staging);
         (u, v, w)
     }
 
@@ -399,6 +400,11 @@ impl ChannelFlow {
         }
     }
 
+    /// The advection rate (1/s) of the current state: Δt times it is the CFL number.
+    pub fn advection_rate_now(&mut self) -> f64 {
+        self.explicit_terms()
+    }
+
     /// Advance one RK3 step; returns Δt. On failure the state is that of the failed step's
     /// start where the failure was found before advancing (CFL, non-finite values).
     pub fn step(&mut self, rule: StepRule) -> Result<f64, FlowFailure> {
@@ -467,9 +473,9 @@ impl ChannelFlow {
         let (nz, plane) = (g.nz, g.nx * g.ny);
         let (t, modes, s, l) = (&self.transform, &self.modes, self.layout.stride(), self.layout);
         let Physical { u, v, w, centre_products, face_products } = &mut self.physical;
-        t.to_physical(modes, &self.state, s, StateLayout::U, 0..nz, u);
-        t.to_physical(modes, &self.state, s, l.v(), 0..nz, v);
-        t.to_physical(modes, &self.state, s, l.w(), 1..nz, &mut w[plane..nz * plane]);
+        t.to_physical(modes, &self.state, s, StateLayout::U, 0..nz, u, &mut self.staging);
+        t.to_physical(modes, &self.state, s, l.v(), 0..nz, v, &mut self.staging);
+        t.to_physical(modes, &self.state, s, l.w(), 1..nz, &mut w[plane..nz * plane], &mut self.staging);
         let (u, v, w) = (&*u, &*v, &*w);
         let grid = &self.operators.grid;
         let (kx_max, ky_max) = (t.kx(*modes.columns.last().unwrap_or(&0)), modes.rows.iter().map(|&n| t.ky(n).abs()).fold(0.0, f64::max));
@@ -527,6 +533,27 @@ impl ChannelFlow {
             t.to_spectral(modes, field, 1..nz, &mut self.products, ps, l.product_offset(4 + k), &mut self.staging);
         }
         self.plane_stats.iter().map(|s| s.rate).fold(0.0, f64::max)
+    }
+
+    /// The 27 horizontal transforms of one step and nothing else: the FFT floor of `step`
+    /// (for `bedload bench --flow`; the products are overwritten).
+    pub fn transforms_of_one_step(&mut self) {
+        let g = self.geometry;
+        let (nz, plane) = (g.nz, g.nx * g.ny);
+        let (t, modes, s, l) = (&self.transform, &self.modes, self.layout.stride(), self.layout);
+        let Physical { u, v, w, centre_products, face_products } = &mut self.physical;
+        for _ in 0..3 {
+            t.to_physical(modes, &self.state, s, StateLayout::U, 0..nz, u, &mut self.staging);
+            t.to_physical(modes, &self.state, s, l.v(), 0..nz, v, &mut self.staging);
+            t.to_physical(modes, &self.state, s, l.w(), 1..nz, &mut w[plane..nz * plane], &mut self.staging);
+            let ps = l.product_stride();
+            for (k, field) in centre_products.iter().enumerate() {
+                t.to_spectral(modes, field, 0..nz, &mut self.products, ps, l.product_offset(k), &mut self.staging);
+            }
+            for (k, field) in face_products.iter().enumerate() {
+                t.to_spectral(modes, field, 1..nz, &mut self.products, ps, l.product_offset(4 + k), &mut self.staging);
+            }
+        }
     }
 
     /// Substep k of every mode: predictor with implicit viscosity, projection, pressure update.

@@ -17,7 +17,6 @@ struct PlaneScratch {
     column: Vec<Complex64>,
     real_scratch: Vec<Complex64>,
     fft_scratch: Vec<Complex64>,
-    plane: Vec<Complex64>,
 }
 
 pub struct HorizontalTransform {
@@ -31,7 +30,6 @@ pub struct HorizontalTransform {
     forward_y: Arc<dyn Fft<f64>>,
     inverse_y: Arc<dyn Fft<f64>>,
     scratch: Vec<Mutex<PlaneScratch>>,
-    column_scratch: Vec<Mutex<ColumnScratch>>,
 }
 
 impl HorizontalTransform {
@@ -49,19 +47,10 @@ impl HorizontalTransform {
                     column: vec![Complex64::new(0.0, 0.0); ny],
                     real_scratch: vec![Complex64::new(0.0, 0.0); scratch_len],
                     fft_scratch: vec![Complex64::new(0.0, 0.0); fft_len],
-                    plane: vec![Complex64::new(0.0, 0.0); ny * (nx / 2 + 1)],
                 })
             })
             .collect();
-        let column_scratch = (0..nx / 2 + 1)
-            .map(|_| {
-                Mutex::new(ColumnScratch {
-                    column: vec![Complex64::new(0.0, 0.0); ny],
-                    fft_scratch: vec![Complex64::new(0.0, 0.0); fft_len],
-                })
-            })
-            .collect();
-        HorizontalTransform { nx, ny, nz, lx, ly, forward_x, inverse_x, forward_y, inverse_y, scratch, column_scratch }
+        HorizontalTransform { nx, ny, nz, lx, ly, forward_x, inverse_x, forward_y, inverse_y, scratch }
     }
 
     /// Complex values per plane: n_y (n_x/2 + 1).
@@ -163,12 +152,6 @@ impl ModeSet {
     }
 }
 
-/// Work arrays for the y transforms of one k_x column (forward direction, one per column).
-struct ColumnScratch {
-    column: Vec<Complex64>,
-    fft_scratch: Vec<Complex64>,
-}
-
 impl HorizontalTransform {
     /// The modes kept after dealiasing.
     pub fn modes(&self) -> ModeSet {
@@ -176,8 +159,13 @@ impl HorizontalTransform {
     }
 
     /// Inverse transform of planes `planes` of a mode-major field: the value of mode q at
-    /// plane z is `data[q * stride + offset + z]`. `physical` holds `planes.len()` planes.
-    /// Modes outside the set are zero.
+    /// plane z is `data[q * stride + offset + z]`. `physical` holds `planes.len()` planes and
+    /// `staging` at least as many complex planes. Modes outside the set are zero.
+    ///
+    /// Each task takes a block of `Z_BLOCK` planes: it copies the block's values of every mode
+    /// (one cache line per mode) into its staging planes, then transforms each plane in y and
+    /// x while the plane is in cache.
+    #[allow(clippy::too_many_arguments)]
     pub fn to_physical(
         &self,
         modes: &ModeSet,
@@ -186,37 +174,55 @@ impl HorizontalTransform {
         offset: usize,
         planes: Range<usize>,
         physical: &mut [f64],
+        staging: &mut [Complex64],
     ) {
-        let (nx, ny, mx) = (self.nx, self.ny, self.nx / 2 + 1);
+        let (nx, ny, mx, pl) = (self.nx, self.ny, self.nx / 2 + 1, self.plane_len());
         let norm = 1.0 / (nx * ny) as f64;
         let rows = modes.rows.len();
-        physical.par_chunks_mut(nx * ny).zip(planes.into_par_iter()).for_each(|(field, z)| {
-            let s = &mut *self.scratch[z].lock().expect("one plane per thread");
-            s.plane.fill(Complex64::new(0.0, 0.0));
+        let staging = &mut staging[..planes.len() * pl];
+        staging.par_chunks_mut(Z_BLOCK * pl).zip(physical.par_chunks_mut(Z_BLOCK * nx * ny)).enumerate().for_each(|(b, (stage, field))| {
+            let z0 = planes.start + b * Z_BLOCK;
+            let depth = stage.len() / pl;
             for (i, &m) in modes.columns.iter().enumerate() {
-                s.column.fill(Complex64::new(0.0, 0.0));
                 for (j, &n) in modes.rows.iter().enumerate() {
-                    s.column[n] = data[(i * rows + j) * stride + offset + z];
-                }
-                self.inverse_y.process_with_scratch(&mut s.column, &mut s.fft_scratch);
-                for (y, c) in s.column.iter().enumerate() {
-                    s.plane[y * mx + m] = *c;
+                    let source = &data[(i * rows + j) * stride + offset + z0..][..depth];
+                    for (dz, value) in source.iter().enumerate() {
+                        stage[dz * pl + n * mx + m] = *value;
+                    }
                 }
             }
-            for y in 0..ny {
-                let row = &mut s.plane[y * mx..(y + 1) * mx];
-                row[0].im = 0.0;
-                self.inverse_x
-                    .process_with_scratch(row, &mut field[y * nx..(y + 1) * nx], &mut s.real_scratch)
-                    .expect("lengths fixed at planning");
-                field[y * nx..(y + 1) * nx].iter_mut().for_each(|v| *v *= norm);
+            let s = &mut *self.scratch[z0].lock().expect("one block per task");
+            for (plane, field) in stage.chunks_mut(pl).zip(field.chunks_mut(nx * ny)) {
+                for &m in &modes.columns {
+                    s.column.fill(Complex64::new(0.0, 0.0));
+                    for &n in &modes.rows {
+                        s.column[n] = plane[n * mx + m];
+                    }
+                    self.inverse_y.process_with_scratch(&mut s.column, &mut s.fft_scratch);
+                    for (y, c) in s.column.iter().enumerate() {
+                        plane[y * mx + m] = *c;
+                    }
+                }
+                let first_dropped = modes.columns.last().map_or(0, |m| m + 1);
+                for y in 0..ny {
+                    let row = &mut plane[y * mx..(y + 1) * mx];
+                    row[first_dropped..].fill(Complex64::new(0.0, 0.0));
+                    row[0].im = 0.0;
+                    self.inverse_x
+                        .process_with_scratch(row, &mut field[y * nx..(y + 1) * nx], &mut s.real_scratch)
+                        .expect("lengths fixed at planning");
+                    field[y * nx..(y + 1) * nx].iter_mut().for_each(|v| *v *= norm);
+                }
             }
         });
     }
 
     /// Forward transform of `physical` (`planes.len()` planes) into planes `planes` of a
     /// mode-major field (layout as in `to_physical`); modes outside the set are dropped.
-    /// `staging` holds `planes.len()` complex planes between the x and the y transforms.
+    /// `staging` holds `planes.len()` complex planes between the transforms (in x and y, per
+    /// plane) and the scatter into the modes (per group of four k_x columns, which share a
+    /// cache line of the staging planes).
+    #[allow(clippy::too_many_arguments)]
     pub fn to_spectral(
         &self,
         modes: &ModeSet,
@@ -227,37 +233,48 @@ impl HorizontalTransform {
         offset: usize,
         staging: &mut [Complex64],
     ) {
-        let (nx, ny, mx) = (self.nx, self.ny, self.nx / 2 + 1);
-        let count = planes.len();
-        let staging = &mut staging[..count * self.plane_len()];
-        staging.par_chunks_mut(self.plane_len()).zip(physical.par_chunks(nx * ny)).zip(planes.clone().into_par_iter()).for_each(
-            |((plane, field), z)| {
-                let s = &mut *self.scratch[z].lock().expect("one plane per thread");
-                for y in 0..ny {
-                    s.row.copy_from_slice(&field[y * nx..(y + 1) * nx]);
-                    self.forward_x
-                        .process_with_scratch(&mut s.row, &mut plane[y * mx..(y + 1) * mx], &mut s.real_scratch)
-                        .expect("lengths fixed at planning");
-                }
-            },
-        );
-        let staging = &*staging;
-        let rows = modes.rows.len();
-        data.par_chunks_mut(rows * stride).zip(modes.columns.par_iter()).enumerate().for_each(|(i, (block, &m))| {
-            let s = &mut *self.column_scratch[i].lock().expect("one column per thread");
-            for (k, z) in planes.clone().enumerate() {
-                let plane = &staging[k * self.plane_len()..(k + 1) * self.plane_len()];
+        let (nx, ny, mx, pl) = (self.nx, self.ny, self.nx / 2 + 1, self.plane_len());
+        let staging = &mut staging[..planes.len() * pl];
+        staging.par_chunks_mut(pl).zip(physical.par_chunks(nx * ny)).zip(planes.clone().into_par_iter()).for_each(|((plane, field), z)| {
+            let s = &mut *self.scratch[z].lock().expect("one plane per task");
+            for y in 0..ny {
+                s.row.copy_from_slice(&field[y * nx..(y + 1) * nx]);
+                self.forward_x
+                    .process_with_scratch(&mut s.row, &mut plane[y * mx..(y + 1) * mx], &mut s.real_scratch)
+                    .expect("lengths fixed at planning");
+            }
+            for &m in &modes.columns {
                 for (y, c) in s.column.iter_mut().enumerate() {
                     *c = plane[y * mx + m];
                 }
                 self.forward_y.process_with_scratch(&mut s.column, &mut s.fft_scratch);
+                for &n in &modes.rows {
+                    plane[n * mx + m] = s.column[n];
+                }
+            }
+        });
+        let staging = &*staging;
+        let rows = modes.rows.len();
+        data.par_chunks_mut(M_BLOCK * rows * stride).zip(modes.columns.par_chunks(M_BLOCK)).for_each(|(block, columns)| {
+            // z outermost: the staging plane is read row by row, and the modes' lines being
+            // written (one per mode and plane) stay in cache from one plane to the next.
+            for z in planes.clone() {
+                let plane = &staging[(z - planes.start) * pl..][..pl];
                 for (j, &n) in modes.rows.iter().enumerate() {
-                    block[j * stride + offset + z] = s.column[n];
+                    let line = &plane[n * mx..];
+                    for (ii, &m) in columns.iter().enumerate() {
+                        block[(ii * rows + j) * stride + offset + z] = line[m];
+                    }
                 }
             }
         });
     }
 }
+
+/// Planes per task of the inverse transform: one cache line of z values per mode.
+const Z_BLOCK: usize = 4;
+/// k_x columns per task of the forward scatter: one cache line of a staging row.
+const M_BLOCK: usize = 4;
 
 /// Apply `fft` along y to every k_x column of a plane (gathered, transformed, scattered back).
 fn transform_columns(plane: &mut [Complex64], mx: usize, fft: &dyn Fft<f64>, s: &mut PlaneScratch) {

@@ -1,0 +1,272 @@
+//! The flow's part of a run file, under `/flow`, plus an XDMF sidecar for the velocity
+//! fields (ParaView opens them as a rectilinear grid). Layout (documented in the README):
+//!
+//! ```text
+//! /                   attrs: scene, scene_name, bedload_version, seed, status
+//! /flow               attrs: nx, ny, nz, lx, ly, height, viscosity, top
+//! /flow/grid/x (nx), y (ny), z_centres (nz), z_faces (nz+1)            m
+//! /flow/series/<name> (rows,): step, time, dt, cfl, bulk_velocity, pressure_gradient,
+//!                     wall_shear, friction_velocity, re_tau, kinetic_energy,
+//!                     fluctuation_energy, max_divergence, wall_seconds
+//! /flow/profiles/     z, u_mean, u_rms, v_rms, w_rms, uw (nz,), attrs samples, from, to
+//! /flow/fields/NNNNNN attrs time, step; u, v, w_centre (nz, ny, nx) at the cell centres and
+//!                     w (nz+1, ny, nx) on the faces (the exact state, for restarts)
+//! ```
+
+use crate::output::OutputError;
+use hdf5::types::VarLenUnicode;
+use std::path::{Path, PathBuf};
+
+/// One row of the flow's time series (the state after the step).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FlowSeriesRow {
+    pub step: u64,
+    pub time: f64,
+    pub dt: f64,
+    /// Δt times the advection rate of the state at the start of the step (RK3 limit √3).
+    pub cfl: f64,
+    pub bulk_velocity: f64,
+    pub pressure_gradient: f64,
+    pub wall_shear: f64,
+    pub friction_velocity: f64,
+    pub re_tau: f64,
+    pub kinetic_energy: f64,
+    pub fluctuation_energy: f64,
+    pub max_divergence: f64,
+    pub wall_seconds: f64,
+}
+
+/// A series dataset: its name and how to read it from a row.
+type SeriesColumn = (&'static str, fn(&FlowSeriesRow) -> f64);
+
+/// Grid facts written once.
+pub struct FlowHeader<'a> {
+    pub scene_text: &'a str,
+    pub scene_name: &'a str,
+    pub seed: u64,
+    pub nx: usize,
+    pub ny: usize,
+    pub lx: f64,
+    pub ly: f64,
+    pub height: f64,
+    pub viscosity: f64,
+    pub top: &'a str,
+    pub z_centres: &'a [f64],
+    pub z_faces: &'a [f64],
+}
+
+pub struct FlowFile {
+    path: PathBuf,
+    file: hdf5::File,
+    /// (step, time) of each field written.
+    fields: Vec<(u64, f64)>,
+    dims: (usize, usize, usize),
+}
+
+fn string_attr(location: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
+    let v: VarLenUnicode = value.parse().map_err(|e| hdf5::Error::from(format!("{e:?}")))?;
+    if location.attr(name).is_ok() {
+        location.delete_attr(name)?;
+    }
+    location.new_attr::<VarLenUnicode>().create(name)?.write_scalar(&v)
+}
+
+fn replace(group: &hdf5::Group, name: &str, data: &[f64]) -> hdf5::Result<()> {
+    if group.link_exists(name) {
+        group.unlink(name)?;
+    }
+    group.new_dataset_builder().with_data(data).create(name)?;
+    Ok(())
+}
+
+impl FlowFile {
+    pub fn create(path: &Path, h: &FlowHeader) -> Result<FlowFile, OutputError> {
+        let wrap = |source| OutputError { path: path.to_path_buf(), source };
+        let file = hdf5::File::create(path).map_err(wrap)?;
+        let nz = h.z_centres.len();
+        let out = FlowFile { path: path.to_path_buf(), file, fields: Vec::new(), dims: (h.nx, h.ny, nz) };
+        (|| -> hdf5::Result<()> {
+            string_attr(&out.file, "scene", h.scene_text)?;
+            string_attr(&out.file, "scene_name", h.scene_name)?;
+            string_attr(&out.file, "bedload_version", env!("CARGO_PKG_VERSION"))?;
+            string_attr(&out.file, "status", "running")?;
+            out.file.new_attr::<u64>().create("seed")?.write_scalar(&h.seed)?;
+            let flow = out.file.create_group("flow")?;
+            for (name, value) in [("nx", h.nx as u64), ("ny", h.ny as u64), ("nz", nz as u64)] {
+                flow.new_attr::<u64>().create(name)?.write_scalar(&value)?;
+            }
+            for (name, value) in [("lx", h.lx), ("ly", h.ly), ("height", h.height), ("viscosity", h.viscosity)] {
+                flow.new_attr::<f64>().create(name)?.write_scalar(&value)?;
+            }
+            string_attr(&flow, "top", h.top)?;
+            let grid = flow.create_group("grid")?;
+            let x: Vec<f64> = (0..h.nx).map(|i| i as f64 * h.lx / h.nx as f64).collect();
+            let y: Vec<f64> = (0..h.ny).map(|j| j as f64 * h.ly / h.ny as f64).collect();
+            replace(&grid, "x", &x)?;
+            replace(&grid, "y", &y)?;
+            replace(&grid, "z_centres", h.z_centres)?;
+            replace(&grid, "z_faces", h.z_faces)?;
+            flow.create_group("series")?;
+            flow.create_group("profiles")?;
+            flow.create_group("fields")?;
+            out.file.flush()
+        })()
+        .map_err(wrap)?;
+        Ok(out)
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    pub fn field_count(&self) -> usize {
+        self.fields.len()
+    }
+
+    pub fn last_step(&self) -> Option<u64> {
+        self.fields.last().map(|f| f.0)
+    }
+
+    /// One velocity field: u, v at the centres and w on the faces, each [z][y][x].
+    pub fn write_field(&mut self, step: u64, time: f64, u: &[f64], v: &[f64], w: &[f64]) -> Result<(), OutputError> {
+        let (nx, ny, nz) = self.dims;
+        let plane = nx * ny;
+        let w_centre: Vec<f64> = (0..nz * plane).map(|i| 0.5 * (w[i] + w[i + plane])).collect();
+        (|| -> hdf5::Result<()> {
+            let group = self.file.group("flow/fields")?.create_group(&format!("{:06}", self.fields.len()))?;
+            group.new_attr::<f64>().create("time")?.write_scalar(&time)?;
+            group.new_attr::<u64>().create("step")?.write_scalar(&step)?;
+            let centred = |name: &str, data: &[f64]| -> hdf5::Result<()> {
+                let view = ndarray::ArrayView3::from_shape((nz, ny, nx), data).expect("nz × ny × nx");
+                group.new_dataset_builder().with_data(view).create(name)?;
+                Ok(())
+            };
+            centred("u", u)?;
+            centred("v", v)?;
+            centred("w_centre", &w_centre)?;
+            let faces = ndarray::ArrayView3::from_shape((nz + 1, ny, nx), w).expect("(nz + 1) × ny × nx");
+            group.new_dataset_builder().with_data(faces).create("w")?;
+            self.file.flush()
+        })()
+        .map_err(|source| OutputError { path: self.path.clone(), source })?;
+        self.fields.push((step, time));
+        let h5 = self.path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        // Best effort: the HDF5 file is the record, the sidecar only a viewer's index into it.
+        let _ = std::fs::write(self.path.with_extension("xmf"), xdmf_text(&h5, self.dims, &self.fields));
+        Ok(())
+    }
+
+    /// Replace the series and profiles, and record the status; flushes.
+    pub fn write_series(&mut self, rows: &[FlowSeriesRow], profiles: &Profiles, status: &str) -> Result<(), OutputError> {
+        (|| -> hdf5::Result<()> {
+            let series = self.file.group("flow/series")?;
+            let columns: [SeriesColumn; 13] = [
+                ("step", |r| r.step as f64),
+                ("time", |r| r.time),
+                ("dt", |r| r.dt),
+                ("cfl", |r| r.cfl),
+                ("bulk_velocity", |r| r.bulk_velocity),
+                ("pressure_gradient", |r| r.pressure_gradient),
+                ("wall_shear", |r| r.wall_shear),
+                ("friction_velocity", |r| r.friction_velocity),
+                ("re_tau", |r| r.re_tau),
+                ("kinetic_energy", |r| r.kinetic_energy),
+                ("fluctuation_energy", |r| r.fluctuation_energy),
+                ("max_divergence", |r| r.max_divergence),
+                ("wall_seconds", |r| r.wall_seconds),
+            ];
+            for (name, column) in columns {
+                replace(&series, name, &rows.iter().map(column).collect::<Vec<_>>())?;
+            }
+            let group = self.file.group("flow/profiles")?;
+            let nz = profiles.z.len();
+            replace(&group, "z", &profiles.z)?;
+            let names = ["u_mean", "u_rms", "v_rms", "w_rms", "uw"];
+            let samples = profiles.samples.max(1) as f64;
+            for (k, name) in names.iter().enumerate() {
+                let column: Vec<f64> = (0..nz)
+                    .map(|c| {
+                        let m = profiles.sums[k * nz + c] / samples;
+                        if (1..4).contains(&k) {
+                            m.max(0.0).sqrt()
+                        } else {
+                            m
+                        }
+                    })
+                    .collect();
+                replace(&group, name, &column)?;
+            }
+            for (name, value) in [("samples", profiles.samples as f64), ("from", profiles.from), ("to", profiles.to)] {
+                if group.attr(name).is_ok() {
+                    group.delete_attr(name)?;
+                }
+                group.new_attr::<f64>().create(name)?.write_scalar(&value)?;
+            }
+            string_attr(&self.file, "status", status)?;
+            self.file.flush()
+        })()
+        .map_err(|source| OutputError { path: self.path.clone(), source })
+    }
+}
+
+/// Horizontal and time averages at the cell centres (sums of `ChannelFlow::accumulate_profiles`).
+#[derive(Clone, Debug, Default)]
+pub struct Profiles {
+    pub z: Vec<f64>,
+    /// ⟨u⟩, ⟨u'²⟩, ⟨v'²⟩, ⟨w'²⟩, ⟨u'w'⟩ summed over samples, n_z values each.
+    pub sums: Vec<f64>,
+    pub samples: u64,
+    /// First and last sample times (s).
+    pub from: f64,
+    pub to: f64,
+}
+
+/// The last velocity field of a run file: (nx, ny, nz, u, v, w on faces).
+pub type StoredField = (usize, usize, usize, Vec<f64>, Vec<f64>, Vec<f64>);
+
+pub fn read_last_field(path: &Path) -> Result<StoredField, String> {
+    let fail = |e: hdf5::Error| format!("{}: {e}", path.display());
+    let file = hdf5::File::open(path).map_err(fail)?;
+    let fields = file.group("flow/fields").map_err(|_| format!("{}: no /flow/fields (not a flow run file)", path.display()))?;
+    let last =
+        fields.member_names().map_err(fail)?.into_iter().max().ok_or_else(|| format!("{}: /flow/fields is empty", path.display()))?;
+    let group = fields.group(&last).map_err(fail)?;
+    let read = |name: &str| -> Result<ndarray::ArrayD<f64>, String> { group.dataset(name).and_then(|d| d.read_dyn::<f64>()).map_err(fail) };
+    let (u, v, w) = (read("u")?, read("v")?, read("w")?);
+    let shape = u.shape().to_vec();
+    let (nz, ny, nx) = (shape[0], shape[1], shape[2]);
+    Ok((nx, ny, nz, u.into_raw_vec_and_offset().0, v.into_raw_vec_and_offset().0, w.into_raw_vec_and_offset().0))
+}
+
+/// XDMF 3: the fields as a temporal collection on a rectilinear grid (x, y, z_centres).
+pub fn xdmf_text(h5: &str, (nx, ny, nz): (usize, usize, usize), fields: &[(u64, f64)]) -> String {
+    let item = |dims: &str, path: &str| {
+        format!("<DataItem Dimensions=\"{dims}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{h5}:{path}</DataItem>")
+    };
+    let dims = format!("{nz} {ny} {nx}");
+    let mut s = String::from("<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n<Domain>\n");
+    s += "<Grid Name=\"flow\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    for (k, (_, time)) in fields.iter().enumerate() {
+        let g = format!("/flow/fields/{k:06}");
+        s += &format!(
+            "<Grid Name=\"flow_{k:06}\" GridType=\"Uniform\">\n<Time Value=\"{time:.9e}\"/>\n<Topology TopologyType=\"3DRectMesh\" Dimensions=\"{dims}\"/>\n<Geometry GeometryType=\"VXVYVZ\">{}{}{}</Geometry>\n",
+            item(&nx.to_string(), "/flow/grid/x"),
+            item(&ny.to_string(), "/flow/grid/y"),
+            item(&nz.to_string(), "/flow/grid/z_centres"),
+        );
+        for name in ["u", "v", "w_centre"] {
+            s += &format!(
+                "<Attribute Name=\"{name}\" AttributeType=\"Scalar\" Center=\"Node\">{}</Attribute>\n",
+                item(&dims, &format!("{g}/{name}"))
+            );
+        }
+        s += &format!(
+            "<Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\"><DataItem ItemType=\"Function\" Function=\"JOIN($0, $1, $2)\" Dimensions=\"{dims} 3\">{}{}{}</DataItem></Attribute>\n</Grid>\n",
+            item(&dims, &format!("{g}/u")),
+            item(&dims, &format!("{g}/v")),
+            item(&dims, &format!("{g}/w_centre")),
+        );
+    }
+    s += "</Grid>\n</Domain>\n</Xdmf>\n";
+    s
+}

@@ -1,0 +1,273 @@
+//! The headless runner of a flow-only scene: the `FlowField` resource and the `FlowSolve`,
+//! `FlowMeasure`, `FlowOutput` sets, with no grains spawned and no DEM system scheduled.
+//!
+//! ```no_run
+//! let mut sim = bedload::systems::flow_simulation::FlowSimulation::from_scene_file("scenes/laminar_open_channel.ron".as_ref()).unwrap();
+//! sim.run(|_| {}).unwrap();
+//! println!("U_b = {} m/s", sim.solver().bulk_velocity());
+//! ```
+
+use super::flow_statistics::flow_series_row;
+use super::resources::{FlowField, FlowHealth, FlowRecord};
+use super::schedule::flow_step_schedule;
+use super::simulation::SetupError;
+use super::write_flow_fields::write_field_now;
+use crate::flow::grid::Top;
+use crate::flow::output::{read_last_field, FlowFile, FlowHeader, Profiles};
+use crate::flow::solver::{ChannelFlow, ChannelGeometry, FlowFailure, Forcing, StepRule, CFL_LIMIT};
+use crate::output::OutputError;
+use crate::scene::{FlowForcing, FlowInitial, FlowSpec, FlowStep, FlowTop, Scene, SceneError};
+use bevy_ecs::prelude::*;
+use std::path::{Path, PathBuf};
+
+pub struct FlowSimulation {
+    pub world: World,
+    schedule: Schedule,
+    pool: rayon::ThreadPool,
+    pub scene: Scene,
+    pub scene_text: String,
+    pub scene_path: PathBuf,
+}
+
+impl FlowSimulation {
+    pub fn from_scene_file(path: &Path) -> Result<FlowSimulation, SetupError> {
+        let (scene, text) = Scene::from_file(path)?;
+        FlowSimulation::from_scene(scene, text, path)
+    }
+
+    pub fn from_scene_text(text: &str, path: &Path) -> Result<FlowSimulation, SetupError> {
+        let scene = Scene::from_str(text, path)?;
+        FlowSimulation::from_scene(scene, text.to_string(), path)
+    }
+
+    fn from_scene(scene: Scene, text: String, path: &Path) -> Result<FlowSimulation, SetupError> {
+        let invalid = |field: &str, value: String, allowed: String| SceneError::Invalid {
+            path: path.to_path_buf(),
+            location: crate::scene::locate_field(&text, field).map(|(l, c)| format!(":{l}:{c}")).unwrap_or_default(),
+            field: field.into(),
+            value,
+            allowed,
+        };
+        let (Some(spec), Some(fluid), None) = (&scene.flow, &scene.fluid, &scene.grains) else {
+            return Err(SetupError::Schedule(format!("{}: a FlowSimulation needs a flow, a fluid and no grains", path.display())));
+        };
+        let pool =
+            rayon::ThreadPoolBuilder::new().build().map_err(|e| SetupError::Schedule(format!("cannot start the worker threads: {e}")))?;
+        let mut solver = pool.install(|| -> Result<ChannelFlow, SetupError> {
+            let mut solver = ChannelFlow::new(geometry(&scene, spec), fluid.kinematic_viscosity, forcing(spec));
+            match &spec.initial {
+                FlowInitial::Laminar { perturbation } => {
+                    solver.set_laminar();
+                    if *perturbation > 0.0 {
+                        solver.perturb(*perturbation, scene.seed);
+                    }
+                }
+                FlowInitial::File { path: file } => {
+                    let resolved = Scene::resolve(path, file);
+                    let (nx, ny, nz, u, v, w) =
+                        read_last_field(&resolved).map_err(|e| invalid("flow.initial", format!("File(path: {file:?})"), e))?;
+                    let g = spec.grid;
+                    if (nx, ny, nz) != (g.nx, g.ny, g.nz) {
+                        return Err(invalid(
+                            "flow.initial",
+                            format!("a {nx} x {ny} x {nz} field in {}", resolved.display()),
+                            format!("the field must be on the scene's grid {} x {} x {}", g.nx, g.ny, g.nz),
+                        )
+                        .into());
+                    }
+                    solver.set_velocity(&u, &v, &w);
+                }
+            }
+            Ok(solver)
+        })?;
+        let rule = match spec.step {
+            FlowStep::Fixed(dt) => {
+                let rate = pool.install(|| solver.advection_rate_now());
+                if rate * dt > CFL_LIMIT {
+                    return Err(invalid(
+                        "flow.step",
+                        format!("Fixed({dt:e})"),
+                        format!(
+                            "the initial field's advection rate {rate:.4e} 1/s makes the CFL {:.3}, above the RK3 limit √3: use Fixed(dt) with dt ≤ {:.4e} s (CFL 1 at {:.4e} s) or Cfl(cfl: 1.0, max: ...)",
+                            rate * dt,
+                            CFL_LIMIT / rate,
+                            1.0 / rate
+                        ),
+                    )
+                    .into());
+                }
+                StepRule::Fixed(dt)
+            }
+            FlowStep::Cfl { cfl, max } => StepRule::Cfl { target: cfl, max },
+        };
+        let mut world = World::new();
+        let nz = spec.grid.nz;
+        let series_interval = scene.output.series_interval.unwrap_or(scene.time.duration / 1000.0);
+        world.insert_resource(FlowRecord {
+            rows: Vec::new(),
+            series_interval,
+            next_series: 0.0,
+            profiles: Profiles { z: solver.grid().centres.clone(), sums: vec![0.0; 5 * nz], ..Default::default() },
+            statistics_from: spec.statistics_from,
+            field_interval: spec.field_interval,
+            next_field: spec.field_interval.unwrap_or(0.0),
+            file: None,
+            error: None,
+            started: std::time::Instant::now(),
+        });
+        solver.last_dt = 0.0;
+        world.insert_resource(FlowField { solver, rule });
+        world.insert_resource(FlowHealth::default());
+        let mut schedule = flow_step_schedule();
+        schedule.initialize(&mut world).map_err(|e| SetupError::Schedule(format!("{e:?}")))?;
+        let mut sim = FlowSimulation { world, schedule, pool, scene, scene_text: text, scene_path: path.to_path_buf() };
+        sim.push_series_row();
+        Ok(sim)
+    }
+
+    pub fn solver(&self) -> &ChannelFlow {
+        &self.world.resource::<FlowField>().solver
+    }
+
+    pub fn record(&self) -> &FlowRecord {
+        self.world.resource::<FlowRecord>()
+    }
+
+    /// Use `threads` workers from now on (default: one per core). Results do not depend on it.
+    pub fn set_threads(&mut self, threads: usize) -> Result<(), SetupError> {
+        self.pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads.max(1))
+            .build()
+            .map_err(|e| SetupError::Schedule(format!("cannot start the worker threads: {e}")))?;
+        Ok(())
+    }
+
+    fn push_series_row(&mut self) {
+        let world = &mut self.world;
+        let row = flow_series_row(&world.resource::<FlowField>().solver, world.resource::<FlowRecord>().started.elapsed().as_secs_f64());
+        let mut record = world.resource_mut::<FlowRecord>();
+        if record.rows.last().map(|r| r.step) != Some(row.step) {
+            record.rows.push(row);
+        }
+    }
+
+    /// Write the run to `path`: the header and the initial field now, the rest as it runs.
+    pub fn open_output(&mut self, path: &Path) -> Result<(), SetupError> {
+        let solver = self.solver();
+        let g = solver.geometry;
+        let grid = solver.grid();
+        let top = match g.top {
+            Top::FreeSlip => "free-slip",
+            Top::NoSlip => "no-slip",
+        };
+        let header = FlowHeader {
+            scene_text: &self.scene_text,
+            scene_name: &self.scene.name,
+            seed: self.scene.seed,
+            nx: g.nx,
+            ny: g.ny,
+            lx: g.lx,
+            ly: g.ly,
+            height: g.height,
+            viscosity: solver.viscosity,
+            top,
+            z_centres: &grid.centres,
+            z_faces: &grid.faces,
+        };
+        let file = FlowFile::create(path, &header)?;
+        self.world.resource_mut::<FlowRecord>().file = Some(file);
+        self.write_field();
+        self.write_series("running")?;
+        Ok(())
+    }
+
+    fn write_field(&mut self) {
+        let pool = &self.pool;
+        let world = &mut self.world;
+        world.resource_scope(|world, mut record: Mut<FlowRecord>| {
+            pool.install(|| write_field_now(world.resource::<FlowField>(), &mut record));
+        });
+    }
+
+    fn write_series(&mut self, status: &str) -> Result<(), OutputError> {
+        let mut record = self.world.resource_mut::<FlowRecord>();
+        let record = &mut *record;
+        match record.file.as_mut() {
+            Some(file) => file.write_series(&record.rows, &record.profiles, status),
+            None => Ok(()),
+        }
+    }
+
+    /// Run to the scene's duration; `progress` is called after every step.
+    pub fn run(&mut self, progress: impl FnMut(&ChannelFlow) + Send) -> Result<(), FlowFailure> {
+        let end = self.scene.time.duration;
+        self.run_until(end, progress)
+    }
+
+    /// Step until the simulated time reaches `time` (the last step may overshoot by < Δt).
+    pub fn run_until(&mut self, time: f64, progress: impl FnMut(&ChannelFlow) + Send) -> Result<(), FlowFailure> {
+        self.advance(|s| s.time < time * (1.0 - 1e-12), progress)
+    }
+
+    /// `steps` flow steps, or fewer if one fails.
+    pub fn run_steps(&mut self, steps: u64) -> Result<(), FlowFailure> {
+        let target = self.solver().step + steps;
+        self.advance(|s| s.step < target, |_| {})
+    }
+
+    fn advance(
+        &mut self,
+        go_on: impl Fn(&ChannelFlow) -> bool + Send + Sync,
+        mut progress: impl FnMut(&ChannelFlow) + Send,
+    ) -> Result<(), FlowFailure> {
+        let FlowSimulation { world, schedule, pool, .. } = self;
+        pool.install(|| {
+            while go_on(&world.resource::<FlowField>().solver) {
+                schedule.run(world);
+                if let Some(f) = world.resource::<FlowHealth>().failure.clone() {
+                    return Err(f);
+                }
+                if let Some(what) = world.resource_mut::<FlowRecord>().error.take() {
+                    let s = &world.resource::<FlowField>().solver;
+                    return Err(FlowFailure { step: s.step, time: s.time, what });
+                }
+                progress(&world.resource::<FlowField>().solver);
+            }
+            Ok(())
+        })
+    }
+
+    /// Close the run: a last series row and field, and the status. The file is valid
+    /// whatever the status.
+    pub fn finish(&mut self, status: &str) -> Result<(), OutputError> {
+        self.push_series_row();
+        let step = self.solver().step;
+        if self.record().file.as_ref().is_some_and(|f| f.last_step() != Some(step)) {
+            self.write_field();
+        }
+        self.write_series(status)
+    }
+}
+
+fn geometry(scene: &Scene, spec: &FlowSpec) -> ChannelGeometry {
+    ChannelGeometry {
+        nx: spec.grid.nx,
+        ny: spec.grid.ny,
+        nz: spec.grid.nz,
+        lx: scene.domain.lx,
+        ly: scene.domain.ly,
+        height: scene.domain.lz,
+        stretching: spec.stretching,
+        top: match spec.top {
+            FlowTop::FreeSlip => Top::FreeSlip,
+            FlowTop::NoSlip => Top::NoSlip,
+        },
+    }
+}
+
+fn forcing(spec: &FlowSpec) -> Forcing {
+    match spec.forcing {
+        FlowForcing::BulkVelocity(u) => Forcing::BulkVelocity(u),
+        FlowForcing::PressureGradient(g) => Forcing::PressureGradient(g),
+    }
+}
