@@ -5,6 +5,7 @@
 
 pub mod grid;
 pub mod linear;
+pub mod modes;
 pub mod output;
 pub mod projection;
 pub mod rk3;

@@ -4,10 +4,10 @@
 //! with the viscous terms implicit (the horizontal −k² exactly, z by the tridiagonal
 //! operator), and an incremental pressure projection per mode at every substep.
 //!
-//! State is spectral and mode-major: for each kept mode (`ModeSet`) one record of contiguous
-//! columns u, v, p, the last explicit terms N_u, N_v (per cell) and w, N_w (per face). The
-//! transforms gather and scatter those columns, so every z operation (Helmholtz, Poisson)
-//! runs on contiguous memory, one k_x column of modes per task.
+//! State is spectral, stored by groups of k_x columns (`ModeSet`): per group one chunk with
+//! u, v, p, the last explicit terms N_u, N_v (per cell plane) and w, N_w (per face plane),
+//! each [plane][mode]. The transforms copy whole planes of a group, and the z operations
+//! (`modes`) run one group per task over contiguous rows of modes.
 //!
 //! Advection is in divergence form, N = −∇·(u u), with the products formed in physical space:
 //! uu, uv, vv and w² at cell centres (w averaged from the faces), uw and vw on the faces (u, v
@@ -15,11 +15,10 @@
 //! products forward.
 
 use super::grid::{Top, VerticalGrid};
-use super::projection::{divergence_columns, project_columns, ProjectionScratch};
-use super::rk3::{ALPHA, GAMMA, ZETA};
-use super::spectral::{HorizontalTransform, ModeSet};
+use super::modes::{advance_group, product_offsets, project, split_fields, state_offsets, GroupScratch, Operators, Substep, Wavenumbers};
+use super::rk3::{GAMMA, ZETA};
+use super::spectral::{FieldSlot, HorizontalTransform, ModeSet, GROUP};
 use super::startup::MeanFlow;
-use super::tridiagonal;
 use rayon::prelude::*;
 use rustfft::num_complex::Complex64;
 
@@ -70,95 +69,6 @@ pub struct FlowFailure {
     pub what: String,
 }
 
-/// Offsets of the columns in one mode's state record.
-#[derive(Clone, Copy, Debug)]
-struct StateLayout {
-    nz: usize,
-}
-
-impl StateLayout {
-    const U: usize = 0;
-    fn v(self) -> usize {
-        self.nz
-    }
-    fn w(self) -> usize {
-        5 * self.nz
-    }
-    fn stride(self) -> usize {
-        7 * self.nz + 2
-    }
-    /// Products record: uu, uv, vv, ww per cell, uw, vw per face.
-    fn product_offset(self, k: usize) -> usize {
-        if k < 4 {
-            k * self.nz
-        } else {
-            4 * self.nz + (k - 4) * (self.nz + 1)
-        }
-    }
-    fn product_stride(self) -> usize {
-        6 * self.nz + 2
-    }
-    /// Body-force record: f_x, f_y per cell, f_z per face.
-    fn body_stride(self) -> usize {
-        3 * self.nz + 1
-    }
-}
-
-/// The columns of one mode, split out of its record.
-struct ModeColumns<'a> {
-    u: &'a mut [Complex64],
-    v: &'a mut [Complex64],
-    p: &'a mut [Complex64],
-    nu: &'a mut [Complex64],
-    nv: &'a mut [Complex64],
-    w: &'a mut [Complex64],
-    nw: &'a mut [Complex64],
-}
-
-fn split_record(record: &mut [Complex64], nz: usize) -> ModeColumns<'_> {
-    let (u, r) = record.split_at_mut(nz);
-    let (v, r) = r.split_at_mut(nz);
-    let (p, r) = r.split_at_mut(nz);
-    let (nu, r) = r.split_at_mut(nz);
-    let (nv, r) = r.split_at_mut(nz);
-    let (w, nw) = r.split_at_mut(nz + 1);
-    ModeColumns { u, v, p, nu, nv, w, nw }
-}
-
-/// Work arrays of one task (one k_x column of modes), allocated once.
-struct ModeScratch {
-    explicit_u: Vec<Complex64>,
-    explicit_v: Vec<Complex64>,
-    explicit_w: Vec<Complex64>,
-    rhs: Vec<Complex64>,
-    lower: Vec<f64>,
-    diagonal: Vec<f64>,
-    upper: Vec<f64>,
-    thomas: Vec<f64>,
-    divergence: Vec<Complex64>,
-    projection: ProjectionScratch,
-    max_divergence: f64,
-}
-
-impl ModeScratch {
-    fn new(nz: usize) -> Self {
-        let c = Complex64::new(0.0, 0.0);
-        ModeScratch {
-            explicit_u: vec![c; nz],
-            explicit_v: vec![c; nz],
-            explicit_w: vec![c; nz + 1],
-            rhs: vec![c; nz + 1],
-            lower: vec![0.0; nz + 1],
-            diagonal: vec![0.0; nz + 1],
-            upper: vec![0.0; nz + 1],
-            thomas: vec![0.0; nz + 1],
-            divergence: vec![c; nz],
-            projection: ProjectionScratch::new(nz),
-            max_divergence: 0.0,
-        }
-    }
-}
-
 /// Physical-space fields of one substep, [plane][y][x].
 struct Physical {
     u: Vec<f64>,
@@ -179,14 +89,6 @@ struct PlaneStats {
     first_bad: Option<(usize, f64)>,
 }
 
-/// The vertical operators shared by every mode.
-struct Operators {
-    grid: VerticalGrid,
-    d2_centre: (Vec<f64>, Vec<f64>, Vec<f64>),
-    d2_face: (Vec<f64>, Vec<f64>, Vec<f64>),
-    viscosity: f64,
-}
-
 pub struct ChannelFlow {
     pub geometry: ChannelGeometry,
     pub viscosity: f64,
@@ -194,14 +96,20 @@ pub struct ChannelFlow {
     pub transform: HorizontalTransform,
     pub modes: ModeSet,
     operators: Operators,
-    layout: StateLayout,
+    /// Modes per plane of a group (rows × GROUP).
+    block: usize,
     state: Vec<Complex64>,
+    state_offsets: [usize; 7],
+    state_chunk: usize,
     products: Vec<Complex64>,
+    product_offsets: [usize; 6],
+    product_chunk: usize,
     body_force: Option<Vec<Complex64>>,
+    waves: Vec<Wavenumbers>,
+    scratch: Vec<GroupScratch>,
     physical: Physical,
     plane_stats: Vec<PlaneStats>,
     staging: Vec<Complex64>,
-    scratch: Vec<ModeScratch>,
     bulk_weights: Vec<f64>,
     /// The mean pressure gradient of the last substep (m/s²).
     pub pressure_gradient: f64,
@@ -216,6 +124,10 @@ fn zero() -> Complex64 {
     Complex64::new(0.0, 0.0)
 }
 
+const U: usize = 0;
+const V: usize = 1;
+const W: usize = 5;
+
 impl ChannelFlow {
     /// A fluid at rest on the given grid.
     pub fn new(geometry: ChannelGeometry, viscosity: f64, forcing: Forcing) -> Self {
@@ -223,17 +135,46 @@ impl ChannelFlow {
         let grid = VerticalGrid::stretched(nz, height, stretching, top);
         let transform = HorizontalTransform::new(nx, ny, nz + 1, lx, ly);
         let modes = transform.modes();
-        let layout = StateLayout { nz };
+        let block = modes.plane_block();
+        let (state_offsets, state_chunk) = state_offsets(nz, block);
+        let (product_offsets, product_chunk) = product_offsets(nz, block);
         let plane = nx * ny;
         let bulk_weights = grid.bulk_weights();
-        let operators = Operators { d2_centre: grid.second_derivative(), d2_face: grid.face_second_derivative(), grid, viscosity };
+        let operators = Operators::new(grid, viscosity);
+        let waves: Vec<Wavenumbers> = (0..modes.groups())
+            .map(|g| {
+                let mut w = Wavenumbers { kx: vec![0.0; block], ky: vec![0.0; block], k2: vec![0.0; block], mean: None };
+                for (j, &n) in modes.rows.iter().enumerate() {
+                    for c in 0..GROUP {
+                        let q = j * GROUP + c;
+                        // Padding columns get a nonzero k so that their (zero) systems stay regular.
+                        let (kx, ky) = modes.column(g, c).map_or((1.0, 0.0), |m| (transform.kx(m), transform.ky(n)));
+                        w.kx[q] = kx;
+                        w.ky[q] = ky;
+                        w.k2[q] = kx * kx + ky * ky;
+                        if modes.column(g, c) == Some(0) && n == 0 {
+                            w.mean = Some(q);
+                        }
+                    }
+                }
+                w
+            })
+            .collect();
+        let scratch = waves.iter().map(|w| GroupScratch::new(&operators, w)).collect();
+        let groups = modes.groups();
         ChannelFlow {
             geometry,
             viscosity,
             forcing,
-            state: vec![zero(); modes.len() * layout.stride()],
-            products: vec![zero(); modes.len() * layout.product_stride()],
+            state: vec![zero(); groups * state_chunk],
+            state_offsets,
+            state_chunk,
+            products: vec![zero(); groups * product_chunk],
+            product_offsets,
+            product_chunk,
             body_force: None,
+            waves,
+            scratch,
             physical: Physical {
                 u: vec![0.0; nz * plane],
                 v: vec![0.0; nz * plane],
@@ -243,10 +184,9 @@ impl ChannelFlow {
             },
             plane_stats: vec![PlaneStats::default(); nz],
             staging: vec![zero(); nz * transform.plane_len()],
-            scratch: (0..modes.columns.len()).map(|_| ModeScratch::new(nz)).collect(),
             bulk_weights,
             operators,
-            layout,
+            block,
             modes,
             transform,
             pressure_gradient: 0.0,
@@ -266,6 +206,24 @@ impl ChannelFlow {
         (self.geometry.nx * self.geometry.ny) as f64
     }
 
+    fn slot(&self, field: usize) -> FieldSlot {
+        FieldSlot { chunk: self.state_chunk, offset: self.state_offsets[field] }
+    }
+
+    /// Index of mode (g, q) at plane z of a state field.
+    fn at(&self, field: usize, g: usize, z: usize, q: usize) -> usize {
+        g * self.state_chunk + self.state_offsets[field] + z * self.block + q
+    }
+
+    /// Visit every kept mode: (group, slot in the plane, k_x column m, k_y row n).
+    fn kept_modes(&self) -> impl Iterator<Item = (usize, usize, usize, usize)> + '_ {
+        (0..self.modes.groups()).flat_map(move |g| {
+            (0..self.modes.rows.len()).flat_map(move |j| {
+                (0..GROUP).filter_map(move |c| self.modes.column(g, c).map(|m| (g, j * GROUP + c, m, self.modes.rows[j])))
+            })
+        })
+    }
+
     /// The discrete steady laminar profile of the forcing (exact on the grid: the solver
     /// keeps it steady to round-off), with v = w = 0 and p = 0.
     pub fn set_laminar(&mut self) {
@@ -279,9 +237,10 @@ impl ChannelFlow {
                 mean.u.iter_mut().for_each(|u| *u *= scale);
             }
         }
-        let norm = self.norm();
-        for (k, u) in mean.u.iter().enumerate() {
-            self.state[StateLayout::U + k] = Complex64::new(u * norm, 0.0);
+        let (norm, q) = (self.norm(), self.waves[0].mean.expect("group 0 holds the mean mode"));
+        for (z, u) in mean.u.iter().enumerate() {
+            let i = self.at(U, 0, z, q);
+            self.state[i] = Complex64::new(u * norm, 0.0);
         }
         self.pressure_gradient = match self.forcing {
             Forcing::PressureGradient(g) => g,
@@ -294,38 +253,36 @@ impl ChannelFlow {
     pub fn set_velocity(&mut self, u: &[f64], v: &[f64], w: &[f64]) {
         let nz = self.geometry.nz;
         let plane = self.geometry.nx * self.geometry.ny;
-        let (stride, l) = (self.layout.stride(), self.layout);
         self.state.fill(zero());
+        let (su, sv, sw) = (self.slot(U), self.slot(V), self.slot(W));
         let t = &self.transform;
-        t.to_spectral(&self.modes, u, 0..nz, &mut self.state, stride, StateLayout::U, &mut self.staging);
-        t.to_spectral(&self.modes, v, 0..nz, &mut self.state, stride, l.v(), &mut self.staging);
-        t.to_spectral(&self.modes, &w[plane..nz * plane], 1..nz, &mut self.state, stride, l.w(), &mut self.staging);
+        t.to_spectral(&self.modes, u, 0..nz, &mut self.state, su, &mut self.staging);
+        t.to_spectral(&self.modes, v, 0..nz, &mut self.state, sv, &mut self.staging);
+        t.to_spectral(&self.modes, &w[plane..nz * plane], 1..nz, &mut self.state, sw, &mut self.staging);
         self.project_all();
     }
 
-    /// Project every mode (used after setting a velocity from outside).
+    /// Project every mode and zero the pressure (after setting a velocity from outside).
     fn project_all(&mut self) {
-        let (nz, rows, stride) = (self.geometry.nz, self.modes.rows.len(), self.layout.stride());
-        let (t, modes, grid) = (&self.transform, &self.modes, &self.operators.grid);
-        self.state.par_chunks_mut(rows * stride).zip(self.scratch.par_iter_mut()).enumerate().for_each(|(i, (block, s))| {
-            let kx = t.kx(modes.columns[i]);
-            for (j, record) in block.chunks_mut(stride).enumerate() {
-                let c = split_record(record, nz);
-                project_columns(grid, kx, t.ky(modes.rows[j]), c.u, c.v, c.w, &mut s.projection);
-                c.p.fill(zero());
-            }
-        });
+        let (nz, block) = (self.geometry.nz, self.block);
+        let ops = &self.operators;
+        self.state.par_chunks_mut(self.state_chunk).zip(self.waves.par_iter()).zip(self.scratch.par_iter_mut()).for_each(
+            |((chunk, waves), s)| {
+                let f = split_fields(chunk, nz, block);
+                project(ops, waves, f.u, f.v, f.w, s);
+                f.p.fill(zero());
+            },
+        );
     }
 
     /// The velocity in physical space: u and v at the n centres, w on the n + 1 faces.
     pub fn velocity(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let (nz, plane) = (self.geometry.nz, self.geometry.nx * self.geometry.ny);
         let (mut u, mut v, mut w) = (vec![0.0; nz * plane], vec![0.0; nz * plane], vec![0.0; (nz + 1) * plane]);
-        let (t, s, l) = (&self.transform, self.layout.stride(), self.layout);
-        let mut staging = vec![zero(); nz * t.plane_len()];
-        t.to_physical(&self.modes, &self.state, s, StateLayout::U, 0..nz, &mut u, &mut staging);
-        t.to_physical(&self.modes, &self.state, s, l.v(), 0..nz, &mut v, &mut staging);
-        t.to_physical(&self.modes, &self.state, s, l.w(), 1..nz, &mut w[plane..nz * plane], &mut staging);
+        let t = &self.transform;
+        t.to_physical(&self.modes, &self.state, self.slot(U), 0..nz, &mut u);
+        t.to_physical(&self.modes, &self.state, self.slot(V), 0..nz, &mut v);
+        t.to_physical(&self.modes, &self.state, self.slot(W), 1..nz, &mut w[plane..nz * plane]);
         (u, v, w)
     }
 
@@ -336,13 +293,20 @@ impl ChannelFlow {
             self.body_force = None;
             return;
         };
-        let (nz, plane) = (self.geometry.nz, self.geometry.nx * self.geometry.ny);
-        let stride = self.layout.body_stride();
-        let mut spectral = self.body_force.take().unwrap_or_else(|| vec![zero(); self.modes.len() * stride]);
+        let (nz, plane, block) = (self.geometry.nz, self.geometry.nx * self.geometry.ny, self.block);
+        let chunk = (3 * nz + 1) * block;
+        let mut spectral = self.body_force.take().unwrap_or_else(|| vec![zero(); self.modes.groups() * chunk]);
         let t = &self.transform;
-        t.to_spectral(&self.modes, fx, 0..nz, &mut spectral, stride, 0, &mut self.staging);
-        t.to_spectral(&self.modes, fy, 0..nz, &mut spectral, stride, nz, &mut self.staging);
-        t.to_spectral(&self.modes, &fz[plane..nz * plane], 1..nz, &mut spectral, stride, 2 * nz, &mut self.staging);
+        t.to_spectral(&self.modes, fx, 0..nz, &mut spectral, FieldSlot { chunk, offset: 0 }, &mut self.staging);
+        t.to_spectral(&self.modes, fy, 0..nz, &mut spectral, FieldSlot { chunk, offset: nz * block }, &mut self.staging);
+        t.to_spectral(
+            &self.modes,
+            &fz[plane..nz * plane],
+            1..nz,
+            &mut spectral,
+            FieldSlot { chunk, offset: 2 * nz * block },
+            &mut self.staging,
+        );
         self.body_force = Some(spectral);
     }
 
@@ -350,34 +314,29 @@ impl ChannelFlow {
     /// about `amplitude` (m/s), shaped to vanish at walls, added to the current velocity.
     pub fn perturb(&mut self, amplitude: f64, seed: u64) {
         let mut rng = crate::rng::SplitMix64::new(seed);
-        let (nz, rows, stride, l) = (self.geometry.nz, self.modes.rows.len(), self.layout.stride(), self.layout);
-        let grid = &self.operators.grid;
+        let (nz, ny) = (self.geometry.nz, self.geometry.ny);
+        let grid = self.operators.grid.clone();
         let (h, top) = (grid.height, grid.top);
         let envelope = |z: f64| match top {
             Top::NoSlip => 4.0 * z / h * (1.0 - z / h),
             Top::FreeSlip => (z / h) * (2.0 - z / h),
         };
-        let ny = self.geometry.ny;
-        let low: Vec<(usize, usize)> = (0..self.modes.columns.len())
-            .flat_map(|i| (0..rows).map(move |j| (i, j)))
-            .filter(|&(i, j)| {
-                let (m, n) = (self.modes.columns[i], self.modes.rows[j]);
-                (m, n) != (0, 0) && m <= 4 && n.min(ny - n) <= 4
-            })
-            .collect();
+        let low: Vec<(usize, usize)> =
+            self.kept_modes().filter(|&(_, _, m, n)| (m, n) != (0, 0) && m <= 4 && n.min(ny - n) <= 4).map(|(g, q, _, _)| (g, q)).collect();
         // Each mode and its conjugate partner count twice in the rms; share the amplitude out.
         let per_mode = amplitude * self.norm() / (2.0 * low.len().max(1) as f64).sqrt();
-        for (i, j) in low {
-            let record = &mut self.state[(i * rows + j) * stride..(i * rows + j + 1) * stride];
+        for (g, q) in low {
             let mut random = || Complex64::new(rng.normal(), rng.normal()) * (per_mode / std::f64::consts::SQRT_2);
             let (a, b, c) = (random(), random(), random());
-            for k in 0..nz {
-                let e = envelope(grid.centres[k]);
-                record[StateLayout::U + k] += a * e;
-                record[l.v() + k] += b * e;
+            for z in 0..nz {
+                let e = envelope(grid.centres[z]);
+                let (iu, iv) = (self.at(U, g, z, q), self.at(V, g, z, q));
+                self.state[iu] += a * e;
+                self.state[iv] += b * e;
             }
-            for k in 1..nz {
-                record[l.w() + k] += c * envelope(grid.faces[k]);
+            for z in 1..nz {
+                let iw = self.at(W, g, z, q);
+                self.state[iw] += c * envelope(grid.faces[z]);
             }
         }
         // The m = 0 column must stay Hermitian in k_y for the fields to be real.
@@ -385,17 +344,18 @@ impl ChannelFlow {
         self.project_all();
     }
 
-    /// For k_x = 0, set mode −k_y to the conjugate of mode k_y.
+    /// For k_x = 0, set mode −k_y to the conjugate of mode k_y in every field.
     fn symmetrise_mean_column(&mut self) {
-        let (rows, stride, ny) = (self.modes.rows.len(), self.layout.stride(), self.geometry.ny);
-        for j in 0..rows {
-            let n = self.modes.rows[j];
+        let ny = self.geometry.ny;
+        let planes = self.state_chunk / self.block;
+        for (j, &n) in self.modes.rows.iter().enumerate() {
             if n == 0 || n > ny / 2 {
                 continue;
             }
             let Some(partner) = self.modes.rows.iter().position(|&r| r == ny - n) else { continue };
-            for k in 0..stride {
-                self.state[partner * stride + k] = self.state[j * stride + k].conj();
+            for plane in 0..planes {
+                let base = plane * self.block;
+                self.state[base + partner * GROUP] = self.state[base + j * GROUP].conj();
             }
         }
     }
@@ -466,16 +426,17 @@ impl ChannelFlow {
         )))
     }
 
-    /// N = −∇·(u u) of the current state into the products record; returns the advection
-    /// rate of the state (1/s) and records non-finite values per plane.
+    /// N = −∇·(u u) of the current state into the products; returns the advection rate of
+    /// the state (1/s) and records non-finite values per plane.
     fn explicit_terms(&mut self) -> f64 {
         let g = self.geometry;
         let (nz, plane) = (g.nz, g.nx * g.ny);
-        let (t, modes, s, l) = (&self.transform, &self.modes, self.layout.stride(), self.layout);
+        let (su, sv, sw) = (self.slot(U), self.slot(V), self.slot(W));
+        let (t, modes) = (&self.transform, &self.modes);
         let Physical { u, v, w, centre_products, face_products } = &mut self.physical;
-        t.to_physical(modes, &self.state, s, StateLayout::U, 0..nz, u, &mut self.staging);
-        t.to_physical(modes, &self.state, s, l.v(), 0..nz, v, &mut self.staging);
-        t.to_physical(modes, &self.state, s, l.w(), 1..nz, &mut w[plane..nz * plane], &mut self.staging);
+        t.to_physical(modes, &self.state, su, 0..nz, u);
+        t.to_physical(modes, &self.state, sv, 0..nz, v);
+        t.to_physical(modes, &self.state, sw, 1..nz, &mut w[plane..nz * plane]);
         let (u, v, w) = (&*u, &*v, &*w);
         let grid = &self.operators.grid;
         let (kx_max, ky_max) = (t.kx(*modes.columns.last().unwrap_or(&0)), modes.rows.iter().map(|&n| t.ky(n).abs()).fold(0.0, f64::max));
@@ -488,8 +449,7 @@ impl ChannelFlow {
                 let (u, v) = (&u[c * plane..(c + 1) * plane], &v[c * plane..(c + 1) * plane]);
                 let (below, above) = (&w[c * plane..(c + 1) * plane], &w[(c + 1) * plane..(c + 2) * plane]);
                 let inverse_dz = 1.0 / grid.widths[c];
-                let mut rate: f64 = 0.0;
-                let mut first_bad = None;
+                let (mut rate, mut sum): (f64, f64) = (0.0, 0.0);
                 for i in 0..plane {
                     let wc = 0.5 * (below[i] + above[i]);
                     uu[i] = u[i] * u[i];
@@ -497,20 +457,18 @@ impl ChannelFlow {
                     vv[i] = v[i] * v[i];
                     ww[i] = wc * wc;
                     let r = u[i].abs() * kx_max + v[i].abs() * ky_max + wc.abs() * inverse_dz;
-                    if !r.is_finite() && first_bad.is_none() {
-                        first_bad = Some((
-                            i,
-                            if !u[i].is_finite() {
-                                u[i]
-                            } else if !v[i].is_finite() {
-                                v[i]
-                            } else {
-                                wc
-                            },
-                        ));
-                    }
                     rate = rate.max(r);
+                    sum += r;
                 }
+                // f64::max drops NaN but a sum keeps it: search the plane only when it has one.
+                let first_bad = if sum.is_finite() {
+                    None
+                } else {
+                    (0..plane).find(|&i| !(u[i].is_finite() && v[i].is_finite() && below[i].is_finite())).map(|i| {
+                        let bad = [u[i], v[i], below[i]].into_iter().find(|x| !x.is_finite()).unwrap_or(f64::NAN);
+                        (i, bad)
+                    })
+                };
                 *stats = PlaneStats { rate, first_bad };
             });
         let [uw, vw] = face_products;
@@ -525,12 +483,14 @@ impl ChannelFlow {
                 vw[i] = (v0[i] + t * (v1[i] - v0[i])) * wf[i];
             }
         });
-        let ps = l.product_stride();
+        let chunk = self.product_chunk;
         for (k, field) in centre_products.iter().enumerate() {
-            t.to_spectral(modes, field, 0..nz, &mut self.products, ps, l.product_offset(k), &mut self.staging);
+            let slot = FieldSlot { chunk, offset: self.product_offsets[k] };
+            t.to_spectral(modes, field, 0..nz, &mut self.products, slot, &mut self.staging);
         }
         for (k, field) in face_products.iter().enumerate() {
-            t.to_spectral(modes, field, 1..nz, &mut self.products, ps, l.product_offset(4 + k), &mut self.staging);
+            let slot = FieldSlot { chunk, offset: self.product_offsets[4 + k] };
+            t.to_spectral(modes, field, 1..nz, &mut self.products, slot, &mut self.staging);
         }
         self.plane_stats.iter().map(|s| s.rate).fold(0.0, f64::max)
     }
@@ -540,52 +500,56 @@ impl ChannelFlow {
     pub fn transforms_of_one_step(&mut self) {
         let g = self.geometry;
         let (nz, plane) = (g.nz, g.nx * g.ny);
-        let (t, modes, s, l) = (&self.transform, &self.modes, self.layout.stride(), self.layout);
+        let (su, sv, sw) = (self.slot(U), self.slot(V), self.slot(W));
+        let (t, modes, chunk) = (&self.transform, &self.modes, self.product_chunk);
         let Physical { u, v, w, centre_products, face_products } = &mut self.physical;
         for _ in 0..3 {
-            t.to_physical(modes, &self.state, s, StateLayout::U, 0..nz, u, &mut self.staging);
-            t.to_physical(modes, &self.state, s, l.v(), 0..nz, v, &mut self.staging);
-            t.to_physical(modes, &self.state, s, l.w(), 1..nz, &mut w[plane..nz * plane], &mut self.staging);
-            let ps = l.product_stride();
+            t.to_physical(modes, &self.state, su, 0..nz, u);
+            t.to_physical(modes, &self.state, sv, 0..nz, v);
+            t.to_physical(modes, &self.state, sw, 1..nz, &mut w[plane..nz * plane]);
             for (k, field) in centre_products.iter().enumerate() {
-                t.to_spectral(modes, field, 0..nz, &mut self.products, ps, l.product_offset(k), &mut self.staging);
+                let slot = FieldSlot { chunk, offset: self.product_offsets[k] };
+                t.to_spectral(modes, field, 0..nz, &mut self.products, slot, &mut self.staging);
             }
             for (k, field) in face_products.iter().enumerate() {
-                t.to_spectral(modes, field, 1..nz, &mut self.products, ps, l.product_offset(4 + k), &mut self.staging);
+                let slot = FieldSlot { chunk, offset: self.product_offsets[4 + k] };
+                t.to_spectral(modes, field, 1..nz, &mut self.products, slot, &mut self.staging);
             }
         }
     }
 
-    /// Substep k of every mode: predictor with implicit viscosity, projection, pressure update.
+    /// Substep k of every mode, one group per task.
     fn advance_modes(&mut self, k: usize, dt: f64) {
-        let (rows, stride, ps, bs) = (self.modes.rows.len(), self.layout.stride(), self.layout.product_stride(), self.layout.body_stride());
         let mean_forcing = match self.forcing {
             Forcing::PressureGradient(g) => g * self.norm(),
             Forcing::BulkVelocity(_) => 0.0,
         };
-        let last = k == 2;
-        let (t, modes, ops, body) = (&self.transform, &self.modes, &self.operators, self.body_force.as_deref());
+        let (nz, block) = (self.geometry.nz, self.block);
+        let (ops, offsets, body_chunk) = (&self.operators, self.product_offsets, (3 * nz + 1) * block);
+        let body = self.body_force.as_deref();
+        let measure = k == 2;
         self.state
-            .par_chunks_mut(rows * stride)
-            .zip(self.products.par_chunks(rows * ps))
+            .par_chunks_mut(self.state_chunk)
+            .zip(self.products.par_chunks(self.product_chunk))
+            .zip(self.waves.par_iter())
             .zip(self.scratch.par_iter_mut())
             .enumerate()
-            .for_each(|(i, ((block, products), s))| {
-                let kx = t.kx(modes.columns[i]);
-                s.max_divergence = 0.0;
-                for j in 0..rows {
-                    let q = i * rows + j;
-                    let forcing = if q == 0 { mean_forcing } else { 0.0 };
-                    let mode_body = body.map(|b| &b[q * bs..(q + 1) * bs]);
-                    let record = &mut block[j * stride..(j + 1) * stride];
-                    let ky = t.ky(modes.rows[j]);
-                    advance_mode(ops, (kx, ky), record, &products[j * ps..(j + 1) * ps], mode_body, forcing, (k, dt), s);
-                    if last {
-                        let c = split_record(record, ops.grid.cells());
-                        divergence_columns(&ops.grid, kx, ky, c.u, c.v, c.w, &mut s.divergence);
-                        s.max_divergence = s.divergence.iter().map(|d| d.norm()).fold(s.max_divergence, f64::max);
-                    }
-                }
+            .for_each(|(g, (((chunk, products), waves), scratch))| {
+                let cells = nz * block;
+                let faces = (nz + 1) * block;
+                let product = |i: usize| &products[offsets[i]..offsets[i] + if i < 4 { cells } else { faces }];
+                let body = body.map(|b| {
+                    let b = &b[g * body_chunk..(g + 1) * body_chunk];
+                    [&b[..cells], &b[cells..2 * cells], &b[2 * cells..]]
+                });
+                let substep = Substep {
+                    k,
+                    dt,
+                    products: [product(0), product(1), product(2), product(3), product(4), product(5)],
+                    body,
+                    mean_forcing,
+                };
+                advance_group(ops, waves, split_fields(chunk, nz, block), &substep, scratch, measure);
             });
     }
 
@@ -594,26 +558,25 @@ impl ChannelFlow {
     fn hold_bulk_velocity(&mut self, k: usize, dt: f64) {
         let Forcing::BulkVelocity(target) = self.forcing else { return };
         let norm = self.norm();
-        let nz = self.geometry.nz;
         let weight_sum: f64 = self.bulk_weights.iter().sum();
         let shift = (target - self.bulk_velocity()) / weight_sum;
-        for u in &mut self.state[StateLayout::U..StateLayout::U + nz] {
-            u.re += shift * norm;
+        let q = self.waves[0].mean.expect("group 0 holds the mean mode");
+        for z in 0..self.geometry.nz {
+            let i = self.at(U, 0, z, q);
+            self.state[i].re += shift * norm;
         }
         self.pressure_gradient = shift / (dt * (GAMMA[k] + ZETA[k]));
     }
 
     /// ∫ u dz / h of the mean streamwise velocity (m/s).
     pub fn bulk_velocity(&self) -> f64 {
-        let nz = self.geometry.nz;
-        let u = &self.state[StateLayout::U..StateLayout::U + nz];
-        self.bulk_weights.iter().zip(u).map(|(w, u)| w * u.re).sum::<f64>() / self.norm()
+        self.bulk_weights.iter().zip(self.mean_profile()).map(|(w, u)| w * u).sum()
     }
 
     /// The mean streamwise velocity at the cell centres (m/s).
     pub fn mean_profile(&self) -> Vec<f64> {
-        let nz = self.geometry.nz;
-        self.state[StateLayout::U..StateLayout::U + nz].iter().map(|u| u.re / self.norm()).collect()
+        let q = self.waves[0].mean.expect("group 0 holds the mean mode");
+        (0..self.geometry.nz).map(|z| self.state[self.at(U, 0, z, q)].re / self.norm()).collect()
     }
 
     fn wall_count(&self) -> f64 {
@@ -658,14 +621,16 @@ impl ChannelFlow {
 
     /// The kinetic energy of the horizontal mean (k = 0) and of the fluctuations (m²/s²).
     pub fn kinetic_energy_parts(&self) -> (f64, f64) {
-        let (nz, rows, stride, l) = (self.geometry.nz, self.modes.rows.len(), self.layout.stride(), self.layout);
+        let nz = self.geometry.nz;
         let grid = &self.operators.grid;
         let mut parts = [0.0, 0.0];
-        for (q, record) in self.state.chunks(stride).enumerate() {
-            let weight = if self.modes.columns[q / rows] == 0 { 1.0 } else { 2.0 };
-            let cells: f64 = (0..nz).map(|k| (record[k].norm_sqr() + record[l.v() + k].norm_sqr()) * grid.widths[k]).sum();
-            let faces: f64 = (1..nz).map(|k| record[l.w() + k].norm_sqr() * (grid.centres[k] - grid.centres[k - 1])).sum();
-            parts[usize::from(q != 0)] += weight * (cells + faces);
+        for (g, q, m, n) in self.kept_modes() {
+            let weight = if m == 0 { 1.0 } else { 2.0 };
+            let cells: f64 = (0..nz)
+                .map(|z| (self.state[self.at(U, g, z, q)].norm_sqr() + self.state[self.at(V, g, z, q)].norm_sqr()) * grid.widths[z])
+                .sum();
+            let faces: f64 = (1..nz).map(|z| self.state[self.at(W, g, z, q)].norm_sqr() * (grid.centres[z] - grid.centres[z - 1])).sum();
+            parts[usize::from((m, n) != (0, 0))] += weight * (cells + faces);
         }
         let scale = 0.5 / (self.norm() * self.norm() * grid.height);
         (parts[0] * scale, parts[1] * scale)
@@ -673,26 +638,26 @@ impl ChannelFlow {
 
     /// The largest Fourier amplitude of ∇·u after the last step (1/s).
     pub fn max_divergence(&self) -> f64 {
-        2.0 * self.scratch.iter().map(|s| s.max_divergence).fold(0.0, f64::max) / self.norm()
+        2.0 * self.scratch.iter().map(|s| s.max_divergence_squared).fold(0.0, f64::max).sqrt() / self.norm()
     }
 
     /// Horizontal averages at the centres of the current state: ⟨u⟩, ⟨u'²⟩, ⟨v'²⟩, ⟨w'²⟩
     /// (w averaged from the faces) and ⟨u'w'⟩, added into `sums` (5 n_z values, in that order).
     pub fn accumulate_profiles(&self, sums: &mut [f64]) {
-        let (nz, rows, stride, l) = (self.geometry.nz, self.modes.rows.len(), self.layout.stride(), self.layout);
+        let nz = self.geometry.nz;
         let n2 = self.norm() * self.norm();
-        for (q, record) in self.state.chunks(stride).enumerate() {
-            let weight = if self.modes.columns[q / rows] == 0 { 1.0 } else { 2.0 };
-            for k in 0..nz {
-                let (u, v) = (record[k], record[l.v() + k]);
-                let w = 0.5 * (record[l.w() + k] + record[l.w() + k + 1]);
-                if q == 0 {
-                    sums[k] += u.re / self.norm();
+        for (g, q, m, n) in self.kept_modes() {
+            let weight = if m == 0 { 1.0 } else { 2.0 };
+            for z in 0..nz {
+                let (u, v) = (self.state[self.at(U, g, z, q)], self.state[self.at(V, g, z, q)]);
+                let w = 0.5 * (self.state[self.at(W, g, z, q)] + self.state[self.at(W, g, z + 1, q)]);
+                if (m, n) == (0, 0) {
+                    sums[z] += u.re / self.norm();
                 } else {
-                    sums[nz + k] += weight * u.norm_sqr() / n2;
-                    sums[2 * nz + k] += weight * v.norm_sqr() / n2;
-                    sums[3 * nz + k] += weight * w.norm_sqr() / n2;
-                    sums[4 * nz + k] += weight * (u * w.conj()).re / n2;
+                    sums[nz + z] += weight * u.norm_sqr() / n2;
+                    sums[2 * nz + z] += weight * v.norm_sqr() / n2;
+                    sums[3 * nz + z] += weight * w.norm_sqr() / n2;
+                    sums[4 * nz + z] += weight * (u * w.conj()).re / n2;
                 }
             }
         }
@@ -701,95 +666,5 @@ impl ChannelFlow {
     /// The bits of the spectral state, to compare runs exactly.
     pub fn state_bits(&self) -> Vec<u64> {
         self.state.iter().flat_map(|c| [c.re.to_bits(), c.im.to_bits()]).collect()
-    }
-}
-
-/// Substep (k, Δt) of one mode (k_x, k_y) (PAPER.md Eqs. 1–2 with the scheme of `rk3`):
-/// (I − α_k Δt ν L) u* = (I + α_k Δt ν L) u + Δt (γ_k N + ζ_k N_prev) − (γ_k + ζ_k) Δt ∇p,
-/// L = D2 − k², then the projection, p ← p + φ/((γ_k + ζ_k) Δt).
-#[allow(clippy::too_many_arguments)]
-fn advance_mode(
-    ops: &Operators,
-    (kx, ky): (f64, f64),
-    record: &mut [Complex64],
-    products: &[Complex64],
-    body: Option<&[Complex64]>,
-    mean_forcing: f64,
-    (k, dt): (usize, f64),
-    s: &mut ModeScratch,
-) {
-    let grid = &ops.grid;
-    let nz = grid.cells();
-    let c = split_record(record, nz);
-    let i = Complex64::i();
-    let (uu, rest) = products.split_at(nz);
-    let (uv, rest) = rest.split_at(nz);
-    let (vv, rest) = rest.split_at(nz);
-    let (ww, rest) = rest.split_at(nz);
-    let (uw, vw) = rest.split_at(nz + 1);
-    let (dz, z) = (&grid.widths, &grid.centres);
-    for r in 0..nz {
-        s.explicit_u[r] = -(i * kx * uu[r] + i * ky * uv[r]) - (uw[r + 1] - uw[r]) / dz[r] + mean_forcing;
-        s.explicit_v[r] = -(i * kx * uv[r] + i * ky * vv[r]) - (vw[r + 1] - vw[r]) / dz[r];
-    }
-    for j in 1..nz {
-        s.explicit_w[j] = -(i * kx * uw[j] + i * ky * vw[j]) - (ww[j] - ww[j - 1]) / (z[j] - z[j - 1]);
-    }
-    if let Some(f) = body {
-        for r in 0..nz {
-            s.explicit_u[r] += f[r];
-            s.explicit_v[r] += f[nz + r];
-        }
-        for j in 1..nz {
-            s.explicit_w[j] += f[2 * nz + j];
-        }
-    }
-    let k2 = kx * kx + ky * ky;
-    let alpha = ALPHA[k] * dt * ops.viscosity;
-    let span = dt * (GAMMA[k] + ZETA[k]);
-    let (gamma, zeta) = (GAMMA[k] * dt, ZETA[k] * dt);
-
-    // u and v at the centres share one matrix.
-    let (a, b, cc) = &ops.d2_centre;
-    for r in 0..nz {
-        s.lower[r] = -alpha * a[r];
-        s.diagonal[r] = 1.0 - alpha * (b[r] - k2);
-        s.upper[r] = -alpha * cc[r];
-    }
-    for (field, explicit, previous, wavenumber) in [(&mut *c.u, &s.explicit_u, &mut *c.nu, kx), (&mut *c.v, &s.explicit_v, &mut *c.nv, ky)]
-    {
-        for r in 0..nz {
-            let mut lap = (b[r] - k2) * field[r];
-            if r > 0 {
-                lap += a[r] * field[r - 1];
-            }
-            if r + 1 < nz {
-                lap += cc[r] * field[r + 1];
-            }
-            s.rhs[r] = field[r] + lap * alpha + explicit[r] * gamma + previous[r] * zeta - i * wavenumber * c.p[r] * span;
-        }
-        tridiagonal::solve(&s.lower[..nz], &s.diagonal[..nz], &s.upper[..nz], &mut s.rhs[..nz], &mut s.thomas[..nz]);
-        field.copy_from_slice(&s.rhs[..nz]);
-        previous.copy_from_slice(explicit);
-    }
-
-    // w on the interior faces.
-    let (a, b, cc) = &ops.d2_face;
-    for j in 1..nz {
-        let lap = (b[j] - k2) * c.w[j] + a[j] * c.w[j - 1] + cc[j] * c.w[j + 1];
-        s.rhs[j] = c.w[j] + lap * alpha + s.explicit_w[j] * gamma + c.nw[j] * zeta - (c.p[j] - c.p[j - 1]) * (span / (z[j] - z[j - 1]));
-        s.lower[j] = -alpha * a[j];
-        s.diagonal[j] = 1.0 - alpha * (b[j] - k2);
-        s.upper[j] = -alpha * cc[j];
-    }
-    if nz > 1 {
-        tridiagonal::solve(&s.lower[1..nz], &s.diagonal[1..nz], &s.upper[1..nz], &mut s.rhs[1..nz], &mut s.thomas[1..nz]);
-        c.w[1..nz].copy_from_slice(&s.rhs[1..nz]);
-    }
-    c.nw[1..nz].copy_from_slice(&s.explicit_w[1..nz]);
-
-    project_columns(grid, kx, ky, c.u, c.v, c.w, &mut s.projection);
-    for (p, phi) in c.p.iter_mut().zip(s.projection.potential()) {
-        *p += phi / span;
     }
 }

@@ -17,6 +17,8 @@ struct PlaneScratch {
     column: Vec<Complex64>,
     real_scratch: Vec<Complex64>,
     fft_scratch: Vec<Complex64>,
+    /// One complex plane for the inverse transform.
+    plane: Vec<Complex64>,
 }
 
 pub struct HorizontalTransform {
@@ -47,6 +49,7 @@ impl HorizontalTransform {
                     column: vec![Complex64::new(0.0, 0.0); ny],
                     real_scratch: vec![Complex64::new(0.0, 0.0); scratch_len],
                     fft_scratch: vec![Complex64::new(0.0, 0.0); fft_len],
+                    plane: vec![Complex64::new(0.0, 0.0); ny * (nx / 2 + 1)],
                 })
             })
             .collect();
@@ -127,14 +130,21 @@ impl HorizontalTransform {
 }
 
 /// The Fourier modes the solver keeps: k_x columns m ≤ n_x/3 and k_y rows |n| ≤ n_y/3, Nyquist
-/// left out (the 2/3 rule). Solver state is stored for these modes only, column by column
-/// ("mode-major"): mode q = i n_rows + j holds column `columns[i]`, row `rows[j]`, and each
-/// field of a mode is a contiguous run of values in z.
+/// left out (the 2/3 rule).
+///
+/// Solver fields are stored by groups of `GROUP` consecutive kept columns: group g is one
+/// contiguous chunk, and inside it a field holds [plane][row j][column c in the group]. A
+/// plane of a group is then one contiguous block, so the transforms copy whole cache lines
+/// and the z solves run over contiguous rows of modes. The last group is padded with
+/// columns that stay zero.
 #[derive(Clone, Debug)]
 pub struct ModeSet {
     pub columns: Vec<usize>,
     pub rows: Vec<usize>,
 }
+
+/// Kept k_x columns per group.
+pub const GROUP: usize = 4;
 
 impl ModeSet {
     pub fn new(nx: usize, ny: usize) -> Self {
@@ -143,6 +153,7 @@ impl ModeSet {
         ModeSet { columns, rows }
     }
 
+    /// Kept modes (padding excluded).
     pub fn len(&self) -> usize {
         self.columns.len() * self.rows.len()
     }
@@ -150,6 +161,28 @@ impl ModeSet {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+
+    pub fn groups(&self) -> usize {
+        self.columns.len().div_ceil(GROUP)
+    }
+
+    /// Values of one plane of one group: rows × GROUP.
+    pub fn plane_block(&self) -> usize {
+        self.rows.len() * GROUP
+    }
+
+    /// The kept column of slot c of group g, if not padding.
+    pub fn column(&self, g: usize, c: usize) -> Option<usize> {
+        self.columns.get(g * GROUP + c).copied()
+    }
+}
+
+/// Where a field lives in grouped storage: each group is a chunk of `chunk` values and the
+/// field's planes start at `offset` inside it.
+#[derive(Clone, Copy, Debug)]
+pub struct FieldSlot {
+    pub chunk: usize,
+    pub offset: usize,
 }
 
 impl HorizontalTransform {
@@ -158,79 +191,51 @@ impl HorizontalTransform {
         ModeSet::new(self.nx, self.ny)
     }
 
-    /// Inverse transform of planes `planes` of a mode-major field: the value of mode q at
-    /// plane z is `data[q * stride + offset + z]`. `physical` holds `planes.len()` planes and
-    /// `staging` at least as many complex planes. Modes outside the set are zero.
-    ///
-    /// Each task takes a block of `Z_BLOCK` planes: it copies the block's values of every mode
-    /// (one cache line per mode) into its staging planes, then transforms each plane in y and
-    /// x while the plane is in cache.
-    #[allow(clippy::too_many_arguments)]
-    pub fn to_physical(
-        &self,
-        modes: &ModeSet,
-        data: &[Complex64],
-        stride: usize,
-        offset: usize,
-        planes: Range<usize>,
-        physical: &mut [f64],
-        staging: &mut [Complex64],
-    ) {
-        let (nx, ny, mx, pl) = (self.nx, self.ny, self.nx / 2 + 1, self.plane_len());
+    /// Inverse transform of planes `planes` of a grouped field (plane z of group g is the
+    /// block at `g * chunk + offset + z * plane_block`). `physical` holds `planes.len()` planes.
+    /// Modes outside the set are zero.
+    pub fn to_physical(&self, modes: &ModeSet, data: &[Complex64], slot: FieldSlot, planes: Range<usize>, physical: &mut [f64]) {
+        let (nx, ny, mx) = (self.nx, self.ny, self.nx / 2 + 1);
         let norm = 1.0 / (nx * ny) as f64;
-        let rows = modes.rows.len();
-        let staging = &mut staging[..planes.len() * pl];
-        staging.par_chunks_mut(Z_BLOCK * pl).zip(physical.par_chunks_mut(Z_BLOCK * nx * ny)).enumerate().for_each(|(b, (stage, field))| {
-            let z0 = planes.start + b * Z_BLOCK;
-            let depth = stage.len() / pl;
-            for (i, &m) in modes.columns.iter().enumerate() {
+        let block = modes.plane_block();
+        let first_dropped = modes.columns.last().map_or(0, |m| m + 1);
+        physical.par_chunks_mut(nx * ny).zip(planes.into_par_iter()).for_each(|(field, z)| {
+            let s = &mut *self.scratch[z].lock().expect("one plane per task");
+            for (k, &m) in modes.columns.iter().enumerate() {
+                let (g, c) = (k / GROUP, k % GROUP);
+                let values = &data[g * slot.chunk + slot.offset + z * block..][..block];
+                s.column.fill(Complex64::new(0.0, 0.0));
                 for (j, &n) in modes.rows.iter().enumerate() {
-                    let source = &data[(i * rows + j) * stride + offset + z0..][..depth];
-                    for (dz, value) in source.iter().enumerate() {
-                        stage[dz * pl + n * mx + m] = *value;
-                    }
+                    s.column[n] = values[j * GROUP + c];
+                }
+                self.inverse_y.process_with_scratch(&mut s.column, &mut s.fft_scratch);
+                for (y, value) in s.column.iter().enumerate() {
+                    s.plane[y * mx + m] = *value;
                 }
             }
-            let s = &mut *self.scratch[z0].lock().expect("one block per task");
-            for (plane, field) in stage.chunks_mut(pl).zip(field.chunks_mut(nx * ny)) {
-                for &m in &modes.columns {
-                    s.column.fill(Complex64::new(0.0, 0.0));
-                    for &n in &modes.rows {
-                        s.column[n] = plane[n * mx + m];
-                    }
-                    self.inverse_y.process_with_scratch(&mut s.column, &mut s.fft_scratch);
-                    for (y, c) in s.column.iter().enumerate() {
-                        plane[y * mx + m] = *c;
-                    }
-                }
-                let first_dropped = modes.columns.last().map_or(0, |m| m + 1);
-                for y in 0..ny {
-                    let row = &mut plane[y * mx..(y + 1) * mx];
-                    row[first_dropped..].fill(Complex64::new(0.0, 0.0));
-                    row[0].im = 0.0;
-                    self.inverse_x
-                        .process_with_scratch(row, &mut field[y * nx..(y + 1) * nx], &mut s.real_scratch)
-                        .expect("lengths fixed at planning");
-                    field[y * nx..(y + 1) * nx].iter_mut().for_each(|v| *v *= norm);
-                }
+            for y in 0..ny {
+                let row = &mut s.plane[y * mx..(y + 1) * mx];
+                row[first_dropped..].fill(Complex64::new(0.0, 0.0));
+                row[0].im = 0.0;
+                self.inverse_x
+                    .process_with_scratch(row, &mut field[y * nx..(y + 1) * nx], &mut s.real_scratch)
+                    .expect("lengths fixed at planning");
+                field[y * nx..(y + 1) * nx].iter_mut().for_each(|v| *v *= norm);
             }
         });
     }
 
     /// Forward transform of `physical` (`planes.len()` planes) into planes `planes` of a
-    /// mode-major field (layout as in `to_physical`); modes outside the set are dropped.
-    /// `staging` holds `planes.len()` complex planes between the transforms (in x and y, per
-    /// plane) and the scatter into the modes (per group of four k_x columns, which share a
-    /// cache line of the staging planes).
-    #[allow(clippy::too_many_arguments)]
+    /// grouped field; modes outside the set are dropped, padding columns set to zero.
+    /// `staging` holds `planes.len()` complex planes between the transforms (per plane) and
+    /// the copy into the groups (per group).
     pub fn to_spectral(
         &self,
         modes: &ModeSet,
         physical: &[f64],
         planes: Range<usize>,
         data: &mut [Complex64],
-        stride: usize,
-        offset: usize,
+        slot: FieldSlot,
         staging: &mut [Complex64],
     ) {
         let (nx, ny, mx, pl) = (self.nx, self.ny, self.nx / 2 + 1, self.plane_len());
@@ -254,27 +259,21 @@ impl HorizontalTransform {
             }
         });
         let staging = &*staging;
-        let rows = modes.rows.len();
-        data.par_chunks_mut(M_BLOCK * rows * stride).zip(modes.columns.par_chunks(M_BLOCK)).for_each(|(block, columns)| {
-            // z outermost: the staging plane is read row by row, and the modes' lines being
-            // written (one per mode and plane) stay in cache from one plane to the next.
-            for z in planes.clone() {
-                let plane = &staging[(z - planes.start) * pl..][..pl];
+        let block = modes.plane_block();
+        data.par_chunks_mut(slot.chunk).enumerate().for_each(|(g, chunk)| {
+            let columns: [Option<usize>; GROUP] = std::array::from_fn(|c| modes.column(g, c));
+            for (k, z) in planes.clone().enumerate() {
+                let plane = &staging[k * pl..(k + 1) * pl];
+                let out = &mut chunk[slot.offset + z * block..][..block];
                 for (j, &n) in modes.rows.iter().enumerate() {
-                    let line = &plane[n * mx..];
-                    for (ii, &m) in columns.iter().enumerate() {
-                        block[(ii * rows + j) * stride + offset + z] = line[m];
+                    for (c, column) in columns.iter().enumerate() {
+                        out[j * GROUP + c] = column.map_or(Complex64::new(0.0, 0.0), |m| plane[n * mx + m]);
                     }
                 }
             }
         });
     }
 }
-
-/// Planes per task of the inverse transform: one cache line of z values per mode.
-const Z_BLOCK: usize = 4;
-/// k_x columns per task of the forward scatter: one cache line of a staging row.
-const M_BLOCK: usize = 4;
 
 /// Apply `fft` along y to every k_x column of a plane (gathered, transformed, scattered back).
 fn transform_columns(plane: &mut [Complex64], mx: usize, fft: &dyn Fft<f64>, s: &mut PlaneScratch) {
