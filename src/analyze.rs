@@ -666,3 +666,148 @@ fn plot_sweep(r: &SweepReport, dir: &Path) -> Result<(), String> {
     let _ = writeln!(md, "\nk crosses 1 at θ = {:?}.", r.theta_k_equals_1);
     write_report(dir, &md)
 }
+
+/// One height of `analyze flow`, in wall units (distance from the nearer wall).
+#[derive(Clone, Debug, Serialize)]
+pub struct WallRow {
+    pub z_plus: f64,
+    pub u_plus: f64,
+    pub spalding_u_plus: f64,
+    /// rms of u', v' (spanwise) and w' (wall-normal), over u*.
+    pub u_rms: f64,
+    pub v_rms: f64,
+    pub w_rms: f64,
+    /// −⟨u'w'⟩/u*² (sign taken towards the nearer wall).
+    pub shear_stress: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct FlowReport {
+    pub samples: f64,
+    pub from: f64,
+    pub to: f64,
+    /// u* from the wall stress averaged over the profiles' window (m/s).
+    pub friction_velocity: f64,
+    pub re_tau: f64,
+    pub bulk_velocity_plus: f64,
+    pub rows: Vec<WallRow>,
+}
+
+/// The averaged profiles of a flow run in wall units against Spalding's law (κ = 0.41,
+/// B = 5.0), from `/flow/profiles` and `/flow/series` of a run file.
+pub fn flow(path: &Path, plots: Option<&Path>) -> Result<FlowReport, AnalyzeError> {
+    use crate::analysis::wall::spalding_u_plus;
+    let fail = |e: hdf5::Error| error(path, None, e.to_string());
+    let file = hdf5::File::open(path).map_err(fail)?;
+    let flow = file.group("flow").map_err(|_| error(path, None, "no /flow group: not a flow run file"))?;
+    let attr = |name: &str| flow.attr(name).and_then(|a| a.read_scalar::<f64>()).map_err(fail);
+    let (height, nu) = (attr("height")?, attr("viscosity")?);
+    let top: hdf5::types::VarLenUnicode = flow.attr("top").and_then(|a| a.read_scalar()).map_err(fail)?;
+    let closed = top.as_str() == "no-slip";
+    let profiles = flow.group("profiles").map_err(fail)?;
+    let read =
+        |g: &hdf5::Group, name: &str| -> Result<Vec<f64>, AnalyzeError> { g.dataset(name).and_then(|d| d.read_raw::<f64>()).map_err(fail) };
+    let profile_attr = |name: &str| profiles.attr(name).and_then(|a| a.read_scalar::<f64>()).map_err(fail);
+    let (samples, from, to) = (profile_attr("samples")?, profile_attr("from")?, profile_attr("to")?);
+    if samples < 1.0 {
+        return Err(error(path, None, "the run averaged no profiles (statistics_from after its end?)"));
+    }
+    let series = flow.group("series").map_err(fail)?;
+    let (time, shear, bulk) = (read(&series, "time")?, read(&series, "wall_shear")?, read(&series, "bulk_velocity")?);
+    let window: Vec<usize> = (0..time.len()).filter(|&k| time[k] >= from && time[k] <= to).collect();
+    if window.is_empty() {
+        return Err(error(path, None, format!("no series rows within the profiles' window {from}..{to} s")));
+    }
+    let mean = |v: &[f64]| window.iter().map(|&k| v[k]).sum::<f64>() / window.len() as f64;
+    let u_star = mean(&shear).max(0.0).sqrt();
+    let delta = if closed { 0.5 * height } else { height };
+    let z = read(&profiles, "z")?;
+    let columns: Vec<Vec<f64>> =
+        ["u_mean", "u_rms", "v_rms", "w_rms", "uw"].iter().map(|n| read(&profiles, n)).collect::<Result<_, _>>()?;
+    let n = z.len();
+    let half = if closed { n / 2 } else { n };
+    let rows = (0..half)
+        .map(|c| {
+            // A closed channel's two halves are averaged (u'w' changes sign with the wall).
+            let (m, sign) = if closed { (n - 1 - c, -1.0) } else { (c, 1.0) };
+            let avg = |k: usize, s: f64| 0.5 * (columns[k][c] + s * columns[k][m]);
+            let rms = |k: usize| (0.5 * (columns[k][c].powi(2) + columns[k][m].powi(2))).sqrt() / u_star;
+            let z_plus = z[c] * u_star / nu;
+            WallRow {
+                z_plus,
+                u_plus: avg(0, 1.0) / u_star,
+                spalding_u_plus: spalding_u_plus(z_plus, 0.41, 5.0),
+                u_rms: rms(1),
+                v_rms: rms(2),
+                w_rms: rms(3),
+                shear_stress: -avg(4, sign) / (u_star * u_star),
+            }
+        })
+        .collect();
+    let report = FlowReport {
+        samples,
+        from,
+        to,
+        friction_velocity: u_star,
+        re_tau: u_star * delta / nu,
+        bulk_velocity_plus: mean(&bulk) / u_star,
+        rows,
+    };
+    if let Some(dir) = plots {
+        plot_flow(&report, dir).map_err(|e| error(dir, None, e))?;
+    }
+    Ok(report)
+}
+
+pub fn flow_text(r: &FlowReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "profiles averaged over {} samples, t = {:.4} … {:.4} s", r.samples, r.from, r.to);
+    let _ = writeln!(s, "u* = {:.5e} m/s, Re_τ = {:.1}, U_b+ = {:.3}", r.friction_velocity, r.re_tau, r.bulk_velocity_plus);
+    let _ = writeln!(s, "{:>9} {:>8} {:>9} {:>7} {:>7} {:>7} {:>7} {:>8}", "z+", "U+", "Spalding", "diff", "u'+", "v'+", "w'+", "-u'w'+");
+    for w in &r.rows {
+        let _ = writeln!(
+            s,
+            "{:9.2} {:8.3} {:9.3} {:+6.1}% {:7.3} {:7.3} {:7.3} {:8.3}",
+            w.z_plus,
+            w.u_plus,
+            w.spalding_u_plus,
+            100.0 * (w.u_plus / w.spalding_u_plus - 1.0),
+            w.u_rms,
+            w.v_rms,
+            w.w_rms,
+            w.shear_stress
+        );
+    }
+    s
+}
+
+fn plot_flow(r: &FlowReport, dir: &Path) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
+    let series = |f: fn(&WallRow) -> f64| r.rows.iter().filter(|w| w.z_plus > 0.0).map(|w| (w.z_plus, f(w))).collect::<Vec<_>>();
+    let panels = [
+        Chart {
+            title: format!("Mean velocity, Re_tau {:.0}", r.re_tau),
+            x_label: "z+".into(),
+            y_label: "U+".into(),
+            log_x: true,
+            curves: vec![
+                Curve::new("bedload", series(|w| w.u_plus), Style::Points),
+                Curve::new("Spalding (0.41, 5.0)", series(|w| w.spalding_u_plus), Style::Line),
+            ],
+            ..Default::default()
+        },
+        Chart {
+            title: "rms velocity and shear stress".into(),
+            x_label: "z+".into(),
+            y_label: "/ u*".into(),
+            curves: vec![
+                Curve::new("u'", series(|w| w.u_rms), Style::Line),
+                Curve::new("v' (spanwise)", series(|w| w.v_rms), Style::Line),
+                Curve::new("w' (normal)", series(|w| w.w_rms), Style::Line),
+                Curve::new("-u'w'", series(|w| w.shear_stress), Style::Line),
+            ],
+            ..Default::default()
+        },
+    ];
+    render(&panels, &dir.join("flow_profiles"))
+}

@@ -112,6 +112,15 @@ enum Analyze {
         #[arg(long)]
         plots: Option<PathBuf>,
     },
+    /// A flow run's HDF5 file: its averaged profiles in wall units against Spalding's law.
+    Flow {
+        file: PathBuf,
+        #[arg(long)]
+        json: bool,
+        /// Write flow_profiles.png and .svg into this folder.
+        #[arg(long)]
+        plots: Option<PathBuf>,
+    },
     /// CSV `particle_id,t,x,y,z,u,v,w` (SI): jumps, activity, crossings, velocity statistics.
     Trajectories {
         file: PathBuf,
@@ -477,6 +486,7 @@ fn analyze(what: Analyze) -> ExitCode {
                 )
             }
         }),
+        Analyze::Flow { file, json, plots } => a::flow(&file, plots.as_deref()).map(|r| if json { to_json(&r) } else { a::flow_text(&r) }),
         Analyze::Run { file, vcr, plane, json, plots } => a::run(&file, vcr, plane, plots.as_deref()).map(|r| {
             if json {
                 to_json(&r)

@@ -6,3 +6,4 @@ pub mod flux;
 pub mod special;
 pub mod stats;
 pub mod trajectories;
+pub mod wall;

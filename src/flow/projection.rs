@@ -19,13 +19,9 @@ pub struct Mode {
 
 /// i k_x û + i k_y v̂ + (ŵ_{k+1} − ŵ_k)/Δz_k at each cell.
 pub fn divergence(grid: &VerticalGrid, mode: &Mode, out: &mut [Complex64]) {
-    divergence_columns(grid, mode.kx, mode.ky, &mode.u, &mode.v, &mode.w, out);
-}
-
-pub fn divergence_columns(grid: &VerticalGrid, kx: f64, ky: f64, u: &[Complex64], v: &[Complex64], w: &[Complex64], out: &mut [Complex64]) {
     let i = Complex64::i();
     for (k, d) in out.iter_mut().enumerate().take(grid.cells()) {
-        *d = i * kx * u[k] + i * ky * v[k] + (w[k + 1] - w[k]) / grid.widths[k];
+        *d = i * mode.kx * mode.u[k] + i * mode.ky * mode.v[k] + (mode.w[k + 1] - mode.w[k]) / grid.widths[k];
     }
 }
 
@@ -59,23 +55,10 @@ impl ProjectionScratch {
 /// The k = 0 mode's operator is singular (p is defined up to a constant): p_0 = 0 replaces
 /// its first equation, which the others imply.
 pub fn project(grid: &VerticalGrid, mode: &mut Mode, scratch: &mut ProjectionScratch) {
-    project_columns(grid, mode.kx, mode.ky, &mut mode.u, &mut mode.v, &mut mode.w, scratch);
-}
-
-/// `project` on the columns of one mode: u, v per cell, w per face.
-pub fn project_columns(
-    grid: &VerticalGrid,
-    kx: f64,
-    ky: f64,
-    u: &mut [Complex64],
-    v: &mut [Complex64],
-    w: &mut [Complex64],
-    scratch: &mut ProjectionScratch,
-) {
     let n = grid.cells();
     let z = &grid.centres;
-    let k2 = kx * kx + ky * ky;
-    divergence_columns(grid, kx, ky, u, v, w, &mut scratch.pressure);
+    let k2 = mode.kx * mode.kx + mode.ky * mode.ky;
+    divergence(grid, mode, &mut scratch.pressure);
     for k in 0..n {
         // (G p)_{k+1/2} = (p_{k+1} − p_k)/(z_{k+1} − z_k) on interior faces, 0 on the two ends.
         let (down, up) = (if k > 0 { 1.0 / (z[k] - z[k - 1]) } else { 0.0 }, if k + 1 < n { 1.0 / (z[k + 1] - z[k]) } else { 0.0 });
@@ -92,11 +75,11 @@ pub fn project_columns(
     tridiagonal::solve(&scratch.lower, &scratch.diagonal, &scratch.upper, &mut scratch.pressure, &mut scratch.thomas);
     let p = &scratch.pressure;
     let i = Complex64::i();
-    for ((u, v), &pk) in u.iter_mut().zip(v.iter_mut()).zip(p.iter()) {
-        *u -= i * kx * pk;
-        *v -= i * ky * pk;
+    for ((u, v), &pk) in mode.u.iter_mut().zip(mode.v.iter_mut()).zip(p.iter()) {
+        *u -= i * mode.kx * pk;
+        *v -= i * mode.ky * pk;
     }
     for k in 1..n {
-        w[k] -= (p[k] - p[k - 1]) / (z[k] - z[k - 1]);
+        mode.w[k] -= (p[k] - p[k - 1]) / (z[k] - z[k - 1]);
     }
 }

@@ -69,16 +69,12 @@ pub struct FlowFailure {
     pub what: String,
 }
 
-/// Physical-space fields of one substep, [plane][y][x].
+/// Physical-space velocity of one substep, [plane][y][x].
 struct Physical {
     u: Vec<f64>,
     v: Vec<f64>,
     /// w on all n + 1 faces; the two ends stay zero.
     w: Vec<f64>,
-    /// uu, uv, vv, ww at the n centres.
-    centre_products: [Vec<f64>; 4],
-    /// uw, vw on the n − 1 interior faces.
-    face_products: [Vec<f64>; 2],
 }
 
 /// Per-plane results of the physical pass, reduced in plane order so that they do not depend
@@ -175,13 +171,7 @@ impl ChannelFlow {
             body_force: None,
             waves,
             scratch,
-            physical: Physical {
-                u: vec![0.0; nz * plane],
-                v: vec![0.0; nz * plane],
-                w: vec![0.0; (nz + 1) * plane],
-                centre_products: std::array::from_fn(|_| vec![0.0; nz * plane]),
-                face_products: std::array::from_fn(|_| vec![0.0; (nz - 1) * plane]),
-            },
+            physical: Physical { u: vec![0.0; nz * plane], v: vec![0.0; nz * plane], w: vec![0.0; (nz + 1) * plane] },
             plane_stats: vec![PlaneStats::default(); nz],
             staging: vec![zero(); nz * transform.plane_len()],
             bulk_weights,
@@ -362,7 +352,7 @@ impl ChannelFlow {
 
     /// The advection rate (1/s) of the current state: Δt times it is the CFL number.
     pub fn advection_rate_now(&mut self) -> f64 {
-        self.explicit_terms()
+        self.explicit_terms(true)
     }
 
     /// Advance one RK3 step; returns Δt. On failure the state is that of the failed step's
@@ -370,7 +360,7 @@ impl ChannelFlow {
     pub fn step(&mut self, rule: StepRule) -> Result<f64, FlowFailure> {
         let mut dt = 0.0;
         for k in 0..3 {
-            let rate = self.explicit_terms();
+            let rate = self.explicit_terms(k == 0);
             if k == 0 {
                 self.check_finite()?;
                 self.advection_rate = rate;
@@ -426,37 +416,29 @@ impl ChannelFlow {
         )))
     }
 
-    /// N = −∇·(u u) of the current state into the products; returns the advection rate of
-    /// the state (1/s) and records non-finite values per plane.
-    fn explicit_terms(&mut self) -> f64 {
+    /// N = −∇·(u u) of the current state into the products. With `measure`, also the
+    /// advection rate of the state (1/s, returned) and the non-finite values per plane.
+    fn explicit_terms(&mut self, measure: bool) -> f64 {
         let g = self.geometry;
-        let (nz, plane) = (g.nz, g.nx * g.ny);
+        let (nx, nz, plane) = (g.nx, g.nz, g.nx * g.ny);
         let (su, sv, sw) = (self.slot(U), self.slot(V), self.slot(W));
         let (t, modes) = (&self.transform, &self.modes);
-        let Physical { u, v, w, centre_products, face_products } = &mut self.physical;
+        let Physical { u, v, w } = &mut self.physical;
         t.to_physical(modes, &self.state, su, 0..nz, u);
         t.to_physical(modes, &self.state, sv, 0..nz, v);
         t.to_physical(modes, &self.state, sw, 1..nz, &mut w[plane..nz * plane]);
         let (u, v, w) = (&*u, &*v, &*w);
         let grid = &self.operators.grid;
-        let (kx_max, ky_max) = (t.kx(*modes.columns.last().unwrap_or(&0)), modes.rows.iter().map(|&n| t.ky(n).abs()).fold(0.0, f64::max));
-        let [uu, uv, vv, ww] = centre_products;
-        (uu.par_chunks_mut(plane), uv.par_chunks_mut(plane), vv.par_chunks_mut(plane), ww.par_chunks_mut(plane))
-            .into_par_iter()
-            .zip(self.plane_stats.par_iter_mut())
-            .enumerate()
-            .for_each(|(c, ((uu, uv, vv, ww), stats))| {
+        if measure {
+            let (kx_max, ky_max) =
+                (t.kx(*modes.columns.last().unwrap_or(&0)), modes.rows.iter().map(|&n| t.ky(n).abs()).fold(0.0, f64::max));
+            self.plane_stats.par_iter_mut().enumerate().for_each(|(c, stats)| {
                 let (u, v) = (&u[c * plane..(c + 1) * plane], &v[c * plane..(c + 1) * plane]);
                 let (below, above) = (&w[c * plane..(c + 1) * plane], &w[(c + 1) * plane..(c + 2) * plane]);
                 let inverse_dz = 1.0 / grid.widths[c];
                 let (mut rate, mut sum): (f64, f64) = (0.0, 0.0);
                 for i in 0..plane {
-                    let wc = 0.5 * (below[i] + above[i]);
-                    uu[i] = u[i] * u[i];
-                    uv[i] = u[i] * v[i];
-                    vv[i] = v[i] * v[i];
-                    ww[i] = wc * wc;
-                    let r = u[i].abs() * kx_max + v[i].abs() * ky_max + wc.abs() * inverse_dz;
+                    let r = u[i].abs() * kx_max + v[i].abs() * ky_max + (0.5 * (below[i] + above[i])).abs() * inverse_dz;
                     rate = rate.max(r);
                     sum += r;
                 }
@@ -471,26 +453,36 @@ impl ChannelFlow {
                 };
                 *stats = PlaneStats { rate, first_bad };
             });
-        let [uw, vw] = face_products;
-        uw.par_chunks_mut(plane).zip(vw.par_chunks_mut(plane)).enumerate().for_each(|(k, (uw, vw))| {
-            let j = k + 1;
-            let t = (grid.faces[j] - grid.centres[j - 1]) / (grid.centres[j] - grid.centres[j - 1]);
-            let (u0, u1) = (&u[(j - 1) * plane..j * plane], &u[j * plane..(j + 1) * plane]);
-            let (v0, v1) = (&v[(j - 1) * plane..j * plane], &v[j * plane..(j + 1) * plane]);
-            let wf = &w[j * plane..(j + 1) * plane];
-            for i in 0..plane {
-                uw[i] = (u0[i] + t * (u1[i] - u0[i])) * wf[i];
-                vw[i] = (v0[i] + t * (v1[i] - v0[i])) * wf[i];
-            }
-        });
-        let chunk = self.product_chunk;
-        for (k, field) in centre_products.iter().enumerate() {
-            let slot = FieldSlot { chunk, offset: self.product_offsets[k] };
-            t.to_spectral(modes, field, 0..nz, &mut self.products, slot, &mut self.staging);
         }
-        for (k, field) in face_products.iter().enumerate() {
+        // Products at the centres (w averaged from the faces), row by row.
+        let centre = |f: fn(f64, f64, f64) -> f64| {
+            move |c: usize, y: usize, row: &mut [f64]| {
+                let i0 = c * plane + y * nx;
+                let (u, v, below, above) = (&u[i0..i0 + nx], &v[i0..i0 + nx], &w[i0..i0 + nx], &w[i0 + plane..i0 + plane + nx]);
+                for x in 0..nx {
+                    row[x] = f(u[x], v[x], 0.5 * (below[x] + above[x]));
+                }
+            }
+        };
+        let chunk = self.product_chunk;
+        let products: [fn(f64, f64, f64) -> f64; 4] = [|u, _, _| u * u, |u, v, _| u * v, |_, v, _| v * v, |_, _, w| w * w];
+        for (k, product) in products.into_iter().enumerate() {
+            let slot = FieldSlot { chunk, offset: self.product_offsets[k] };
+            t.to_spectral_with(modes, 0..nz, centre(product), &mut self.products, slot, &mut self.staging);
+        }
+        // uw and vw on the interior faces, u and v interpolated linearly in z.
+        for (k, horizontal) in [u, v].into_iter().enumerate() {
+            let face = |i: usize, y: usize, row: &mut [f64]| {
+                let j = i + 1;
+                let t = (grid.faces[j] - grid.centres[j - 1]) / (grid.centres[j] - grid.centres[j - 1]);
+                let i0 = j * plane + y * nx;
+                let (lower, upper, wf) = (&horizontal[i0 - plane..i0 - plane + nx], &horizontal[i0..i0 + nx], &w[i0..i0 + nx]);
+                for x in 0..nx {
+                    row[x] = (lower[x] + t * (upper[x] - lower[x])) * wf[x];
+                }
+            };
             let slot = FieldSlot { chunk, offset: self.product_offsets[4 + k] };
-            t.to_spectral(modes, field, 1..nz, &mut self.products, slot, &mut self.staging);
+            t.to_spectral_with(modes, 1..nz, face, &mut self.products, slot, &mut self.staging);
         }
         self.plane_stats.iter().map(|s| s.rate).fold(0.0, f64::max)
     }
@@ -502,18 +494,15 @@ impl ChannelFlow {
         let (nz, plane) = (g.nz, g.nx * g.ny);
         let (su, sv, sw) = (self.slot(U), self.slot(V), self.slot(W));
         let (t, modes, chunk) = (&self.transform, &self.modes, self.product_chunk);
-        let Physical { u, v, w, centre_products, face_products } = &mut self.physical;
+        let Physical { u, v, w } = &mut self.physical;
         for _ in 0..3 {
             t.to_physical(modes, &self.state, su, 0..nz, u);
             t.to_physical(modes, &self.state, sv, 0..nz, v);
             t.to_physical(modes, &self.state, sw, 1..nz, &mut w[plane..nz * plane]);
-            for (k, field) in centre_products.iter().enumerate() {
+            for k in 0..6 {
+                let (planes, field) = if k < 4 { (0..nz, &u[..]) } else { (1..nz, &w[plane..nz * plane]) };
                 let slot = FieldSlot { chunk, offset: self.product_offsets[k] };
-                t.to_spectral(modes, field, 0..nz, &mut self.products, slot, &mut self.staging);
-            }
-            for (k, field) in face_products.iter().enumerate() {
-                let slot = FieldSlot { chunk, offset: self.product_offsets[4 + k] };
-                t.to_spectral(modes, field, 1..nz, &mut self.products, slot, &mut self.staging);
+                t.to_spectral(modes, field, planes, &mut self.products, slot, &mut self.staging);
             }
         }
     }

@@ -238,12 +238,29 @@ impl HorizontalTransform {
         slot: FieldSlot,
         staging: &mut [Complex64],
     ) {
-        let (nx, ny, mx, pl) = (self.nx, self.ny, self.nx / 2 + 1, self.plane_len());
+        let (nx, ny) = (self.nx, self.ny);
+        let fill = |k: usize, y: usize, row: &mut [f64]| row.copy_from_slice(&physical[(k * ny + y) * nx..][..nx]);
+        self.to_spectral_with(modes, planes, fill, data, slot, staging);
+    }
+
+    /// `to_spectral` of a field made row by row: `fill(k, y, row)` writes row y of the k-th
+    /// plane of `planes`. The nonlinear products are formed this way, just before their
+    /// transform, instead of being stored as fields.
+    pub fn to_spectral_with(
+        &self,
+        modes: &ModeSet,
+        planes: Range<usize>,
+        fill: impl Fn(usize, usize, &mut [f64]) + Sync,
+        data: &mut [Complex64],
+        slot: FieldSlot,
+        staging: &mut [Complex64],
+    ) {
+        let (ny, mx, pl) = (self.ny, self.nx / 2 + 1, self.plane_len());
         let staging = &mut staging[..planes.len() * pl];
-        staging.par_chunks_mut(pl).zip(physical.par_chunks(nx * ny)).zip(planes.clone().into_par_iter()).for_each(|((plane, field), z)| {
+        staging.par_chunks_mut(pl).zip(planes.clone().into_par_iter()).enumerate().for_each(|(k, (plane, z))| {
             let s = &mut *self.scratch[z].lock().expect("one plane per task");
             for y in 0..ny {
-                s.row.copy_from_slice(&field[y * nx..(y + 1) * nx]);
+                fill(k, y, &mut s.row);
                 self.forward_x
                     .process_with_scratch(&mut s.row, &mut plane[y * mx..(y + 1) * mx], &mut s.real_scratch)
                     .expect("lengths fixed at planning");
@@ -327,6 +344,39 @@ mod tests {
             field(&t, |x, y, z| -(TAU * 3.0 / 0.12) * (TAU * 3.0 * x / 0.12).sin() * (TAU * 2.0 * y / 0.06).sin() * (1.0 + z as f64));
         let scale = TAU * 3.0 / 0.12 * 3.0;
         assert!(exact.iter().zip(&back).all(|(a, b)| (a - b).abs() < 1e-12 * scale));
+    }
+
+    /// The grouped transforms agree with the plain ones on the kept modes, zero the others,
+    /// and invert each other on a dealiased field.
+    #[test]
+    fn grouped_transforms_match_and_invert() {
+        let (nx, ny, nz) = (12, 10, 3);
+        let t = HorizontalTransform::new(nx, ny, nz, 1.0, 0.7);
+        let modes = t.modes();
+        let u = field(&t, |x, y, z| {
+            (TAU * x).sin() * (TAU * 3.0 * y / 0.7).cos() + 0.3 * (TAU * 6.0 * x).cos() + z as f64 * (TAU * 2.0 * y / 0.7).sin()
+        });
+        let chunk = nz * modes.plane_block();
+        let slot = FieldSlot { chunk, offset: 0 };
+        let mut grouped = vec![Complex64::new(0.0, 0.0); modes.groups() * chunk];
+        let mut staging = vec![Complex64::new(0.0, 0.0); nz * t.plane_len()];
+        t.to_spectral(&modes, &u, 0..nz, &mut grouped, slot, &mut staging);
+        let mut plain = vec![Complex64::new(0.0, 0.0); nz * t.plane_len()];
+        t.forward(&u, &mut plain);
+        let mx = nx / 2 + 1;
+        for z in 0..nz {
+            for (k, &m) in modes.columns.iter().enumerate() {
+                for (j, &n) in modes.rows.iter().enumerate() {
+                    let g = grouped[(k / GROUP) * chunk + z * modes.plane_block() + j * GROUP + k % GROUP];
+                    assert!((g - plain[z * t.plane_len() + n * mx + m]).norm() < 1e-12);
+                }
+            }
+        }
+        // Back: the field without its m = 6 (beyond n_x/3 = 4) part.
+        let mut back = vec![0.0; u.len()];
+        t.to_physical(&modes, &grouped, slot, 0..nz, &mut back);
+        let kept = field(&t, |x, y, z| (TAU * x).sin() * (TAU * 3.0 * y / 0.7).cos() + z as f64 * (TAU * 2.0 * y / 0.7).sin());
+        assert!(kept.iter().zip(&back).all(|(a, b)| (a - b).abs() < 1e-13));
     }
 
     #[test]
