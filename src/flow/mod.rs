@@ -1,7 +1,9 @@
-//! Kernels of the carrier-phase solver (PAPER.md Eqs. 1–2; issue 3): the stretched staggered
-//! grid in z and its second-order operators, the tridiagonal solver, the RK3 coefficients,
-//! the laminar mean-flow solver that verifies them, and the per-mode pressure projection.
-//! The spectral x–y part, the nonlinear terms and the ECS glue come next.
+//! The carrier-phase solver (PAPER.md Eqs. 1–2; issue 3), as kernels that never name an ECS
+//! type: the stretched staggered grid in z and its operators (`grid`), the Thomas solver, the
+//! RK3–CN coefficients, the laminar mean-flow solver and the linearised mode solver that verify
+//! them (`startup`, `linear`), the per-mode projection, the horizontal transforms (`spectral`),
+//! the z operations of a group of modes (`modes`), the full solver (`solver`) and its run file
+//! (`output`). The ECS glue is `systems/flow_*.rs`.
 
 pub mod grid;
 pub mod linear;

@@ -310,10 +310,10 @@ pub fn project(
     let nz = ops.grid.cells();
     let k = waves.k2.len();
     let i = Complex64::i();
-    let (dz, zc) = (&ops.grid.widths, &ops.grid.centres);
-    for z in 0..nz {
+    let zc = &ops.grid.centres;
+    for (z, dz) in ops.grid.widths.iter().enumerate() {
         let row = z * k;
-        let inverse_dz = 1.0 / dz[z];
+        let inverse_dz = 1.0 / dz;
         for m in 0..k {
             scratch.phi[row + m] = i * (u[row + m] * waves.kx[m] + v[row + m] * waves.ky[m]) + (w[row + k + m] - w[row + m]) * inverse_dz;
         }

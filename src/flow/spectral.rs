@@ -1,6 +1,7 @@
 //! Horizontal transforms of the pseudospectral solver: per z-plane, a real FFT along x and a
-//! complex FFT along y (rustfft/realfft), planes in parallel, with the 2/3-rule dealiasing
-//! and Nyquist modes kept at zero. Physical fields are [z][y][x] (x fastest); spectral ones
+//! complex FFT along y (rustfft/realfft), planes in parallel. The solver's transforms work on
+//! the modes kept by the 2/3 rule (`ModeSet`); `forward` and `inverse` are the plain full
+//! transforms that the tests compare them with. Physical fields are [z][y][x] (x fastest); spectral ones
 //! [z][k_y][k_x] with k_x = 0 … n_x/2. The forward transform is unnormalised, the inverse
 //! divides by n_x n_y, so inverse(forward(f)) = f.
 
@@ -110,22 +111,6 @@ impl HorizontalTransform {
                 }
             },
         );
-    }
-
-    /// Zero the modes beyond the 2/3 rule (|m| > n_x/3 or |n| > n_y/3) and the Nyquist modes.
-    pub fn dealias(&self, spectral: &mut [Complex64]) {
-        let (ny, mx) = (self.ny, self.nx / 2 + 1);
-        let (cut_x, cut_y) = (self.nx / 3, self.ny / 3);
-        spectral.par_chunks_mut(self.plane_len()).for_each(|plane| {
-            for y in 0..ny {
-                let signed = if y <= ny / 2 { y } else { ny - y };
-                for m in 0..mx {
-                    if m > cut_x || signed > cut_y || m == self.nx / 2 || (ny % 2 == 0 && y == ny / 2) {
-                        plane[y * mx + m] = Complex64::new(0.0, 0.0);
-                    }
-                }
-            }
-        });
     }
 }
 
@@ -377,16 +362,5 @@ mod tests {
         t.to_physical(&modes, &grouped, slot, 0..nz, &mut back);
         let kept = field(&t, |x, y, z| (TAU * x).sin() * (TAU * 3.0 * y / 0.7).cos() + z as f64 * (TAU * 2.0 * y / 0.7).sin());
         assert!(kept.iter().zip(&back).all(|(a, b)| (a - b).abs() < 1e-13));
-    }
-
-    #[test]
-    fn dealiasing_keeps_two_thirds() {
-        let t = HorizontalTransform::new(12, 12, 1, 1.0, 1.0);
-        let mut spectral = vec![Complex64::new(1.0, 1.0); t.plane_len()];
-        t.dealias(&mut spectral);
-        let mx = 7;
-        let kept = |m: usize, n: usize| spectral[n * mx + m] != Complex64::new(0.0, 0.0);
-        assert!(kept(4, 4) && kept(0, 8) && kept(4, 0));
-        assert!(!kept(5, 0) && !kept(0, 5) && !kept(0, 7) && !kept(6, 0) && !kept(0, 6));
     }
 }
