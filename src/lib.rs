@@ -1,5 +1,6 @@
 pub mod contact;
 pub mod contact_forces;
+pub mod coupling;
 pub mod integrate;
 pub mod neighbours;
 pub mod output;

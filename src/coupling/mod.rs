@@ -1,0 +1,3 @@
+//! Kernels of the two-way coupling of grains and flow (PAPER.md Eqs. 3–5; issue 4).
+
+pub mod interpolation;
