@@ -233,6 +233,9 @@ pub enum ForceSpec {
     /// A uniform force per unit mass a (m/s²) on every grain, F = m a: a stand-in for a
     /// driving flow in DEM-only tests (as LAMMPS's `fix addforce` in shared/bench/lammps).
     BodyAcceleration((f64, f64, f64)),
+    /// The fluid's drag, ½ ρ_f C_D A |u_f − v_p| (u_f − v_p) with C_D of Eq. 5 (PAPER.md Eqs. 4–5),
+    /// u_f interpolated at the grain centre from the flow (sixth-order Lagrange). Needs a flow.
+    Drag,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
@@ -449,6 +452,9 @@ impl Scene {
                 return Err(fail("forces", format!("{f:?} twice"), "each force may be listed once"));
             }
             seen.push(kind);
+            if *f == ForceSpec::Drag && (self.flow.is_none() || self.fluid.is_none()) {
+                return Err(fail("forces", "Drag".into(), "drag needs a fluid and a flow (add `flow: Flow(...)`)"));
+            }
             if let ForceSpec::BodyAcceleration(a) = f {
                 if !(a.0.is_finite() && a.1.is_finite() && a.2.is_finite()) {
                     return Err(fail("forces", format!("{f:?}"), "the acceleration must be finite"));

@@ -1,10 +1,13 @@
 //! One DEM step done.
 
-use super::resources::Clock;
+use super::resources::{Clock, CouplingClock};
 use bevy_ecs::prelude::*;
 
-pub fn advance_clock(mut clock: ResMut<Clock>) {
+pub fn advance_clock(mut clock: ResMut<Clock>, coupling: Option<ResMut<CouplingClock>>) {
     clock.step += 1;
+    if let Some(mut coupling) = coupling {
+        coupling.substeps_left -= 1;
+    }
     // Time from the step count, so that it does not drift by accumulated round-off.
     clock.time = clock.step as f64 * clock.dem_step;
 }

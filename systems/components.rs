@@ -48,3 +48,8 @@ pub struct GrainId(pub u32);
 /// Tag of a fixed roughness hemisphere of the bed, with its slot in the bed arrays.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Roughness(pub u32);
+
+/// The fluid velocity at the grain centre (m/s), interpolated from the frozen flow before the
+/// forces of each DEM step; present on grains only when the scene has a flow.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct FluidAtParticle(pub DVec3);

@@ -41,65 +41,12 @@ impl FlowSimulation {
     }
 
     fn from_scene(scene: Scene, text: String, path: &Path) -> Result<FlowSimulation, SetupError> {
-        let invalid = |field: &str, value: String, allowed: String| SceneError::Invalid {
-            path: path.to_path_buf(),
-            location: crate::scene::locate_field(&text, field).map(|(l, c)| format!(":{l}:{c}")).unwrap_or_default(),
-            field: field.into(),
-            value,
-            allowed,
-        };
         let (Some(spec), Some(fluid), None) = (&scene.flow, &scene.fluid, &scene.grains) else {
             return Err(SetupError::Schedule(format!("{}: a FlowSimulation needs a flow, a fluid and no grains", path.display())));
         };
         let pool =
             rayon::ThreadPoolBuilder::new().build().map_err(|e| SetupError::Schedule(format!("cannot start the worker threads: {e}")))?;
-        let mut solver = pool.install(|| -> Result<ChannelFlow, SetupError> {
-            let mut solver = ChannelFlow::new(geometry(&scene, spec), fluid.kinematic_viscosity, forcing(spec));
-            match &spec.initial {
-                FlowInitial::Laminar { perturbation } => {
-                    solver.set_laminar();
-                    if *perturbation > 0.0 {
-                        solver.perturb(*perturbation, scene.seed);
-                    }
-                }
-                FlowInitial::File { path: file } => {
-                    let resolved = Scene::resolve(path, file);
-                    let (nx, ny, nz, u, v, w) =
-                        read_last_field(&resolved).map_err(|e| invalid("flow.initial", format!("File(path: {file:?})"), e))?;
-                    let g = spec.grid;
-                    if (nx, ny, nz) != (g.nx, g.ny, g.nz) {
-                        return Err(invalid(
-                            "flow.initial",
-                            format!("a {nx} x {ny} x {nz} field in {}", resolved.display()),
-                            format!("the field must be on the scene's grid {} x {} x {}", g.nx, g.ny, g.nz),
-                        )
-                        .into());
-                    }
-                    solver.set_velocity(&u, &v, &w);
-                }
-            }
-            Ok(solver)
-        })?;
-        let rule = match spec.step {
-            FlowStep::Fixed(dt) => {
-                let rate = pool.install(|| solver.advection_rate_now());
-                if rate * dt > CFL_LIMIT {
-                    return Err(invalid(
-                        "flow.step",
-                        format!("Fixed({dt:e})"),
-                        format!(
-                            "the initial field's advection rate {rate:.4e} 1/s makes the CFL {:.3}, above the RK3 limit √3: use Fixed(dt) with dt ≤ {:.4e} s (CFL 1 at {:.4e} s) or Cfl(cfl: 1.0, max: ...)",
-                            rate * dt,
-                            CFL_LIMIT / rate,
-                            1.0 / rate
-                        ),
-                    )
-                    .into());
-                }
-                StepRule::Fixed(dt)
-            }
-            FlowStep::Cfl { cfl, max } => StepRule::Cfl { target: cfl, max },
-        };
+        let (solver, rule) = build_flow(&scene, spec, fluid.kinematic_viscosity, &text, path, &pool)?;
         let mut world = World::new();
         let nz = spec.grid.nz;
         let series_interval = scene.output.series_interval.unwrap_or(scene.time.duration / 1000.0);
@@ -115,7 +62,6 @@ impl FlowSimulation {
             error: None,
             started: std::time::Instant::now(),
         });
-        solver.last_dt = 0.0;
         world.insert_resource(FlowField { solver, rule });
         world.insert_resource(FlowHealth::default());
         let mut schedule = flow_step_schedule();
@@ -247,6 +193,73 @@ impl FlowSimulation {
         }
         self.write_series(status)
     }
+}
+
+/// The solver of a scene's flow in its initial state, and its step rule; a fixed step above
+/// the RK3 limit for the initial field is refused with the step that would work.
+pub fn build_flow(
+    scene: &Scene,
+    spec: &FlowSpec,
+    viscosity: f64,
+    text: &str,
+    path: &Path,
+    pool: &rayon::ThreadPool,
+) -> Result<(ChannelFlow, StepRule), SetupError> {
+    let invalid = |field: &str, value: String, allowed: String| SceneError::Invalid {
+        path: path.to_path_buf(),
+        location: crate::scene::locate_field(text, field).map(|(l, c)| format!(":{l}:{c}")).unwrap_or_default(),
+        field: field.into(),
+        value,
+        allowed,
+    };
+    let mut solver = pool.install(|| -> Result<ChannelFlow, SetupError> {
+        let mut solver = ChannelFlow::new(geometry(scene, spec), viscosity, forcing(spec));
+        match &spec.initial {
+            FlowInitial::Laminar { perturbation } => {
+                solver.set_laminar();
+                if *perturbation > 0.0 {
+                    solver.perturb(*perturbation, scene.seed);
+                }
+            }
+            FlowInitial::File { path: file } => {
+                let resolved = Scene::resolve(path, file);
+                let (nx, ny, nz, u, v, w) =
+                    read_last_field(&resolved).map_err(|e| invalid("flow.initial", format!("File(path: {file:?})"), e))?;
+                let g = spec.grid;
+                if (nx, ny, nz) != (g.nx, g.ny, g.nz) {
+                    return Err(invalid(
+                        "flow.initial",
+                        format!("a {nx} x {ny} x {nz} field in {}", resolved.display()),
+                        format!("the field must be on the scene's grid {} x {} x {}", g.nx, g.ny, g.nz),
+                    )
+                    .into());
+                }
+                solver.set_velocity(&u, &v, &w);
+            }
+        }
+        Ok(solver)
+    })?;
+    let rate = pool.install(|| solver.advection_rate_now());
+    let rule = match spec.step {
+        FlowStep::Fixed(dt) => {
+            if rate * dt > CFL_LIMIT {
+                return Err(invalid(
+                    "flow.step",
+                    format!("Fixed({dt:e})"),
+                    format!(
+                        "the initial field's advection rate {rate:.4e} 1/s makes the CFL {:.3}, above the RK3 limit √3: use Fixed(dt) with dt ≤ {:.4e} s (CFL 1 at {:.4e} s) or Cfl(cfl: 1.0, max: ...)",
+                        rate * dt,
+                        CFL_LIMIT / rate,
+                        1.0 / rate
+                    ),
+                )
+                .into());
+            }
+            StepRule::Fixed(dt)
+        }
+        FlowStep::Cfl { cfl, max } => StepRule::Cfl { target: cfl, max },
+    };
+    Ok((solver, rule))
 }
 
 fn geometry(scene: &Scene, spec: &FlowSpec) -> ChannelGeometry {

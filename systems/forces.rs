@@ -21,6 +21,7 @@ pub fn systems_for(force: ForceSpec) -> ScheduleConfigs<ScheduleSystem> {
     match force {
         ForceSpec::Gravity => gravity.into_configs(),
         ForceSpec::BodyAcceleration(_) => body_acceleration.into_configs(),
+        ForceSpec::Drag => super::drag::drag.into_configs(),
     }
 }
 
@@ -29,5 +30,7 @@ pub fn insert_resources(force: ForceSpec, world: &mut World) {
     match force {
         ForceSpec::Gravity => {}
         ForceSpec::BodyAcceleration(a) => world.insert_resource(BodyAcceleration(DVec3::new(a.0, a.1, a.2))),
+        // FluidProperties come with the flow (the scene check makes Drag need one).
+        ForceSpec::Drag => {}
     }
 }

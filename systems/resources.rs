@@ -141,3 +141,33 @@ pub struct FlowRecord {
     pub error: Option<String>,
     pub started: std::time::Instant,
 }
+
+/// The flow held frozen over a flow step's DEM substeps (PAPER.md): its velocity in physical
+/// space and the interpolator onto grain centres.
+#[derive(Resource)]
+pub struct FrozenFlow {
+    pub u: Vec<f64>,
+    pub v: Vec<f64>,
+    pub w: Vec<f64>,
+    pub interpolator: crate::coupling::interpolation::VelocityInterpolator,
+}
+
+/// The fluid properties the hydrodynamic forces read.
+#[derive(Resource, Clone, Copy, Debug)]
+pub struct FluidProperties {
+    pub density: f64,
+    pub viscosity: f64,
+    pub diameter: f64,
+}
+
+/// When the next flow step is due: DEM substeps left in the current flow step, and how the
+/// next flow step's substep count is chosen.
+#[derive(Resource, Clone, Copy, Debug)]
+pub struct CouplingClock {
+    pub substeps_left: u64,
+    /// Substeps of the current flow step (Δt = substeps × Δt_p).
+    pub substeps: u64,
+    /// The flow's step rule, quantised to whole DEM steps.
+    pub rule: crate::flow::solver::StepRule,
+    pub flow_steps: u64,
+}

@@ -1,7 +1,9 @@
 //! One DEM step, in the order of the method (velocity Verlet with contact forces):
 //!
+//! 0. `FlowSolve` (coupled runs): a flow step when the last one's substeps are used up.
 //! 1. `IntegrateFirstHalf`: kick by ½Δt with the old forces, drift by Δt.
-//! 2. `Neighbours`: gather the grain state into arrays, rebuild the Verlet lists if needed.
+//! 2. `Neighbours`: gather the grain state into arrays, rebuild the Verlet lists if needed;
+//!    `Interpolate` (coupled runs): the fluid velocity at the grain centres.
 //! 3. `ParticleForces`: reset, then each scene force in its own slot, in scene order.
 //! 4. `Contact`: Hertz–Mindlin contact forces and torques.
 //! 5. `IntegrateSecondHalf`: kick by ½Δt with the new forces; advance the clock.
@@ -24,8 +26,12 @@ use bevy_ecs::schedule::{LogLevel, ScheduleBuildSettings, ScheduleLabel};
 
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
 pub enum DemSet {
+    /// A coupled run's flow step, when the substeps of the last one are used up.
+    FlowSolve,
     IntegrateFirstHalf,
     Neighbours,
+    /// The fluid velocity at the grain centres (coupled runs).
+    Interpolate,
     ParticleForces,
     Contact,
     IntegrateSecondHalf,
@@ -71,8 +77,11 @@ pub fn strict(schedule: &mut Schedule) {
     schedule.set_build_settings(ScheduleBuildSettings { ambiguity_detection: LogLevel::Error, ..Default::default() });
 }
 
-fn add_force_evaluation(schedule: &mut Schedule, forces: &[ForceSpec]) {
+fn add_force_evaluation(schedule: &mut Schedule, forces: &[ForceSpec], coupled: bool) {
     schedule.add_systems((gather_grains, update_neighbours).chain().in_set(DemSet::Neighbours));
+    if coupled {
+        schedule.add_systems(super::interpolate_fluid::interpolate_fluid.in_set(DemSet::Interpolate));
+    }
     schedule.add_systems(reset_forces.in_set(DemSet::ParticleForces).before(ForceSlot(0)));
     for (k, &force) in forces.iter().enumerate() {
         schedule.configure_sets(ForceSlot(k).in_set(DemSet::ParticleForces));
@@ -84,14 +93,17 @@ fn add_force_evaluation(schedule: &mut Schedule, forces: &[ForceSpec]) {
     schedule.add_systems(contact_forces.in_set(DemSet::Contact));
 }
 
-/// The schedule of one DEM step.
-pub fn dem_step_schedule(forces: &[ForceSpec]) -> Schedule {
+/// The schedule of one DEM step; `coupled` adds the flow step (when due) and the
+/// interpolation of the fluid velocity.
+pub fn dem_step_schedule(forces: &[ForceSpec], coupled: bool) -> Schedule {
     let mut schedule = Schedule::new(DemStep);
     strict(&mut schedule);
     schedule.configure_sets(
         (
+            DemSet::FlowSolve,
             DemSet::IntegrateFirstHalf,
             DemSet::Neighbours,
+            DemSet::Interpolate,
             DemSet::ParticleForces,
             DemSet::Contact,
             DemSet::IntegrateSecondHalf,
@@ -100,8 +112,11 @@ pub fn dem_step_schedule(forces: &[ForceSpec]) -> Schedule {
         )
             .chain(),
     );
+    if coupled {
+        schedule.add_systems(super::couple_flow::couple_flow.in_set(DemSet::FlowSolve));
+    }
     schedule.add_systems(integrate_first_half.in_set(DemSet::IntegrateFirstHalf));
-    add_force_evaluation(&mut schedule, forces);
+    add_force_evaluation(&mut schedule, forces, coupled);
     schedule.add_systems((integrate_second_half, advance_clock).chain().in_set(DemSet::IntegrateSecondHalf));
     schedule.add_systems(measure_series.in_set(DemSet::Measure));
     schedule.add_systems(write_snapshots.in_set(DemSet::Output));
@@ -109,10 +124,10 @@ pub fn dem_step_schedule(forces: &[ForceSpec]) -> Schedule {
 }
 
 /// Forces of the current state only (before the first step, which needs F(x₀)).
-pub fn force_evaluation_schedule(forces: &[ForceSpec]) -> Schedule {
+pub fn force_evaluation_schedule(forces: &[ForceSpec], coupled: bool) -> Schedule {
     let mut schedule = Schedule::new(EvaluateForces);
     strict(&mut schedule);
-    schedule.configure_sets((DemSet::Neighbours, DemSet::ParticleForces, DemSet::Contact).chain());
-    add_force_evaluation(&mut schedule, forces);
+    schedule.configure_sets((DemSet::Neighbours, DemSet::Interpolate, DemSet::ParticleForces, DemSet::Contact).chain());
+    add_force_evaluation(&mut schedule, forces, coupled);
     schedule
 }

@@ -7,10 +7,13 @@
 //! ```
 
 use super::components::*;
+use super::flow_simulation::build_flow;
 use super::measure_series::series_row;
 use super::resources::*;
 use super::schedule::{dem_step_schedule, force_evaluation_schedule};
 use super::write_snapshots::write_snapshot_now;
+use crate::coupling::interpolation::VelocityInterpolator;
+use crate::flow::grid::Top;
 use crate::neighbours::NeighbourLists;
 use crate::output::{OutputError, RunFile, RunHeader};
 use crate::scene::{Scene, SceneError};
@@ -185,21 +188,35 @@ impl Simulation {
         for &force in &scene.forces {
             super::forces::insert_resources(force, &mut world);
         }
-        let mut step_schedule = dem_step_schedule(&scene.forces);
+        let pool = thread_pool(None)?;
+        let coupled = scene.flow.is_some();
+        if let (Some(spec), Some(fluid)) = (&scene.flow, &scene.fluid) {
+            let (solver, rule) = build_flow(&scene, spec, fluid.kinematic_viscosity, &text, path, &pool)?;
+            let grid = solver.grid();
+            let g = solver.geometry;
+            let interpolator = VelocityInterpolator::new(g.nx, g.ny, g.lx, g.ly, &grid.centres, &grid.faces, g.top == Top::NoSlip);
+            let (u, v, w) = pool.install(|| solver.velocity());
+            world.insert_resource(FrozenFlow { u, v, w, interpolator });
+            world.insert_resource(FluidProperties {
+                density: fluid.density,
+                viscosity: fluid.kinematic_viscosity,
+                diameter: 2.0 * derived.radius,
+            });
+            world.insert_resource(CouplingClock { substeps_left: 0, substeps: 0, rule, flow_steps: 0 });
+            world.insert_resource(FlowField { solver, rule });
+            world.insert_resource(FlowHealth::default());
+            let grains: Vec<Entity> = world.query_filtered::<Entity, With<GrainIndex>>().iter(&world).collect();
+            for e in grains {
+                world.entity_mut(e).insert(FluidAtParticle::default());
+            }
+        }
+        let mut step_schedule = dem_step_schedule(&scene.forces, coupled);
         step_schedule.initialize(&mut world).map_err(|e| SetupError::Schedule(format!("{e:?}")))?;
-        let mut evaluate = force_evaluation_schedule(&scene.forces);
+        let mut evaluate = force_evaluation_schedule(&scene.forces, coupled);
         evaluate.initialize(&mut world).map_err(|e| SetupError::Schedule(format!("{e:?}")))?;
-        evaluate.run(&mut world);
+        pool.install(|| evaluate.run(&mut world));
 
-        let mut sim = Simulation {
-            world,
-            step_schedule,
-            pool: thread_pool(None)?,
-            scene,
-            scene_text: text.clone(),
-            scene_path: path.to_path_buf(),
-            derived,
-        };
+        let mut sim = Simulation { world, step_schedule, pool, scene, scene_text: text.clone(), scene_path: path.to_path_buf(), derived };
         sim.push_series_row();
         if let Some(f) = sim.world.resource_mut::<Health>().failure.take() {
             return Err(invalid("grains.placement", f.to_string(), "the initial state must be valid".into()).into());
@@ -290,6 +307,15 @@ impl Simulation {
                 step_schedule.run(world);
                 if let Some(f) = world.resource::<Health>().failure.clone() {
                     return Err(f);
+                }
+                if let Some(f) = world.get_resource::<FlowHealth>().and_then(|h| h.failure.clone()) {
+                    return Err(RunFailure {
+                        step: world.resource::<Clock>().step,
+                        time: f.time,
+                        grain: 0,
+                        entity: "flow".into(),
+                        what: f.to_string(),
+                    });
                 }
                 if let Some(what) = world.resource_mut::<Output>().error.take() {
                     let clock = world.resource::<Clock>();

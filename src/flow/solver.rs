@@ -269,11 +269,18 @@ impl ChannelFlow {
     pub fn velocity(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let (nz, plane) = (self.geometry.nz, self.geometry.nx * self.geometry.ny);
         let (mut u, mut v, mut w) = (vec![0.0; nz * plane], vec![0.0; nz * plane], vec![0.0; (nz + 1) * plane]);
-        let t = &self.transform;
-        t.to_physical(&self.modes, &self.state, self.slot(U), 0..nz, &mut u);
-        t.to_physical(&self.modes, &self.state, self.slot(V), 0..nz, &mut v);
-        t.to_physical(&self.modes, &self.state, self.slot(W), 1..nz, &mut w[plane..nz * plane]);
+        self.velocity_into(&mut u, &mut v, &mut w);
         (u, v, w)
+    }
+
+    /// `velocity` into arrays of the same sizes (allocation-free; the end faces of w stay as
+    /// they are, zero when zeroed once).
+    pub fn velocity_into(&self, u: &mut [f64], v: &mut [f64], w: &mut [f64]) {
+        let (nz, plane) = (self.geometry.nz, self.geometry.nx * self.geometry.ny);
+        let t = &self.transform;
+        t.to_physical(&self.modes, &self.state, self.slot(U), 0..nz, u);
+        t.to_physical(&self.modes, &self.state, self.slot(V), 0..nz, v);
+        t.to_physical(&self.modes, &self.state, self.slot(W), 1..nz, &mut w[plane..nz * plane]);
     }
 
     /// A body force per unit mass (m/s²) held until replaced: f_x, f_y at centres, f_z on the

@@ -1,0 +1,46 @@
+//! `FlowSolve` of a coupled run: when the DEM substeps of a flow step are used up, one RK3
+//! step of the flow over the next Δt = n Δt_p (n whole DEM steps, from the flow's step rule
+//! and the last advection rate), then the new field is frozen for the next n substeps
+//! (PAPER.md's time structure).
+
+use super::resources::{Clock, CouplingClock, FlowField, FlowHealth, FrozenFlow};
+use crate::flow::solver::StepRule;
+use bevy_ecs::prelude::*;
+
+pub fn couple_flow(
+    clock: Res<Clock>,
+    mut coupling: ResMut<CouplingClock>,
+    mut flow: ResMut<FlowField>,
+    mut frozen: ResMut<FrozenFlow>,
+    mut health: ResMut<FlowHealth>,
+) {
+    if coupling.substeps_left > 0 || health.failure.is_some() {
+        return;
+    }
+    let substeps = substeps_for(coupling.rule, flow.solver.advection_rate, clock.dem_step);
+    if let Err(failure) = flow.solver.step(StepRule::Fixed(substeps as f64 * clock.dem_step)) {
+        health.failure = Some(failure);
+        return;
+    }
+    coupling.substeps = substeps;
+    coupling.substeps_left = substeps;
+    coupling.flow_steps += 1;
+    let frozen = &mut *frozen;
+    flow.solver.velocity_into(&mut frozen.u, &mut frozen.v, &mut frozen.w);
+}
+
+/// DEM steps per flow step: the rule's Δt rounded to whole steps (at least one). A CFL rule
+/// uses the advection rate of the previous flow step and rounds down.
+pub fn substeps_for(rule: StepRule, rate: f64, dem_step: f64) -> u64 {
+    let dt = match rule {
+        StepRule::Fixed(dt) => return ((dt / dem_step).round() as u64).max(1),
+        StepRule::Cfl { target, max } => {
+            if rate > 0.0 {
+                (target / rate).min(max)
+            } else {
+                max
+            }
+        }
+    };
+    ((dt / dem_step).floor() as u64).max(1)
+}

@@ -1,0 +1,74 @@
+//! Grains in a flow (issue 4, verification 1 and 2): the fluid velocity interpolated at the
+//! grain, the drag of PAPER.md Eqs. 4–5, and the time structure of one flow step followed by
+//! DEM substeps in the frozen flow.
+
+use bedload::coupling::drag::{drag_force, terminal_velocity};
+use bedload::systems::simulation::Simulation;
+use glam::DVec3;
+use std::path::Path;
+
+fn scene(gravity: &str, forcing: &str, position: (f64, f64, f64)) -> String {
+    format!(
+        r#"Scene(
+    name: "coupled",
+    domain: Domain(lx: 0.012, ly: 0.012, lz: 0.02),
+    fluid: Fluid(density: 1000, kinematic_viscosity: 1.003e-6),
+    gravity: {gravity},
+    material: Material(youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: 0.01, friction: 0.6),
+    grains: Grains(diameter: 8e-4, density: 1161, placement: List([GrainInit(position: {position:?})])),
+    flow: Flow(
+        grid: FlowGrid(nx: 8, ny: 8, nz: 16),
+        stretching: 0.0,
+        forcing: {forcing},
+        step: Fixed(1e-3),
+    ),
+    forces: [Gravity, Drag],
+    time: TimeStepping(dem_step: Fixed(2e-6), duration: 0.3, impact_velocity: 0.05),
+)"#
+    )
+}
+
+fn build(text: &str) -> Simulation {
+    Simulation::from_scene_text(text, Path::new("coupled.ron")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Test 1: a grain released in still water reaches the speed at which drag balances its
+/// buoyant weight, solved independently by bisection (0.0253 m/s; Re_p ≈ 20).
+#[test]
+fn a_sphere_settles_at_its_terminal_velocity() {
+    let mut sim = build(&scene("(0, 0, -9.81)", "PressureGradient(0.0)", (0.006, 0.006, 0.018)));
+    sim.run_until(0.3).unwrap();
+    let w = sim.grains().velocities[0].z;
+    let exact = terminal_velocity(8e-4, 1161.0, 1000.0, 1.003e-6, 9.81);
+    assert_eq!(sim.world.resource::<bedload::systems::resources::CouplingClock>().flow_steps, 300);
+    // The issue asks for 0.5 %; after 7 relaxation times the engine is at 2.7e-10 (measured).
+    assert!((-w / exact - 1.0).abs() < 1e-6, "settling speed {} vs {exact}", -w);
+}
+
+/// Test 2: a grain at rest in the laminar stream u = (G/2ν) z (2h − z), gravity off, relaxes to
+/// the local fluid velocity as the drag law gives: the engine against an RK4 integration of
+/// m du/dt = F_drag(U − u) with U from the analytic profile.
+#[test]
+fn a_grain_relaxes_to_the_stream_at_the_drag_rate() {
+    let (g, nu, h, z0) = (2e-7, 1.003e-6, 0.02, 0.01);
+    let mut sim = build(&scene("(0, 0, 0)", &format!("PressureGradient({g})"), (0.006, 0.006, z0)));
+    let stream = g / (2.0 * nu) * z0 * (2.0 * h - z0);
+    let mass = 1161.0 * std::f64::consts::PI / 6.0 * 8e-4f64.powi(3);
+    let acceleration = |u: f64| drag_force(8e-4, 1000.0, nu, DVec3::new(stream, 0.0, 0.0), DVec3::new(u, 0.0, 0.0)).x / mass;
+    let tau = mass / (3.0 * std::f64::consts::PI * 1000.0 * nu * 8e-4);
+    let (mut u, dt) = (0.0, 1e-5);
+    for _ in 0..(tau / dt).round() as usize {
+        let k1 = acceleration(u);
+        let k2 = acceleration(u + 0.5 * dt * k1);
+        let k3 = acceleration(u + 0.5 * dt * k2);
+        let k4 = acceleration(u + dt * k3);
+        u += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    }
+    sim.run_until((tau / dt).round() * dt).unwrap();
+    let v = sim.grains().velocities[0];
+    // After one Stokes time the grain has reached about 1 − 1/e of the stream.
+    assert!((u / stream - (1.0 - (-1.0f64).exp())).abs() < 0.03, "{}", u / stream);
+    // 1.4e-5 measured: the drag sees the half-step velocity of velocity Verlet.
+    assert!((v.x / u - 1.0).abs() < 1e-4, "engine {} vs ODE {u} (stream {stream})", v.x);
+    assert!(v.y.abs() < 1e-12 * stream && v.z.abs() < 1e-9 * stream, "{v}");
+}
