@@ -170,6 +170,18 @@ pub struct FlowSpec {
     /// Simulated time between velocity-field snapshots (s). Default: first and last only.
     #[serde(default)]
     pub field_interval: Option<f64>,
+    /// With grains: whether their drag acts back on the flow (PAPER.md Eq. 3). Default TwoWay.
+    #[serde(default)]
+    pub coupling: Coupling,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
+pub enum Coupling {
+    /// The flow moves the grains and the grains' drag acts back on the flow.
+    #[default]
+    TwoWay,
+    /// The flow moves the grains and ignores them.
+    OneWay,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]

@@ -53,3 +53,7 @@ pub struct Roughness(pub u32);
 /// forces of each DEM step; present on grains only when the scene has a flow.
 #[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
 pub struct FluidAtParticle(pub DVec3);
+
+/// The drag on the grain in the current DEM step (N), kept for the feedback on the flow.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct DragForce(pub DVec3);

@@ -3,7 +3,7 @@
 //! and the last advection rate), then the new field is frozen for the next n substeps
 //! (PAPER.md's time structure).
 
-use super::resources::{Clock, CouplingClock, FlowField, FlowHealth, FrozenFlow};
+use super::resources::{Clock, CouplingClock, Feedback, FlowField, FlowHealth, FrozenFlow};
 use crate::flow::solver::StepRule;
 use bevy_ecs::prelude::*;
 
@@ -13,11 +13,27 @@ pub fn couple_flow(
     mut flow: ResMut<FlowField>,
     mut frozen: ResMut<FrozenFlow>,
     mut health: ResMut<FlowHealth>,
+    feedback: Option<ResMut<Feedback>>,
 ) {
     if coupling.substeps_left > 0 || health.failure.is_some() {
         return;
     }
     let substeps = substeps_for(coupling.rule, flow.solver.advection_rate, clock.dem_step);
+    if let Some(mut feedback) = feedback {
+        // The impulse the grains gave over the last flow step, applied over this one: the
+        // average force of those substeps when Δt stays the same, and momentum conserved
+        // exactly when it changes.
+        let dt = substeps as f64 * clock.dem_step;
+        let Feedback { fx, fy, fz, force, .. } = &mut *feedback;
+        for (out, impulse) in force.iter_mut().zip([&mut *fx, &mut *fy, &mut *fz]) {
+            for (o, i) in out.iter_mut().zip(impulse.iter_mut()) {
+                *o = *i / dt;
+                *i = 0.0;
+            }
+        }
+        let [bx, by, bz] = &feedback.force;
+        flow.solver.set_body_force(Some((bx, by, bz)));
+    }
     if let Err(failure) = flow.solver.step(StepRule::Fixed(substeps as f64 * clock.dem_step)) {
         health.failure = Some(failure);
         return;

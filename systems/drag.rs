@@ -1,16 +1,23 @@
 //! Drag (PAPER.md Eqs. 4–5): F += ½ ρ_f C_D A |u_f − v_p| (u_f − v_p), u_f from `FluidAtParticle`.
 
-use super::components::{FluidAtParticle, Force, Velocity};
+use super::components::{DragForce, FluidAtParticle, Force, Velocity};
 use super::resources::FluidProperties;
 use crate::coupling::drag::drag_force;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-pub fn drag(fluid: Res<FluidProperties>, mut grains: Query<(&mut Force, &Velocity, &FluidAtParticle)>) {
+pub fn drag(fluid: Res<FluidProperties>, mut grains: Query<(&mut Force, &mut DragForce, &Velocity, &FluidAtParticle)>) {
     let f = *fluid;
-    for (mut force, v, u) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
-        force.bypass_change_detection().par_iter_mut().zip(v.par_iter().zip(u.par_iter())).with_min_len(512).for_each(|(force, (v, u))| {
-            force.0 += drag_force(f.diameter, f.density, f.viscosity, u.0, v.0);
-        });
+    for (mut force, mut drag, v, u) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
+        force
+            .bypass_change_detection()
+            .par_iter_mut()
+            .zip(drag.bypass_change_detection().par_iter_mut())
+            .zip(v.par_iter().zip(u.par_iter()))
+            .with_min_len(512)
+            .for_each(|((force, drag), (v, u))| {
+                drag.0 = drag_force(f.diameter, f.density, f.viscosity, u.0, v.0);
+                force.0 += drag.0;
+            });
     }
 }

@@ -11,6 +11,7 @@ pub mod advance_clock;
 pub mod body_acceleration;
 pub mod contact_forces;
 pub mod couple_flow;
+pub mod deposit_feedback;
 pub mod drag;
 pub mod flow_solve;
 pub mod flow_statistics;

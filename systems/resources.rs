@@ -171,3 +171,16 @@ pub struct CouplingClock {
     pub rule: crate::flow::solver::StepRule,
     pub flow_steps: u64,
 }
+
+/// The grains' feedback on the flow (PAPER.md Eq. 3), summed over the DEM substeps of the
+/// current flow step as an impulse per unit fluid mass and volume (m/s) on the staggered grid;
+/// handed to the next flow step as its body force.
+#[derive(Resource)]
+pub struct Feedback {
+    pub grid: crate::coupling::deposit::FeedbackGrid,
+    pub fx: Vec<f64>,
+    pub fy: Vec<f64>,
+    pub fz: Vec<f64>,
+    /// Scratch for the body force handed to the flow (allocated once).
+    pub force: [Vec<f64>; 3],
+}

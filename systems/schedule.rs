@@ -35,6 +35,8 @@ pub enum DemSet {
     ParticleForces,
     Contact,
     IntegrateSecondHalf,
+    /// The grains' drag reaction onto the flow grid (two-way coupled runs).
+    Deposit,
     Measure,
     Output,
 }
@@ -95,7 +97,7 @@ fn add_force_evaluation(schedule: &mut Schedule, forces: &[ForceSpec], coupled: 
 
 /// The schedule of one DEM step; `coupled` adds the flow step (when due) and the
 /// interpolation of the fluid velocity.
-pub fn dem_step_schedule(forces: &[ForceSpec], coupled: bool) -> Schedule {
+pub fn dem_step_schedule(forces: &[ForceSpec], coupled: bool, two_way: bool) -> Schedule {
     let mut schedule = Schedule::new(DemStep);
     strict(&mut schedule);
     schedule.configure_sets(
@@ -107,11 +109,15 @@ pub fn dem_step_schedule(forces: &[ForceSpec], coupled: bool) -> Schedule {
             DemSet::ParticleForces,
             DemSet::Contact,
             DemSet::IntegrateSecondHalf,
+            DemSet::Deposit,
             DemSet::Measure,
             DemSet::Output,
         )
             .chain(),
     );
+    if two_way {
+        schedule.add_systems(super::deposit_feedback::deposit_feedback.in_set(DemSet::Deposit));
+    }
     if coupled {
         schedule.add_systems(super::couple_flow::couple_flow.in_set(DemSet::FlowSolve));
     }

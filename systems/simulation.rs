@@ -12,10 +12,12 @@ use super::measure_series::series_row;
 use super::resources::*;
 use super::schedule::{dem_step_schedule, force_evaluation_schedule};
 use super::write_snapshots::write_snapshot_now;
+use crate::coupling::deposit::FeedbackGrid;
 use crate::coupling::interpolation::VelocityInterpolator;
 use crate::flow::grid::Top;
 use crate::neighbours::NeighbourLists;
 use crate::output::{OutputError, RunFile, RunHeader};
+use crate::scene::{Coupling, ForceSpec};
 use crate::scene::{Scene, SceneError};
 use crate::setup::{build_bed, largest_initial_overlap, place_grains, Derived};
 use bevy_ecs::prelude::*;
@@ -207,10 +209,25 @@ impl Simulation {
             world.insert_resource(FlowHealth::default());
             let grains: Vec<Entity> = world.query_filtered::<Entity, With<GrainIndex>>().iter(&world).collect();
             for e in grains {
-                world.entity_mut(e).insert(FluidAtParticle::default());
+                world.entity_mut(e).insert((FluidAtParticle::default(), DragForce::default()));
             }
         }
-        let mut step_schedule = dem_step_schedule(&scene.forces, coupled);
+        let two_way =
+            coupled && scene.forces.contains(&ForceSpec::Drag) && scene.flow.as_ref().is_some_and(|f| f.coupling == Coupling::TwoWay);
+        if two_way {
+            let solver = &world.resource::<FlowField>().solver;
+            let (g, grid) = (solver.geometry, solver.grid());
+            let (cells, faces) = (g.nx * g.ny * g.nz, g.nx * g.ny * (g.nz + 1));
+            let feedback_grid = FeedbackGrid::new(g.nx, g.ny, g.lx, g.ly, &grid.centres, &grid.faces);
+            world.insert_resource(Feedback {
+                grid: feedback_grid,
+                fx: vec![0.0; cells],
+                fy: vec![0.0; cells],
+                fz: vec![0.0; faces],
+                force: [vec![0.0; cells], vec![0.0; cells], vec![0.0; faces]],
+            });
+        }
+        let mut step_schedule = dem_step_schedule(&scene.forces, coupled, two_way);
         step_schedule.initialize(&mut world).map_err(|e| SetupError::Schedule(format!("{e:?}")))?;
         let mut evaluate = force_evaluation_schedule(&scene.forces, coupled);
         evaluate.initialize(&mut world).map_err(|e| SetupError::Schedule(format!("{e:?}")))?;

@@ -7,7 +7,7 @@ use bedload::systems::simulation::Simulation;
 use glam::DVec3;
 use std::path::Path;
 
-fn scene(gravity: &str, forcing: &str, position: (f64, f64, f64)) -> String {
+fn scene(gravity: &str, forcing: &str, position: (f64, f64, f64), coupling: &str) -> String {
     format!(
         r#"Scene(
     name: "coupled",
@@ -21,6 +21,7 @@ fn scene(gravity: &str, forcing: &str, position: (f64, f64, f64)) -> String {
         stretching: 0.0,
         forcing: {forcing},
         step: Fixed(1e-3),
+        coupling: {coupling},
     ),
     forces: [Gravity, Drag],
     time: TimeStepping(dem_step: Fixed(2e-6), duration: 0.3, impact_velocity: 0.05),
@@ -32,11 +33,13 @@ fn build(text: &str) -> Simulation {
     Simulation::from_scene_text(text, Path::new("coupled.ron")).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// Single-grain answers need the flow to ignore the grain: these run one-way.
+///
 /// Test 1: a grain released in still water reaches the speed at which drag balances its
 /// buoyant weight, solved independently by bisection (0.0253 m/s; Re_p ≈ 20).
 #[test]
 fn a_sphere_settles_at_its_terminal_velocity() {
-    let mut sim = build(&scene("(0, 0, -9.81)", "PressureGradient(0.0)", (0.006, 0.006, 0.018)));
+    let mut sim = build(&scene("(0, 0, -9.81)", "PressureGradient(0.0)", (0.006, 0.006, 0.018), "OneWay"));
     sim.run_until(0.3).unwrap();
     let w = sim.grains().velocities[0].z;
     let exact = terminal_velocity(8e-4, 1161.0, 1000.0, 1.003e-6, 9.81);
@@ -51,7 +54,7 @@ fn a_sphere_settles_at_its_terminal_velocity() {
 #[test]
 fn a_grain_relaxes_to_the_stream_at_the_drag_rate() {
     let (g, nu, h, z0) = (2e-7, 1.003e-6, 0.02, 0.01);
-    let mut sim = build(&scene("(0, 0, 0)", &format!("PressureGradient({g})"), (0.006, 0.006, z0)));
+    let mut sim = build(&scene("(0, 0, 0)", &format!("PressureGradient({g})"), (0.006, 0.006, z0), "OneWay"));
     let stream = g / (2.0 * nu) * z0 * (2.0 * h - z0);
     let mass = 1161.0 * std::f64::consts::PI / 6.0 * 8e-4f64.powi(3);
     let acceleration = |u: f64| drag_force(8e-4, 1000.0, nu, DVec3::new(stream, 0.0, 0.0), DVec3::new(u, 0.0, 0.0)).x / mass;
@@ -71,4 +74,37 @@ fn a_grain_relaxes_to_the_stream_at_the_drag_rate() {
     // 1.4e-5 measured: the drag sees the half-step velocity of velocity Verlet.
     assert!((v.x / u - 1.0).abs() < 1e-4, "engine {} vs ODE {u} (stream {stream})", v.x);
     assert!(v.y.abs() < 1e-12 * stream && v.z.abs() < 1e-9 * stream, "{v}");
+}
+
+/// Test 4: with the drag acting back on the flow, the fluid's momentum plus the grain's plus
+/// the impulse deposited and not yet handed to the flow stays what it was (x and y; no
+/// external force: gravity off, no pressure gradient, the wall eight cells away). The grain's
+/// momentum is velocity Verlet's m v_{n+½} = m v_n + ½Δt F_n, whose changes are the Δt F_n
+/// that the deposit hands over.
+#[test]
+fn two_way_coupling_conserves_momentum() {
+    let text = scene("(0, 0, 0)", "PressureGradient(0.0)", (0.006, 0.006, 0.01), "TwoWay");
+    let mut sim = build(&text);
+    let v0 = DVec3::new(0.02, -0.01, 0.0);
+    for mut v in sim.world.query::<&mut bedload::systems::components::Velocity>().iter_mut(&mut sim.world) {
+        v.0 = v0;
+    }
+    let mass = 1161.0 * std::f64::consts::PI / 6.0 * 8e-4f64.powi(3);
+    let total = |sim: &mut Simulation| {
+        let drag = sim.world.query::<&bedload::systems::components::DragForce>().iter(&sim.world).next().unwrap().0;
+        let grain = sim.grains().velocities[0] * mass + 0.5 * 2e-6 * drag;
+        let fluid = sim.world.resource::<bedload::systems::resources::FlowField>().solver.momentum();
+        let feedback = sim.world.resource::<bedload::systems::resources::Feedback>();
+        let pending = feedback.grid.total(&feedback.fx, &feedback.fy, &feedback.fz);
+        [grain.x + 1000.0 * (fluid[0] + pending[0]), grain.y + 1000.0 * (fluid[1] + pending[1])]
+    };
+    let before = total(&mut sim);
+    sim.run_until(0.05).unwrap();
+    let after = total(&mut sim);
+    let grain_now = sim.grains().velocities[0];
+    // The grain has given most of its momentum to the water.
+    assert!(grain_now.x < 0.5 * v0.x, "{grain_now}");
+    for i in 0..2 {
+        assert!((after[i] - before[i]).abs() < 1e-12 * (mass * v0.length()), "component {i}: {} vs {}", after[i], before[i]);
+    }
 }

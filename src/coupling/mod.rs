@@ -1,4 +1,5 @@
 //! Kernels of the two-way coupling of grains and flow (PAPER.md Eqs. 3–5; issue 4).
 
+pub mod deposit;
 pub mod drag;
 pub mod interpolation;

@@ -564,6 +564,20 @@ impl ChannelFlow {
         self.pressure_gradient = shift / (dt * (GAMMA[k] + ZETA[k]));
     }
 
+    /// ∫∫∫ (u, v) dV of the fluid (m⁴/s; times ρ_f, its momentum): the mean modes summed
+    /// over the cells.
+    pub fn momentum(&self) -> [f64; 2] {
+        let q = self.waves[0].mean.expect("group 0 holds the mean mode");
+        let g = self.geometry;
+        let area = g.lx * g.ly / self.norm();
+        let mut p = [0.0; 2];
+        for (z, dz) in self.operators.grid.widths.iter().enumerate() {
+            p[0] += self.state[self.at(U, 0, z, q)].re * dz * area;
+            p[1] += self.state[self.at(V, 0, z, q)].re * dz * area;
+        }
+        p
+    }
+
     /// ∫ u dz / h of the mean streamwise velocity (m/s).
     pub fn bulk_velocity(&self) -> f64 {
         self.bulk_weights.iter().zip(self.mean_profile()).map(|(w, u)| w * u).sum()
