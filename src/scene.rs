@@ -173,6 +173,10 @@ pub struct FlowSpec {
     /// With grains: whether their drag acts back on the flow (PAPER.md Eq. 3). Default TwoWay.
     #[serde(default)]
     pub coupling: Coupling,
+    /// With grains: the control plane x = x_p (m) normal to the flow, where the grains that
+    /// cross downstream are counted per flow step. Default lx/2.
+    #[serde(default)]
+    pub control_plane: Option<f64>,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
@@ -517,6 +521,11 @@ impl Scene {
         }
         if !(flow.statistics_from.is_finite() && flow.statistics_from >= 0.0) {
             return Err(fail("flow.statistics_from", flow.statistics_from.to_string(), "must be ≥ 0"));
+        }
+        if let Some(x) = flow.control_plane {
+            if !(x.is_finite() && (0.0..self.domain.lx).contains(&x)) {
+                return Err(fail("flow.control_plane", x.to_string(), &format!("must lie in [0, lx = {})", self.domain.lx)));
+            }
         }
         if let Some(dt) = flow.field_interval {
             if !(dt.is_finite() && dt > 0.0) {

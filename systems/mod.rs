@@ -10,6 +10,7 @@ pub mod simulation;
 pub mod advance_clock;
 pub mod body_acceleration;
 pub mod contact_forces;
+pub mod count_crossings;
 pub mod couple_flow;
 pub mod deposit_feedback;
 pub mod drag;

@@ -184,3 +184,17 @@ pub struct Feedback {
     /// Scratch for the body force handed to the flow (allocated once).
     pub force: [Vec<f64>; 3],
 }
+
+/// The control plane of a coupled run: each grain's unwrapped x, and the count of downstream
+/// crossings in the current flow step; `counts` holds one entry per completed flow step
+/// (its end time and s), so S(t) is their running sum.
+#[derive(Resource, Clone, Debug)]
+pub struct ControlPlane {
+    pub plane: f64,
+    pub lx: f64,
+    /// Per kernel slot: the unwrapped and the wrapped x at the last count.
+    pub unwrapped: Vec<f64>,
+    pub wrapped: Vec<f64>,
+    pub current: u64,
+    pub counts: Vec<(f64, u64)>,
+}

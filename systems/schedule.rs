@@ -119,6 +119,9 @@ pub fn dem_step_schedule(forces: &[ForceSpec], coupled: bool, two_way: bool) -> 
         schedule.add_systems(super::deposit_feedback::deposit_feedback.in_set(DemSet::Deposit));
     }
     if coupled {
+        schedule.add_systems(super::count_crossings::count_crossings.in_set(DemSet::Measure));
+    }
+    if coupled {
         schedule.add_systems(super::couple_flow::couple_flow.in_set(DemSet::FlowSolve));
     }
     schedule.add_systems(integrate_first_half.in_set(DemSet::IntegrateFirstHalf));

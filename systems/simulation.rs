@@ -205,6 +205,15 @@ impl Simulation {
                 diameter: 2.0 * derived.radius,
             });
             world.insert_resource(CouplingClock { substeps_left: 0, substeps: 0, rule, flow_steps: 0 });
+            let slot_x: Vec<f64> = initial.positions.iter().map(|p| p.x).collect();
+            world.insert_resource(ControlPlane {
+                plane: spec.control_plane.unwrap_or(0.5 * scene.domain.lx),
+                lx: scene.domain.lx,
+                unwrapped: slot_x.clone(),
+                wrapped: slot_x,
+                current: 0,
+                counts: Vec::new(),
+            });
             world.insert_resource(FlowField { solver, rule });
             world.insert_resource(FlowHealth::default());
             let grains: Vec<Entity> = world.query_filtered::<Entity, With<GrainIndex>>().iter(&world).collect();

@@ -108,3 +108,33 @@ fn two_way_coupling_conserves_momentum() {
         assert!((after[i] - before[i]).abs() < 1e-12 * (mass * v0.length()), "component {i}: {} vs {}", after[i], before[i]);
     }
 }
+
+/// Test 5 through the engine: one grain drifting downstream twice through the plane (once
+/// across the periodic seam in between), one drifting upstream through it: S = 2, counted in
+/// the flow steps where the crossings happen; the upstream one counts nothing.
+#[test]
+fn the_control_plane_counts_downstream_crossings_only() {
+    let text = r#"Scene(
+    name: "plane",
+    domain: Domain(lx: 0.012, ly: 0.012, lz: 0.02),
+    fluid: Fluid(density: 1000, kinematic_viscosity: 1.003e-6),
+    gravity: (0, 0, 0),
+    material: Material(youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: 0.01, friction: 0.6),
+    grains: Grains(diameter: 8e-4, density: 1161, placement: List([
+        GrainInit(position: (0.002, 0.003, 0.01), velocity: (0.1, 0, 0)),
+        GrainInit(position: (0.008, 0.009, 0.012), velocity: (-0.1, 0, 0)),
+    ])),
+    flow: Flow(grid: FlowGrid(nx: 8, ny: 8, nz: 8), forcing: PressureGradient(0.0), step: Fixed(1e-3), control_plane: 0.006),
+    forces: [],
+    time: TimeStepping(dem_step: Fixed(2e-6), duration: 0.25, impact_velocity: 0.1),
+)"#;
+    let mut sim = build(text);
+    sim.run_until(0.25).unwrap();
+    let plane = sim.world.resource::<bedload::systems::resources::ControlPlane>();
+    assert_eq!(plane.counts.len(), 250);
+    let crossings: Vec<(f64, u64)> = plane.counts.iter().copied().filter(|c| c.1 > 0).collect();
+    assert_eq!(crossings.len(), 2, "{crossings:?}");
+    // x = 0.006 at t = 0.04 s and again one period (0.12 s) later.
+    assert!((crossings[0].0 - 0.04).abs() <= 1e-3 + 1e-12 && (crossings[1].0 - 0.16).abs() <= 1e-3 + 1e-12, "{crossings:?}");
+    assert_eq!(plane.counts.iter().map(|c| c.1).sum::<u64>(), 2);
+}

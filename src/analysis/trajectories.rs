@@ -260,18 +260,26 @@ impl Trajectories {
         for p in 0..self.particle_ids.len() {
             let x = &self.x[p * n_t..(p + 1) * n_t];
             for n in 1..n_t {
-                let c = ((x[n] - plane) / lx).floor() - ((x[n - 1] - plane) / lx).floor();
-                if c > 0.0 {
-                    s[n - 1] += c as u64;
-                }
+                s[n - 1] += downstream_crossings(x[n - 1], x[n], plane, lx);
             }
         }
         s
     }
 }
 
+/// The downstream crossings of the plane's images x_p + m L between two unwrapped positions
+/// (ANALYSIS.md §7): upstream crossings count zero, not minus one.
+pub fn downstream_crossings(previous: f64, current: f64, plane: f64, lx: f64) -> u64 {
+    let c = ((current - plane) / lx).floor() - ((previous - plane) / lx).floor();
+    if c > 0.0 {
+        c as u64
+    } else {
+        0
+    }
+}
+
 /// X_n = X_{n−1} + d − L round(d/L), d = x_n − x_{n−1} (ANALYSIS.md §2).
-fn unwrap_step(unwrapped_previous: f64, x_previous: f64, x: f64, lx: f64) -> f64 {
+pub fn unwrap_step(unwrapped_previous: f64, x_previous: f64, x: f64, lx: f64) -> f64 {
     let d = x - x_previous;
     unwrapped_previous + d - lx * (d / lx).round()
 }
@@ -287,4 +295,25 @@ pub struct Jump {
     pub lambda_d: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reason: Option<&'static str>,
+}
+
+#[cfg(test)]
+mod crossing_tests {
+    use super::*;
+
+    /// Down through the plane, back up, down again: two crossings (the upstream one is
+    /// discarded, not subtracted); a long step over two images counts two; the seam x = L is
+    /// no crossing of a plane elsewhere.
+    #[test]
+    fn downstream_crossings_of_scripted_paths() {
+        let (plane, lx) = (0.5, 1.0);
+        let path = [0.4, 0.6, 0.45, 0.55];
+        let total: u64 = path.windows(2).map(|w| downstream_crossings(w[0], w[1], plane, lx)).sum();
+        assert_eq!(total, 2);
+        assert_eq!(downstream_crossings(0.4, 2.6, plane, lx), 3);
+        assert_eq!(downstream_crossings(0.9, 1.1, plane, lx), 0);
+        assert_eq!(downstream_crossings(0.9, 1.1, 0.0, lx), 1);
+        // Unwrapping a wrapped step across the seam: 0.95 → 0.05 is +0.1.
+        assert!((unwrap_step(3.95, 0.95, 0.05, lx) - 4.05).abs() < 1e-12);
+    }
 }

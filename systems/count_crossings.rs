@@ -1,0 +1,28 @@
+//! `Measure` (coupled runs): downstream crossings of the control plane, per grain, with
+//! upstream crossings discarded and the periodic wrap unwrapped (ANALYSIS.md §7); one count
+//! per flow step.
+
+use super::components::{GrainIndex, Position};
+use super::resources::{Clock, ControlPlane, CouplingClock};
+use crate::analysis::trajectories::{downstream_crossings, unwrap_step};
+use bevy_ecs::prelude::*;
+
+pub fn count_crossings(
+    clock: Res<Clock>,
+    coupling: Res<CouplingClock>,
+    mut plane: ResMut<ControlPlane>,
+    grains: Query<(&GrainIndex, &Position)>,
+) {
+    let ControlPlane { plane: xp, lx, unwrapped, wrapped, current, counts } = &mut *plane;
+    for (slot, x) in grains.iter() {
+        let k = slot.0 as usize;
+        let next = unwrap_step(unwrapped[k], wrapped[k], x.0.x, *lx);
+        *current += downstream_crossings(unwrapped[k], next, *xp, *lx);
+        unwrapped[k] = next;
+        wrapped[k] = x.0.x;
+    }
+    if coupling.substeps_left == 0 {
+        counts.push((clock.time, *current));
+        *current = 0;
+    }
+}
