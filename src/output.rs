@@ -110,6 +110,11 @@ impl RunFile {
         &self.path
     }
 
+    /// Another handle on the open file (the flow of a coupled run writes into it too).
+    pub fn handle(&self) -> hdf5::File {
+        self.file.clone()
+    }
+
     pub fn snapshot_count(&self) -> usize {
         self.snapshots.len()
     }

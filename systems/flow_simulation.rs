@@ -48,20 +48,7 @@ impl FlowSimulation {
             rayon::ThreadPoolBuilder::new().build().map_err(|e| SetupError::Schedule(format!("cannot start the worker threads: {e}")))?;
         let (solver, rule) = build_flow(&scene, spec, fluid.kinematic_viscosity, &text, path, &pool)?;
         let mut world = World::new();
-        let nz = spec.grid.nz;
-        let series_interval = scene.output.series_interval.unwrap_or(scene.time.duration / 1000.0);
-        world.insert_resource(FlowRecord {
-            rows: Vec::new(),
-            series_interval,
-            next_series: 0.0,
-            profiles: Profiles { z: solver.grid().centres.clone(), sums: vec![0.0; 5 * nz], ..Default::default() },
-            statistics_from: spec.statistics_from,
-            field_interval: spec.field_interval,
-            next_field: spec.field_interval.unwrap_or(0.0),
-            file: None,
-            error: None,
-            started: std::time::Instant::now(),
-        });
+        world.insert_resource(flow_record(&scene, spec, &solver));
         world.insert_resource(FlowField { solver, rule });
         world.insert_resource(FlowHealth::default());
         let mut schedule = flow_step_schedule();
@@ -99,27 +86,7 @@ impl FlowSimulation {
 
     /// Write the run to `path`: the header and the initial field now, the rest as it runs.
     pub fn open_output(&mut self, path: &Path) -> Result<(), SetupError> {
-        let solver = self.solver();
-        let g = solver.geometry;
-        let grid = solver.grid();
-        let top = match g.top {
-            Top::FreeSlip => "free-slip",
-            Top::NoSlip => "no-slip",
-        };
-        let header = FlowHeader {
-            scene_text: &self.scene_text,
-            scene_name: &self.scene.name,
-            seed: self.scene.seed,
-            nx: g.nx,
-            ny: g.ny,
-            lx: g.lx,
-            ly: g.ly,
-            height: g.height,
-            viscosity: solver.viscosity,
-            top,
-            z_centres: &grid.centres,
-            z_faces: &grid.faces,
-        };
+        let header = flow_header(self.solver(), &self.scene, &self.scene_text);
         let file = FlowFile::create(path, &header)?;
         self.world.resource_mut::<FlowRecord>().file = Some(file);
         self.write_field();
@@ -192,6 +159,45 @@ impl FlowSimulation {
             self.write_field();
         }
         self.write_series(status)
+    }
+}
+
+/// What a run file records once about the flow.
+pub fn flow_header<'a>(solver: &'a ChannelFlow, scene: &'a Scene, scene_text: &'a str) -> FlowHeader<'a> {
+    let g = solver.geometry;
+    let grid = solver.grid();
+    FlowHeader {
+        scene_text,
+        scene_name: &scene.name,
+        seed: scene.seed,
+        nx: g.nx,
+        ny: g.ny,
+        lx: g.lx,
+        ly: g.ly,
+        height: g.height,
+        viscosity: solver.viscosity,
+        top: match g.top {
+            Top::FreeSlip => "free-slip",
+            Top::NoSlip => "no-slip",
+        },
+        z_centres: &grid.centres,
+        z_faces: &grid.faces,
+    }
+}
+
+/// The flow's record of a run, before its file is open.
+pub fn flow_record(scene: &Scene, spec: &FlowSpec, solver: &ChannelFlow) -> FlowRecord {
+    FlowRecord {
+        rows: Vec::new(),
+        series_interval: scene.output.series_interval.unwrap_or(scene.time.duration / 1000.0),
+        next_series: 0.0,
+        profiles: Profiles { z: solver.grid().centres.clone(), sums: vec![0.0; 5 * spec.grid.nz], ..Default::default() },
+        statistics_from: spec.statistics_from,
+        field_interval: spec.field_interval,
+        next_field: spec.field_interval.unwrap_or(0.0),
+        file: None,
+        error: None,
+        started: std::time::Instant::now(),
     }
 }
 

@@ -120,6 +120,9 @@ pub fn dem_step_schedule(forces: &[ForceSpec], coupled: bool, two_way: bool) -> 
     }
     if coupled {
         schedule.add_systems(super::count_crossings::count_crossings.in_set(DemSet::Measure));
+        // The flow's own record, once per flow step.
+        schedule.add_systems(super::flow_statistics::flow_statistics.in_set(DemSet::Measure).run_if(flow_step_done));
+        schedule.add_systems(super::write_flow_fields::write_flow_fields.in_set(DemSet::Output).run_if(flow_step_done));
     }
     if coupled {
         schedule.add_systems(super::couple_flow::couple_flow.in_set(DemSet::FlowSolve));
@@ -130,6 +133,11 @@ pub fn dem_step_schedule(forces: &[ForceSpec], coupled: bool, two_way: bool) -> 
     schedule.add_systems(measure_series.in_set(DemSet::Measure));
     schedule.add_systems(write_snapshots.in_set(DemSet::Output));
     schedule
+}
+
+/// True in the DEM step that ends a flow step's substeps.
+fn flow_step_done(coupling: Res<super::resources::CouplingClock>) -> bool {
+    coupling.substeps_left == 0
 }
 
 /// Forces of the current state only (before the first step, which needs F(x₀)).

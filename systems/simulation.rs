@@ -7,14 +7,17 @@
 //! ```
 
 use super::components::*;
-use super::flow_simulation::build_flow;
+use super::flow_simulation::{build_flow, flow_header, flow_record};
+use super::flow_statistics::flow_series_row;
 use super::measure_series::series_row;
 use super::resources::*;
 use super::schedule::{dem_step_schedule, force_evaluation_schedule};
+use super::write_flow_fields::write_field_now;
 use super::write_snapshots::write_snapshot_now;
 use crate::coupling::deposit::FeedbackGrid;
 use crate::coupling::interpolation::VelocityInterpolator;
 use crate::flow::grid::Top;
+use crate::flow::output::FlowFile;
 use crate::neighbours::NeighbourLists;
 use crate::output::{OutputError, RunFile, RunHeader};
 use crate::scene::{Coupling, ForceSpec};
@@ -214,6 +217,7 @@ impl Simulation {
                 current: 0,
                 counts: Vec::new(),
             });
+            world.insert_resource(flow_record(&scene, spec, &solver));
             world.insert_resource(FlowField { solver, rule });
             world.insert_resource(FlowHealth::default());
             let grains: Vec<Entity> = world.query_filtered::<Entity, With<GrainIndex>>().iter(&world).collect();
@@ -270,13 +274,42 @@ impl Simulation {
             masses: &masses,
         };
         let file = RunFile::create(path, &header)?;
+        if self.world.contains_resource::<FlowRecord>() {
+            let handle = file.handle();
+            let flow =
+                FlowFile::attach(handle, path, &flow_header(&self.world.resource::<FlowField>().solver, &self.scene, &self.scene_text))?;
+            self.world.resource_mut::<FlowRecord>().file = Some(flow);
+            self.write_flow_field();
+        }
         self.world.resource_mut::<Output>().file = Some(file);
         self.write_snapshot();
         let rows = self.world.resource::<Series>().rows.clone();
         if let Some(file) = self.world.resource_mut::<Output>().file.as_mut() {
             file.write_series(&rows, "running")?;
         }
+        self.write_flow_record("running")?;
         Ok(())
+    }
+
+    fn write_flow_field(&mut self) {
+        let Simulation { world, pool, .. } = self;
+        world.resource_scope(|world, mut record: Mut<FlowRecord>| {
+            pool.install(|| write_field_now(world.resource::<FlowField>(), &mut record));
+        });
+    }
+
+    /// A coupled run's flow series, profiles and control-plane counts into its file.
+    fn write_flow_record(&mut self, status: &str) -> Result<(), OutputError> {
+        let Some(record) = self.world.get_resource::<FlowRecord>() else { return Ok(()) };
+        let Some(file) = record.file.as_ref() else { return Ok(()) };
+        let plane = self.world.resource::<ControlPlane>();
+        file.write_crossings(plane.plane, &plane.counts)?;
+        let mut record = self.world.resource_mut::<FlowRecord>();
+        let record = &mut *record;
+        match record.file.as_mut() {
+            Some(file) => file.write_series(&record.rows, &record.profiles, status),
+            None => Ok(()),
+        }
     }
 
     fn write_snapshot(&mut self) {
@@ -343,6 +376,10 @@ impl Simulation {
                         what: f.to_string(),
                     });
                 }
+                if let Some(what) = world.get_resource_mut::<FlowRecord>().and_then(|mut r| r.error.take()) {
+                    let clock = world.resource::<Clock>();
+                    return Err(RunFailure { step: clock.step, time: clock.time, grain: 0, entity: "flow".into(), what });
+                }
                 if let Some(what) = world.resource_mut::<Output>().error.take() {
                     let clock = world.resource::<Clock>();
                     return Err(RunFailure { step: clock.step, time: clock.time, grain: 0, entity: "-".into(), what });
@@ -367,6 +404,21 @@ impl Simulation {
             if every == 0 || !step.is_multiple_of(every) {
                 self.write_snapshot();
             }
+        }
+        if self.world.contains_resource::<FlowRecord>() {
+            let row = flow_series_row(
+                &self.world.resource::<FlowField>().solver,
+                self.world.resource::<FlowRecord>().started.elapsed().as_secs_f64(),
+            );
+            let mut record = self.world.resource_mut::<FlowRecord>();
+            if record.rows.last().map(|r| r.step) != Some(row.step) {
+                record.rows.push(row);
+            }
+            let step = self.world.resource::<FlowField>().solver.step;
+            if self.world.resource::<FlowRecord>().file.as_ref().is_some_and(|f| f.last_step() != Some(step)) {
+                self.write_flow_field();
+            }
+            self.write_flow_record(status)?;
         }
         let rows = self.world.resource::<Series>().rows.clone();
         if let Some(file) = self.world.resource_mut::<Output>().file.as_mut() {

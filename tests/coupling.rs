@@ -138,3 +138,34 @@ fn the_control_plane_counts_downstream_crossings_only() {
     assert!((crossings[0].0 - 0.04).abs() <= 1e-3 + 1e-12 && (crossings[1].0 - 0.16).abs() <= 1e-3 + 1e-12, "{crossings:?}");
     assert_eq!(plane.counts.iter().map(|c| c.1).sum::<u64>(), 2);
 }
+
+/// Test 6 (first half): the tiny coupled scene gives the same bits on 1 and 2 threads, grains
+/// and flow alike, and writes the flow and the control plane into the run file with the
+/// grains (two XDMF sidecars: grains and fields).
+#[test]
+fn the_tiny_coupled_scene_is_deterministic_and_recorded() {
+    let run = |threads: usize, out: Option<&Path>| {
+        let mut sim = Simulation::from_scene_file(Path::new("scenes/coupled_tiny.ron")).unwrap();
+        sim.set_threads(threads).unwrap();
+        if let Some(path) = out {
+            sim.open_output(path).unwrap();
+        }
+        sim.run_until(0.005).unwrap();
+        sim.finish("complete").unwrap();
+        let g = sim.grains();
+        let bits: Vec<u64> = g.positions.iter().chain(&g.velocities).flat_map(|v| v.to_array()).map(f64::to_bits).collect();
+        (bits, sim.world.resource::<bedload::systems::resources::FlowField>().solver.state_bits())
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tiny.h5");
+    let one = run(1, Some(&path));
+    assert!(one == run(2, None));
+    let file = hdf5::File::open(&path).unwrap();
+    for name in ["snapshots", "series/kinetic_energy", "flow/series/bulk_velocity", "flow/control_plane/crossings", "flow/fields/000000/u"]
+    {
+        assert!(file.link_exists(name), "{name}");
+    }
+    let steps: Vec<f64> = file.dataset("flow/series/step").unwrap().read_raw().unwrap();
+    assert!(steps.len() > 5, "{steps:?}");
+    assert!(dir.path().join("tiny.xmf").exists() && dir.path().join("tiny_flow.xmf").exists());
+}

@@ -11,6 +11,7 @@
 //! /flow/profiles/     z, u_mean, u_rms, v_rms, w_rms, uw (nz,), attrs samples, from, to
 //! /flow/fields/NNNNNN attrs time, step; u, v, w_centre (nz, ny, nx) at the cell centres and
 //!                     w (nz+1, ny, nx) on the faces (the exact state, for restarts)
+//! /flow/control_plane coupled runs: time, crossings (per flow step), attr x
 //! ```
 
 use crate::output::OutputError;
@@ -60,6 +61,9 @@ pub struct FlowFile {
     file: hdf5::File,
     /// (step, time) of each field written.
     fields: Vec<(u64, f64)>,
+    /// The XDMF sidecar of the fields: `run.xmf`, or `run_flow.xmf` beside a coupled run's
+    /// grain sidecar.
+    xdmf: PathBuf,
     dims: (usize, usize, usize),
 }
 
@@ -80,17 +84,31 @@ fn replace(group: &hdf5::Group, name: &str, data: &[f64]) -> hdf5::Result<()> {
 }
 
 impl FlowFile {
+    /// A new file holding the flow only, with the scene attributes at its root.
     pub fn create(path: &Path, h: &FlowHeader) -> Result<FlowFile, OutputError> {
         let wrap = |source| OutputError { path: path.to_path_buf(), source };
         let file = hdf5::File::create(path).map_err(wrap)?;
-        let nz = h.z_centres.len();
-        let out = FlowFile { path: path.to_path_buf(), file, fields: Vec::new(), dims: (h.nx, h.ny, nz) };
         (|| -> hdf5::Result<()> {
-            string_attr(&out.file, "scene", h.scene_text)?;
-            string_attr(&out.file, "scene_name", h.scene_name)?;
-            string_attr(&out.file, "bedload_version", env!("CARGO_PKG_VERSION"))?;
-            string_attr(&out.file, "status", "running")?;
-            out.file.new_attr::<u64>().create("seed")?.write_scalar(&h.seed)?;
+            string_attr(&file, "scene", h.scene_text)?;
+            string_attr(&file, "scene_name", h.scene_name)?;
+            string_attr(&file, "bedload_version", env!("CARGO_PKG_VERSION"))?;
+            string_attr(&file, "status", "running")?;
+            file.new_attr::<u64>().create("seed")?.write_scalar(&h.seed)
+        })()
+        .map_err(wrap)?;
+        let mut flow = FlowFile::attach(file, path, h)?;
+        flow.xdmf = path.with_extension("xmf");
+        Ok(flow)
+    }
+
+    /// The `/flow` part inside a file that already exists (a coupled run's file).
+    pub fn attach(file: hdf5::File, path: &Path, h: &FlowHeader) -> Result<FlowFile, OutputError> {
+        let wrap = |source| OutputError { path: path.to_path_buf(), source };
+        let nz = h.z_centres.len();
+        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let xdmf = path.with_file_name(format!("{stem}_flow.xmf"));
+        let out = FlowFile { path: path.to_path_buf(), file, fields: Vec::new(), dims: (h.nx, h.ny, nz), xdmf };
+        (|| -> hdf5::Result<()> {
             let flow = out.file.create_group("flow")?;
             for (name, value) in [("nx", h.nx as u64), ("ny", h.ny as u64), ("nz", nz as u64)] {
                 flow.new_attr::<u64>().create(name)?.write_scalar(&value)?;
@@ -113,6 +131,29 @@ impl FlowFile {
         })()
         .map_err(wrap)?;
         Ok(out)
+    }
+
+    /// The control plane's counts: the end time of each flow step and s, the grains that
+    /// crossed downstream in it (`/flow/control_plane/{time, crossings}`, attr `x`).
+    pub fn write_crossings(&self, plane: f64, counts: &[(f64, u64)]) -> Result<(), OutputError> {
+        (|| -> hdf5::Result<()> {
+            let group = match self.file.group("flow/control_plane") {
+                Ok(g) => g,
+                Err(_) => {
+                    let g = self.file.create_group("flow/control_plane")?;
+                    g.new_attr::<f64>().create("x")?.write_scalar(&plane)?;
+                    g
+                }
+            };
+            replace(&group, "time", &counts.iter().map(|c| c.0).collect::<Vec<_>>())?;
+            let crossings: Vec<u64> = counts.iter().map(|c| c.1).collect();
+            if group.link_exists("crossings") {
+                group.unlink("crossings")?;
+            }
+            group.new_dataset_builder().with_data(&crossings[..]).create("crossings")?;
+            self.file.flush()
+        })()
+        .map_err(|source| OutputError { path: self.path.clone(), source })
     }
 
     pub fn path(&self) -> &Path {
@@ -152,11 +193,11 @@ impl FlowFile {
         self.fields.push((step, time));
         let h5 = self.path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         // Best effort: the HDF5 file is the record, the sidecar only a viewer's index into it.
-        let _ = std::fs::write(self.path.with_extension("xmf"), xdmf_text(&h5, self.dims, &self.fields));
+        let _ = std::fs::write(&self.xdmf, xdmf_text(&h5, self.dims, &self.fields));
         Ok(())
     }
 
-    /// Replace the series and profiles, and record the status; flushes.
+    /// Replace the series and profiles, and record the status (at the file's root); flushes.
     pub fn write_series(&mut self, rows: &[FlowSeriesRow], profiles: &Profiles, status: &str) -> Result<(), OutputError> {
         (|| -> hdf5::Result<()> {
             let series = self.file.group("flow/series")?;
