@@ -223,6 +223,34 @@ fn check(scene_path: &Path) -> ExitCode {
     if let Some(w) = d.accuracy_warning() {
         let _ = writeln!(out, "{w}");
     }
+    if let (Some(flow), Some(fluid)) = (sim.world.get_resource::<bedload::systems::resources::FlowField>(), scene.fluid) {
+        // PAPER.md Table 1 and Eqs. 6–7, with u* from the wall stress of the initial field.
+        let solver = &flow.solver;
+        let (u, h, nu, d_p) = (solver.bulk_velocity(), solver.geometry.height, fluid.kinematic_viscosity, scene.grains_spec().diameter);
+        let g = (scene.gravity.0.powi(2) + scene.gravity.1.powi(2) + scene.gravity.2.powi(2)).sqrt();
+        let (u_star, _) = solver.friction();
+        let rho_s = scene.grains_spec().density;
+        let g_ = solver.geometry;
+        let _ = writeln!(
+            out,
+            "flow             {} × {} × {} grid, {:?} top, {:?}, coupling {:?}",
+            g_.nx,
+            g_.ny,
+            g_.nz,
+            g_.top,
+            solver.forcing,
+            scene.flow.as_ref().map(|f| f.coupling).unwrap_or_default()
+        );
+        let _ = writeln!(out, "Re = U z_L/ν     {:.1} (U = {u:.4e} m/s, the bulk velocity of the initial field)", u * h / nu);
+        let _ = writeln!(out, "Fr = U/√(g z_L)  {:.3}", u / (g * h).sqrt());
+        let _ = writeln!(out, "St (Eq. 7)       {:.3}", rho_s * d_p * d_p * u / (18.0 * fluid.density * nu * h));
+        let _ = writeln!(
+            out,
+            "u*, θ, Re_p*     {u_star:.4e} m/s, θ = {:.4}, Re_p* = {:.2} (from the initial field's wall stress: a laminar start underestimates the turbulent u*)",
+            fluid.density * u_star * u_star / ((rho_s - fluid.density) * g * d_p),
+            u_star * d_p / nu
+        );
+    }
     let work = n as f64 * d.steps as f64;
     let _ = writeln!(
         out,
