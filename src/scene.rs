@@ -177,6 +177,14 @@ pub struct FlowSpec {
     /// cross downstream are counted per flow step. Default lx/2.
     #[serde(default)]
     pub control_plane: Option<f64>,
+    /// With grains: v_cr (m/s), the speed that makes a grain moving (activity, moving-sample
+    /// pdfs) and the streamwise velocity that makes a jump (ANALYSIS.md). Default 0.0125.
+    #[serde(default = "default_critical_velocity")]
+    pub critical_velocity: f64,
+}
+
+fn default_critical_velocity() -> f64 {
+    0.0125
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
@@ -521,6 +529,9 @@ impl Scene {
         }
         if !(flow.statistics_from.is_finite() && flow.statistics_from >= 0.0) {
             return Err(fail("flow.statistics_from", flow.statistics_from.to_string(), "must be ≥ 0"));
+        }
+        if !(flow.critical_velocity.is_finite() && flow.critical_velocity > 0.0) {
+            return Err(fail("flow.critical_velocity", flow.critical_velocity.to_string(), "must be > 0 (m/s)"));
         }
         if let Some(x) = flow.control_plane {
             if !(x.is_finite() && (0.0..self.domain.lx).contains(&x)) {

@@ -23,6 +23,7 @@ pub mod integrate_first_half;
 pub mod integrate_second_half;
 pub mod interpolate_fluid;
 pub mod measure_series;
+pub mod online_statistics;
 pub mod reset_forces;
 pub mod update_neighbours;
 pub mod write_flow_fields;

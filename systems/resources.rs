@@ -198,3 +198,7 @@ pub struct ControlPlane {
     pub current: u64,
     pub counts: Vec<(f64, u64)>,
 }
+
+/// The online transport statistics of a coupled run (`coupling::statistics`).
+#[derive(Resource)]
+pub struct TransportStatistics(pub crate::coupling::statistics::OnlineStatistics);

@@ -120,6 +120,12 @@ pub fn dem_step_schedule(forces: &[ForceSpec], coupled: bool, two_way: bool) -> 
     }
     if coupled {
         schedule.add_systems(super::count_crossings::count_crossings.in_set(DemSet::Measure));
+        schedule.add_systems(
+            super::online_statistics::online_statistics
+                .in_set(DemSet::Measure)
+                .after(super::count_crossings::count_crossings)
+                .run_if(flow_step_done),
+        );
         // The flow's own record, once per flow step.
         schedule.add_systems(super::flow_statistics::flow_statistics.in_set(DemSet::Measure).run_if(flow_step_done));
         schedule.add_systems(super::write_flow_fields::write_flow_fields.in_set(DemSet::Output).run_if(flow_step_done));

@@ -16,6 +16,7 @@ use super::write_flow_fields::write_field_now;
 use super::write_snapshots::write_snapshot_now;
 use crate::coupling::deposit::FeedbackGrid;
 use crate::coupling::interpolation::VelocityInterpolator;
+use crate::coupling::statistics::OnlineStatistics;
 use crate::flow::grid::Top;
 use crate::flow::output::FlowFile;
 use crate::neighbours::NeighbourLists;
@@ -218,6 +219,7 @@ impl Simulation {
                 counts: Vec::new(),
             });
             world.insert_resource(flow_record(&scene, spec, &solver));
+            world.insert_resource(TransportStatistics(OnlineStatistics::new(n, spec.critical_velocity, 2.0 * derived.radius)));
             world.insert_resource(FlowField { solver, rule });
             world.insert_resource(FlowHealth::default());
             let grains: Vec<Entity> = world.query_filtered::<Entity, With<GrainIndex>>().iter(&world).collect();
@@ -304,6 +306,8 @@ impl Simulation {
         let Some(file) = record.file.as_ref() else { return Ok(()) };
         let plane = self.world.resource::<ControlPlane>();
         file.write_crossings(plane.plane, &plane.counts)?;
+        let ids = &self.world.resource::<ContactState>().ids;
+        file.write_statistics(&self.world.resource::<TransportStatistics>().0, ids)?;
         let mut record = self.world.resource_mut::<FlowRecord>();
         let record = &mut *record;
         match record.file.as_mut() {

@@ -3,3 +3,4 @@
 pub mod deposit;
 pub mod drag;
 pub mod interpolation;
+pub mod statistics;

@@ -197,6 +197,67 @@ impl FlowFile {
         Ok(())
     }
 
+    /// The online transport statistics under `/statistics` (README: layout), replaced.
+    pub fn write_statistics(&self, s: &crate::coupling::statistics::OnlineStatistics, ids_by_slot: &[u32]) -> Result<(), OutputError> {
+        (|| -> hdf5::Result<()> {
+            if self.file.link_exists("statistics") {
+                self.file.unlink("statistics")?;
+            }
+            let group = self.file.create_group("statistics")?;
+            group.new_attr::<f64>().create("critical_velocity")?.write_scalar(&s.critical_velocity)?;
+            group.new_attr::<f64>().create("diameter")?.write_scalar(&s.diameter)?;
+            replace(&group, "time", &s.activity.iter().map(|a| a.0).collect::<Vec<_>>())?;
+            let activity: Vec<u64> = s.activity.iter().map(|a| a.1).collect();
+            group.new_dataset_builder().with_data(&activity[..]).create("activity")?;
+            for (name, population) in [("all", &s.all), ("moving", &s.moving)] {
+                let p = group.create_group(name)?;
+                let counts = [population.w_up, population.w_down];
+                p.new_dataset_builder().with_data(&counts[..]).create("w_up_down")?;
+                for (k, component) in ["u", "v", "w"].iter().enumerate() {
+                    let c = p.create_group(component)?;
+                    let h = &population.histograms[k];
+                    replace(&c, "edges", &h.edges())?;
+                    c.new_dataset_builder().with_data(&h.counts[..]).create("counts")?;
+                    let m = &population.moments[k];
+                    for (attr, value) in [
+                        ("below", h.below as f64),
+                        ("above", h.above as f64),
+                        ("samples", m.count as f64),
+                        ("sum", m.sum),
+                        ("sum2", m.sum2),
+                        ("sum3", m.sum3),
+                    ] {
+                        c.new_attr::<f64>().create(attr)?.write_scalar(&value)?;
+                    }
+                    let (mean, skewness) = if m.count > 0 { (m.mean(), m.skewness()) } else { (f64::NAN, f64::NAN) };
+                    c.new_attr::<f64>().create("mean")?.write_scalar(&mean)?;
+                    c.new_attr::<f64>().create("skewness")?.write_scalar(&skewness)?;
+                }
+            }
+            let mut jumps = s.jumps.clone();
+            jumps.extend(s.open_events(ids_by_slot));
+            let j = group.create_group("jumps")?;
+            let grain: Vec<u64> = jumps.iter().map(|e| e.grain as u64).collect();
+            j.new_dataset_builder().with_data(&grain[..]).create("grain")?;
+            replace(&j, "t_start", &jumps.iter().map(|e| e.t_start).collect::<Vec<_>>())?;
+            replace(&j, "t_end", &jumps.iter().map(|e| e.t_end).collect::<Vec<_>>())?;
+            replace(&j, "lambda_d", &jumps.iter().map(|e| e.lambda_d).collect::<Vec<_>>())?;
+            // 0: a complete jump; 1 left-censored, 2 right-censored, 3 a single sample.
+            let censored: Vec<u64> = jumps
+                .iter()
+                .map(|e| match e.censored {
+                    None => 0,
+                    Some("left") => 1,
+                    Some("right") => 2,
+                    _ => 3,
+                })
+                .collect();
+            j.new_dataset_builder().with_data(&censored[..]).create("censored")?;
+            self.file.flush()
+        })()
+        .map_err(|source| OutputError { path: self.path.clone(), source })
+    }
+
     /// Replace the series and profiles, and record the status (at the file's root); flushes.
     pub fn write_series(&mut self, rows: &[FlowSeriesRow], profiles: &Profiles, status: &str) -> Result<(), OutputError> {
         (|| -> hdf5::Result<()> {
