@@ -181,6 +181,15 @@ pub struct FlowSpec {
     /// pdfs) and the streamwise velocity that makes a jump (ANALYSIS.md). Default 0.0125.
     #[serde(default = "default_critical_velocity")]
     pub critical_velocity: f64,
+    /// With grains: within a flow step a grain's fluid velocity is interpolated again once it
+    /// has moved this fraction of the smallest grid spacing. Default 0.01; 0 interpolates at
+    /// every DEM substep.
+    #[serde(default = "default_interpolation_tolerance")]
+    pub interpolation_tolerance: f64,
+}
+
+fn default_interpolation_tolerance() -> f64 {
+    0.01
 }
 
 fn default_critical_velocity() -> f64 {
@@ -529,6 +538,13 @@ impl Scene {
         }
         if !(flow.statistics_from.is_finite() && flow.statistics_from >= 0.0) {
             return Err(fail("flow.statistics_from", flow.statistics_from.to_string(), "must be ≥ 0"));
+        }
+        if !(flow.interpolation_tolerance.is_finite() && (0.0..=1.0).contains(&flow.interpolation_tolerance)) {
+            return Err(fail(
+                "flow.interpolation_tolerance",
+                flow.interpolation_tolerance.to_string(),
+                "must lie in [0, 1] (a fraction of the smallest grid spacing)",
+            ));
         }
         if !(flow.critical_velocity.is_finite() && flow.critical_velocity > 0.0) {
             return Err(fail("flow.critical_velocity", flow.critical_velocity.to_string(), "must be > 0 (m/s)"));

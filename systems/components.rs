@@ -50,9 +50,13 @@ pub struct GrainId(pub u32);
 pub struct Roughness(pub u32);
 
 /// The fluid velocity at the grain centre (m/s), interpolated from the frozen flow before the
-/// forces of each DEM step; present on grains only when the scene has a flow.
+/// forces of each DEM step, and the position it was interpolated at; present on grains only
+/// when the scene has a flow.
 #[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
-pub struct FluidAtParticle(pub DVec3);
+pub struct FluidAtParticle {
+    pub velocity: DVec3,
+    pub at: DVec3,
+}
 
 /// The drag on the grain in the current DEM step (N), kept for the feedback on the flow.
 #[derive(Component, Clone, Copy, Debug, Default, PartialEq)]

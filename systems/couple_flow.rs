@@ -43,6 +43,7 @@ pub fn couple_flow(
     coupling.flow_steps += 1;
     let frozen = &mut *frozen;
     flow.solver.velocity_into(&mut frozen.u, &mut frozen.v, &mut frozen.w);
+    frozen.fresh = true;
 }
 
 /// DEM steps per flow step: the rule's Δt rounded to whole steps (at least one). A CFL rule

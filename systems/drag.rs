@@ -16,7 +16,7 @@ pub fn drag(fluid: Res<FluidProperties>, mut grains: Query<(&mut Force, &mut Dra
             .zip(v.par_iter().zip(u.par_iter()))
             .with_min_len(512)
             .for_each(|((force, drag), (v, u))| {
-                drag.0 = drag_force(f.diameter, f.density, f.viscosity, u.0, v.0);
+                drag.0 = drag_force(f.diameter, f.density, f.viscosity, u.velocity, v.0);
                 force.0 += drag.0;
             });
     }

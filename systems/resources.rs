@@ -150,6 +150,11 @@ pub struct FrozenFlow {
     pub v: Vec<f64>,
     pub w: Vec<f64>,
     pub interpolator: crate::coupling::interpolation::VelocityInterpolator,
+    /// True when the field is new (every grain is interpolated again).
+    pub fresh: bool,
+    /// Within a flow step, a grain is interpolated again once it has moved farther than this
+    /// from where it last was (m): `flow.interpolation_tolerance` × the smallest grid spacing.
+    pub tolerance: f64,
 }
 
 /// The fluid properties the hydrodynamic forces read.

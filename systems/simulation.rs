@@ -202,7 +202,8 @@ impl Simulation {
             let g = solver.geometry;
             let interpolator = VelocityInterpolator::new(g.nx, g.ny, g.lx, g.ly, &grid.centres, &grid.faces, g.top == Top::NoSlip);
             let (u, v, w) = pool.install(|| solver.velocity());
-            world.insert_resource(FrozenFlow { u, v, w, interpolator });
+            let spacing = (g.lx / g.nx as f64).min(g.ly / g.ny as f64).min(grid.widths.iter().copied().fold(f64::INFINITY, f64::min));
+            world.insert_resource(FrozenFlow { u, v, w, interpolator, fresh: true, tolerance: spec.interpolation_tolerance * spacing });
             world.insert_resource(FluidProperties {
                 density: fluid.density,
                 viscosity: fluid.kinematic_viscosity,
