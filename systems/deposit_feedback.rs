@@ -1,20 +1,19 @@
-//! `Deposit`: each grain's drag reaction spread onto the flow grid (PAPER.md Eq. 3), summed
-//! over the substeps as an impulse. Grains are visited in slot order, one at a time, so the
-//! sums have the same bits for any thread count.
+//! `Deposit` (at the end of each flow step): each grain's drag impulse over the substeps,
+//! reversed, spread onto the flow grid around the grain (PAPER.md Eq. 3) and zeroed. Spreading
+//! the summed impulse once from the grain's final position rather than at every substep keeps
+//! the exchange of momentum exact (the weights sum to one) and moves it by at most the grain's
+//! displacement in one flow step. Grains are visited in slot order, one at a time, so the sums
+//! have the same bits for any thread count.
 
 use super::components::{DragForce, Position};
-use super::resources::{Clock, Feedback, FluidProperties};
+use super::resources::{Feedback, FluidProperties};
 use bevy_ecs::prelude::*;
 
-pub fn deposit_feedback(
-    clock: Res<Clock>,
-    fluid: Res<FluidProperties>,
-    mut feedback: ResMut<Feedback>,
-    grains: Query<(&Position, &DragForce)>,
-) {
-    let scale = clock.dem_step / fluid.density;
+pub fn deposit_feedback(fluid: Res<FluidProperties>, mut feedback: ResMut<Feedback>, mut grains: Query<(&Position, &mut DragForce)>) {
+    let scale = 1.0 / fluid.density;
     let Feedback { grid, fx, fy, fz, .. } = &mut *feedback;
-    for (x, f) in grains.iter() {
-        grid.deposit(x.0.to_array(), f.0.to_array(), scale, fx, fy, fz);
+    for (x, mut drag) in grains.iter_mut() {
+        grid.deposit(x.0.to_array(), drag.impulse.to_array(), scale, fx, fy, fz);
+        drag.impulse = glam::DVec3::ZERO;
     }
 }

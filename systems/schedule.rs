@@ -116,7 +116,7 @@ pub fn dem_step_schedule(forces: &[ForceSpec], coupled: bool, two_way: bool) -> 
             .chain(),
     );
     if two_way {
-        schedule.add_systems(super::deposit_feedback::deposit_feedback.in_set(DemSet::Deposit));
+        schedule.add_systems(super::deposit_feedback::deposit_feedback.in_set(DemSet::Deposit).run_if(flow_step_done));
     }
     if coupled {
         schedule.add_systems(super::count_crossings::count_crossings.in_set(DemSet::Measure));

@@ -91,15 +91,19 @@ fn two_way_coupling_conserves_momentum() {
     }
     let mass = 1161.0 * std::f64::consts::PI / 6.0 * 8e-4f64.powi(3);
     let total = |sim: &mut Simulation| {
-        let drag = sim.world.query::<&bedload::systems::components::DragForce>().iter(&sim.world).next().unwrap().0;
-        let grain = sim.grains().velocities[0] * mass + 0.5 * 2e-6 * drag;
+        let drag = *sim.world.query::<&bedload::systems::components::DragForce>().iter(&sim.world).next().unwrap();
+        let grain = sim.grains().velocities[0] * mass + 0.5 * 2e-6 * drag.force;
         let fluid = sim.world.resource::<bedload::systems::resources::FlowField>().solver.momentum();
         let feedback = sim.world.resource::<bedload::systems::resources::Feedback>();
-        let pending = feedback.grid.total(&feedback.fx, &feedback.fy, &feedback.fz);
-        [grain.x + 1000.0 * (fluid[0] + pending[0]), grain.y + 1000.0 * (fluid[1] + pending[1])]
+        let deposited = feedback.grid.total(&feedback.fx, &feedback.fy, &feedback.fz);
+        // Impulse not yet on the fluid: on the grid (deposited, not yet handed over) or still
+        // with the grain (the current flow step's substeps).
+        let pending = DVec3::new(deposited[0], deposited[1], 0.0) * 1000.0 - drag.impulse;
+        [grain.x + 1000.0 * fluid[0] + pending.x, grain.y + 1000.0 * fluid[1] + pending.y]
     };
     let before = total(&mut sim);
-    sim.run_until(0.05).unwrap();
+    // Part-way through a flow step, so that some impulse is still with the grain.
+    sim.run_until(0.0503).unwrap();
     let after = total(&mut sim);
     let grain_now = sim.grains().velocities[0];
     // The grain has given most of its momentum to the water.
