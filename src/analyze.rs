@@ -811,3 +811,152 @@ fn plot_flow(r: &FlowReport, dir: &Path) -> Result<(), String> {
     ];
     render(&panels, &dir.join("flow_profiles"))
 }
+
+/// One population's velocity statistics from a run's online record.
+#[derive(Clone, Debug, Serialize)]
+pub struct OnlinePopulation {
+    pub samples: f64,
+    /// Mean and population skewness of u, v, w.
+    pub mean: [f64; 3],
+    pub skewness: [f64; 3],
+    /// #{w ≥ 0}/#{w < 0} (infinite when no w < 0).
+    pub up_down_ratio: f64,
+}
+
+/// `analyze online`: the transport statistics a coupled run recorded as it ran.
+#[derive(Serialize)]
+pub struct OnlineReport {
+    pub critical_velocity: f64,
+    pub output_steps: usize,
+    pub mean_activity: f64,
+    pub activity_fit: Option<ActivityReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub activity_fit_reason: Option<String>,
+    pub crossings: u64,
+    pub flux: Option<FluxReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub flux_reason: Option<String>,
+    pub all: OnlinePopulation,
+    pub moving: OnlinePopulation,
+    /// Complete jumps and their mean λ (diameters); censored episodes by reason.
+    pub jumps: usize,
+    pub mean_jump_length: Option<f64>,
+    pub censored_left: usize,
+    pub censored_right: usize,
+    pub single_sample: usize,
+}
+
+/// Read `/statistics` and `/flow/control_plane` of a coupled run file.
+pub fn online(path: &Path, plots: Option<&Path>) -> Result<OnlineReport, AnalyzeError> {
+    let fail = |e: hdf5::Error| error(path, None, e.to_string());
+    let file = hdf5::File::open(path).map_err(fail)?;
+    let stats = file.group("statistics").map_err(|_| error(path, None, "no /statistics: not a coupled run file"))?;
+    let critical_velocity: f64 = stats.attr("critical_velocity").and_then(|a| a.read_scalar()).map_err(fail)?;
+    let activity: Vec<f64> =
+        stats.dataset("activity").and_then(|d| d.read_raw::<u64>()).map_err(fail)?.into_iter().map(|a| a as f64).collect();
+    let crossings: Vec<f64> = file
+        .dataset("flow/control_plane/crossings")
+        .and_then(|d| d.read_raw::<u64>())
+        .map_err(fail)?
+        .into_iter()
+        .map(|c| c as f64)
+        .collect();
+    let population = |name: &str| -> Result<OnlinePopulation, AnalyzeError> {
+        let g = stats.group(name).map_err(fail)?;
+        let attr = |c: &str, a: &str| g.group(c).and_then(|c| c.attr(a)).and_then(|a| a.read_scalar::<f64>()).map_err(fail);
+        let counts: Vec<u64> = g.dataset("w_up_down").and_then(|d| d.read_raw()).map_err(fail)?;
+        Ok(OnlinePopulation {
+            samples: attr("u", "samples")?,
+            mean: [attr("u", "mean")?, attr("v", "mean")?, attr("w", "mean")?],
+            skewness: [attr("u", "skewness")?, attr("v", "skewness")?, attr("w", "skewness")?],
+            up_down_ratio: if counts[1] == 0 { f64::INFINITY } else { counts[0] as f64 / counts[1] as f64 },
+        })
+    };
+    let jumps = stats.group("jumps").map_err(fail)?;
+    let lambda: Vec<f64> = jumps.dataset("lambda_d").and_then(|d| d.read_raw()).map_err(fail)?;
+    let censored: Vec<u64> = jumps.dataset("censored").and_then(|d| d.read_raw()).map_err(fail)?;
+    let complete: Vec<f64> = lambda.iter().zip(&censored).filter(|(_, &c)| c == 0).map(|(&l, _)| l).collect();
+    let count = |k: u64| censored.iter().filter(|&&c| c == k).count();
+    let (activity_fit, activity_fit_reason) = match activity_of(&activity) {
+        Ok(r) => (Some(r), None),
+        Err(why) => (None, Some(why)),
+    };
+    let flux_options = FluxOptions { scales: None, q_min: -5.0, q_max: 5.0, q_step: 0.25, partition: Partition::Box };
+    let (flux, flux_reason) = if crossings.len() < 32 {
+        (None, Some(format!("{} flow steps: at least 32 are needed for the scales", crossings.len())))
+    } else {
+        match flux_of(&crossings, &flux_options) {
+            Ok(r) => (Some(r), None),
+            Err(why) => (None, Some(why)),
+        }
+    };
+    if let Some(dir) = plots {
+        if let Some(a) = &activity_fit {
+            plot_activity(a, &dir.join("activity")).map_err(|m| error(dir, None, m))?;
+        }
+        if let Some(f) = &flux {
+            plot_flux(f, &crossings, &dir.join("flux")).map_err(|m| error(dir, None, m))?;
+        }
+    }
+    Ok(OnlineReport {
+        critical_velocity,
+        output_steps: activity.len(),
+        mean_activity: activity.iter().sum::<f64>() / activity.len().max(1) as f64,
+        activity_fit,
+        activity_fit_reason,
+        crossings: crossings.iter().sum::<f64>() as u64,
+        flux,
+        flux_reason,
+        all: population("all")?,
+        moving: population("moving")?,
+        jumps: complete.len(),
+        mean_jump_length: (!complete.is_empty()).then(|| complete.iter().sum::<f64>() / complete.len() as f64),
+        censored_left: count(1),
+        censored_right: count(2),
+        single_sample: count(3),
+    })
+}
+
+pub fn online_text(r: &OnlineReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{} flow steps, v_cr = {} m/s; mean activity {:.3}; {} crossings of the control plane",
+        r.output_steps, r.critical_velocity, r.mean_activity, r.crossings
+    );
+    match (&r.activity_fit, &r.activity_fit_reason) {
+        (Some(a), _) => {
+            let _ = writeln!(s, "activity: Gamma k = {:.4} ± {:.4}, β = {:.4}", a.gamma.k, a.gamma.k_stderr, a.gamma.beta);
+        }
+        (None, Some(why)) => {
+            let _ = writeln!(s, "activity: no fit ({why})");
+        }
+        _ => {}
+    }
+    match (&r.flux, &r.flux_reason) {
+        (Some(f), _) => {
+            let _ = writeln!(s, "flux: D0 = {:.4}", f.boxes.d0);
+        }
+        (None, Some(why)) => {
+            let _ = writeln!(s, "flux: none ({why})");
+        }
+        _ => {}
+    }
+    for (name, p) in [("all", &r.all), ("moving", &r.moving)] {
+        let _ = writeln!(
+            s,
+            "{name:>6}: {:.0} samples; mean u, v, w = {:.4e}, {:.4e}, {:.4e} m/s; skewness {:.3}, {:.3}, {:.3}; P(w≥0)/P(w<0) = {:.3}",
+            p.samples, p.mean[0], p.mean[1], p.mean[2], p.skewness[0], p.skewness[1], p.skewness[2], p.up_down_ratio
+        );
+    }
+    let _ = writeln!(
+        s,
+        "jumps: {} complete{}; censored: {} left, {} right, {} single-sample",
+        r.jumps,
+        r.mean_jump_length.map(|l| format!(", mean λ = {l:.2} d")).unwrap_or_default(),
+        r.censored_left,
+        r.censored_right,
+        r.single_sample
+    );
+    s
+}

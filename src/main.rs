@@ -112,6 +112,16 @@ enum Analyze {
         #[arg(long)]
         plots: Option<PathBuf>,
     },
+    /// A coupled run's HDF5 file: the statistics it recorded as it ran (activity and its fits,
+    /// the control plane's flux, velocity pdfs and skewness, jumps).
+    Online {
+        file: PathBuf,
+        #[arg(long)]
+        json: bool,
+        /// Write the activity and flux figures into this folder.
+        #[arg(long)]
+        plots: Option<PathBuf>,
+    },
     /// A flow run's HDF5 file: its averaged profiles in wall units against Spalding's law.
     Flow {
         file: PathBuf,
@@ -514,6 +524,7 @@ fn analyze(what: Analyze) -> ExitCode {
                 )
             }
         }),
+        Analyze::Online { file, json, plots } => a::online(&file, plots.as_deref()).map(|r| if json { to_json(&r) } else { a::online_text(&r) }),
         Analyze::Flow { file, json, plots } => a::flow(&file, plots.as_deref()).map(|r| if json { to_json(&r) } else { a::flow_text(&r) }),
         Analyze::Run { file, vcr, plane, json, plots } => a::run(&file, vcr, plane, plots.as_deref()).map(|r| {
             if json {

@@ -165,13 +165,35 @@ fn the_tiny_coupled_scene_is_deterministic_and_recorded() {
     let one = run(1, Some(&path));
     assert!(one == run(2, None));
     let file = hdf5::File::open(&path).unwrap();
-    for name in ["snapshots", "series/kinetic_energy", "flow/series/bulk_velocity", "flow/control_plane/crossings", "flow/fields/000000/u"]
-    {
+    for name in [
+        "snapshots",
+        "series/kinetic_energy",
+        "flow/series/bulk_velocity",
+        "flow/control_plane/crossings",
+        "flow/fields/000000/u",
+        "statistics/activity",
+        "statistics/all/u/counts",
+        "statistics/moving/w/edges",
+        "statistics/jumps/lambda_d",
+    ] {
         assert!(file.link_exists(name), "{name}");
     }
+    // One activity sample and one crossing count per flow step; every grain sampled each time.
+    let activity: Vec<u64> = file.dataset("statistics/activity").unwrap().read_raw().unwrap();
+    let crossings: Vec<u64> = file.dataset("flow/control_plane/crossings").unwrap().read_raw().unwrap();
+    assert!(!activity.is_empty());
+    assert_eq!(activity.len(), crossings.len());
+    let samples: f64 = file.group("statistics/all/u").unwrap().attr("samples").unwrap().read_scalar().unwrap();
+    assert_eq!(samples as usize, 30 * activity.len());
     let steps: Vec<f64> = file.dataset("flow/series/step").unwrap().read_raw().unwrap();
     assert!(steps.len() > 5, "{steps:?}");
     assert!(dir.path().join("tiny.xmf").exists() && dir.path().join("tiny_flow.xmf").exists());
+    // `bedload analyze online` reads the record back.
+    let report = bedload::analyze::online(&path, None).unwrap();
+    assert_eq!(report.output_steps, activity.len());
+    assert_eq!(report.all.samples as usize, 30 * activity.len());
+    assert!((report.mean_activity - activity.iter().sum::<u64>() as f64 / activity.len() as f64).abs() < 1e-12);
+    assert_eq!(report.crossings, crossings.iter().sum::<u64>());
 }
 
 /// `bedload check` on a coupled scene prints Re, Fr, St, θ and Re_p* (PAPER.md Table 1, Eqs. 6–7).
