@@ -186,6 +186,22 @@ pub struct FlowSpec {
     /// every DEM substep.
     #[serde(default = "default_interpolation_tolerance")]
     pub interpolation_tolerance: f64,
+    /// With grains: record these grains (scene rows) every `every` flow steps as trajectories
+    /// (`/trajectories` in the run file). Default: none.
+    #[serde(default)]
+    pub trajectories: Option<TrajectorySpec>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "Trajectories")]
+pub struct TrajectorySpec {
+    pub grains: Vec<u32>,
+    #[serde(default = "default_every")]
+    pub every: u64,
+}
+
+fn default_every() -> u64 {
+    1
 }
 
 fn default_interpolation_tolerance() -> f64 {
@@ -538,6 +554,23 @@ impl Scene {
         }
         if !(flow.statistics_from.is_finite() && flow.statistics_from >= 0.0) {
             return Err(fail("flow.statistics_from", flow.statistics_from.to_string(), "must be ≥ 0"));
+        }
+        if let (Some(t), Some(grains)) = (&flow.trajectories, &self.grains) {
+            let count = match &grains.placement {
+                Placement::Random { count, .. } => Some(*count),
+                Placement::List(list) => Some(list.len()),
+                Placement::Csv { .. } => None,
+            };
+            if let Some(bad) = t.grains.iter().find(|&&g| count.is_some_and(|c| g as usize >= c)) {
+                return Err(fail(
+                    "flow.trajectories.grains",
+                    bad.to_string(),
+                    &format!("grain rows run from 0 to {}", count.unwrap_or(0).saturating_sub(1)),
+                ));
+            }
+            if t.every == 0 {
+                return Err(fail("flow.trajectories.every", "0".into(), "must be ≥ 1 flow step"));
+            }
         }
         if !(flow.interpolation_tolerance.is_finite() && (0.0..=1.0).contains(&flow.interpolation_tolerance)) {
             return Err(fail(

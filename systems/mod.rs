@@ -24,6 +24,7 @@ pub mod integrate_second_half;
 pub mod interpolate_fluid;
 pub mod measure_series;
 pub mod online_statistics;
+pub mod record_trajectories;
 pub mod reset_forces;
 pub mod update_neighbours;
 pub mod write_flow_fields;

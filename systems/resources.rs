@@ -207,3 +207,16 @@ pub struct ControlPlane {
 /// The online transport statistics of a coupled run (`coupling::statistics`).
 #[derive(Resource)]
 pub struct TransportStatistics(pub crate::coupling::statistics::OnlineStatistics);
+
+/// Subsampled trajectories of chosen grains: their slots, and per record time the unwrapped
+/// position and the velocity of each.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct TrajectoryRecord {
+    /// Scene rows of the grains, and their kernel slots.
+    pub grains: Vec<u32>,
+    pub slots: Vec<usize>,
+    pub every: u64,
+    pub times: Vec<f64>,
+    /// [record][grain][X, y, z, u, v, w].
+    pub samples: Vec<[f64; 6]>,
+}

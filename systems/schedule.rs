@@ -126,6 +126,13 @@ pub fn dem_step_schedule(forces: &[ForceSpec], coupled: bool, two_way: bool) -> 
                 .after(super::count_crossings::count_crossings)
                 .run_if(flow_step_done),
         );
+        schedule.add_systems(
+            super::record_trajectories::record_trajectories
+                .in_set(DemSet::Measure)
+                .after(super::count_crossings::count_crossings)
+                .run_if(flow_step_done)
+                .run_if(resource_exists::<super::resources::TrajectoryRecord>),
+        );
         // The flow's own record, once per flow step.
         schedule.add_systems(super::flow_statistics::flow_statistics.in_set(DemSet::Measure).run_if(flow_step_done));
         schedule.add_systems(super::write_flow_fields::write_flow_fields.in_set(DemSet::Output).run_if(flow_step_done));

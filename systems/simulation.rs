@@ -220,6 +220,21 @@ impl Simulation {
                 counts: Vec::new(),
             });
             world.insert_resource(flow_record(&scene, spec, &solver));
+            if let Some(t) = &spec.trajectories {
+                let mut slots = Vec::with_capacity(t.grains.len());
+                for &g in &t.grains {
+                    let Some(slot) = order.iter().position(|&s| s as u32 == g) else {
+                        return Err(invalid(
+                            "flow.trajectories.grains",
+                            g.to_string(),
+                            format!("grain rows run from 0 to {}", n.saturating_sub(1)),
+                        )
+                        .into());
+                    };
+                    slots.push(slot);
+                }
+                world.insert_resource(TrajectoryRecord { grains: t.grains.clone(), slots, every: t.every, ..Default::default() });
+            }
             world.insert_resource(TransportStatistics(OnlineStatistics::new(n, spec.critical_velocity, 2.0 * derived.radius)));
             world.insert_resource(FlowField { solver, rule });
             world.insert_resource(FlowHealth::default());
@@ -309,6 +324,9 @@ impl Simulation {
         file.write_crossings(plane.plane, &plane.counts)?;
         let ids = &self.world.resource::<ContactState>().ids;
         file.write_statistics(&self.world.resource::<TransportStatistics>().0, ids)?;
+        if let Some(t) = self.world.get_resource::<TrajectoryRecord>() {
+            file.write_trajectories(&t.grains, &t.times, &t.samples)?;
+        }
         let mut record = self.world.resource_mut::<FlowRecord>();
         let record = &mut *record;
         match record.file.as_mut() {

@@ -128,7 +128,8 @@ fn the_control_plane_counts_downstream_crossings_only() {
         GrainInit(position: (0.002, 0.003, 0.01), velocity: (0.1, 0, 0)),
         GrainInit(position: (0.008, 0.009, 0.012), velocity: (-0.1, 0, 0)),
     ])),
-    flow: Flow(grid: FlowGrid(nx: 8, ny: 8, nz: 8), forcing: PressureGradient(0.0), step: Fixed(1e-3), control_plane: 0.006),
+    flow: Flow(grid: FlowGrid(nx: 8, ny: 8, nz: 8), forcing: PressureGradient(0.0), step: Fixed(1e-3), control_plane: 0.006,
+        trajectories: Trajectories(grains: [1, 0], every: 10)),
     forces: [],
     time: TimeStepping(dem_step: Fixed(2e-6), duration: 0.25, impact_velocity: 0.1),
 )"#;
@@ -141,6 +142,12 @@ fn the_control_plane_counts_downstream_crossings_only() {
     // x = 0.006 at t = 0.04 s and again one period (0.12 s) later.
     assert!((crossings[0].0 - 0.04).abs() <= 1e-3 + 1e-12 && (crossings[1].0 - 0.16).abs() <= 1e-3 + 1e-12, "{crossings:?}");
     assert_eq!(plane.counts.iter().map(|c| c.1).sum::<u64>(), 2);
+    // The trajectories: every 10th flow step, the unwrapped x of grain 0 grows at 0.1 m/s.
+    let t = sim.world.resource::<bedload::systems::resources::TrajectoryRecord>();
+    assert_eq!(t.times.len(), 25);
+    let last = &t.samples[(t.times.len() - 1) * 2..];
+    assert!((last[1][0] - (0.002 + 0.1 * t.times[24])).abs() < 1e-9, "{:?} at {}", last[1], t.times[24]);
+    assert!((last[0][0] - (0.008 - 0.1 * t.times[24])).abs() < 1e-9 && (last[0][3] + 0.1).abs() < 1e-12);
 }
 
 /// Test 6 (first half): the tiny coupled scene gives the same bits on 1 and 2 threads, grains

@@ -197,6 +197,28 @@ impl FlowFile {
         Ok(())
     }
 
+    /// Subsampled trajectories under `/trajectories`: grain (scene rows), time (n_t), and
+    /// position (unwrapped x, y, z) and velocity as (n_t, n_grains, 3), replaced.
+    pub fn write_trajectories(&self, grains: &[u32], times: &[f64], samples: &[[f64; 6]]) -> Result<(), OutputError> {
+        (|| -> hdf5::Result<()> {
+            if self.file.link_exists("trajectories") {
+                self.file.unlink("trajectories")?;
+            }
+            let group = self.file.create_group("trajectories")?;
+            let ids: Vec<u64> = grains.iter().map(|&g| g as u64).collect();
+            group.new_dataset_builder().with_data(&ids[..]).create("grain")?;
+            replace(&group, "time", times)?;
+            let (n_t, n_g) = (times.len(), grains.len());
+            for (name, offset) in [("position", 0), ("velocity", 3)] {
+                let data: Vec<f64> = samples.iter().flat_map(|s| [s[offset], s[offset + 1], s[offset + 2]]).collect();
+                let view = ndarray::ArrayView3::from_shape((n_t, n_g, 3), &data).expect("n_t × n_grains × 3");
+                group.new_dataset_builder().with_data(view).create(name)?;
+            }
+            self.file.flush()
+        })()
+        .map_err(|source| OutputError { path: self.path.clone(), source })
+    }
+
     /// The online transport statistics under `/statistics` (README: layout), replaced.
     pub fn write_statistics(&self, s: &crate::coupling::statistics::OnlineStatistics, ids_by_slot: &[u32]) -> Result<(), OutputError> {
         (|| -> hdf5::Result<()> {
