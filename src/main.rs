@@ -29,6 +29,15 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Run several scenes one after another (e.g. the Shields series), one file each in DIR.
+    Sweep {
+        scenes: Vec<PathBuf>,
+        /// Folder for the run files, named <scene name>.h5.
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Validate a scene and print the numbers derived from it.
     Check { scene: PathBuf },
     /// Transport statistics of a flux series, an activity series or particle trajectories.
@@ -159,7 +168,8 @@ enum Analyze {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { scene, out, threads } => run(&scene, out, threads),
+        Command::Run { scene, out, threads } => run(&scene, out, threads, ""),
+        Command::Sweep { scenes, out, threads } => sweep(&scenes, &out, threads),
         Command::Check { scene } => check(&scene),
         Command::Bench { flow: Some(size), steps, threads, .. } => bedload::bench::flow_step(&size, steps, &threads),
         Command::Bench { scene, steps, threads, flow: None } => bedload::bench::run(&scene, steps, &threads),
@@ -337,7 +347,38 @@ fn check_flow(scene_path: &Path) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-fn run_flow(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>) -> ExitCode {
+/// `bedload sweep`: each scene in turn into DIR/<name>.h5, the progress line labelled with the
+/// scene's place in the sweep; a failed scene does not stop the others.
+fn sweep(scenes: &[PathBuf], dir: &Path, threads: Option<usize>) -> ExitCode {
+    if let Err(e) = std::fs::create_dir_all(dir) {
+        eprintln!("error: {}: cannot create the folder: {e}", dir.display());
+        return ExitCode::from(2);
+    }
+    let mut failed = Vec::new();
+    for (k, scene) in scenes.iter().enumerate() {
+        let name = match bedload::scene::Scene::from_file(scene) {
+            Ok((s, _)) => s.name,
+            Err(e) => {
+                eprintln!("error: {e}");
+                failed.push(scene.display().to_string());
+                continue;
+            }
+        };
+        let label = format!("[{}/{} {name}] ", k + 1, scenes.len());
+        if run(scene, Some(dir.join(format!("{name}.h5"))), threads, &label) != ExitCode::SUCCESS {
+            failed.push(scene.display().to_string());
+        }
+    }
+    if failed.is_empty() {
+        eprintln!("sweep: {} scenes done, files in {}", scenes.len(), dir.display());
+        ExitCode::SUCCESS
+    } else {
+        eprintln!("sweep: {} of {} scenes failed: {}", failed.len(), scenes.len(), failed.join(", "));
+        ExitCode::from(1)
+    }
+}
+
+fn run_flow(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, label: &str) -> ExitCode {
     let mut sim = match load_flow(scene_path) {
         Ok(s) => s,
         Err(code) => return code,
@@ -372,7 +413,7 @@ fn run_flow(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>) -> 
         let rate = s.step as f64 / elapsed.max(1e-9);
         let (_, re_tau) = s.friction();
         let msg = format!(
-            "t = {:.4e}/{:.4e} s, {:.1} steps/s, CFL {:.2}, U_b {:.4e}, Re_τ {:.1}",
+            "{label}t = {:.4e}/{:.4e} s, {:.1} steps/s, CFL {:.2}, U_b {:.4e}, Re_τ {:.1}",
             s.time,
             duration,
             rate,
@@ -406,9 +447,9 @@ fn run_flow(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>) -> 
     code
 }
 
-fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>) -> ExitCode {
+fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, label: &str) -> ExitCode {
     if is_flow_only(scene_path) {
-        return run_flow(scene_path, out, threads);
+        return run_flow(scene_path, out, threads, label);
     }
     let mut sim = match load(scene_path) {
         Ok(s) => s,
@@ -453,7 +494,7 @@ fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>) -> ExitC
     let result = sim.run(every, |clock, _| {
         let elapsed = started.elapsed().as_secs_f64();
         let rate = clock.step as f64 / elapsed.max(1e-9);
-        let msg = format!("t = {:.4e}/{:.4e} s, {:.0} steps/s", clock.time, duration, rate);
+        let msg = format!("{label}t = {:.4e}/{:.4e} s, {:.0} steps/s", clock.time, duration, rate);
         if terminal {
             bar.set_position(clock.step);
             bar.set_message(msg);

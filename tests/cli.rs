@@ -115,3 +115,22 @@ fn run_writes_the_file_and_a_stopped_run_leaves_a_valid_one() {
     let status: hdf5::types::VarLenUnicode = file.attr("status").unwrap().read_scalar().unwrap();
     assert!(status.as_str().starts_with("stopped: step 1"), "{}", status.as_str());
 }
+
+/// `bedload sweep` runs each scene into DIR/<name>.h5 (DEM, flow-only and coupled alike); a
+/// scene that fails does not stop the others, and the exit code says so.
+#[test]
+fn sweep_runs_each_scene_into_the_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let (code, _, err) = bedload(&["sweep", "scenes/laminar_open_channel.ron", "scenes/single_bounce.ron", "--out", out]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("[1/2 laminar_open_channel]") || err.contains("sweep: 2 scenes done"), "{err}");
+    for name in ["laminar_open_channel.h5", "single_bounce.h5"] {
+        let file = hdf5::File::open(dir.path().join(name)).unwrap();
+        let status: hdf5::types::VarLenUnicode = file.attr("status").unwrap().read_scalar().unwrap();
+        assert_eq!(status.as_str(), "complete", "{name}");
+    }
+    let (code, _, err) = bedload(&["sweep", "scenes/missing.ron", "scenes/single_bounce.ron", "--out", out]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("1 of 2 scenes failed") && err.contains("missing.ron"), "{err}");
+}
