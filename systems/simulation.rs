@@ -196,68 +196,12 @@ impl Simulation {
         }
         let pool = thread_pool(None)?;
         let coupled = scene.flow.is_some();
-        if let (Some(spec), Some(fluid)) = (&scene.flow, &scene.fluid) {
-            let (solver, rule) = build_flow(&scene, spec, fluid.kinematic_viscosity, &text, path, &pool)?;
-            let grid = solver.grid();
-            let g = solver.geometry;
-            let interpolator = VelocityInterpolator::new(g.nx, g.ny, g.lx, g.ly, &grid.centres, &grid.faces, g.top == Top::NoSlip);
-            let (u, v, w) = pool.install(|| solver.velocity());
-            let spacing = (g.lx / g.nx as f64).min(g.ly / g.ny as f64).min(grid.widths.iter().copied().fold(f64::INFINITY, f64::min));
-            world.insert_resource(FrozenFlow { u, v, w, interpolator, fresh: true, tolerance: spec.interpolation_tolerance * spacing });
-            world.insert_resource(FluidProperties {
-                density: fluid.density,
-                viscosity: fluid.kinematic_viscosity,
-                diameter: 2.0 * derived.radius,
-            });
-            world.insert_resource(CouplingClock { substeps_left: 0, substeps: 0, rule, flow_steps: 0 });
-            let slot_x: Vec<f64> = initial.positions.iter().map(|p| p.x).collect();
-            world.insert_resource(ControlPlane {
-                plane: spec.control_plane.unwrap_or(0.5 * scene.domain.lx),
-                lx: scene.domain.lx,
-                unwrapped: slot_x.clone(),
-                wrapped: slot_x,
-                current: 0,
-                counts: Vec::new(),
-            });
-            world.insert_resource(flow_record(&scene, spec, &solver));
-            if let Some(t) = &spec.trajectories {
-                let mut slots = Vec::with_capacity(t.grains.len());
-                for &g in &t.grains {
-                    let Some(slot) = order.iter().position(|&s| s as u32 == g) else {
-                        return Err(invalid(
-                            "flow.trajectories.grains",
-                            g.to_string(),
-                            format!("grain rows run from 0 to {}", n.saturating_sub(1)),
-                        )
-                        .into());
-                    };
-                    slots.push(slot);
-                }
-                world.insert_resource(TrajectoryRecord { grains: t.grains.clone(), slots, every: t.every, ..Default::default() });
+        let two_way = match (&scene.flow, &scene.fluid) {
+            (Some(spec), Some(fluid)) => {
+                insert_coupling(&mut world, &scene, spec, fluid, (&text, path), &pool, &derived, &initial.positions, &order)?
             }
-            world.insert_resource(TransportStatistics(OnlineStatistics::new(n, spec.critical_velocity, 2.0 * derived.radius)));
-            world.insert_resource(FlowField { solver, rule });
-            world.insert_resource(FlowHealth::default());
-            let grains: Vec<Entity> = world.query_filtered::<Entity, With<GrainIndex>>().iter(&world).collect();
-            for e in grains {
-                world.entity_mut(e).insert((FluidAtParticle::default(), DragForce::default()));
-            }
-        }
-        let two_way =
-            coupled && scene.forces.contains(&ForceSpec::Drag) && scene.flow.as_ref().is_some_and(|f| f.coupling == Coupling::TwoWay);
-        if two_way {
-            let solver = &world.resource::<FlowField>().solver;
-            let (g, grid) = (solver.geometry, solver.grid());
-            let (cells, faces) = (g.nx * g.ny * g.nz, g.nx * g.ny * (g.nz + 1));
-            let feedback_grid = FeedbackGrid::new(g.nx, g.ny, g.lx, g.ly, &grid.centres, &grid.faces);
-            world.insert_resource(Feedback {
-                grid: feedback_grid,
-                fx: vec![0.0; cells],
-                fy: vec![0.0; cells],
-                fz: vec![0.0; faces],
-                force: [vec![0.0; cells], vec![0.0; cells], vec![0.0; faces]],
-            });
-        }
+            _ => false,
+        };
         let mut step_schedule = dem_step_schedule(&scene.forces, coupled, two_way);
         step_schedule.initialize(&mut world).map_err(|e| SetupError::Schedule(format!("{e:?}")))?;
         let mut evaluate = force_evaluation_schedule(&scene.forces, coupled);
@@ -491,4 +435,77 @@ impl Simulation {
         let (m, i) = (self.derived.mass, self.derived.inertia);
         s.velocities.iter().zip(&s.angular_velocities).map(|(v, w)| 0.5 * m * v.length_squared() + 0.5 * i * w.length_squared()).sum()
     }
+}
+
+/// The resources and components of a scene with grains and a flow: the solver and its frozen
+/// field, the fluid, the coupling clock, the control plane, the records, and (two-way, with
+/// drag) the feedback. Returns whether the coupling is two-way.
+#[allow(clippy::too_many_arguments)]
+fn insert_coupling(
+    world: &mut World,
+    scene: &Scene,
+    spec: &crate::scene::FlowSpec,
+    fluid: &crate::scene::Fluid,
+    (text, path): (&str, &Path),
+    pool: &rayon::ThreadPool,
+    derived: &Derived,
+    positions: &[DVec3],
+    order: &[usize],
+) -> Result<bool, SetupError> {
+    let n = positions.len();
+    let (solver, rule) = build_flow(scene, spec, fluid.kinematic_viscosity, text, path, pool)?;
+    let grid = solver.grid();
+    let g = solver.geometry;
+    let interpolator = VelocityInterpolator::new(g.nx, g.ny, g.lx, g.ly, &grid.centres, &grid.faces, g.top == Top::NoSlip);
+    let (u, v, w) = pool.install(|| solver.velocity());
+    let spacing = (g.lx / g.nx as f64).min(g.ly / g.ny as f64).min(grid.widths.iter().copied().fold(f64::INFINITY, f64::min));
+    world.insert_resource(FrozenFlow { u, v, w, interpolator, fresh: true, tolerance: spec.interpolation_tolerance * spacing });
+    world.insert_resource(FluidProperties { density: fluid.density, viscosity: fluid.kinematic_viscosity, diameter: 2.0 * derived.radius });
+    world.insert_resource(CouplingClock { substeps_left: 0, substeps: 0, rule, flow_steps: 0 });
+    let slot_x: Vec<f64> = positions.iter().map(|p| p.x).collect();
+    world.insert_resource(ControlPlane {
+        plane: spec.control_plane.unwrap_or(0.5 * scene.domain.lx),
+        lx: scene.domain.lx,
+        unwrapped: slot_x.clone(),
+        wrapped: slot_x,
+        current: 0,
+        counts: Vec::new(),
+    });
+    world.insert_resource(flow_record(scene, spec, &solver));
+    if let Some(t) = &spec.trajectories {
+        let mut slots = Vec::with_capacity(t.grains.len());
+        for &id in &t.grains {
+            let Some(slot) = order.iter().position(|&s| s as u32 == id) else {
+                return Err(SceneError::Invalid {
+                    path: path.to_path_buf(),
+                    location: crate::scene::locate_field(text, "flow.trajectories").map(|(l, c)| format!(":{l}:{c}")).unwrap_or_default(),
+                    field: "flow.trajectories.grains".into(),
+                    value: id.to_string(),
+                    allowed: format!("grain rows run from 0 to {}", n.saturating_sub(1)),
+                }
+                .into());
+            };
+            slots.push(slot);
+        }
+        world.insert_resource(TrajectoryRecord { grains: t.grains.clone(), slots, every: t.every, ..Default::default() });
+    }
+    world.insert_resource(TransportStatistics(OnlineStatistics::new(n, spec.critical_velocity, 2.0 * derived.radius)));
+    let two_way = scene.forces.contains(&ForceSpec::Drag) && spec.coupling == Coupling::TwoWay;
+    if two_way {
+        let (cells, faces) = (g.nx * g.ny * g.nz, g.nx * g.ny * (g.nz + 1));
+        world.insert_resource(Feedback {
+            grid: FeedbackGrid::new(g.nx, g.ny, g.lx, g.ly, &grid.centres, &grid.faces),
+            fx: vec![0.0; cells],
+            fy: vec![0.0; cells],
+            fz: vec![0.0; faces],
+            force: [vec![0.0; cells], vec![0.0; cells], vec![0.0; faces]],
+        });
+    }
+    world.insert_resource(FlowField { solver, rule });
+    world.insert_resource(FlowHealth::default());
+    let grains: Vec<Entity> = world.query_filtered::<Entity, With<GrainIndex>>().iter(world).collect();
+    for e in grains {
+        world.entity_mut(e).insert((FluidAtParticle::default(), DragForce::default()));
+    }
+    Ok(two_way)
 }
