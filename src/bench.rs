@@ -47,6 +47,16 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
         if n == 1 || per_step_one_thread.is_none() {
             per_step_one_thread = Some(seconds / steps as f64);
         }
+        match sim.profile_steps(steps) {
+            Ok(parts) => {
+                let total: f64 = parts.iter().map(|p| p.1).sum();
+                println!("    split by system set over {steps} more steps ({:.3} s; ns per grain-step):", total);
+                for (name, s) in parts.iter().filter(|p| p.1 > 0.0) {
+                    println!("      {name:<20} {:8.3} s {:6.1} % {:8.1}", s, 100.0 * s / total, 1e9 * s / (grains as f64 * steps as f64));
+                }
+            }
+            Err(f) => eprintln!("    (no split: {f})"),
+        }
         scene = Some(sim.scene.clone());
     }
     let (Some(per_step), Some(scene)) = (per_step_one_thread, scene) else {

@@ -1,18 +1,13 @@
-//! `Measure` (coupled runs): downstream crossings of the control plane, per grain, with
-//! upstream crossings discarded and the periodic wrap unwrapped (ANALYSIS.md §7); one count
-//! per flow step.
+//! `Measure` (coupled runs, at the end of each flow step): downstream crossings of the control
+//! plane since the last flow step, per grain, with upstream crossings discarded and the
+//! periodic wrap unwrapped (ANALYSIS.md §7).
 
 use super::components::{GrainIndex, Position};
-use super::resources::{Clock, ControlPlane, CouplingClock};
+use super::resources::{Clock, ControlPlane};
 use crate::analysis::trajectories::{downstream_crossings, unwrap_step};
 use bevy_ecs::prelude::*;
 
-pub fn count_crossings(
-    clock: Res<Clock>,
-    coupling: Res<CouplingClock>,
-    mut plane: ResMut<ControlPlane>,
-    grains: Query<(&GrainIndex, &Position)>,
-) {
+pub fn count_crossings(clock: Res<Clock>, mut plane: ResMut<ControlPlane>, grains: Query<(&GrainIndex, &Position)>) {
     let ControlPlane { plane: xp, lx, unwrapped, wrapped, current, counts } = &mut *plane;
     for (slot, x) in grains.iter() {
         let k = slot.0 as usize;
@@ -21,8 +16,6 @@ pub fn count_crossings(
         unwrapped[k] = next;
         wrapped[k] = x.0.x;
     }
-    if coupling.substeps_left == 0 {
-        counts.push((clock.time, *current));
-        *current = 0;
-    }
+    counts.push((clock.time, *current));
+    *current = 0;
 }

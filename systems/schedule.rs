@@ -24,7 +24,7 @@ use crate::scene::ForceSpec;
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::{LogLevel, ScheduleBuildSettings, ScheduleLabel};
 
-#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum DemSet {
     /// A coupled run's flow step, when the substeps of the last one are used up.
     FlowSolve,
@@ -79,73 +79,116 @@ pub fn strict(schedule: &mut Schedule) {
     schedule.set_build_settings(ScheduleBuildSettings { ambiguity_detection: LogLevel::Error, ..Default::default() });
 }
 
-fn add_force_evaluation(schedule: &mut Schedule, forces: &[ForceSpec], coupled: bool) {
-    schedule.add_systems((gather_grains, update_neighbours).chain().in_set(DemSet::Neighbours));
-    if coupled {
-        schedule.add_systems(super::interpolate_fluid::interpolate_fluid.in_set(DemSet::Interpolate));
-    }
-    schedule.add_systems(reset_forces.in_set(DemSet::ParticleForces).before(ForceSlot(0)));
-    for (k, &force) in forces.iter().enumerate() {
-        schedule.configure_sets(ForceSlot(k).in_set(DemSet::ParticleForces));
-        if k > 0 {
-            schedule.configure_sets(ForceSlot(k).after(ForceSlot(k - 1)));
-        }
-        schedule.add_systems(systems_for(force).in_set(ForceSlot(k)));
-    }
-    schedule.add_systems(contact_forces.in_set(DemSet::Contact));
+impl DemSet {
+    /// The sets of one DEM step, in order.
+    pub const ORDER: [DemSet; 10] = [
+        DemSet::FlowSolve,
+        DemSet::IntegrateFirstHalf,
+        DemSet::Neighbours,
+        DemSet::Interpolate,
+        DemSet::ParticleForces,
+        DemSet::Contact,
+        DemSet::IntegrateSecondHalf,
+        DemSet::Deposit,
+        DemSet::Measure,
+        DemSet::Output,
+    ];
 }
 
-/// The schedule of one DEM step; `coupled` adds the flow step (when due) and the
-/// interpolation of the fluid velocity.
+/// Each set after the one before it.
+fn chain_sets(schedule: &mut Schedule, sets: &[DemSet]) {
+    for pair in sets.windows(2) {
+        schedule.configure_sets(pair[1].after(pair[0]));
+    }
+}
+
+/// The systems of one set, for a scene with these forces; `coupled`: with a flow; `two_way`:
+/// with the feedback.
+fn add_set(schedule: &mut Schedule, set: DemSet, forces: &[ForceSpec], coupled: bool, two_way: bool) {
+    match set {
+        DemSet::FlowSolve if coupled => {
+            schedule.add_systems(super::couple_flow::couple_flow.in_set(set));
+        }
+        DemSet::IntegrateFirstHalf => {
+            schedule.add_systems(integrate_first_half.in_set(set));
+        }
+        DemSet::Neighbours => {
+            schedule.add_systems((gather_grains, update_neighbours).chain().in_set(set));
+        }
+        DemSet::Interpolate if coupled => {
+            schedule.add_systems(super::interpolate_fluid::interpolate_fluid.in_set(set));
+        }
+        DemSet::ParticleForces => {
+            schedule.add_systems(reset_forces.in_set(set).before(ForceSlot(0)));
+            for (k, &force) in forces.iter().enumerate() {
+                schedule.configure_sets(ForceSlot(k).in_set(set));
+                if k > 0 {
+                    schedule.configure_sets(ForceSlot(k).after(ForceSlot(k - 1)));
+                }
+                schedule.add_systems(systems_for(force).in_set(ForceSlot(k)));
+            }
+        }
+        DemSet::Contact => {
+            schedule.add_systems(contact_forces.in_set(set));
+        }
+        DemSet::IntegrateSecondHalf => {
+            schedule.add_systems((integrate_second_half, advance_clock).chain().in_set(set));
+        }
+        DemSet::Deposit if two_way => {
+            schedule.add_systems(super::deposit_feedback::deposit_feedback.in_set(set).run_if(flow_step_done));
+        }
+        DemSet::Measure => {
+            schedule.add_systems(measure_series.in_set(set));
+            if coupled {
+                use super::count_crossings::count_crossings;
+                // Crossings are counted per flow step: a grain moves far less than L/2 in one.
+                schedule.add_systems(count_crossings.in_set(set).run_if(flow_step_done));
+                schedule.add_systems(super::online_statistics::online_statistics.in_set(set).after(count_crossings).run_if(flow_step_done));
+                schedule.add_systems(
+                    super::record_trajectories::record_trajectories
+                        .in_set(set)
+                        .after(count_crossings)
+                        .run_if(flow_step_done)
+                        .run_if(resource_exists::<super::resources::TrajectoryRecord>),
+                );
+                // The flow's own record, once per flow step.
+                schedule.add_systems(super::flow_statistics::flow_statistics.in_set(set).run_if(flow_step_done));
+            }
+        }
+        DemSet::Output => {
+            schedule.add_systems(write_snapshots.in_set(set));
+            if coupled {
+                schedule.add_systems(super::write_flow_fields::write_flow_fields.in_set(set).run_if(flow_step_done));
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The schedule of one DEM step; `coupled` adds the flow step (when due), the interpolation
+/// of the fluid velocity and the coupled measurements, `two_way` the feedback.
 pub fn dem_step_schedule(forces: &[ForceSpec], coupled: bool, two_way: bool) -> Schedule {
     let mut schedule = Schedule::new(DemStep);
     strict(&mut schedule);
-    schedule.configure_sets(
-        (
-            DemSet::FlowSolve,
-            DemSet::IntegrateFirstHalf,
-            DemSet::Neighbours,
-            DemSet::Interpolate,
-            DemSet::ParticleForces,
-            DemSet::Contact,
-            DemSet::IntegrateSecondHalf,
-            DemSet::Deposit,
-            DemSet::Measure,
-            DemSet::Output,
-        )
-            .chain(),
-    );
-    if two_way {
-        schedule.add_systems(super::deposit_feedback::deposit_feedback.in_set(DemSet::Deposit).run_if(flow_step_done));
+    chain_sets(&mut schedule, &DemSet::ORDER);
+    for set in DemSet::ORDER {
+        add_set(&mut schedule, set, forces, coupled, two_way);
     }
-    if coupled {
-        schedule.add_systems(super::count_crossings::count_crossings.in_set(DemSet::Measure));
-        schedule.add_systems(
-            super::online_statistics::online_statistics
-                .in_set(DemSet::Measure)
-                .after(super::count_crossings::count_crossings)
-                .run_if(flow_step_done),
-        );
-        schedule.add_systems(
-            super::record_trajectories::record_trajectories
-                .in_set(DemSet::Measure)
-                .after(super::count_crossings::count_crossings)
-                .run_if(flow_step_done)
-                .run_if(resource_exists::<super::resources::TrajectoryRecord>),
-        );
-        // The flow's own record, once per flow step.
-        schedule.add_systems(super::flow_statistics::flow_statistics.in_set(DemSet::Measure).run_if(flow_step_done));
-        schedule.add_systems(super::write_flow_fields::write_flow_fields.in_set(DemSet::Output).run_if(flow_step_done));
-    }
-    if coupled {
-        schedule.add_systems(super::couple_flow::couple_flow.in_set(DemSet::FlowSolve));
-    }
-    schedule.add_systems(integrate_first_half.in_set(DemSet::IntegrateFirstHalf));
-    add_force_evaluation(&mut schedule, forces, coupled);
-    schedule.add_systems((integrate_second_half, advance_clock).chain().in_set(DemSet::IntegrateSecondHalf));
-    schedule.add_systems(measure_series.in_set(DemSet::Measure));
-    schedule.add_systems(write_snapshots.in_set(DemSet::Output));
     schedule
+}
+
+/// The same step as one schedule per set, run in `ORDER`: the same systems in the same order,
+/// for timing each set (`bedload bench`).
+pub fn dem_step_schedules_by_set(forces: &[ForceSpec], coupled: bool, two_way: bool) -> Vec<(DemSet, Schedule)> {
+    DemSet::ORDER
+        .iter()
+        .map(|&set| {
+            let mut schedule = Schedule::new(DemStep);
+            strict(&mut schedule);
+            add_set(&mut schedule, set, forces, coupled, two_way);
+            (set, schedule)
+        })
+        .collect()
 }
 
 /// True in the DEM step that ends a flow step's substeps.
@@ -157,7 +200,10 @@ fn flow_step_done(coupling: Res<super::resources::CouplingClock>) -> bool {
 pub fn force_evaluation_schedule(forces: &[ForceSpec], coupled: bool) -> Schedule {
     let mut schedule = Schedule::new(EvaluateForces);
     strict(&mut schedule);
-    schedule.configure_sets((DemSet::Neighbours, DemSet::Interpolate, DemSet::ParticleForces, DemSet::Contact).chain());
-    add_force_evaluation(&mut schedule, forces, coupled);
+    let sets = [DemSet::Neighbours, DemSet::Interpolate, DemSet::ParticleForces, DemSet::Contact];
+    chain_sets(&mut schedule, &sets);
+    for set in sets {
+        add_set(&mut schedule, set, forces, coupled, false);
+    }
     schedule
 }

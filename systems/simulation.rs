@@ -360,6 +360,40 @@ impl Simulation {
         })
     }
 
+    /// Run `steps` DEM steps with each system set as its own schedule (the same systems in the
+    /// same order) and return the wall seconds spent in each set: the cost split of `bedload
+    /// bench`.
+    pub fn profile_steps(&mut self, steps: u64) -> Result<Vec<(String, f64)>, RunFailure> {
+        let coupled = self.world.contains_resource::<FlowField>();
+        let two_way = self.world.contains_resource::<Feedback>();
+        let mut parts = super::schedule::dem_step_schedules_by_set(&self.scene.forces, coupled, two_way);
+        for (_, schedule) in &mut parts {
+            schedule.initialize(&mut self.world).map_err(|e| RunFailure {
+                step: 0,
+                time: 0.0,
+                grain: 0,
+                entity: "-".into(),
+                what: format!("{e:?}"),
+            })?;
+        }
+        let mut seconds = vec![0.0; parts.len()];
+        let Simulation { world, pool, .. } = self;
+        pool.install(|| {
+            for _ in 0..steps {
+                for ((_, schedule), total) in parts.iter_mut().zip(&mut seconds) {
+                    let started = std::time::Instant::now();
+                    schedule.run(world);
+                    *total += started.elapsed().as_secs_f64();
+                }
+                if let Some(f) = world.resource::<Health>().failure.clone() {
+                    return Err(f);
+                }
+            }
+            Ok(())
+        })?;
+        Ok(parts.iter().map(|(set, _)| format!("{set:?}")).zip(seconds).collect())
+    }
+
     /// Close the run: a last series row and snapshot, and the status ("complete" or why it
     /// stopped). The file is valid whatever the status.
     pub fn finish(&mut self, status: &str) -> Result<(), OutputError> {
