@@ -530,20 +530,8 @@ pub fn run(path: &Path, v_cr: f64, plane: Option<f64>, plots: Option<&Path>) -> 
     let options = TrajectoryOptions { lx, diameter, v_cr, plane, dt: Some(dt) };
     let trajectories = trajectory_summary(&t, &options);
     let activity: Vec<f64> = trajectories.activity.iter().map(|&a| a as f64).collect();
-    let (activity_fit, activity_fit_reason) = match activity_of(&activity) {
-        Ok(r) => (Some(r), None),
-        Err(why) => (None, Some(why)),
-    };
     let crossings: Vec<f64> = trajectories.crossings.iter().map(|&c| c as f64).collect();
-    let flux_options = FluxOptions { scales: None, q_min: -5.0, q_max: 5.0, q_step: 0.25, partition: Partition::Box };
-    let (flux, flux_reason) = if crossings.len() < 32 {
-        (None, Some(format!("{} intervals: at least 32 are needed for the scales", crossings.len())))
-    } else {
-        match flux_of(&crossings, &flux_options) {
-            Ok(r) => (Some(r), None),
-            Err(why) => (None, Some(why)),
-        }
-    };
+    let ((activity_fit, activity_fit_reason), (flux, flux_reason)) = (fit_activity(&activity), flux_with_defaults(&crossings, "intervals"));
     if let Some(dir) = plots {
         plot_trajectories(&trajectories, &options, dir).map_err(|m| error(dir, None, m))?;
         if let Some(a) = &activity_fit {
@@ -846,6 +834,27 @@ pub struct OnlineReport {
     pub single_sample: usize,
 }
 
+/// The activity fits of a series, or why there are none.
+fn fit_activity(activity: &[f64]) -> (Option<ActivityReport>, Option<String>) {
+    match activity_of(activity) {
+        Ok(r) => (Some(r), None),
+        Err(why) => (None, Some(why)),
+    }
+}
+
+/// The flux statistics of a crossing series with the default scales and q grid, or why there
+/// are none; `unit` names its entries in the message.
+fn flux_with_defaults(crossings: &[f64], unit: &str) -> (Option<FluxReport>, Option<String>) {
+    if crossings.len() < 32 {
+        return (None, Some(format!("{} {unit}: at least 32 are needed for the scales", crossings.len())));
+    }
+    let options = FluxOptions { scales: None, q_min: -5.0, q_max: 5.0, q_step: 0.25, partition: Partition::Box };
+    match flux_of(crossings, &options) {
+        Ok(r) => (Some(r), None),
+        Err(why) => (None, Some(why)),
+    }
+}
+
 /// Read `/statistics` and `/flow/control_plane` of a coupled run file.
 pub fn online(path: &Path, plots: Option<&Path>) -> Result<OnlineReport, AnalyzeError> {
     let fail = |e: hdf5::Error| error(path, None, e.to_string());
@@ -877,19 +886,8 @@ pub fn online(path: &Path, plots: Option<&Path>) -> Result<OnlineReport, Analyze
     let censored: Vec<u64> = jumps.dataset("censored").and_then(|d| d.read_raw()).map_err(fail)?;
     let complete: Vec<f64> = lambda.iter().zip(&censored).filter(|(_, &c)| c == 0).map(|(&l, _)| l).collect();
     let count = |k: u64| censored.iter().filter(|&&c| c == k).count();
-    let (activity_fit, activity_fit_reason) = match activity_of(&activity) {
-        Ok(r) => (Some(r), None),
-        Err(why) => (None, Some(why)),
-    };
-    let flux_options = FluxOptions { scales: None, q_min: -5.0, q_max: 5.0, q_step: 0.25, partition: Partition::Box };
-    let (flux, flux_reason) = if crossings.len() < 32 {
-        (None, Some(format!("{} flow steps: at least 32 are needed for the scales", crossings.len())))
-    } else {
-        match flux_of(&crossings, &flux_options) {
-            Ok(r) => (Some(r), None),
-            Err(why) => (None, Some(why)),
-        }
-    };
+    let ((activity_fit, activity_fit_reason), (flux, flux_reason)) =
+        (fit_activity(&activity), flux_with_defaults(&crossings, "flow steps"));
     if let Some(dir) = plots {
         if let Some(a) = &activity_fit {
             plot_activity(a, &dir.join("activity")).map_err(|m| error(dir, None, m))?;

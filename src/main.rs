@@ -378,6 +378,77 @@ fn sweep(scenes: &[PathBuf], dir: &Path, threads: Option<usize>) -> ExitCode {
     }
 }
 
+/// The progress display of a run: a bar on a terminal, else a plain line every 10 s.
+struct Progress {
+    bar: indicatif::ProgressBar,
+    terminal: bool,
+    started: Instant,
+    last_log: Instant,
+}
+
+impl Progress {
+    fn new() -> Self {
+        let terminal = std::io::stderr().is_terminal();
+        let bar = indicatif::ProgressBar::new(1000);
+        if terminal {
+            bar.set_style(indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% {msg} ETA {eta}").expect("valid template"));
+        } else {
+            bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+        }
+        Progress { bar, terminal, started: Instant::now(), last_log: Instant::now() }
+    }
+
+    fn elapsed(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+
+    /// `fraction` of the run done, with a message.
+    fn update(&mut self, fraction: f64, msg: String) {
+        let fraction = fraction.clamp(0.0, 1.0);
+        if self.terminal {
+            self.bar.set_position((1000.0 * fraction) as u64);
+            self.bar.set_message(msg);
+        } else if self.last_log.elapsed().as_secs_f64() > 10.0 {
+            self.last_log = Instant::now();
+            let eta = self.elapsed() * (1.0 - fraction) / fraction.max(1e-9);
+            eprintln!("{:5.1}% {msg}, ETA {eta:.0} s", 100.0 * fraction);
+        }
+    }
+}
+
+/// Close a run: its status into the file, then the outcome for the person at the terminal.
+fn close<E: std::fmt::Display>(
+    result: Result<(), E>,
+    finish: impl FnOnce(&str) -> Result<(), bedload::output::OutputError>,
+    done: String,
+    out: &Path,
+) -> ExitCode {
+    let status = match &result {
+        Ok(()) => "complete".to_string(),
+        Err(f) => format!("stopped: {f}"),
+    };
+    if let Err(e) = finish(&status) {
+        eprintln!("error: {e}");
+        return ExitCode::from(1);
+    }
+    match result {
+        Ok(()) => {
+            eprintln!("done: {done}; wrote {}", out.display());
+            ExitCode::SUCCESS
+        }
+        Err(f) => {
+            eprintln!("error: run stopped at {f}\nthe file {} holds everything up to that step", out.display());
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// The run file: `--out`, else the scene's output.path, else <scene name>.h5.
+fn output_path(scene: &bedload::scene::Scene, scene_path: &Path, out: Option<PathBuf>) -> PathBuf {
+    out.or_else(|| scene.output.path.as_ref().map(|p| bedload::scene::Scene::resolve(scene_path, p)))
+        .unwrap_or_else(|| PathBuf::from(format!("{}.h5", scene.name)))
+}
+
 fn run_flow(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, label: &str) -> ExitCode {
     let mut sim = match load_flow(scene_path) {
         Ok(s) => s,
@@ -389,9 +460,7 @@ fn run_flow(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, lab
             return ExitCode::from(2);
         }
     }
-    let out = out
-        .or_else(|| sim.scene.output.path.as_ref().map(|p| bedload::scene::Scene::resolve(scene_path, p)))
-        .unwrap_or_else(|| PathBuf::from(format!("{}.h5", sim.scene.name)));
+    let out = output_path(&sim.scene, scene_path, out);
     if let Err(e) = sim.open_output(&out) {
         eprintln!("error: {e}");
         return ExitCode::from(2);
@@ -399,18 +468,9 @@ fn run_flow(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, lab
     let duration = sim.scene.time.duration;
     let g = sim.solver().geometry;
     eprintln!("bedload: {} — flow only, {} × {} × {} grid, {} s, writing {}", sim.scene.name, g.nx, g.ny, g.nz, duration, out.display());
-    let started = Instant::now();
-    let terminal = std::io::stderr().is_terminal();
-    let bar = indicatif::ProgressBar::new(1000);
-    if terminal {
-        bar.set_style(indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% {msg} ETA {eta}").expect("valid template"));
-    } else {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
-    let mut last_log = Instant::now();
+    let mut progress = Progress::new();
     let result = sim.run(|s| {
-        let elapsed = started.elapsed().as_secs_f64();
-        let rate = s.step as f64 / elapsed.max(1e-9);
+        let rate = s.step as f64 / progress.elapsed().max(1e-9);
         let (_, re_tau) = s.friction();
         let msg = format!(
             "{label}t = {:.4e}/{:.4e} s, {:.1} steps/s, CFL {:.2}, U_b {:.4e}, Re_τ {:.1}",
@@ -421,30 +481,11 @@ fn run_flow(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, lab
             s.bulk_velocity(),
             re_tau
         );
-        let fraction = (s.time / duration).min(1.0);
-        if terminal {
-            bar.set_position((1000.0 * fraction) as u64);
-            bar.set_message(msg);
-        } else if last_log.elapsed().as_secs_f64() > 10.0 {
-            last_log = Instant::now();
-            let eta = elapsed * (1.0 - fraction) / fraction.max(1e-9);
-            eprintln!("{:5.1}% {msg}, ETA {eta:.0} s", 100.0 * fraction);
-        }
+        progress.update(s.time / duration, msg);
     });
-    bar.finish_and_clear();
-    let (status, code) = match &result {
-        Ok(()) => ("complete".to_string(), ExitCode::SUCCESS),
-        Err(f) => (format!("stopped: {f}"), ExitCode::from(1)),
-    };
-    if let Err(e) = sim.finish(&status) {
-        eprintln!("error: {e}");
-        return ExitCode::from(1);
-    }
-    match result {
-        Ok(()) => eprintln!("done: {} flow steps in {:.1} s; wrote {}", sim.solver().step, started.elapsed().as_secs_f64(), out.display()),
-        Err(f) => eprintln!("error: run stopped at {f}\nthe file {} holds everything up to that step", out.display()),
-    }
-    code
+    progress.bar.finish_and_clear();
+    let done = format!("{} flow steps in {:.1} s", sim.solver().step, progress.elapsed());
+    close(result, |status| sim.finish(status), done, &out)
 }
 
 fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, label: &str) -> ExitCode {
@@ -461,9 +502,7 @@ fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, label: &
             return ExitCode::from(2);
         }
     }
-    let out = out
-        .or_else(|| sim.scene.output.path.as_ref().map(|p| bedload::scene::Scene::resolve(scene_path, p)))
-        .unwrap_or_else(|| PathBuf::from(format!("{}.h5", sim.scene.name)));
+    let out = output_path(&sim.scene, scene_path, out);
     if let Err(e) = sim.open_output(&out) {
         eprintln!("error: {e}");
         return ExitCode::from(2);
@@ -481,43 +520,16 @@ fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, label: &
         sim.derived.dem_step,
         out.display()
     );
-    let started = Instant::now();
-    let terminal = std::io::stderr().is_terminal();
-    let bar = indicatif::ProgressBar::new(total);
-    if terminal {
-        bar.set_style(indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% {msg} ETA {eta}").expect("valid template"));
-    } else {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
-    let mut last_log = Instant::now();
+    let mut progress = Progress::new();
     let every = (total / 1000).max(1);
     let result = sim.run(every, |clock, _| {
-        let elapsed = started.elapsed().as_secs_f64();
-        let rate = clock.step as f64 / elapsed.max(1e-9);
+        let rate = clock.step as f64 / progress.elapsed().max(1e-9);
         let msg = format!("{label}t = {:.4e}/{:.4e} s, {:.0} steps/s", clock.time, duration, rate);
-        if terminal {
-            bar.set_position(clock.step);
-            bar.set_message(msg);
-        } else if last_log.elapsed().as_secs_f64() > 10.0 {
-            last_log = Instant::now();
-            let eta = (total - clock.step) as f64 / rate;
-            eprintln!("{:5.1}% {msg}, ETA {eta:.0} s", 100.0 * clock.step as f64 / total as f64);
-        }
+        progress.update(clock.step as f64 / total as f64, msg);
     });
-    bar.finish_and_clear();
-    let (status, code) = match &result {
-        Ok(()) => ("complete".to_string(), ExitCode::SUCCESS),
-        Err(f) => (format!("stopped: {f}"), ExitCode::from(1)),
-    };
-    if let Err(e) = sim.finish(&status) {
-        eprintln!("error: {e}");
-        return ExitCode::from(1);
-    }
-    match result {
-        Ok(()) => eprintln!("done: {} steps in {:.1} s; wrote {}", sim.clock().step, started.elapsed().as_secs_f64(), out.display()),
-        Err(f) => eprintln!("error: run stopped at {f}\nthe file {} holds everything up to that step", out.display()),
-    }
-    code
+    progress.bar.finish_and_clear();
+    let done = format!("{} steps in {:.1} s", sim.clock().step, progress.elapsed());
+    close(result, |status| sim.finish(status), done, &out)
 }
 
 fn analyze(what: Analyze) -> ExitCode {

@@ -29,6 +29,25 @@ pub fn trigamma(mut x: f64) -> f64 {
     result + inv + 0.5 * inv2 + series
 }
 
+/// The x ≥ 0 where an increasing f(x) (with f(0) ≤ target) reaches `target`: bracket by doubling
+/// from 1, then bisect to round-off.
+pub fn increasing_root(f: impl Fn(f64) -> f64, target: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, 1.0);
+    while f(hi) < target {
+        lo = hi;
+        hi *= 2.0;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) < target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

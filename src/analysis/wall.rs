@@ -8,21 +8,9 @@ pub fn spalding_z_plus(u_plus: f64, kappa: f64, b: f64) -> f64 {
     u_plus + (-kappa * b).exp() * (k.exp() - 1.0 - k - k * k / 2.0 - k * k * k / 6.0)
 }
 
-/// u+ of Spalding's law at z+ ≥ 0 (z+(u+) is increasing; bisection to round-off).
+/// u+ of Spalding's law at z+ ≥ 0 (z+(u+) is increasing).
 pub fn spalding_u_plus(z_plus: f64, kappa: f64, b: f64) -> f64 {
-    let (mut lo, mut hi) = (0.0, 1.0);
-    while spalding_z_plus(hi, kappa, b) < z_plus {
-        hi *= 2.0;
-    }
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if spalding_z_plus(mid, kappa, b) < z_plus {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi)
+    super::special::increasing_root(|u| spalding_z_plus(u, kappa, b), z_plus)
 }
 
 #[cfg(test)]

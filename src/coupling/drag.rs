@@ -29,20 +29,9 @@ pub fn terminal_velocity(diameter: f64, particle_density: f64, fluid_density: f6
     let volume = std::f64::consts::PI / 6.0 * diameter.powi(3);
     let weight = (particle_density - fluid_density) * volume * gravity;
     let area = std::f64::consts::PI / 4.0 * diameter * diameter;
-    let excess = |w: f64| 0.5 * fluid_density * drag_coefficient(diameter * w / viscosity) * area * w * w - weight;
-    let (mut lo, mut hi) = (0.0, 1.0);
-    while excess(hi) < 0.0 {
-        hi *= 2.0;
-    }
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if excess(mid) < 0.0 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi)
+    // Drag grows with the settling speed: its balance with the weight is the root.
+    let drag = |w: f64| 0.5 * fluid_density * drag_coefficient(diameter * w / viscosity) * area * w * w;
+    crate::analysis::special::increasing_root(drag, weight)
 }
 
 #[cfg(test)]
