@@ -443,10 +443,55 @@ fn close<E: std::fmt::Display>(
     }
 }
 
-/// The run file: `--out`, else the scene's output.path, else <scene name>.h5.
-fn output_path(scene: &bedload::scene::Scene, scene_path: &Path, out: Option<PathBuf>) -> PathBuf {
-    out.or_else(|| scene.output.path.as_ref().map(|p| bedload::scene::Scene::resolve(scene_path, p)))
-        .unwrap_or_else(|| PathBuf::from(format!("{}.h5", scene.name)))
+/// What `run` needs of either runner before it starts stepping.
+trait Runner {
+    fn scene(&self) -> &bedload::scene::Scene;
+    fn set_threads(&mut self, threads: usize) -> Result<(), bedload::systems::simulation::SetupError>;
+    fn open_output(&mut self, path: &Path) -> Result<(), bedload::systems::simulation::SetupError>;
+}
+
+impl Runner for Simulation {
+    fn scene(&self) -> &bedload::scene::Scene {
+        &self.scene
+    }
+    fn set_threads(&mut self, threads: usize) -> Result<(), bedload::systems::simulation::SetupError> {
+        Simulation::set_threads(self, threads)
+    }
+    fn open_output(&mut self, path: &Path) -> Result<(), bedload::systems::simulation::SetupError> {
+        Simulation::open_output(self, path)
+    }
+}
+
+impl Runner for FlowSimulation {
+    fn scene(&self) -> &bedload::scene::Scene {
+        &self.scene
+    }
+    fn set_threads(&mut self, threads: usize) -> Result<(), bedload::systems::simulation::SetupError> {
+        FlowSimulation::set_threads(self, threads)
+    }
+    fn open_output(&mut self, path: &Path) -> Result<(), bedload::systems::simulation::SetupError> {
+        FlowSimulation::open_output(self, path)
+    }
+}
+
+/// Threads, then the run file (`--out`, else the scene's output.path, else <scene name>.h5)
+/// opened; its path, or the exit code of the failure (already reported).
+fn prepare(sim: &mut impl Runner, scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>) -> Result<PathBuf, ExitCode> {
+    if let Some(n) = threads {
+        sim.set_threads(n).map_err(|e| {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        })?;
+    }
+    let scene = sim.scene();
+    let out = out
+        .or_else(|| scene.output.path.as_ref().map(|p| bedload::scene::Scene::resolve(scene_path, p)))
+        .unwrap_or_else(|| PathBuf::from(format!("{}.h5", scene.name)));
+    sim.open_output(&out).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    })?;
+    Ok(out)
 }
 
 fn run_flow(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, label: &str) -> ExitCode {
@@ -454,17 +499,10 @@ fn run_flow(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, lab
         Ok(s) => s,
         Err(code) => return code,
     };
-    if let Some(n) = threads {
-        if let Err(e) = sim.set_threads(n) {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    }
-    let out = output_path(&sim.scene, scene_path, out);
-    if let Err(e) = sim.open_output(&out) {
-        eprintln!("error: {e}");
-        return ExitCode::from(2);
-    }
+    let out = match prepare(&mut sim, scene_path, out, threads) {
+        Ok(path) => path,
+        Err(code) => return code,
+    };
     let duration = sim.scene.time.duration;
     let g = sim.solver().geometry;
     eprintln!("bedload: {} — flow only, {} × {} × {} grid, {} s, writing {}", sim.scene.name, g.nx, g.ny, g.nz, duration, out.display());
@@ -496,17 +534,10 @@ fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, label: &
         Ok(s) => s,
         Err(code) => return code,
     };
-    if let Some(n) = threads {
-        if let Err(e) = sim.set_threads(n) {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    }
-    let out = output_path(&sim.scene, scene_path, out);
-    if let Err(e) = sim.open_output(&out) {
-        eprintln!("error: {e}");
-        return ExitCode::from(2);
-    }
+    let out = match prepare(&mut sim, scene_path, out, threads) {
+        Ok(path) => path,
+        Err(code) => return code,
+    };
     if let Some(w) = sim.derived.accuracy_warning() {
         eprintln!("{w}");
     }
