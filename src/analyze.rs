@@ -895,6 +895,30 @@ pub fn online(path: &Path, plots: Option<&Path>) -> Result<OnlineReport, Analyze
         if let Some(f) = &flux {
             plot_flux(f, &crossings, &dir.join("flux")).map_err(|m| error(dir, None, m))?;
         }
+        // The recorded velocity pdfs, normalised to unit area over their range.
+        let recorded = |population: &str, component: &str| -> Result<Histogram, AnalyzeError> {
+            let g = stats.group(&format!("{population}/{component}")).map_err(fail)?;
+            let edges: Vec<f64> = g.dataset("edges").and_then(|d| d.read_raw()).map_err(fail)?;
+            let counts: Vec<u64> = g.dataset("counts").and_then(|d| d.read_raw()).map_err(fail)?;
+            let total = counts.iter().sum::<u64>().max(1) as f64;
+            let density = counts.iter().zip(edges.windows(2)).map(|(&c, e)| c as f64 / (total * (e[1] - e[0]))).collect();
+            Ok(Histogram { edges, counts, density })
+        };
+        let mut panels = Vec::new();
+        for (component, title) in [("u", "streamwise u_p"), ("v", "spanwise v_p"), ("w", "vertical w_p")] {
+            let (all, moving) = (recorded("all", component)?, recorded("moving", component)?);
+            panels.push(Chart {
+                title: title.into(),
+                x_label: "velocity (m/s)".into(),
+                y_label: "pdf (s/m)".into(),
+                log_y: true,
+                curves: vec![Curve::new("all samples", centres(&all), Style::Line), Curve::new("moving", centres(&moving), Style::Line)],
+                markers: vec![(-critical_velocity, "-v_cr".to_string()), (critical_velocity, "+v_cr".to_string())],
+                ..Default::default()
+            });
+        }
+        std::fs::create_dir_all(dir).map_err(|e| error(dir, None, e.to_string()))?;
+        render(&panels, &dir.join("velocity_pdfs")).map_err(|m| error(dir, None, m))?;
     }
     Ok(OnlineReport {
         critical_velocity,

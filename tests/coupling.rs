@@ -196,7 +196,8 @@ fn the_tiny_coupled_scene_is_deterministic_and_recorded() {
     assert!(steps.len() > 5, "{steps:?}");
     assert!(dir.path().join("tiny.xmf").exists() && dir.path().join("tiny_flow.xmf").exists());
     // `bedload analyze online` reads the record back.
-    let report = bedload::analyze::online(&path, None).unwrap();
+    let report = bedload::analyze::online(&path, Some(&dir.path().join("plots"))).unwrap();
+    assert!(dir.path().join("plots/velocity_pdfs.png").exists() && dir.path().join("plots/velocity_pdfs.svg").exists());
     assert_eq!(report.output_steps, activity.len());
     assert_eq!(report.all.samples as usize, 30 * activity.len());
     assert!((report.mean_activity - activity.iter().sum::<u64>() as f64 / activity.len() as f64).abs() < 1e-12);
