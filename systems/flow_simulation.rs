@@ -11,7 +11,7 @@ use super::flow_statistics::flow_series_row;
 use super::resources::{FlowField, FlowHealth, FlowRecord};
 use super::schedule::flow_step_schedule;
 use super::simulation::SetupError;
-use super::write_flow_fields::write_field_now;
+use super::write_flow_fields::{close_flow_record, write_field_in, write_flow_series};
 use crate::flow::grid::Top;
 use crate::flow::output::{read_last_field, FlowFile, FlowHeader, Profiles};
 use crate::flow::solver::{ChannelFlow, ChannelGeometry, FlowFailure, Forcing, StepRule, CFL_LIMIT};
@@ -53,9 +53,10 @@ impl FlowSimulation {
         world.insert_resource(FlowHealth::default());
         let mut schedule = flow_step_schedule();
         schedule.initialize(&mut world).map_err(|e| SetupError::Schedule(format!("{e:?}")))?;
-        let mut sim = FlowSimulation { world, schedule, pool, scene, scene_text: text, scene_path: path.to_path_buf() };
-        sim.push_series_row();
-        Ok(sim)
+        let mut world = world;
+        let row = flow_series_row(&world.resource::<FlowField>().solver, 0.0);
+        world.resource_mut::<FlowRecord>().rows.push(row);
+        Ok(FlowSimulation { world, schedule, pool, scene, scene_text: text, scene_path: path.to_path_buf() })
     }
 
     pub fn solver(&self) -> &ChannelFlow {
@@ -75,40 +76,14 @@ impl FlowSimulation {
         Ok(())
     }
 
-    fn push_series_row(&mut self) {
-        let world = &mut self.world;
-        let row = flow_series_row(&world.resource::<FlowField>().solver, world.resource::<FlowRecord>().started.elapsed().as_secs_f64());
-        let mut record = world.resource_mut::<FlowRecord>();
-        if record.rows.last().map(|r| r.step) != Some(row.step) {
-            record.rows.push(row);
-        }
-    }
-
     /// Write the run to `path`: the header and the initial field now, the rest as it runs.
     pub fn open_output(&mut self, path: &Path) -> Result<(), SetupError> {
         let header = flow_header(self.solver(), &self.scene, &self.scene_text);
         let file = FlowFile::create(path, &header)?;
         self.world.resource_mut::<FlowRecord>().file = Some(file);
-        self.write_field();
-        self.write_series("running")?;
+        write_field_in(&mut self.world, &self.pool);
+        write_flow_series(&mut self.world, "running")?;
         Ok(())
-    }
-
-    fn write_field(&mut self) {
-        let pool = &self.pool;
-        let world = &mut self.world;
-        world.resource_scope(|world, mut record: Mut<FlowRecord>| {
-            pool.install(|| write_field_now(world.resource::<FlowField>(), &mut record));
-        });
-    }
-
-    fn write_series(&mut self, status: &str) -> Result<(), OutputError> {
-        let mut record = self.world.resource_mut::<FlowRecord>();
-        let record = &mut *record;
-        match record.file.as_mut() {
-            Some(file) => file.write_series(&record.rows, &record.profiles, status),
-            None => Ok(()),
-        }
     }
 
     /// Run to the scene's duration; `progress` is called after every step.
@@ -153,12 +128,8 @@ impl FlowSimulation {
     /// Close the run: a last series row and field, and the status. The file is valid
     /// whatever the status.
     pub fn finish(&mut self, status: &str) -> Result<(), OutputError> {
-        self.push_series_row();
-        let step = self.solver().step;
-        if self.record().file.as_ref().is_some_and(|f| f.last_step() != Some(step)) {
-            self.write_field();
-        }
-        self.write_series(status)
+        close_flow_record(&mut self.world, &self.pool);
+        write_flow_series(&mut self.world, status)
     }
 }
 

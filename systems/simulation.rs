@@ -8,11 +8,10 @@
 
 use super::components::*;
 use super::flow_simulation::{build_flow, flow_header, flow_record};
-use super::flow_statistics::flow_series_row;
 use super::measure_series::series_row;
 use super::resources::*;
 use super::schedule::{dem_step_schedule, force_evaluation_schedule};
-use super::write_flow_fields::write_field_now;
+use super::write_flow_fields::{close_flow_record, write_field_in, write_flow_series};
 use super::write_snapshots::write_snapshot_now;
 use crate::coupling::deposit::FeedbackGrid;
 use crate::coupling::interpolation::VelocityInterpolator;
@@ -241,7 +240,7 @@ impl Simulation {
             let flow =
                 FlowFile::attach(handle, path, &flow_header(&self.world.resource::<FlowField>().solver, &self.scene, &self.scene_text))?;
             self.world.resource_mut::<FlowRecord>().file = Some(flow);
-            self.write_flow_field();
+            write_field_in(&mut self.world, &self.pool);
         }
         self.world.resource_mut::<Output>().file = Some(file);
         self.write_snapshot();
@@ -251,13 +250,6 @@ impl Simulation {
         }
         self.write_flow_record("running")?;
         Ok(())
-    }
-
-    fn write_flow_field(&mut self) {
-        let Simulation { world, pool, .. } = self;
-        world.resource_scope(|world, mut record: Mut<FlowRecord>| {
-            pool.install(|| write_field_now(world.resource::<FlowField>(), &mut record));
-        });
     }
 
     /// A coupled run's flow series, profiles and control-plane counts into its file.
@@ -271,12 +263,7 @@ impl Simulation {
         if let Some(t) = self.world.get_resource::<TrajectoryRecord>() {
             file.write_trajectories(&t.grains, &t.times, &t.samples)?;
         }
-        let mut record = self.world.resource_mut::<FlowRecord>();
-        let record = &mut *record;
-        match record.file.as_mut() {
-            Some(file) => file.write_series(&record.rows, &record.profiles, status),
-            None => Ok(()),
-        }
+        write_flow_series(&mut self.world, status)
     }
 
     fn write_snapshot(&mut self) {
@@ -407,18 +394,7 @@ impl Simulation {
             }
         }
         if self.world.contains_resource::<FlowRecord>() {
-            let row = flow_series_row(
-                &self.world.resource::<FlowField>().solver,
-                self.world.resource::<FlowRecord>().started.elapsed().as_secs_f64(),
-            );
-            let mut record = self.world.resource_mut::<FlowRecord>();
-            if record.rows.last().map(|r| r.step) != Some(row.step) {
-                record.rows.push(row);
-            }
-            let step = self.world.resource::<FlowField>().solver.step;
-            if self.world.resource::<FlowRecord>().file.as_ref().is_some_and(|f| f.last_step() != Some(step)) {
-                self.write_flow_field();
-            }
+            close_flow_record(&mut self.world, &self.pool);
             self.write_flow_record(status)?;
         }
         let rows = self.world.resource::<Series>().rows.clone();

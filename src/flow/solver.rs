@@ -580,7 +580,9 @@ impl ChannelFlow {
 
     /// ∫ u dz / h of the mean streamwise velocity (m/s).
     pub fn bulk_velocity(&self) -> f64 {
-        self.bulk_weights.iter().zip(self.mean_profile()).map(|(w, u)| w * u).sum()
+        // Called every substep by the bulk forcing: read the mean mode in place.
+        let q = self.waves[0].mean.expect("group 0 holds the mean mode");
+        self.bulk_weights.iter().enumerate().map(|(z, w)| w * self.state[self.at(U, 0, z, q)].re).sum::<f64>() / self.norm()
     }
 
     /// The mean streamwise velocity at the cell centres (m/s).
