@@ -1,3 +1,4 @@
+pub mod checkpoint;
 pub mod contact;
 pub mod contact_forces;
 pub mod coupling;

@@ -28,6 +28,11 @@ enum Command {
         /// Worker threads (default: all cores). Results are identical for any count.
         #[arg(long)]
         threads: Option<usize>,
+        /// Continue the run of SCENE from this checkpoint (written at the scene's
+        /// output.checkpoint_interval): the same bits as a run that never stopped. Its run
+        /// file (or `--out`) is continued when it exists, else a new one is started.
+        #[arg(long, value_name = "CHECKPOINT")]
+        resume: Option<PathBuf>,
     },
     /// Run several scenes one after another (e.g. the Shields series), one file each in DIR.
     Sweep {
@@ -168,7 +173,10 @@ enum Analyze {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { scene, out, threads } => run(&scene, out, threads, ""),
+        Command::Run { scene, out, threads, resume } => match resume {
+            Some(checkpoint) => resume_run(&scene, &checkpoint, out, threads),
+            None => run(&scene, out, threads, ""),
+        },
         Command::Sweep { scenes, out, threads } => sweep(&scenes, &out, threads),
         Command::Check { scene } => check(&scene),
         Command::Bench { flow: Some(size), steps, threads, .. } => bedload::bench::flow_step(&size, steps, &threads),
@@ -541,6 +549,50 @@ fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, label: &
     if let Some(w) = sim.derived.accuracy_warning() {
         eprintln!("{w}");
     }
+    run_prepared(sim, out, label)
+}
+
+/// `bedload run SCENE --resume CHECKPOINT`.
+fn resume_run(scene_path: &Path, checkpoint: &Path, out: Option<PathBuf>, threads: Option<usize>) -> ExitCode {
+    let fail = |e: &dyn std::fmt::Display| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    };
+    if is_flow_only(scene_path) {
+        return fail(&format!(
+            "{}: --resume continues runs with grains; a flow-only scene restarts from a field with flow.initial: File(...)",
+            scene_path.display()
+        ));
+    }
+    let mut sim = match Simulation::resume(scene_path, checkpoint) {
+        Ok(s) => s,
+        Err(e) => return fail(&e),
+    };
+    if let Some(n) = threads {
+        if let Err(e) = sim.set_threads(n) {
+            return fail(&e);
+        }
+    }
+    let recorded = bedload::checkpoint::Checkpoint::read(checkpoint).map(|c| c.output).unwrap_or_default();
+    let out = out
+        .or_else(|| (!recorded.is_empty()).then(|| PathBuf::from(&recorded)))
+        .unwrap_or_else(|| PathBuf::from(format!("{}.h5", sim.scene.name)));
+    let opened = if out.exists() {
+        sim.reopen_output(&out)
+    } else {
+        eprintln!("note: {} does not exist; a new run file starts at t = {} s", out.display(), sim.clock().time);
+        sim.open_output(&out)
+    };
+    if let Err(e) = opened {
+        return fail(&e);
+    }
+    eprintln!("resuming at step {} (t = {:.6e} s) from {}", sim.clock().step, sim.clock().time, checkpoint.display());
+    run_prepared(sim, out, "")
+}
+
+/// Run an opened simulation to the end of its scene, with progress, checkpoints and close.
+fn run_prepared(mut sim: Simulation, out: PathBuf, label: &str) -> ExitCode {
+    sim.plan_checkpoints(bedload::systems::simulation::checkpoint_path_for(&out));
     let total = sim.derived.steps;
     let duration = sim.scene.time.duration;
     eprintln!(
@@ -553,13 +605,14 @@ fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, label: &
     );
     let mut progress = Progress::new();
     let every = (total / 1000).max(1);
+    let first = sim.clock().step;
     let result = sim.run(every, |clock, _| {
-        let rate = clock.step as f64 / progress.elapsed().max(1e-9);
+        let rate = (clock.step - first) as f64 / progress.elapsed().max(1e-9);
         let msg = format!("{label}t = {:.4e}/{:.4e} s, {:.0} steps/s", clock.time, duration, rate);
         progress.update(clock.step as f64 / total as f64, msg);
     });
     progress.bar.finish_and_clear();
-    let done = format!("{} steps in {:.1} s", sim.clock().step, progress.elapsed());
+    let done = format!("{} steps in {:.1} s", sim.clock().step - first, progress.elapsed());
     close(result, |status| sim.finish(status), done, &out)
 }
 

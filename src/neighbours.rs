@@ -7,6 +7,7 @@
 //! the pairs (i, j) with i < j, in slot order) lets each grain gather the reactions of its
 //! pairs in a fixed order, so that forces have the same bits for any number of threads.
 
+use crate::checkpoint::{Checkpoint, CheckpointError, Checkpointed};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -446,6 +447,72 @@ fn fill_rows(
         }
     });
     Ok(())
+}
+
+impl Rows {
+    fn save(&self, c: &mut Checkpoint, prefix: &str) {
+        let int = |v: &[u32]| v.iter().map(|&i| i as u64).collect::<Vec<_>>();
+        c.put_integers(&format!("{prefix}.start"), int(&self.start));
+        c.put_integers(&format!("{prefix}.index"), int(&self.index));
+        c.put_integers(&format!("{prefix}.row_of"), int(&self.row_of));
+        c.put_integers(&format!("{prefix}.reverse_start"), int(&self.reverse_start));
+        c.put_integers(&format!("{prefix}.reverse_slots"), int(&self.reverse_slots));
+        c.put_vectors(&format!("{prefix}.history"), &self.history);
+    }
+
+    fn restore(&mut self, c: &Checkpoint, prefix: &str) -> Result<(), CheckpointError> {
+        self.start = c.indices(&format!("{prefix}.start"))?;
+        self.index = c.indices(&format!("{prefix}.index"))?;
+        self.row_of = c.indices(&format!("{prefix}.row_of"))?;
+        self.reverse_start = c.indices(&format!("{prefix}.reverse_start"))?;
+        self.reverse_slots = c.indices(&format!("{prefix}.reverse_slots"))?;
+        self.history = c.vectors(&format!("{prefix}.history"), Some(self.index.len()))?;
+        // The lists index the grain and bed arrays unchecked in the contact pass: refuse any
+        // that does not fit the scene rather than read out of bounds later.
+        let rows = self.start.len().saturating_sub(1);
+        let consistent = self.start.windows(2).all(|w| w[0] <= w[1])
+            && self.start.last().is_some_and(|&e| e as usize == self.index.len())
+            && self.row_of.len() == self.index.len()
+            && self.row_of.iter().all(|&r| (r as usize) < rows.max(1));
+        if !consistent {
+            return Err(CheckpointError::Entry { name: prefix.into(), message: "inconsistent neighbour rows".into() });
+        }
+        Ok(())
+    }
+}
+
+impl Checkpointed for NeighbourLists {
+    fn save(&self, c: &mut Checkpoint, prefix: &str) {
+        self.grains.save(c, &format!("{prefix}.grains"));
+        self.bed.save(c, &format!("{prefix}.bed"));
+        c.put_vectors(&format!("{prefix}.wall_history"), &self.wall_history);
+        c.put_vectors(&format!("{prefix}.lid_history"), &self.lid_history);
+        c.put_floats(&format!("{prefix}.drift_bound"), [self.drift_bound]);
+        c.put_integers(&format!("{prefix}.built_and_builds"), [self.built as u64, self.builds]);
+    }
+
+    fn restore(&mut self, c: &Checkpoint, prefix: &str) -> Result<(), CheckpointError> {
+        let n = self.wall_history.len();
+        self.grains.restore(c, &format!("{prefix}.grains"))?;
+        self.bed.restore(c, &format!("{prefix}.bed"))?;
+        for rows in [&self.grains, &self.bed] {
+            if rows.start.len() != n + 1 {
+                return Err(CheckpointError::Entry {
+                    name: prefix.into(),
+                    message: format!("lists of {} grains, the scene has {n}", rows.start.len() - 1),
+                });
+            }
+        }
+        if self.grains.index.iter().any(|&j| j as usize >= n) {
+            return Err(CheckpointError::Entry { name: prefix.into(), message: "a neighbour beyond the scene's grains".into() });
+        }
+        c.vectors_into(&format!("{prefix}.wall_history"), &mut self.wall_history)?;
+        c.vectors_into(&format!("{prefix}.lid_history"), &mut self.lid_history)?;
+        self.drift_bound = c.float(&format!("{prefix}.drift_bound"))?;
+        let b = c.integers(&format!("{prefix}.built_and_builds"))?;
+        (self.built, self.builds) = (b.first() == Some(&1), b.get(1).copied().unwrap_or(0));
+        Ok(())
+    }
 }
 
 #[cfg(test)]

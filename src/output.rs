@@ -80,6 +80,30 @@ impl RunFile {
         Ok(run)
     }
 
+    /// Open the file of an interrupted run to continue it from DEM step `step`: the snapshots
+    /// after that step are removed (the resumed run writes them again) and the status is
+    /// "running" until the run closes it.
+    pub fn reopen(path: &Path, step: u64) -> Result<RunFile, OutputError> {
+        let wrap = |source| OutputError { path: path.to_path_buf(), source };
+        let file = hdf5::File::open_rw(path).map_err(wrap)?;
+        let (grain_count, bed_count, snapshots) = (|| -> hdf5::Result<_> {
+            let grains = file.dataset("grains/radius")?.size();
+            let bed = file.dataset("bed/radii")?.size();
+            Ok((grains, bed, keep_groups_up_to(&file.group("snapshots")?, step)?))
+        })()
+        .map_err(wrap)?;
+        let run = RunFile { path: path.to_path_buf(), file, snapshots, grain_count, bed_count };
+        run.string_attr("status", "running").map_err(wrap)?;
+        run.write_xdmf();
+        Ok(run)
+    }
+
+    /// Mark the last snapshot as the closing state of the run (not one of the schedule's).
+    pub fn mark_last_closing(&self) -> Result<(), OutputError> {
+        let Some(k) = self.snapshots.len().checked_sub(1) else { return Ok(()) };
+        mark_closing(&self.file, &format!("snapshots/{k:06}")).map_err(|source| OutputError { path: self.path.clone(), source })
+    }
+
     fn write_header(&self, h: &RunHeader) -> hdf5::Result<()> {
         self.string_attr("scene", h.scene_text)?;
         self.string_attr("scene_name", h.scene_name)?;
@@ -168,6 +192,35 @@ impl RunFile {
     }
 }
 
+pub(crate) fn mark_closing(file: &hdf5::File, group: &str) -> hdf5::Result<()> {
+    let g = file.group(group)?;
+    if g.attr("closing").is_err() {
+        g.new_attr::<u8>().create("closing")?.write_scalar(&1u8)?;
+    }
+    file.flush()
+}
+
+/// The (step, time) of the numbered groups (snapshots, fields) of `group` up to `step`, in
+/// order; the later ones and those marked by `mark_closing` are unlinked.
+pub(crate) fn keep_groups_up_to(group: &hdf5::Group, step: u64) -> hdf5::Result<Vec<(u64, f64)>> {
+    let mut names = group.member_names()?;
+    names.sort();
+    let mut kept = Vec::new();
+    for name in names {
+        let g = group.group(&name)?;
+        let (s, t) = (g.attr("step")?.read_scalar::<u64>()?, g.attr("time")?.read_scalar::<f64>()?);
+        // A closing write (the last state of a stopped run) is not part of the record a resumed
+        // run continues.
+        let closing = g.attr("closing").is_ok();
+        if s <= step && !closing && name == format!("{:06}", kept.len()) {
+            kept.push((s, t));
+        } else {
+            group.unlink(&name)?;
+        }
+    }
+    Ok(kept)
+}
+
 /// Write `values` as the 1-D dataset `name`, replacing any dataset of that name.
 fn replace<T: hdf5::H5Type>(group: &hdf5::Group, name: &str, values: impl Iterator<Item = T>) -> hdf5::Result<()> {
     let data: Vec<T> = values.collect();
@@ -183,6 +236,24 @@ fn write_vectors(group: &hdf5::Group, name: &str, v: &[DVec3]) -> hdf5::Result<(
     let view = ndarray::ArrayView2::from_shape((v.len(), 3), &data).expect("n × 3");
     group.new_dataset_builder().with_data(view).create(name)?;
     Ok(())
+}
+
+/// Positions, velocities and angular velocities in scene order.
+pub type SnapshotState = (Vec<DVec3>, Vec<DVec3>, Vec<DVec3>);
+
+/// The last snapshot of a run file.
+pub fn read_last_snapshot(path: &Path) -> Result<SnapshotState, String> {
+    let fail = |e: hdf5::Error| format!("{}: {e}", path.display());
+    let file = hdf5::File::open(path).map_err(fail)?;
+    let snapshots = file.group("snapshots").map_err(|_| format!("{}: no /snapshots (not a bedload run file)", path.display()))?;
+    let last =
+        snapshots.member_names().map_err(fail)?.into_iter().max().ok_or_else(|| format!("{}: /snapshots is empty", path.display()))?;
+    let group = snapshots.group(&last).map_err(fail)?;
+    let read = |name: &str| -> Result<Vec<DVec3>, String> {
+        let a = group.dataset(name).and_then(|d| d.read_2d::<f64>()).map_err(fail)?;
+        Ok(a.rows().into_iter().map(|r| DVec3::new(r[0], r[1], r[2])).collect())
+    };
+    Ok((read("position")?, read("velocity")?, read("angular_velocity")?))
 }
 
 /// XDMF 3 text: the bed as one static point set, the grains as a temporal collection.

@@ -93,6 +93,9 @@ pub enum Placement {
     Csv { path: String },
     /// Grains given one by one.
     List(Vec<GrainInit>),
+    /// The grains of the last snapshot of an earlier run file (positions, velocities and
+    /// spins), e.g. a bed settled by a DEM-only scene; relative to the scene file's folder.
+    Run { path: String },
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
@@ -328,6 +331,10 @@ pub struct OutputSpec {
     pub snapshot_interval: Option<f64>,
     /// Simulated time between rows of the time series (s). Default: 200 rows per run.
     pub series_interval: Option<f64>,
+    /// Simulated time between checkpoints (s), written to `<output stem>.checkpoint.h5` and
+    /// replaced atomically each time, plus one at the end; `bedload run --resume` continues
+    /// from one. Default: none.
+    pub checkpoint_interval: Option<f64>,
 }
 
 fn default_gravity() -> (f64, f64, f64) {
@@ -488,6 +495,9 @@ impl Scene {
         if !(c.initial_overlap_fraction >= 0.0 && c.initial_overlap_fraction < 0.5) {
             return Err(fail("contact.initial_overlap_fraction", format!("{}", c.initial_overlap_fraction), "must lie in [0, 0.5)"));
         }
+        if let Some(dt) = self.output.checkpoint_interval {
+            positive("output.checkpoint_interval", dt)?;
+        }
         if let Some(dt) = self.output.snapshot_interval {
             positive("output.snapshot_interval", dt)?;
         }
@@ -559,7 +569,7 @@ impl Scene {
             let count = match &grains.placement {
                 Placement::Random { count, .. } => Some(*count),
                 Placement::List(list) => Some(list.len()),
-                Placement::Csv { .. } => None,
+                Placement::Csv { .. } | Placement::Run { .. } => None,
             };
             if let Some(bad) = t.grains.iter().find(|&&g| count.is_some_and(|c| g as usize >= c)) {
                 return Err(fail(

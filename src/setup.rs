@@ -255,6 +255,12 @@ pub fn place_grains(scene: &Scene, scene_path: &Path, text: &str, bed: &BedGeome
                 grains.angular_velocities.push(DVec3::ZERO);
             }
         }
+        Placement::Run { path } => {
+            let file = Scene::resolve(scene_path, path);
+            let (x, v, w) = crate::output::read_last_snapshot(&file)
+                .map_err(|e| invalid(scene_path, text, "grains.placement", format!("Run(path: {path:?})"), e))?;
+            (grains.positions, grains.velocities, grains.angular_velocities) = (x, v, w);
+        }
         Placement::Random { count, z_min, z_max } => {
             random_layer(scene, scene_path, text, bed, *count, *z_min, *z_max, &mut grains)?;
         }

@@ -1,6 +1,7 @@
 //! The ECS glue: components, resources, one system per file, the schedule that orders them,
 //! and the headless `Simulation`. Kernels live under `src/` and never name an ECS type.
 
+pub mod checkpoint;
 pub mod components;
 pub mod flow_simulation;
 pub mod resources;

@@ -36,6 +36,22 @@ pub enum SetupError {
     Output(#[from] OutputError),
     #[error("schedule: {0}")]
     Schedule(String),
+    #[error("{path}: cannot resume from this checkpoint: {message}")]
+    Resume { path: PathBuf, message: String },
+}
+
+/// Where and how often a run writes its checkpoint.
+#[derive(Clone, Debug)]
+pub struct CheckpointPlan {
+    pub path: PathBuf,
+    /// DEM steps between checkpoints.
+    pub every: u64,
+}
+
+/// The checkpoint file of a run file: `run.h5` → `run.checkpoint.h5`.
+pub fn checkpoint_path_for(output: &Path) -> PathBuf {
+    let stem = output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    output.with_file_name(format!("{stem}.checkpoint.h5"))
 }
 
 /// Grain state in scene order.
@@ -56,6 +72,7 @@ pub struct Simulation {
     pub scene_text: String,
     pub scene_path: PathBuf,
     pub derived: Derived,
+    pub checkpoints: Option<CheckpointPlan>,
 }
 
 fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, SetupError> {
@@ -207,12 +224,69 @@ impl Simulation {
         evaluate.initialize(&mut world).map_err(|e| SetupError::Schedule(format!("{e:?}")))?;
         pool.install(|| evaluate.run(&mut world));
 
-        let mut sim = Simulation { world, step_schedule, pool, scene, scene_text: text.clone(), scene_path: path.to_path_buf(), derived };
+        let mut sim = Simulation {
+            world,
+            step_schedule,
+            pool,
+            scene,
+            scene_text: text.clone(),
+            scene_path: path.to_path_buf(),
+            derived,
+            checkpoints: None,
+        };
         sim.push_series_row();
         if let Some(f) = sim.world.resource_mut::<Health>().failure.take() {
             return Err(invalid("grains.placement", f.to_string(), "the initial state must be valid".into()).into());
         }
         Ok(sim)
+    }
+
+    /// The run of the scene at `scene_path` continued from a checkpoint it wrote: the same
+    /// bits as if it had never stopped. Only the duration and the checkpoint interval of the
+    /// scene may have changed since.
+    pub fn resume(scene_path: &Path, checkpoint: &Path) -> Result<Simulation, SetupError> {
+        let mut sim = Simulation::from_scene_file(scene_path)?;
+        let fail = |message: String| SetupError::Resume { path: checkpoint.to_path_buf(), message };
+        let c = crate::checkpoint::Checkpoint::read(checkpoint).map_err(|e| fail(e.to_string()))?;
+        super::checkpoint::check_same_scene(&c, &sim.scene, scene_path).map_err(fail)?;
+        let Simulation { world, pool, .. } = &mut sim;
+        super::checkpoint::restore_world(world, &c, pool).map_err(|e| fail(e.to_string()))?;
+        Ok(sim)
+    }
+
+    /// Write the whole state to `path` now (atomically).
+    pub fn write_checkpoint(&mut self, path: &Path) -> Result<(), crate::checkpoint::CheckpointError> {
+        let output = self.output_path().map(|p| p.display().to_string()).unwrap_or_default();
+        super::checkpoint::save_world(&mut self.world, &self.scene_text, &output).write(path)
+    }
+
+    /// Checkpoints at the scene's `output.checkpoint_interval` (if any) to `path`.
+    pub fn plan_checkpoints(&mut self, path: PathBuf) {
+        self.checkpoints = self
+            .scene
+            .output
+            .checkpoint_interval
+            .map(|t| CheckpointPlan { path, every: ((t / self.derived.dem_step).round() as u64).max(1) });
+    }
+
+    /// Go on writing the file of the run this one resumes: the snapshots and fields after the
+    /// checkpoint are removed, and the records (series, statistics) are rewritten whole.
+    pub fn reopen_output(&mut self, path: &Path) -> Result<(), SetupError> {
+        let file = RunFile::reopen(path, self.clock().step)?;
+        if self.world.contains_resource::<FlowRecord>() {
+            // In the middle of a flow step the solver is already at its end, whose field the
+            // schedule writes only when the substeps are done.
+            let mid_step = self.world.resource::<CouplingClock>().substeps_left > 0;
+            let step = self.world.resource::<FlowField>().solver.step - mid_step as u64;
+            self.world.resource_mut::<FlowRecord>().file = Some(FlowFile::reopen(file.handle(), path, step, true)?);
+        }
+        self.world.resource_mut::<Output>().file = Some(file);
+        let rows = self.world.resource::<Series>().rows.clone();
+        if let Some(file) = self.world.resource_mut::<Output>().file.as_mut() {
+            file.write_series(&rows, "running")?;
+        }
+        self.write_flow_record("running")?;
+        Ok(())
     }
 
     /// Write the run to `path`: the header and the initial snapshot now, the rest as it runs.
@@ -314,7 +388,7 @@ impl Simulation {
     }
 
     fn run_to_step(&mut self, target: u64, every: u64, mut progress: impl FnMut(&Clock, &Series) + Send) -> Result<(), RunFailure> {
-        let Simulation { world, step_schedule, pool, .. } = self;
+        let Simulation { world, step_schedule, pool, checkpoints, scene_text, .. } = self;
         pool.install(|| {
             while world.resource::<Clock>().step < target {
                 step_schedule.run(world);
@@ -339,6 +413,13 @@ impl Simulation {
                     return Err(RunFailure { step: clock.step, time: clock.time, grain: 0, entity: "-".into(), what });
                 }
                 let step = world.resource::<Clock>().step;
+                if let Some(plan) = checkpoints.as_ref().filter(|p| step.is_multiple_of(p.every)) {
+                    let output = world.resource::<Output>().file.as_ref().map(|f| f.path().display().to_string()).unwrap_or_default();
+                    if let Err(e) = super::checkpoint::save_world(world, scene_text, &output).write(&plan.path) {
+                        let clock = world.resource::<Clock>();
+                        return Err(RunFailure { step, time: clock.time, grain: 0, entity: "-".into(), what: e.to_string() });
+                    }
+                }
                 if step % every.max(1) == 0 {
                     progress(world.resource::<Clock>(), world.resource::<Series>());
                 }
@@ -384,6 +465,12 @@ impl Simulation {
     /// Close the run: a last series row and snapshot, and the status ("complete" or why it
     /// stopped). The file is valid whatever the status.
     pub fn finish(&mut self, status: &str) -> Result<(), OutputError> {
+        // A complete run leaves its final state (before the closing rows and snapshot, which
+        // a continued run does not have), so that a longer duration can resume it.
+        if let Some(plan) = self.checkpoints.clone().filter(|_| status == "complete") {
+            self.write_checkpoint(&plan.path)
+                .map_err(|e| OutputError { path: plan.path.clone(), source: hdf5::Error::from(e.to_string()) })?;
+        }
         self.push_series_row();
         let last_snapshot_step = self.world.resource::<Output>().file.as_ref().map(|f| f.snapshot_count());
         if last_snapshot_step.is_some() {
@@ -391,6 +478,9 @@ impl Simulation {
             let step = self.clock().step;
             if every == 0 || !step.is_multiple_of(every) {
                 self.write_snapshot();
+                if let Some(file) = self.world.resource::<Output>().file.as_ref() {
+                    file.mark_last_closing()?;
+                }
             }
         }
         if self.world.contains_resource::<FlowRecord>() {

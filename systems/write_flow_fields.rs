@@ -51,5 +51,9 @@ pub fn close_flow_record(world: &mut World, pool: &rayon::ThreadPool) {
     }
     if record.file.as_ref().is_some_and(|f| f.last_step() != Some(step)) {
         write_field_in(world, pool);
+        let mut record = world.resource_mut::<FlowRecord>();
+        if let Some(Err(e)) = record.file.as_ref().map(|f| f.mark_last_closing()) {
+            record.error = Some(e.to_string());
+        }
     }
 }

@@ -4,6 +4,7 @@
 //! of w ≥ 0 and w < 0, the activity series, and jump episodes (runs of u ≥ v_cr per grain,
 //! with unwrapped start and end x).
 
+use crate::checkpoint::{Checkpoint, CheckpointError, Checkpointed};
 use serde::Serialize;
 
 /// A fixed-bin histogram with the samples below and above its range counted apart.
@@ -203,6 +204,92 @@ impl OnlineStatistics {
             None
         };
         JumpEvent { grain, t_start: open.time, t_end: open.last_time, lambda_d: (open.last_x - open.x) / self.diameter, censored }
+    }
+}
+
+const CENSORING: [Option<&str>; 4] = [None, Some("left"), Some("right"), Some("single")];
+
+impl Population {
+    fn save(&self, c: &mut Checkpoint, prefix: &str) {
+        for (k, (h, m)) in self.histograms.iter().zip(&self.moments).enumerate() {
+            c.put_integers(&format!("{prefix}.histogram{k}"), h.counts.iter().copied().chain([h.below, h.above]));
+            c.put_integers(&format!("{prefix}.moments{k}.count"), [m.count]);
+            c.put_floats(&format!("{prefix}.moments{k}.sums"), [m.sum, m.sum2, m.sum3]);
+        }
+        c.put_integers(&format!("{prefix}.w_up_down"), [self.w_up, self.w_down]);
+    }
+
+    fn restore(&mut self, c: &Checkpoint, prefix: &str) -> Result<(), CheckpointError> {
+        for (k, (h, m)) in self.histograms.iter_mut().zip(&mut self.moments).enumerate() {
+            let name = format!("{prefix}.histogram{k}");
+            let counts = c.integers(&name)?;
+            if counts.len() != h.counts.len() + 2 {
+                return Err(CheckpointError::Entry { name, message: format!("{} bins, the run has {}", counts.len() - 2, h.counts.len()) });
+            }
+            let bins = h.counts.len();
+            h.counts.copy_from_slice(&counts[..bins]);
+            (h.below, h.above) = (counts[bins], counts[bins + 1]);
+            m.count = c.integer(&format!("{prefix}.moments{k}.count"))?;
+            let s = c.floats_of(&format!("{prefix}.moments{k}.sums"), 3)?;
+            (m.sum, m.sum2, m.sum3) = (s[0], s[1], s[2]);
+        }
+        let w = c.integers(&format!("{prefix}.w_up_down"))?;
+        (self.w_up, self.w_down) = (w.first().copied().unwrap_or(0), w.get(1).copied().unwrap_or(0));
+        Ok(())
+    }
+}
+
+impl Checkpointed for OnlineStatistics {
+    fn save(&self, c: &mut Checkpoint, prefix: &str) {
+        self.all.save(c, &format!("{prefix}.all"));
+        self.moving.save(c, &format!("{prefix}.moving"));
+        c.put_floats(&format!("{prefix}.activity.time"), self.activity.iter().map(|a| a.0));
+        c.put_integers(&format!("{prefix}.activity.count"), self.activity.iter().map(|a| a.1));
+        c.put_integers(&format!("{prefix}.jumps.grain"), self.jumps.iter().map(|j| j.grain as u64));
+        c.put_integers(
+            &format!("{prefix}.jumps.censored"),
+            self.jumps.iter().map(|j| CENSORING.iter().position(|&s| s == j.censored).unwrap_or(0) as u64),
+        );
+        c.put_floats(&format!("{prefix}.jumps.times_and_lambda"), self.jumps.iter().flat_map(|j| [j.t_start, j.t_end, j.lambda_d]));
+        // Open episodes: grain slot, then sample, time, x, last time, last x.
+        let open: Vec<(usize, Open)> = self.open.iter().enumerate().filter_map(|(k, o)| o.map(|o| (k, o))).collect();
+        c.put_integers(&format!("{prefix}.open.slot_and_sample"), open.iter().flat_map(|(k, o)| [*k as u64, o.sample]));
+        c.put_floats(&format!("{prefix}.open.times_and_x"), open.iter().flat_map(|(_, o)| [o.time, o.x, o.last_time, o.last_x]));
+        c.put_integers(&format!("{prefix}.samples_and_active"), [self.samples, self.active_now]);
+    }
+
+    fn restore(&mut self, c: &Checkpoint, prefix: &str) -> Result<(), CheckpointError> {
+        self.all.restore(c, &format!("{prefix}.all"))?;
+        self.moving.restore(c, &format!("{prefix}.moving"))?;
+        let times = c.floats(&format!("{prefix}.activity.time"))?;
+        let counts = c.integers(&format!("{prefix}.activity.count"))?;
+        self.activity = times.iter().copied().zip(counts.iter().copied()).collect();
+        let grains = c.indices(&format!("{prefix}.jumps.grain"))?;
+        let censored = c.integers(&format!("{prefix}.jumps.censored"))?;
+        let values = c.floats_of(&format!("{prefix}.jumps.times_and_lambda"), 3 * grains.len())?;
+        self.jumps = grains
+            .iter()
+            .zip(censored)
+            .zip(values.chunks_exact(3))
+            .map(|((&grain, &k), v)| JumpEvent {
+                grain,
+                t_start: v[0],
+                t_end: v[1],
+                lambda_d: v[2],
+                censored: CENSORING[(k as usize).min(3)],
+            })
+            .collect();
+        let slots = c.integers(&format!("{prefix}.open.slot_and_sample"))?;
+        let values = c.floats_of(&format!("{prefix}.open.times_and_x"), 2 * slots.len())?;
+        self.open.iter_mut().for_each(|o| *o = None);
+        for (s, v) in slots.chunks_exact(2).zip(values.chunks_exact(4)) {
+            let name = format!("{prefix}.open.slot_and_sample");
+            let open = self.open.get_mut(s[0] as usize).ok_or(CheckpointError::Entry { name, message: format!("grain slot {}", s[0]) })?;
+            *open = Some(Open { sample: s[1], time: v[0], x: v[1], last_time: v[2], last_x: v[3] });
+        }
+        let n = c.integers(&format!("{prefix}.samples_and_active"))?;
+        (self.samples, self.active_now) = (n.first().copied().unwrap_or(0), n.get(1).copied().unwrap_or(0));
+        Ok(())
     }
 }
 

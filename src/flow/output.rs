@@ -101,6 +101,24 @@ impl FlowFile {
         Ok(flow)
     }
 
+    /// The `/flow` part of the file of an interrupted run, to continue it from flow step
+    /// `step`: later fields are removed (the resumed run writes them again).
+    pub fn reopen(file: hdf5::File, path: &Path, step: u64, coupled: bool) -> Result<FlowFile, OutputError> {
+        let wrap = |source| OutputError { path: path.to_path_buf(), source };
+        let (dims, fields) = (|| -> hdf5::Result<_> {
+            let flow = file.group("flow")?;
+            let n = |name: &str| -> hdf5::Result<usize> { Ok(flow.attr(name)?.read_scalar::<u64>()? as usize) };
+            Ok(((n("nx")?, n("ny")?, n("nz")?), crate::output::keep_groups_up_to(&flow.group("fields")?, step)?))
+        })()
+        .map_err(wrap)?;
+        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let xdmf = if coupled { path.with_file_name(format!("{stem}_flow.xmf")) } else { path.with_extension("xmf") };
+        if !coupled {
+            string_attr(&file, "status", "running").map_err(wrap)?;
+        }
+        Ok(FlowFile { path: path.to_path_buf(), file, fields, dims, xdmf })
+    }
+
     /// The `/flow` part inside a file that already exists (a coupled run's file).
     pub fn attach(file: hdf5::File, path: &Path, h: &FlowHeader) -> Result<FlowFile, OutputError> {
         let wrap = |source| OutputError { path: path.to_path_buf(), source };
@@ -162,6 +180,13 @@ impl FlowFile {
 
     pub fn field_count(&self) -> usize {
         self.fields.len()
+    }
+
+    /// Mark the last field as the closing state of the run (not one of the schedule's).
+    pub fn mark_last_closing(&self) -> Result<(), OutputError> {
+        let Some(k) = self.fields.len().checked_sub(1) else { return Ok(()) };
+        crate::output::mark_closing(&self.file, &format!("flow/fields/{k:06}"))
+            .map_err(|source| OutputError { path: self.path.clone(), source })
     }
 
     pub fn last_step(&self) -> Option<u64> {

@@ -680,3 +680,36 @@ impl ChannelFlow {
         self.state.iter().flat_map(|c| [c.re.to_bits(), c.im.to_bits()]).collect()
     }
 }
+
+impl crate::checkpoint::Checkpointed for ChannelFlow {
+    fn save(&self, c: &mut crate::checkpoint::Checkpoint, prefix: &str) {
+        let parts = |v: &[Complex64]| v.iter().flat_map(|z| [z.re, z.im]).collect::<Vec<_>>();
+        c.put_floats(&format!("{prefix}.state"), parts(&self.state));
+        if let Some(force) = &self.body_force {
+            c.put_floats(&format!("{prefix}.body_force"), parts(force));
+        }
+        c.put_floats(&format!("{prefix}.scalars"), [self.pressure_gradient, self.advection_rate, self.time, self.last_dt]);
+        c.put_integers(&format!("{prefix}.step"), [self.step]);
+        // The divergence the last step measured, which the series reports after it.
+        c.put_floats(&format!("{prefix}.max_divergence_squared"), self.scratch.iter().map(|s| s.max_divergence_squared));
+    }
+
+    fn restore(&mut self, c: &crate::checkpoint::Checkpoint, prefix: &str) -> Result<(), crate::checkpoint::CheckpointError> {
+        let complex = |name: &str, len: usize| -> Result<Vec<Complex64>, crate::checkpoint::CheckpointError> {
+            Ok(c.floats_of(name, 2 * len)?.chunks_exact(2).map(|p| Complex64::new(p[0], p[1])).collect())
+        };
+        self.state = complex(&format!("{prefix}.state"), self.state.len())?;
+        let name = format!("{prefix}.body_force");
+        self.body_force = if c.floats.contains_key(&name) {
+            Some(complex(&name, self.modes.groups() * (3 * self.geometry.nz + 1) * self.block)?)
+        } else {
+            None
+        };
+        let s = c.floats_of(&format!("{prefix}.scalars"), 4)?;
+        (self.pressure_gradient, self.advection_rate, self.time, self.last_dt) = (s[0], s[1], s[2], s[3]);
+        self.step = c.integer(&format!("{prefix}.step"))?;
+        let divergence = c.floats_of(&format!("{prefix}.max_divergence_squared"), self.scratch.len())?;
+        self.scratch.iter_mut().zip(divergence).for_each(|(s, &d)| s.max_divergence_squared = d);
+        Ok(())
+    }
+}

@@ -1,0 +1,165 @@
+//! Checkpoint and restart (issue 4, test 6): a coupled run stopped at a checkpoint and resumed
+//! gives the same bits as the run that never stopped, in its state and in its run file.
+
+use bedload::systems::resources::{ControlPlane, FlowField, TransportStatistics};
+use bedload::systems::simulation::Simulation;
+use std::path::Path;
+use std::process::Command;
+
+/// The tiny coupled scene with every record switched on (snapshots, fields, trajectories,
+/// checkpoints) and its grains dropped closer to the bed under stronger gravity, so that they
+/// are in contact, with tangential histories, when the run stops.
+fn scene_text(duration: f64) -> String {
+    let text = std::fs::read_to_string("scenes/coupled_tiny.ron").unwrap();
+    let text = text
+        .replace("field_interval: 0.01,", "field_interval: 0.002,\n        trajectories: Trajectories(grains: [0, 7, 29], every: 1),")
+        .replace(
+            "output: Output(series_interval: 0.001)",
+            "output: Output(series_interval: 0.001, snapshot_interval: 0.002, checkpoint_interval: 0.003)",
+        )
+        .replace("z_min: 0.0013, z_max: 0.004", "z_min: 0.0009, z_max: 0.0022")
+        .replace("    forces: [Gravity, Drag],", "    gravity: (0.0, 0.0, -100.0),\n    forces: [Gravity, Drag],")
+        .replace("duration: 0.02,", &format!("duration: {duration},"));
+    for changed in ["Trajectories", "checkpoint_interval", "z_max: 0.0022", "-100.0", &format!("duration: {duration},")] {
+        assert!(text.contains(changed), "{changed}");
+    }
+    text
+}
+
+/// Every dataset of a run file, as f64 bits, by path; wall-clock columns left out.
+fn datasets(path: &Path) -> std::collections::BTreeMap<String, Vec<u64>> {
+    fn visit(group: &hdf5::Group, prefix: &str, out: &mut std::collections::BTreeMap<String, Vec<u64>>) {
+        for name in group.member_names().unwrap() {
+            let full = format!("{prefix}/{name}");
+            if let Ok(g) = group.group(&name) {
+                visit(&g, &full, out);
+            } else if !name.contains("wall_seconds") {
+                let d = group.dataset(&name).unwrap();
+                let values: Vec<f64> = d.read_raw().unwrap_or_default();
+                out.insert(full, values.iter().map(|x| x.to_bits()).collect());
+            }
+        }
+    }
+    let file = hdf5::File::open(path).unwrap();
+    let mut out = Default::default();
+    visit(&file, "", &mut out);
+    out
+}
+
+/// What the rest of a run depends on, as bits: grains, flow, transport records.
+fn fingerprint(sim: &mut Simulation) -> Vec<u64> {
+    let g = sim.grains();
+    let mut bits: Vec<u64> =
+        g.positions.iter().chain(&g.velocities).chain(&g.angular_velocities).flat_map(|v| v.to_array()).map(f64::to_bits).collect();
+    bits.extend(sim.world.resource::<FlowField>().solver.state_bits());
+    let s = &sim.world.resource::<TransportStatistics>().0;
+    bits.extend(s.activity.iter().flat_map(|a| [a.0.to_bits(), a.1]));
+    bits.extend(s.jumps.iter().flat_map(|j| [j.t_start.to_bits(), j.t_end.to_bits(), j.lambda_d.to_bits(), j.grain as u64]));
+    bits.extend(s.all.moments.iter().flat_map(|m| [m.sum.to_bits(), m.sum2.to_bits(), m.sum3.to_bits(), m.count]));
+    bits.extend(sim.world.resource::<ControlPlane>().counts.iter().flat_map(|c| [c.0.to_bits(), c.1]));
+    let lists = &sim.contact_state().lists;
+    bits.extend(
+        lists.grains.history.iter().chain(&lists.bed.history).chain(&lists.wall_history).flat_map(|v| v.to_array()).map(f64::to_bits),
+    );
+    bits.push(lists.builds);
+    bits
+}
+
+/// One test, so that no `bedload` child process (which inherits the open HDF5 files and
+/// their locks) runs while the in-process part reopens its file.
+#[test]
+fn restart_is_bit_exact() {
+    a_run_resumed_from_a_checkpoint_has_the_same_bits_as_one_that_never_stopped();
+    bedload_run_resume_extends_a_run_into_the_same_file();
+}
+
+fn same_datasets(a: &Path, b: &Path) {
+    let (a, b) = (datasets(a), datasets(b));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (name, values) in &a {
+        let other = &b[name];
+        let first = values.iter().zip(other).position(|(x, y)| x != y);
+        assert!(values == other, "{name} differs: lengths {} and {}, first difference at {first:?}", values.len(), other.len());
+    }
+    for name in ["/snapshots/000006/position", "/flow/fields/000006/u", "/trajectories/position", "/statistics/jumps/lambda_d"] {
+        assert!(a.contains_key(name), "{name} missing: the test would not see it");
+    }
+}
+
+fn a_run_resumed_from_a_checkpoint_has_the_same_bits_as_one_that_never_stopped() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("tiny.ron");
+    std::fs::write(&scene, scene_text(0.02)).unwrap();
+    // N = 16001 DEM steps; the stop at 8000 falls inside a flow step (about 460 substeps each)
+    // with a dozen contacts open.
+    let (n, half) = (16001, 8000);
+
+    let mut straight = Simulation::from_scene_file(&scene).unwrap();
+    straight.open_output(&dir.path().join("straight.h5")).unwrap();
+    straight.run_steps(n).unwrap();
+    straight.finish("complete").unwrap();
+
+    let checkpoint = dir.path().join("stopped.checkpoint.h5");
+    {
+        let mut first = Simulation::from_scene_file(&scene).unwrap();
+        first.set_threads(1).unwrap();
+        first.open_output(&dir.path().join("stopped.h5")).unwrap();
+        first.run_steps(half).unwrap();
+        assert!(first.contact_state().stats.contacts >= 5, "{:?}", first.contact_state().stats);
+        first.write_checkpoint(&checkpoint).unwrap();
+        // More steps after the checkpoint, then the process "dies" without closing its file:
+        // the resumed run must drop what those steps wrote.
+        first.run_steps(700).unwrap();
+    }
+    let mut resumed = Simulation::resume(&scene, &checkpoint).unwrap();
+    resumed.set_threads(2).unwrap();
+    assert_eq!(resumed.clock().step, half);
+    resumed.reopen_output(&dir.path().join("stopped.h5")).unwrap();
+    resumed.run_steps(n - half).unwrap();
+    resumed.finish("complete").unwrap();
+
+    assert_eq!(resumed.clock().step, straight.clock().step);
+    let (a, b) = (fingerprint(&mut straight), fingerprint(&mut resumed));
+    assert_eq!(a.len(), b.len());
+    assert!(a == b, "state differs at {} of {} words", a.iter().zip(&b).position(|(x, y)| x != y).unwrap(), a.len());
+
+    same_datasets(&dir.path().join("straight.h5"), &dir.path().join("stopped.h5"));
+}
+
+/// The command line: a run of half the duration leaves its final checkpoint; the scene with
+/// the full duration resumes it into the same file, which ends as the straight run's file.
+/// A checkpoint of another scene is refused with the reason.
+fn bedload_run_resume_extends_a_run_into_the_same_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let bedload = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_bedload")).args(args).current_dir(dir.path()).output().unwrap();
+        (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    std::fs::write(dir.path().join("full.ron"), scene_text(0.016)).unwrap();
+    std::fs::write(dir.path().join("half.ron"), scene_text(0.008)).unwrap();
+    let (code, err) = bedload(&["run", "full.ron", "--out", "straight.h5", "--threads", "2"]);
+    assert_eq!(code, Some(0), "{err}");
+    let (code, err) = bedload(&["run", "half.ron", "--out", "resumed.h5", "--threads", "1"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(dir.path().join("resumed.checkpoint.h5").exists() && !dir.path().join("resumed.checkpoint.h5.partial").exists());
+    let (code, err) = bedload(&["run", "full.ron", "--resume", "resumed.checkpoint.h5", "--threads", "2"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains("resuming at step"), "{err}");
+    same_datasets(&dir.path().join("straight.h5"), &dir.path().join("resumed.h5"));
+    let status = |p: &str| {
+        hdf5::File::open(dir.path().join(p))
+            .unwrap()
+            .attr("status")
+            .unwrap()
+            .read_scalar::<hdf5::types::VarLenUnicode>()
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(status("resumed.h5"), "complete");
+
+    // Another density is another scene.
+    std::fs::write(dir.path().join("other.ron"), scene_text(0.016).replace("density: 1161", "density: 1347")).unwrap();
+    let (code, err) = bedload(&["run", "other.ron", "--resume", "resumed.checkpoint.h5"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("another scene") && err.contains("resumed.checkpoint.h5"), "{err}");
+}
