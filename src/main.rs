@@ -258,6 +258,7 @@ fn check(scene_path: &Path) -> ExitCode {
         let g = (scene.gravity.0.powi(2) + scene.gravity.1.powi(2) + scene.gravity.2.powi(2)).sqrt();
         let (u_star, _) = solver.friction();
         let rho_s = scene.grains_spec().density;
+        let shields = |u_star: f64| fluid.density * u_star * u_star / ((rho_s - fluid.density) * g * d_p);
         let g_ = solver.geometry;
         let _ = writeln!(
             out,
@@ -274,9 +275,16 @@ fn check(scene_path: &Path) -> ExitCode {
         let _ = writeln!(out, "St (Eq. 7)       {:.3}", rho_s * d_p * d_p * u / (18.0 * fluid.density * nu * h));
         let _ = writeln!(
             out,
-            "u*, θ, Re_p*     {u_star:.4e} m/s, θ = {:.4}, Re_p* = {:.2} (from the initial field's wall stress: a laminar start underestimates the turbulent u*)",
-            fluid.density * u_star * u_star / ((rho_s - fluid.density) * g * d_p),
+            "u*, θ, Re_p*     {u_star:.4e} m/s, θ = {:.4}, Re_p* = {:.2} (from the wall stress of the initial field, which has no grains)",
+            shields(u_star),
             u_star * d_p / nu
+        );
+        // Eq. 6 with the u* that PAPER.md reports over its grain bed (Table 1).
+        let _ = writeln!(
+            out,
+            "θ at laden u*    {:.3}–{:.3} for u* = 0.0081–0.0089 m/s (PAPER.md's range over the grain bed; Eq. 6)",
+            shields(0.0081),
+            shields(0.0089)
         );
     }
     let work = n as f64 * d.steps as f64;
