@@ -288,6 +288,24 @@ pub enum ForceSpec {
     /// The fluid's drag, ½ ρ_f C_D A |u_f − v_p| (u_f − v_p) with C_D of Eq. 5 (PAPER.md Eqs. 4–5),
     /// u_f interpolated at the grain centre from the flow (sixth-order Lagrange). Needs a flow.
     Drag,
+    /// Saffman–Mei shear lift (`coupling::lift`), from the slip and the fluid vorticity at the
+    /// grain. Not in PAPER.md's model (it neglects lift). Needs a flow.
+    Lift,
+    /// Added mass C_M ρ_f ∀_p (Du/Dt − dv_p/dt), C_M = 1/2, solved with the other forces rather
+    /// than lagged (`coupling::added_mass`). Not in PAPER.md's model. Needs a flow.
+    AddedMass,
+}
+
+impl ForceSpec {
+    /// A force of the fluid on the grain, whose reaction a two-way coupling feeds back.
+    pub fn is_hydrodynamic(self) -> bool {
+        matches!(self, ForceSpec::Drag | ForceSpec::Lift | ForceSpec::AddedMass)
+    }
+
+    /// Needs the velocity gradient and the fluid acceleration at the grain.
+    pub fn needs_fluid_derivatives(self) -> bool {
+        matches!(self, ForceSpec::Lift | ForceSpec::AddedMass)
+    }
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
@@ -511,8 +529,8 @@ impl Scene {
                 return Err(fail("forces", format!("{f:?} twice"), "each force may be listed once"));
             }
             seen.push(kind);
-            if *f == ForceSpec::Drag && (self.flow.is_none() || self.fluid.is_none()) {
-                return Err(fail("forces", "Drag".into(), "drag needs a fluid and a flow (add `flow: Flow(...)`)"));
+            if f.is_hydrodynamic() && (self.flow.is_none() || self.fluid.is_none()) {
+                return Err(fail("forces", format!("{f:?}"), "a fluid force needs a fluid and a flow (add `flow: Flow(...)`)"));
             }
             if let ForceSpec::BodyAcceleration(a) = f {
                 if !(a.0.is_finite() && a.1.is_finite() && a.2.is_finite()) {

@@ -1,7 +1,7 @@
 //! The state of a run with grains as a checkpoint, and back: everything a DEM step reads that
 //! an earlier step wrote (grain state and last forces, contact histories, the neighbour lists
 //! in their build order, the clock), and for a coupled run the flow solver's state, the frozen
-//! field's freshness, the coupling clock, the feedback accumulators, the control plane and the
+//! field's freshness (and the field before it, when a force needs ∂u/∂t), the coupling clock, the feedback accumulators, the control plane and the
 //! transport records. Derived data (the bed, masses, the interpolation stencils) come from the
 //! scene again, so the scene must be the same one (`check_same_scene`).
 
@@ -60,6 +60,13 @@ fn save_grains(world: &mut World, n: usize, coupled: bool, c: &mut Checkpoint) {
         c.put_vectors("grains.drag_force", &by_slot::<DragForce>(world, n, |d| d.force.to_array()));
         c.put_vectors("grains.drag_impulse", &by_slot::<DragForce>(world, n, |d| d.impulse.to_array()));
     }
+    if coupled && world.resource::<FrozenFlow>().previous.is_some() {
+        for (i, name) in ["grains.gradient_u", "grains.gradient_v", "grains.gradient_w"].into_iter().enumerate() {
+            c.put_vectors(name, &by_slot::<FluidDerivativesAtParticle>(world, n, |d| d.gradient[i]));
+        }
+        c.put_vectors("grains.fluid_acceleration", &by_slot::<FluidDerivativesAtParticle>(world, n, |d| d.acceleration.to_array()));
+        c.put_vectors("grains.derivatives_at", &by_slot::<FluidDerivativesAtParticle>(world, n, |d| d.at.to_array()));
+    }
 }
 
 fn restore_grains(world: &mut World, n: usize, coupled: bool, c: &Checkpoint) -> Result<(), CheckpointError> {
@@ -73,6 +80,13 @@ fn restore_grains(world: &mut World, n: usize, coupled: bool, c: &Checkpoint) ->
         set_by_slot::<FluidAtParticle>(world, &c.vectors("grains.fluid_at", Some(n))?, |f, v| f.at = v);
         set_by_slot::<DragForce>(world, &c.vectors("grains.drag_force", Some(n))?, |d, v| d.force = v);
         set_by_slot::<DragForce>(world, &c.vectors("grains.drag_impulse", Some(n))?, |d, v| d.impulse = v);
+    }
+    if coupled && world.resource::<FrozenFlow>().previous.is_some() {
+        for (i, name) in ["grains.gradient_u", "grains.gradient_v", "grains.gradient_w"].into_iter().enumerate() {
+            set_by_slot::<FluidDerivativesAtParticle>(world, &c.vectors(name, Some(n))?, |d, v| d.gradient[i] = v.to_array());
+        }
+        set_by_slot::<FluidDerivativesAtParticle>(world, &c.vectors("grains.fluid_acceleration", Some(n))?, |d, v| d.acceleration = v);
+        set_by_slot::<FluidDerivativesAtParticle>(world, &c.vectors("grains.derivatives_at", Some(n))?, |d, v| d.at = v);
     }
     Ok(())
 }
@@ -189,7 +203,14 @@ pub fn save_world(world: &mut World, scene_text: &str, output: &str) -> Checkpoi
     save_series(world.resource::<Series>(), &mut c);
     if coupled {
         world.resource::<FlowField>().solver.save(&mut c, "flow");
-        c.put_integers("frozen.fresh", [world.resource::<FrozenFlow>().fresh as u64]);
+        let frozen = world.resource::<FrozenFlow>();
+        c.put_integers("frozen.fresh", [frozen.fresh as u64]);
+        if let Some([u, v, w]) = &frozen.previous {
+            c.put_floats("frozen.previous_u", u.iter().copied());
+            c.put_floats("frozen.previous_v", v.iter().copied());
+            c.put_floats("frozen.previous_w", w.iter().copied());
+            c.put_floats("frozen.flow_step", [frozen.flow_step]);
+        }
         let k = world.resource::<CouplingClock>();
         c.put_integers("coupling.clock", [k.substeps_left, k.substeps, k.flow_steps]);
         if let Some(f) = world.get_resource::<Feedback>() {
@@ -247,7 +268,17 @@ pub fn restore_world(world: &mut World, c: &Checkpoint, pool: &rayon::ThreadPool
         let frozen = &mut *frozen;
         pool.install(|| world.resource::<FlowField>().solver.velocity_into(&mut frozen.u, &mut frozen.v, &mut frozen.w));
     });
-    world.resource_mut::<FrozenFlow>().fresh = c.integer("frozen.fresh")? == 1;
+    {
+        let mut frozen = world.resource_mut::<FrozenFlow>();
+        frozen.fresh = c.integer("frozen.fresh")? == 1;
+        let frozen = &mut *frozen;
+        if let Some([u, v, w]) = frozen.previous.as_mut() {
+            c.floats_into("frozen.previous_u", u)?;
+            c.floats_into("frozen.previous_v", v)?;
+            c.floats_into("frozen.previous_w", w)?;
+            frozen.flow_step = c.float("frozen.flow_step")?;
+        }
+    }
     {
         let k = c.integers("coupling.clock")?;
         let mut clock = world.resource_mut::<CouplingClock>();

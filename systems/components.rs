@@ -65,3 +65,13 @@ pub struct DragForce {
     pub force: DVec3,
     pub impulse: DVec3,
 }
+
+/// The velocity gradient g[i][k] = ∂u_i/∂x_k and the fluid acceleration Du/Dt = ∂u/∂t + (u·∇)u
+/// at the grain centre, where they were last computed (`at`). Only on grains of scenes whose
+/// forces ask for them (lift, added mass).
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct FluidDerivativesAtParticle {
+    pub gradient: [[f64; 3]; 3],
+    pub acceleration: DVec3,
+    pub at: DVec3,
+}

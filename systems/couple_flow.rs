@@ -42,6 +42,12 @@ pub fn couple_flow(
     coupling.substeps_left = substeps;
     coupling.flow_steps += 1;
     let frozen = &mut *frozen;
+    if let Some([u, v, w]) = frozen.previous.as_mut() {
+        std::mem::swap(u, &mut frozen.u);
+        std::mem::swap(v, &mut frozen.v);
+        std::mem::swap(w, &mut frozen.w);
+        frozen.flow_step = flow.solver.last_dt;
+    }
     flow.solver.velocity_into(&mut frozen.u, &mut frozen.v, &mut frozen.w);
     frozen.fresh = true;
 }

@@ -22,6 +22,9 @@ pub fn systems_for(force: ForceSpec) -> ScheduleConfigs<ScheduleSystem> {
         ForceSpec::Gravity => gravity.into_configs(),
         ForceSpec::BodyAcceleration(_) => body_acceleration.into_configs(),
         ForceSpec::Drag => super::drag::drag.into_configs(),
+        ForceSpec::Lift => super::lift::lift.into_configs(),
+        // Scheduled in `DemSet::SolvedForces`, after the contacts: it needs every other force.
+        ForceSpec::AddedMass => super::added_mass::added_mass_force_system.into_configs(),
     }
 }
 
@@ -30,7 +33,7 @@ pub fn insert_resources(force: ForceSpec, world: &mut World) {
     match force {
         ForceSpec::Gravity => {}
         ForceSpec::BodyAcceleration(a) => world.insert_resource(BodyAcceleration(DVec3::new(a.0, a.1, a.2))),
-        // FluidProperties come with the flow (the scene check makes Drag need one).
-        ForceSpec::Drag => {}
+        // FluidProperties come with the flow (the scene check makes fluid forces need one).
+        ForceSpec::Drag | ForceSpec::Lift | ForceSpec::AddedMass => {}
     }
 }

@@ -8,6 +8,7 @@ pub mod resources;
 pub mod schedule;
 pub mod simulation;
 
+pub mod added_mass;
 pub mod advance_clock;
 pub mod body_acceleration;
 pub mod contact_forces;
@@ -23,6 +24,8 @@ pub mod gravity;
 pub mod integrate_first_half;
 pub mod integrate_second_half;
 pub mod interpolate_fluid;
+pub mod interpolate_fluid_derivatives;
+pub mod lift;
 pub mod measure_series;
 pub mod online_statistics;
 pub mod record_trajectories;

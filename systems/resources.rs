@@ -155,6 +155,10 @@ pub struct FrozenFlow {
     /// Within a flow step, a grain is interpolated again once it has moved farther than this
     /// from where it last was (m): `flow.interpolation_tolerance` × the smallest grid spacing.
     pub tolerance: f64,
+    /// The field frozen before this one and the flow step between them, for ∂u/∂t; kept only
+    /// when a force needs the fluid acceleration.
+    pub previous: Option<[Vec<f64>; 3]>,
+    pub flow_step: f64,
 }
 
 /// The fluid properties the hydrodynamic forces read.

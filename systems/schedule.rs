@@ -5,10 +5,12 @@
 //! 2. `Neighbours`: gather the grain state into arrays, rebuild the Verlet lists if needed;
 //!    `Interpolate` (coupled runs): the fluid velocity at the grain centres.
 //! 3. `ParticleForces`: reset, then each scene force in its own slot, in scene order.
-//! 4. `Contact`: Hertz–Mindlin contact forces and torques.
-//! 5. `IntegrateSecondHalf`: kick by ½Δt with the new forces; advance the clock.
-//! 6. `Measure`: the time series.
-//! 7. `Output`: snapshots.
+//! 4. `Contact`: Hertz–Mindlin contact forces and torques; `SolvedForces`: forces that need
+//!    all the others (added mass).
+//! 5. `IntegrateSecondHalf`: kick by ½Δt with the new forces; advance the clock;
+//!    `Deposit` (two-way runs): the grains' reaction onto the flow grid.
+//! 6. `Measure`: the time series, and per flow step the crossings and transport statistics.
+//! 7. `Output`: snapshots and fields.
 
 use super::advance_clock::advance_clock;
 use super::contact_forces::contact_forces;
@@ -34,6 +36,8 @@ pub enum DemSet {
     Interpolate,
     ParticleForces,
     Contact,
+    /// Forces that need all the others (added mass), after the contacts.
+    SolvedForces,
     IntegrateSecondHalf,
     /// The grains' drag reaction onto the flow grid (two-way coupled runs).
     Deposit,
@@ -81,13 +85,14 @@ pub fn strict(schedule: &mut Schedule) {
 
 impl DemSet {
     /// The sets of one DEM step, in order.
-    pub const ORDER: [DemSet; 10] = [
+    pub const ORDER: [DemSet; 11] = [
         DemSet::FlowSolve,
         DemSet::IntegrateFirstHalf,
         DemSet::Neighbours,
         DemSet::Interpolate,
         DemSet::ParticleForces,
         DemSet::Contact,
+        DemSet::SolvedForces,
         DemSet::IntegrateSecondHalf,
         DemSet::Deposit,
         DemSet::Measure,
@@ -116,11 +121,17 @@ fn add_set(schedule: &mut Schedule, set: DemSet, forces: &[ForceSpec], coupled: 
             schedule.add_systems((gather_grains, update_neighbours).chain().in_set(set));
         }
         DemSet::Interpolate if coupled => {
-            schedule.add_systems(super::interpolate_fluid::interpolate_fluid.in_set(set));
+            use super::interpolate_fluid::interpolate_fluid;
+            schedule.add_systems(interpolate_fluid.in_set(set));
+            if forces.iter().any(|f| f.needs_fluid_derivatives()) {
+                let derivatives = super::interpolate_fluid_derivatives::interpolate_fluid_derivatives;
+                schedule.add_systems(derivatives.in_set(set).before(interpolate_fluid));
+            }
         }
         DemSet::ParticleForces => {
             schedule.add_systems(reset_forces.in_set(set).before(ForceSlot(0)));
-            for (k, &force) in forces.iter().enumerate() {
+            let slotted: Vec<ForceSpec> = forces.iter().copied().filter(|&f| f != ForceSpec::AddedMass).collect();
+            for (k, &force) in slotted.iter().enumerate() {
                 schedule.configure_sets(ForceSlot(k).in_set(set));
                 if k > 0 {
                     schedule.configure_sets(ForceSlot(k).after(ForceSlot(k - 1)));
@@ -130,6 +141,9 @@ fn add_set(schedule: &mut Schedule, set: DemSet, forces: &[ForceSpec], coupled: 
         }
         DemSet::Contact => {
             schedule.add_systems(contact_forces.in_set(set));
+        }
+        DemSet::SolvedForces if forces.contains(&ForceSpec::AddedMass) => {
+            schedule.add_systems(systems_for(ForceSpec::AddedMass).in_set(set));
         }
         DemSet::IntegrateSecondHalf => {
             schedule.add_systems((integrate_second_half, advance_clock).chain().in_set(set));
@@ -200,7 +214,7 @@ fn flow_step_done(coupling: Res<super::resources::CouplingClock>) -> bool {
 pub fn force_evaluation_schedule(forces: &[ForceSpec], coupled: bool) -> Schedule {
     let mut schedule = Schedule::new(EvaluateForces);
     strict(&mut schedule);
-    let sets = [DemSet::Neighbours, DemSet::Interpolate, DemSet::ParticleForces, DemSet::Contact];
+    let sets = [DemSet::Neighbours, DemSet::Interpolate, DemSet::ParticleForces, DemSet::Contact, DemSet::SolvedForces];
     chain_sets(&mut schedule, &sets);
     for set in sets {
         add_set(&mut schedule, set, forces, coupled, false);

@@ -20,7 +20,7 @@ use crate::flow::grid::Top;
 use crate::flow::output::FlowFile;
 use crate::neighbours::NeighbourLists;
 use crate::output::{OutputError, RunFile, RunHeader};
-use crate::scene::{Coupling, ForceSpec};
+use crate::scene::Coupling;
 use crate::scene::{Scene, SceneError};
 use crate::setup::{build_bed, largest_initial_overlap, place_grains, Derived};
 use bevy_ecs::prelude::*;
@@ -559,7 +559,10 @@ fn insert_coupling(
     let interpolator = VelocityInterpolator::new(g.nx, g.ny, g.lx, g.ly, &grid.centres, &grid.faces, g.top == Top::NoSlip);
     let (u, v, w) = pool.install(|| solver.velocity());
     let spacing = (g.lx / g.nx as f64).min(g.ly / g.ny as f64).min(grid.widths.iter().copied().fold(f64::INFINITY, f64::min));
-    world.insert_resource(FrozenFlow { u, v, w, interpolator, fresh: true, tolerance: spec.interpolation_tolerance * spacing });
+    let derivatives = scene.forces.iter().any(|f| f.needs_fluid_derivatives());
+    let previous = derivatives.then(|| [u.clone(), v.clone(), w.clone()]);
+    let tolerance = spec.interpolation_tolerance * spacing;
+    world.insert_resource(FrozenFlow { u, v, w, interpolator, fresh: true, tolerance, previous, flow_step: 0.0 });
     world.insert_resource(FluidProperties { density: fluid.density, viscosity: fluid.kinematic_viscosity, diameter: 2.0 * derived.radius });
     world.insert_resource(CouplingClock { substeps_left: 0, substeps: 0, rule, flow_steps: 0 });
     let slot_x: Vec<f64> = positions.iter().map(|p| p.x).collect();
@@ -590,7 +593,7 @@ fn insert_coupling(
         world.insert_resource(TrajectoryRecord { grains: t.grains.clone(), slots, every: t.every, ..Default::default() });
     }
     world.insert_resource(TransportStatistics(OnlineStatistics::new(n, spec.critical_velocity, 2.0 * derived.radius)));
-    let two_way = scene.forces.contains(&ForceSpec::Drag) && spec.coupling == Coupling::TwoWay;
+    let two_way = scene.forces.iter().any(|f| f.is_hydrodynamic()) && spec.coupling == Coupling::TwoWay;
     if two_way {
         let (cells, faces) = (g.nx * g.ny * g.nz, g.nx * g.ny * (g.nz + 1));
         world.insert_resource(Feedback {
@@ -606,6 +609,9 @@ fn insert_coupling(
     let grains: Vec<Entity> = world.query_filtered::<Entity, With<GrainIndex>>().iter(world).collect();
     for e in grains {
         world.entity_mut(e).insert((FluidAtParticle::default(), DragForce::default()));
+        if derivatives {
+            world.entity_mut(e).insert(FluidDerivativesAtParticle::default());
+        }
     }
     Ok(two_way)
 }

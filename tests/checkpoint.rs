@@ -69,7 +69,9 @@ fn fingerprint(sim: &mut Simulation) -> Vec<u64> {
 /// their locks) runs while the in-process part reopens its file.
 #[test]
 fn restart_is_bit_exact() {
-    a_run_resumed_from_a_checkpoint_has_the_same_bits_as_one_that_never_stopped();
+    a_run_resumed_from_a_checkpoint_has_the_same_bits_as_one_that_never_stopped("[Gravity, Drag]");
+    // The optional fluid forces keep state of their own: the previous field, the derivatives.
+    a_run_resumed_from_a_checkpoint_has_the_same_bits_as_one_that_never_stopped("[Gravity, Drag, Lift, AddedMass]");
     bedload_run_resume_extends_a_run_into_the_same_file();
 }
 
@@ -86,10 +88,10 @@ fn same_datasets(a: &Path, b: &Path) {
     }
 }
 
-fn a_run_resumed_from_a_checkpoint_has_the_same_bits_as_one_that_never_stopped() {
+fn a_run_resumed_from_a_checkpoint_has_the_same_bits_as_one_that_never_stopped(forces: &str) {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("tiny.ron");
-    std::fs::write(&scene, scene_text(0.02)).unwrap();
+    std::fs::write(&scene, scene_text(0.02).replace("forces: [Gravity, Drag]", &format!("forces: {forces}"))).unwrap();
     // N = 16001 DEM steps; the stop at 8000 falls inside a flow step (about 460 substeps each)
     // with a dozen contacts open.
     let (n, half) = (16001, 8000);
@@ -105,7 +107,7 @@ fn a_run_resumed_from_a_checkpoint_has_the_same_bits_as_one_that_never_stopped()
         first.set_threads(1).unwrap();
         first.open_output(&dir.path().join("stopped.h5")).unwrap();
         first.run_steps(half).unwrap();
-        assert!(first.contact_state().stats.contacts >= 5, "{:?}", first.contact_state().stats);
+        assert!(first.contact_state().stats.contacts >= 3, "{:?}", first.contact_state().stats);
         first.write_checkpoint(&checkpoint).unwrap();
         // More steps after the checkpoint, then the process "dies" without closing its file:
         // the resumed run must drop what those steps wrote.

@@ -8,6 +8,10 @@ use glam::DVec3;
 use std::path::Path;
 
 fn scene(gravity: &str, forcing: &str, position: (f64, f64, f64), coupling: &str) -> String {
+    scene_with(gravity, forcing, position, coupling, "[Gravity, Drag]")
+}
+
+fn scene_with(gravity: &str, forcing: &str, position: (f64, f64, f64), coupling: &str, forces: &str) -> String {
     format!(
         r#"Scene(
     name: "coupled",
@@ -23,7 +27,7 @@ fn scene(gravity: &str, forcing: &str, position: (f64, f64, f64), coupling: &str
         step: Fixed(1e-3),
         coupling: {coupling},
     ),
-    forces: [Gravity, Drag],
+    forces: {forces},
     time: TimeStepping(dem_step: Fixed(2e-6), duration: 0.3, impact_velocity: 0.05),
 )"#
     )
@@ -76,41 +80,119 @@ fn a_grain_relaxes_to_the_stream_at_the_drag_rate() {
     assert!(v.y.abs() < 1e-12 * stream && v.z.abs() < 1e-9 * stream, "{v}");
 }
 
-/// Test 4: with the drag acting back on the flow, the fluid's momentum plus the grain's plus
-/// the impulse deposited and not yet handed to the flow stays what it was (x and y; no
+/// Test 4: with the fluid forces acting back on the flow, the fluid's momentum plus the grain's
+/// plus the impulse deposited and not yet handed to the flow stays what it was (x and y; no
 /// external force: gravity off, no pressure gradient, the wall eight cells away). The grain's
 /// momentum is velocity Verlet's m v_{n+½} = m v_n + ½Δt F_n, whose changes are the Δt F_n
-/// that the deposit hands over.
+/// that the deposit hands over. With drag alone (the paper), and with lift and added mass too.
 #[test]
 fn two_way_coupling_conserves_momentum() {
-    let text = scene("(0, 0, 0)", "PressureGradient(0.0)", (0.006, 0.006, 0.01), "TwoWay");
+    for forces in ["[Drag]", "[Drag, Lift, AddedMass]"] {
+        let text = scene_with("(0, 0, 0)", "PressureGradient(0.0)", (0.006, 0.006, 0.01), "TwoWay", forces);
+        let mut sim = build(&text);
+        let v0 = DVec3::new(0.02, -0.01, 0.0);
+        for mut v in sim.world.query::<&mut bedload::systems::components::Velocity>().iter_mut(&mut sim.world) {
+            v.0 = v0;
+        }
+        let mass = 1161.0 * std::f64::consts::PI / 6.0 * 8e-4f64.powi(3);
+        let total = |sim: &mut Simulation| {
+            use bedload::systems::components::{DragForce, Force};
+            let (force, hydro) = sim.world.query::<(&Force, &DragForce)>().iter(&sim.world).map(|(f, d)| (f.0, *d)).next().unwrap();
+            let grain = sim.grains().velocities[0] * mass + 0.5 * 2e-6 * force;
+            let fluid = sim.world.resource::<bedload::systems::resources::FlowField>().solver.momentum();
+            let feedback = sim.world.resource::<bedload::systems::resources::Feedback>();
+            let deposited = feedback.grid.total(&feedback.fx, &feedback.fy, &feedback.fz);
+            // Impulse not yet on the fluid: on the grid (deposited, not yet handed over) or
+            // still with the grain (the current flow step's substeps).
+            let pending = DVec3::new(deposited[0], deposited[1], 0.0) * 1000.0 - hydro.impulse;
+            [grain.x + 1000.0 * fluid[0] + pending.x, grain.y + 1000.0 * fluid[1] + pending.y]
+        };
+        let before = total(&mut sim);
+        // Part-way through a flow step, so that some impulse is still with the grain.
+        sim.run_until(0.0503).unwrap();
+        let after = total(&mut sim);
+        let grain_now = sim.grains().velocities[0];
+        // The grain has given most of its momentum to the water.
+        assert!(grain_now.x < 0.5 * v0.x, "{forces}: {grain_now}");
+        for i in 0..2 {
+            assert!((after[i] - before[i]).abs() < 1e-12 * (mass * v0.length()), "{forces}, component {i}: {} vs {}", after[i], before[i]);
+        }
+    }
+}
+
+/// Added mass, solved (not lagged): a grain released in still water with gravity and added
+/// mass only falls at a = g (s − 1)/(s + C_M) exactly (velocity Verlet is exact for a constant
+/// force), not at g (s − 1)/s.
+#[test]
+fn added_mass_slows_the_release_in_still_water() {
+    let text = scene_with("(0, 0, -9.81)", "PressureGradient(0.0)", (0.006, 0.006, 0.01), "OneWay", "[Gravity, AddedMass]");
     let mut sim = build(&text);
-    let v0 = DVec3::new(0.02, -0.01, 0.0);
-    for mut v in sim.world.query::<&mut bedload::systems::components::Velocity>().iter_mut(&mut sim.world) {
-        v.0 = v0;
+    sim.run_steps(500).unwrap();
+    let (t, s) = (sim.clock().time, 1.161);
+    let expected = -9.81 * (s - 1.0) / (s + 0.5) * t;
+    let w = sim.grains().velocities[0].z;
+    assert!((w - expected).abs() < 1e-12 * expected.abs(), "{w} vs {expected} (without added mass {})", -9.81 * (s - 1.0) / s * t);
+}
+
+/// Du/Dt at the grain, and the added mass it drives: water starting from rest under a constant
+/// pressure gradient G accelerates at G outside the thin Stokes layer at the wall, so a grain
+/// at mid-depth (no gravity, added mass only) accelerates at m_A G/(m + m_A); the first half
+/// kick uses the initial force, taken before any flow step, when ∂u/∂t is not yet known.
+#[test]
+fn the_fluid_acceleration_drives_the_added_mass() {
+    let g = 2e-3;
+    let text = scene_with("(0, 0, 0)", &format!("PressureGradient({g})"), (0.006, 0.006, 0.01), "OneWay", "[AddedMass]");
+    let mut sim = build(&text);
+    // The scene starts from the steady laminar profile; start from rest instead.
+    {
+        use bedload::systems::resources::{FlowField, FrozenFlow};
+        let (cells, faces) = (8 * 8 * 16, 8 * 8 * 17);
+        sim.world.resource_mut::<FlowField>().solver.set_velocity(&vec![0.0; cells], &vec![0.0; cells], &vec![0.0; faces]);
+        let mut frozen = sim.world.resource_mut::<FrozenFlow>();
+        let frozen = &mut *frozen;
+        for field in [&mut frozen.u, &mut frozen.v, &mut frozen.w].into_iter().chain(frozen.previous.iter_mut().flatten()) {
+            field.fill(0.0);
+        }
     }
-    let mass = 1161.0 * std::f64::consts::PI / 6.0 * 8e-4f64.powi(3);
-    let total = |sim: &mut Simulation| {
-        let drag = *sim.world.query::<&bedload::systems::components::DragForce>().iter(&sim.world).next().unwrap();
-        let grain = sim.grains().velocities[0] * mass + 0.5 * 2e-6 * drag.force;
-        let fluid = sim.world.resource::<bedload::systems::resources::FlowField>().solver.momentum();
-        let feedback = sim.world.resource::<bedload::systems::resources::Feedback>();
-        let deposited = feedback.grid.total(&feedback.fx, &feedback.fy, &feedback.fz);
-        // Impulse not yet on the fluid: on the grid (deposited, not yet handed over) or still
-        // with the grain (the current flow step's substeps).
-        let pending = DVec3::new(deposited[0], deposited[1], 0.0) * 1000.0 - drag.impulse;
-        [grain.x + 1000.0 * fluid[0] + pending.x, grain.y + 1000.0 * fluid[1] + pending.y]
-    };
-    let before = total(&mut sim);
-    // Part-way through a flow step, so that some impulse is still with the grain.
-    sim.run_until(0.0503).unwrap();
-    let after = total(&mut sim);
-    let grain_now = sim.grains().velocities[0];
-    // The grain has given most of its momentum to the water.
-    assert!(grain_now.x < 0.5 * v0.x, "{grain_now}");
-    for i in 0..2 {
-        assert!((after[i] - before[i]).abs() < 1e-12 * (mass * v0.length()), "component {i}: {} vs {}", after[i], before[i]);
-    }
+    sim.run_steps(2000).unwrap();
+    let d = *sim.world.query::<&bedload::systems::components::FluidDerivativesAtParticle>().iter(&sim.world).next().unwrap();
+    assert!(
+        (d.acceleration.x - g).abs() < 1e-9 * g && d.acceleration.y.abs() < 1e-12 && d.acceleration.z.abs() < 1e-12,
+        "{:?}",
+        d.acceleration
+    );
+    let (m, m_a) = (1161.0 * std::f64::consts::PI / 6.0 * 8e-4f64.powi(3), 500.0 * std::f64::consts::PI / 6.0 * 8e-4f64.powi(3));
+    let (t, dt) = (sim.clock().time, 2e-6);
+    let expected = m_a / (m + m_a) * g * (t - 0.5 * dt);
+    let u = sim.grains().velocities[0].x;
+    assert!((u - expected).abs() < 1e-9 * expected, "{u} vs {expected}");
+}
+
+/// Lift through the engine: a grain at rest in the laminar open channel, u = (3U/2)(2ζ − ζ²)
+/// with ζ = z/h, feels the Saffman–Mei lift of its slip and of ω_y = du/dz, upwards; the
+/// discrete laminar profile is quadratic, which the interpolants and their derivatives hold
+/// exactly.
+#[test]
+fn lift_in_the_laminar_channel_matches_the_formula() {
+    let (u_bulk, h, z) = (0.05, 0.02, 0.004);
+    let text = scene_with("(0, 0, 0)", &format!("BulkVelocity({u_bulk})"), (0.006, 0.006, z), "OneWay", "[Lift]");
+    let mut sim = build(&text);
+    let force = sim.world.query::<&bedload::systems::components::Force>().iter(&sim.world).next().unwrap().0;
+    let zeta = z / h;
+    let (u, dudz) = (1.5 * u_bulk * (2.0 * zeta - zeta * zeta), 3.0 * u_bulk / h * (1.0 - zeta));
+    let expected =
+        bedload::coupling::lift::lift_force(8e-4, 1000.0, 1.003e-6, DVec3::new(u, 0.0, 0.0), DVec3::ZERO, DVec3::new(0.0, dudz, 0.0));
+    assert!(expected.z > 0.0);
+    assert!((force - expected).length() < 1e-8 * expected.length(), "{force} vs {expected}");
+}
+
+/// Optional forces cost nothing when absent: a drag-only scene keeps no previous field and no
+/// fluid derivatives on its grains.
+#[test]
+fn scenes_without_lift_or_added_mass_compute_no_derivatives() {
+    let mut sim = build(&scene("(0, 0, -9.81)", "PressureGradient(0.0)", (0.006, 0.006, 0.01), "OneWay"));
+    assert!(sim.world.resource::<bedload::systems::resources::FrozenFlow>().previous.is_none());
+    assert_eq!(sim.world.query::<&bedload::systems::components::FluidDerivativesAtParticle>().iter(&sim.world).count(), 0);
 }
 
 /// Test 5 through the engine: one grain drifting downstream twice through the plane (once
