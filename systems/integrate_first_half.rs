@@ -26,47 +26,58 @@ pub fn integrate_first_half(
     let tables = grains.contiguous_iter_mut().expect("grain components are table-stored");
     for (entities, ids, mut x, mut v, mut w, f, t, m, r) in tables {
         let (x, v, w) = (x.bypass_change_detection(), v.bypass_change_detection(), w.bypass_change_detection());
-        let (largest_sq, problem) = x
+        // Each grain gives its displacement and, if it fails a check, its id and the check
+        // (NO_FAILURE otherwise): plain numbers, reduced by max and min, so the pass stays
+        // cheap and its answer does not depend on how the grains were split among threads.
+        // The message is written afterwards for the one grain reported.
+        let (largest_sq, failure) = x
             .par_iter_mut()
             .zip(v.par_iter_mut().zip(w.par_iter_mut()))
             .zip(f.par_iter().zip(t.par_iter()).zip(m.par_iter()))
-            .enumerate()
+            .zip(ids.par_iter())
             .with_min_len(512)
-            .map(|(p, ((x, (v, w)), ((f, t), m)))| {
+            .map(|(((x, (v, w)), ((f, t), m)), id)| {
                 kick(&mut v.0, f.0, 1.0 / m.mass, 0.5 * dt);
                 kick(&mut w.0, t.0, 1.0 / m.inertia, 0.5 * dt);
                 let moved = drift(x.0, v.0, dt);
-                let what = if !(moved.is_finite() && v.0.is_finite() && w.0.is_finite()) {
-                    Some(format!("non-finite state: position {moved:?}, velocity {:?}, angular velocity {:?}", v.0, w.0))
-                } else if moved.z < 0.0 || moved.z > periodic.lz {
-                    Some(format!(
-                        "left the domain: z = {:.6e} m outside [0, {:.6e}] (velocity {:?} m/s, radius {:.3e} m)",
-                        moved.z, periodic.lz, v.0, r[p].0
-                    ))
-                } else if (moved - x.0).length_squared() > half_box_sq {
-                    Some(format!("moved {:.3e} m in one step (velocity {:?} m/s): more than half the box", (moved - x.0).length(), v.0))
-                } else {
-                    None
-                };
                 let step_sq = (moved - x.0).length_squared();
+                let check = if !(moved.is_finite() && v.0.is_finite() && w.0.is_finite()) {
+                    Check::NonFinite
+                } else if moved.z < 0.0 || moved.z > periodic.lz {
+                    Check::LeftDomain
+                } else if step_sq > half_box_sq {
+                    Check::TooFast
+                } else {
+                    Check::Passed
+                };
                 x.0 = periodic.wrap(moved);
-                (step_sq, what.map(|what| (ids[p].0, p, what)))
+                (step_sq, if check == Check::Passed { NO_FAILURE } else { ((id.0 as u64) << 8) | check as u64 })
             })
-            // Largest displacement, and the failure of the lowest grain index: both
-            // independent of how the grains were split among threads.
-            .reduce(
-                || (0.0, None),
-                |(a, fa), (b, fb)| {
-                    let first = match (fa, fb) {
-                        (Some(x), Some(y)) => Some(if y.0 < x.0 { y } else { x }),
-                        (x, y) => x.or(y),
-                    };
-                    (f64::max(a, b), first)
-                },
-            );
+            .reduce(|| (0.0, NO_FAILURE), |(a, fa), (b, fb)| (f64::max(a, b), fa.min(fb)));
         displacement.0 = displacement.0.max(largest_sq.sqrt());
-        if let Some((grain, p, what)) = problem {
+        if failure != NO_FAILURE {
+            let grain = (failure >> 8) as u32;
+            let p = ids.iter().position(|id| id.0 == grain).expect("the reported grain is in this table");
+            let (x, v, w) = (x[p].0, v[p].0, w[p].0);
+            let what = match failure & 0xff {
+                c if c == Check::NonFinite as u64 => format!("non-finite state: position {x:?}, velocity {v:?}, angular velocity {w:?}"),
+                c if c == Check::LeftDomain as u64 => format!(
+                    "left the domain: z = {:.6e} m outside [0, {:.6e}] (velocity {v:?} m/s, radius {:.3e} m)",
+                    x.z, periodic.lz, r[p].0
+                ),
+                _ => format!("moved {:.3e} m in one step (velocity {v:?} m/s): more than half the box", (dt * v).length()),
+            };
             health.report(RunFailure { step: clock.step + 1, time: clock.time + dt, grain, entity: format!("{}", entities[p]), what });
         }
     }
 }
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Check {
+    Passed,
+    NonFinite,
+    LeftDomain,
+    TooFast,
+}
+
+const NO_FAILURE: u64 = u64::MAX;
