@@ -575,6 +575,28 @@ pub struct SweepReport {
 }
 
 /// `analyze sweep`: θ from each file's `theta` attribute, or from `thetas` in file order.
+/// The Shields number of a coupled run (PAPER.md Eq. 6) with the total stress the flow carried:
+/// u*² = ⟨G⟩ h, ⟨G⟩ the mean driving pressure gradient over the second half of the run (it
+/// balances the wall's and the grains' resistance together), h the depth; ρ_s, ρ_f, d and g
+/// from the scene stored in the file.
+pub fn laden_shields(path: &Path) -> Result<f64, AnalyzeError> {
+    let fail = |e: hdf5::Error| error(path, None, e.to_string());
+    let file = hdf5::File::open(path).map_err(fail)?;
+    let text = file.attr("scene").and_then(|a| a.read_scalar::<hdf5::types::VarLenUnicode>()).map_err(fail)?.to_string();
+    let scene = crate::scene::Scene::from_str(&text, path).map_err(|e| error(path, None, format!("its scene: {e}")))?;
+    let (Some(fluid), Some(grains)) = (scene.fluid, scene.grains.as_ref()) else {
+        return Err(error(path, None, "its scene has no fluid or no grains: give --theta"));
+    };
+    let gradient: Vec<f64> = file.dataset("flow/series/pressure_gradient").and_then(|d| d.read_raw()).map_err(fail)?;
+    let later = &gradient[gradient.len() / 2..];
+    if later.is_empty() {
+        return Err(error(path, None, "no flow series to take u* from: give --theta"));
+    }
+    let g = (scene.gravity.0.powi(2) + scene.gravity.1.powi(2) + scene.gravity.2.powi(2)).sqrt();
+    let u_star_squared = later.iter().sum::<f64>() / later.len() as f64 * scene.domain.lz;
+    Ok(fluid.density * u_star_squared / ((grains.density - fluid.density) * g * grains.diameter))
+}
+
 pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, plots: Option<&Path>) -> Result<SweepReport, AnalyzeError> {
     if let Some(t) = thetas {
         if t.len() != files.len() {
@@ -587,21 +609,40 @@ pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, pl
     }
     let mut runs = Vec::new();
     for (k, file) in files.iter().enumerate() {
-        let stored = hdf5::File::open(file).ok().and_then(|f| f.attr("theta").ok()).and_then(|a| a.read_scalar::<f64>().ok());
+        let opened = hdf5::File::open(file).ok();
+        let stored = opened.as_ref().and_then(|f| f.attr("theta").ok()).and_then(|a| a.read_scalar::<f64>().ok());
+        let coupled = opened.as_ref().is_some_and(|f| f.link_exists("statistics"));
         let theta = match (thetas.map(|t| t[k]), stored) {
             (Some(t), _) | (None, Some(t)) => t,
+            (None, None) if coupled => laden_shields(file)?,
             (None, None) => return Err(error(file, None, "no `theta` attribute in the file: give --theta, one value per file")),
         };
-        let r = run(file, v_cr, None, None)?;
-        runs.push(SweepRow {
-            file: file.display().to_string(),
-            theta,
-            k: r.activity_fit.as_ref().map(|a| a.gamma.k),
-            beta: r.activity_fit.as_ref().map(|a| a.gamma.beta),
-            d0: r.flux.as_ref().map(|f| f.boxes.d0),
-            skewness_u: r.trajectories.skewness.u,
-            skewness_w: r.trajectories.skewness.w,
-            w_up_down_ratio: r.trajectories.w_up_down_ratio,
+        let file_name = file.display().to_string();
+        runs.push(if coupled {
+            // A coupled run: the statistics it recorded as it ran (all samples, as below).
+            let r = online(file, None)?;
+            SweepRow {
+                file: file_name,
+                theta,
+                k: r.activity_fit.as_ref().map(|a| a.gamma.k),
+                beta: r.activity_fit.as_ref().map(|a| a.gamma.beta),
+                d0: r.flux.as_ref().map(|f| f.boxes.d0),
+                skewness_u: Some(r.all.skewness[0]).filter(|s| s.is_finite()),
+                skewness_w: Some(r.all.skewness[2]).filter(|s| s.is_finite()),
+                w_up_down_ratio: Some(r.all.up_down_ratio).filter(|s| s.is_finite()),
+            }
+        } else {
+            let r = run(file, v_cr, None, None)?;
+            SweepRow {
+                file: file_name,
+                theta,
+                k: r.activity_fit.as_ref().map(|a| a.gamma.k),
+                beta: r.activity_fit.as_ref().map(|a| a.gamma.beta),
+                d0: r.flux.as_ref().map(|f| f.boxes.d0),
+                skewness_u: r.trajectories.skewness.u,
+                skewness_w: r.trajectories.skewness.w,
+                w_up_down_ratio: r.trajectories.w_up_down_ratio,
+            }
         });
     }
     runs.sort_by(|a, b| a.theta.total_cmp(&b.theta));

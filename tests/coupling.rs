@@ -298,3 +298,33 @@ fn check_prints_the_dimensionless_numbers() {
         assert!(text.contains(expected), "missing {expected:?} in\n{text}");
     }
 }
+
+/// `analyze sweep` over coupled runs: the recorded statistics, and θ (Eq. 6) from the total
+/// stress u*² = ⟨G⟩ h of the second half of each run, computed here from the file.
+#[test]
+fn analyze_sweep_reads_coupled_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("scenes/coupled_tiny.ron").unwrap().replace("duration: 0.02,", "duration: 0.006,");
+    let mut files = Vec::new();
+    for density in [1161, 1347] {
+        let path = dir.path().join(format!("tiny_{density}.h5"));
+        let mut sim = build(&text.replace("density: 1161", &format!("density: {density}")));
+        sim.open_output(&path).unwrap();
+        sim.run_until(0.006).unwrap();
+        sim.finish("complete").unwrap();
+        files.push(path);
+    }
+    let report = bedload::analyze::sweep(&files, None, 0.0125, None).unwrap();
+    assert_eq!(report.runs.len(), 2);
+    for row in &report.runs {
+        let file = hdf5::File::open(&row.file).unwrap();
+        let g: Vec<f64> = file.dataset("flow/series/pressure_gradient").unwrap().read_raw().unwrap();
+        let later = &g[g.len() / 2..];
+        let density = if row.file.contains("1347") { 1347.0 } else { 1161.0 };
+        let theta = 1000.0 * later.iter().sum::<f64>() / later.len() as f64 * 0.01 / ((density - 1000.0) * 9.81 * 8e-4);
+        assert!((row.theta - theta).abs() < 1e-12 * theta, "{} vs {theta}", row.theta);
+        assert!(row.skewness_u.is_some() || row.skewness_w.is_some(), "statistics read");
+    }
+    // Sorted by θ: the heavier grain has the smaller one.
+    assert!(report.runs[0].theta < report.runs[1].theta && report.runs[0].file.contains("1347"));
+}
