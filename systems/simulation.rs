@@ -281,11 +281,7 @@ impl Simulation {
             self.world.resource_mut::<FlowRecord>().file = Some(FlowFile::reopen(file.handle(), path, step, true)?);
         }
         self.world.resource_mut::<Output>().file = Some(file);
-        let rows = self.world.resource::<Series>().rows.clone();
-        if let Some(file) = self.world.resource_mut::<Output>().file.as_mut() {
-            file.write_series(&rows, "running")?;
-        }
-        self.write_flow_record("running")?;
+        write_records(&mut self.world, "running")?;
         Ok(())
     }
 
@@ -318,26 +314,8 @@ impl Simulation {
         }
         self.world.resource_mut::<Output>().file = Some(file);
         self.write_snapshot();
-        let rows = self.world.resource::<Series>().rows.clone();
-        if let Some(file) = self.world.resource_mut::<Output>().file.as_mut() {
-            file.write_series(&rows, "running")?;
-        }
-        self.write_flow_record("running")?;
+        write_records(&mut self.world, "running")?;
         Ok(())
-    }
-
-    /// A coupled run's flow series, profiles and control-plane counts into its file.
-    fn write_flow_record(&mut self, status: &str) -> Result<(), OutputError> {
-        let Some(record) = self.world.get_resource::<FlowRecord>() else { return Ok(()) };
-        let Some(file) = record.file.as_ref() else { return Ok(()) };
-        let plane = self.world.resource::<ControlPlane>();
-        file.write_crossings(plane.plane, &plane.counts)?;
-        let ids = &self.world.resource::<ContactState>().ids;
-        file.write_statistics(&self.world.resource::<TransportStatistics>().0, ids)?;
-        if let Some(t) = self.world.get_resource::<TrajectoryRecord>() {
-            file.write_trajectories(&t.grains, &t.times, &t.samples)?;
-        }
-        write_flow_series(&mut self.world, status)
     }
 
     fn write_snapshot(&mut self) {
@@ -415,9 +393,15 @@ impl Simulation {
                 let step = world.resource::<Clock>().step;
                 if let Some(plan) = checkpoints.as_ref().filter(|p| step.is_multiple_of(p.every)) {
                     let output = world.resource::<Output>().file.as_ref().map(|f| f.path().display().to_string()).unwrap_or_default();
-                    if let Err(e) = super::checkpoint::save_world(world, scene_text, &output).write(&plan.path) {
+                    // The run file's records are brought up to the checkpoint too, so that they
+                    // can be read while the run goes on.
+                    let written = super::checkpoint::save_world(world, scene_text, &output)
+                        .write(&plan.path)
+                        .map_err(|e| e.to_string())
+                        .and_then(|_| write_records(world, "running").map_err(|e| e.to_string()));
+                    if let Err(what) = written {
                         let clock = world.resource::<Clock>();
-                        return Err(RunFailure { step, time: clock.time, grain: 0, entity: "-".into(), what: e.to_string() });
+                        return Err(RunFailure { step, time: clock.time, grain: 0, entity: "-".into(), what });
                     }
                 }
                 if step % every.max(1) == 0 {
@@ -485,13 +469,8 @@ impl Simulation {
         }
         if self.world.contains_resource::<FlowRecord>() {
             close_flow_record(&mut self.world, &self.pool);
-            self.write_flow_record(status)?;
         }
-        let rows = self.world.resource::<Series>().rows.clone();
-        if let Some(file) = self.world.resource_mut::<Output>().file.as_mut() {
-            file.write_series(&rows, status)?;
-        }
-        Ok(())
+        write_records(&mut self.world, status)
     }
 
     pub fn clock(&self) -> Clock {
@@ -535,6 +514,24 @@ impl Simulation {
         let (m, i) = (self.derived.mass, self.derived.inertia);
         s.velocities.iter().zip(&s.angular_velocities).map(|(v, w)| 0.5 * m * v.length_squared() + 0.5 * i * w.length_squared()).sum()
     }
+}
+
+/// The records a run keeps in memory, rewritten whole into its file with `status`: the time
+/// series and, for a coupled run, the flow series and profiles, the control-plane counts, the
+/// transport statistics and the trajectories.
+fn write_records(world: &mut World, status: &str) -> Result<(), OutputError> {
+    world.resource_scope(|world, mut output: Mut<Output>| match output.file.as_mut() {
+        Some(file) => file.write_series(&world.resource::<Series>().rows, status),
+        None => Ok(()),
+    })?;
+    let Some(file) = world.get_resource::<FlowRecord>().and_then(|r| r.file.as_ref()) else { return Ok(()) };
+    let plane = world.resource::<ControlPlane>();
+    file.write_crossings(plane.plane, &plane.counts)?;
+    file.write_statistics(&world.resource::<TransportStatistics>().0, &world.resource::<ContactState>().ids)?;
+    if let Some(t) = world.get_resource::<TrajectoryRecord>() {
+        file.write_trajectories(&t.grains, &t.times, &t.samples)?;
+    }
+    write_flow_series(world, status)
 }
 
 /// The resources and components of a scene with grains and a flow: the solver and its frozen
