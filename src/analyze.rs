@@ -617,32 +617,26 @@ pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, pl
             (None, None) if coupled => laden_shields(file)?,
             (None, None) => return Err(error(file, None, "no `theta` attribute in the file: give --theta, one value per file")),
         };
-        let file_name = file.display().to_string();
-        runs.push(if coupled {
-            // A coupled run: the statistics it recorded as it ran (all samples, as below).
+        // (activity fit, flux, skewness of u and w, P(w ≥ 0)/P(w < 0)): a coupled run's from the
+        // statistics it recorded as it ran (all samples, as for the others), others' from snapshots.
+        let (activity, flux, skewness_u, skewness_w, w_up_down_ratio) = if coupled {
             let r = online(file, None)?;
-            SweepRow {
-                file: file_name,
-                theta,
-                k: r.activity_fit.as_ref().map(|a| a.gamma.k),
-                beta: r.activity_fit.as_ref().map(|a| a.gamma.beta),
-                d0: r.flux.as_ref().map(|f| f.boxes.d0),
-                skewness_u: Some(r.all.skewness[0]).filter(|s| s.is_finite()),
-                skewness_w: Some(r.all.skewness[2]).filter(|s| s.is_finite()),
-                w_up_down_ratio: Some(r.all.up_down_ratio).filter(|s| s.is_finite()),
-            }
+            let finite = |x: f64| Some(x).filter(|x| x.is_finite());
+            (r.activity_fit, r.flux, finite(r.all.skewness[0]), finite(r.all.skewness[2]), finite(r.all.up_down_ratio))
         } else {
             let r = run(file, v_cr, None, None)?;
-            SweepRow {
-                file: file_name,
-                theta,
-                k: r.activity_fit.as_ref().map(|a| a.gamma.k),
-                beta: r.activity_fit.as_ref().map(|a| a.gamma.beta),
-                d0: r.flux.as_ref().map(|f| f.boxes.d0),
-                skewness_u: r.trajectories.skewness.u,
-                skewness_w: r.trajectories.skewness.w,
-                w_up_down_ratio: r.trajectories.w_up_down_ratio,
-            }
+            let t = r.trajectories;
+            (r.activity_fit, r.flux, t.skewness.u, t.skewness.w, t.w_up_down_ratio)
+        };
+        runs.push(SweepRow {
+            file: file.display().to_string(),
+            theta,
+            k: activity.as_ref().map(|a| a.gamma.k),
+            beta: activity.as_ref().map(|a| a.gamma.beta),
+            d0: flux.as_ref().map(|f| f.boxes.d0),
+            skewness_u,
+            skewness_w,
+            w_up_down_ratio,
         });
     }
     runs.sort_by(|a, b| a.theta.total_cmp(&b.theta));
