@@ -519,12 +519,19 @@ fn run_flow(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, lab
         Ok(path) => path,
         Err(code) => return code,
     };
+    run_flow_prepared(sim, out, label)
+}
+
+/// Run an opened flow simulation to the end of its scene, with progress, checkpoints and close.
+fn run_flow_prepared(mut sim: FlowSimulation, out: PathBuf, label: &str) -> ExitCode {
+    sim.plan_checkpoints(bedload::systems::simulation::checkpoint_path_for(&out));
     let duration = sim.scene.time.duration;
     let g = sim.solver().geometry;
     eprintln!("bedload: {} — flow only, {} × {} × {} grid, {} s, writing {}", sim.scene.name, g.nx, g.ny, g.nz, duration, out.display());
     let mut progress = Progress::new();
+    let first = sim.solver().step;
     let result = sim.run(|s| {
-        let rate = s.step as f64 / progress.elapsed().max(1e-9);
+        let rate = (s.step - first) as f64 / progress.elapsed().max(1e-9);
         let (_, re_tau) = s.friction();
         let msg = format!(
             "{label}t = {:.4e}/{:.4e} s, {:.1} steps/s, CFL {:.2}, U_b {:.4e}, Re_τ {:.1}",
@@ -538,7 +545,7 @@ fn run_flow(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, lab
         progress.update(s.time / duration, msg);
     });
     progress.bar.finish_and_clear();
-    let done = format!("{} flow steps in {:.1} s", sim.solver().step, progress.elapsed());
+    let done = format!("{} flow steps in {:.1} s", sim.solver().step - first, progress.elapsed());
     close(result, |status| sim.finish(status), done, &out)
 }
 
@@ -566,35 +573,50 @@ fn resume_run(scene_path: &Path, checkpoint: &Path, out: Option<PathBuf>, thread
         eprintln!("error: {e}");
         ExitCode::from(2)
     };
+    let recorded = bedload::checkpoint::Checkpoint::read(checkpoint).map(|c| c.output).unwrap_or_default();
+    let out_for = |name: &str| {
+        out.clone()
+            .or_else(|| (!recorded.is_empty()).then(|| PathBuf::from(&recorded)))
+            .unwrap_or_else(|| PathBuf::from(format!("{name}.h5")))
+    };
+    let announce = |out: &Path, time: f64| {
+        if out.exists() {
+            eprintln!("resuming at t = {time:.6e} s from {}, continuing {}", checkpoint.display(), out.display());
+        } else {
+            eprintln!(
+                "resuming at t = {time:.6e} s from {}; {} does not exist, a new run file starts here",
+                checkpoint.display(),
+                out.display()
+            );
+        }
+    };
     if is_flow_only(scene_path) {
-        return fail(&format!(
-            "{}: --resume continues runs with grains; a flow-only scene restarts from a field with flow.initial: File(...)",
-            scene_path.display()
-        ));
+        let mut sim = match FlowSimulation::resume(scene_path, checkpoint) {
+            Ok(s) => s,
+            Err(e) => return fail(&e),
+        };
+        if let Some(Err(e)) = threads.map(|n| sim.set_threads(n)) {
+            return fail(&e);
+        }
+        let out = out_for(&sim.scene.name);
+        announce(&out, sim.solver().time);
+        if let Err(e) = if out.exists() { sim.reopen_output(&out) } else { sim.open_output(&out) } {
+            return fail(&e);
+        }
+        return run_flow_prepared(sim, out, "");
     }
     let mut sim = match Simulation::resume(scene_path, checkpoint) {
         Ok(s) => s,
         Err(e) => return fail(&e),
     };
-    if let Some(n) = threads {
-        if let Err(e) = sim.set_threads(n) {
-            return fail(&e);
-        }
-    }
-    let recorded = bedload::checkpoint::Checkpoint::read(checkpoint).map(|c| c.output).unwrap_or_default();
-    let out = out
-        .or_else(|| (!recorded.is_empty()).then(|| PathBuf::from(&recorded)))
-        .unwrap_or_else(|| PathBuf::from(format!("{}.h5", sim.scene.name)));
-    let opened = if out.exists() {
-        sim.reopen_output(&out)
-    } else {
-        eprintln!("note: {} does not exist; a new run file starts at t = {} s", out.display(), sim.clock().time);
-        sim.open_output(&out)
-    };
-    if let Err(e) = opened {
+    if let Some(Err(e)) = threads.map(|n| sim.set_threads(n)) {
         return fail(&e);
     }
-    eprintln!("resuming at step {} (t = {:.6e} s) from {}", sim.clock().step, sim.clock().time, checkpoint.display());
+    let out = out_for(&sim.scene.name);
+    announce(&out, sim.clock().time);
+    if let Err(e) = if out.exists() { sim.reopen_output(&out) } else { sim.open_output(&out) } {
+        return fail(&e);
+    }
     run_prepared(sim, out, "")
 }
 

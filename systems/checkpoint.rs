@@ -125,7 +125,7 @@ fn restore_series(series: &mut Series, c: &Checkpoint) -> Result<(), CheckpointE
 }
 
 /// The flow record's series rows: step, then the floats of each row in field order.
-fn save_flow_record(record: &FlowRecord, c: &mut Checkpoint) {
+pub fn save_flow_record(record: &FlowRecord, c: &mut Checkpoint) {
     let rows = &record.rows;
     c.put_integers("flow_record.steps", rows.iter().map(|r| r.step));
     c.put_floats(
@@ -153,7 +153,7 @@ fn save_flow_record(record: &FlowRecord, c: &mut Checkpoint) {
     c.put_integers("flow_record.profile_samples", [record.profiles.samples]);
 }
 
-fn restore_flow_record(record: &mut FlowRecord, c: &Checkpoint) -> Result<(), CheckpointError> {
+pub fn restore_flow_record(record: &mut FlowRecord, c: &Checkpoint) -> Result<(), CheckpointError> {
     let steps = c.integers("flow_record.steps")?;
     let rows = c.floats_of("flow_record.rows", 12 * steps.len())?;
     record.rows = steps
@@ -309,5 +309,19 @@ pub fn restore_world(world: &mut World, c: &Checkpoint, pool: &rayon::ThreadPool
         let samples = c.floats_of("trajectories.samples", 6 * per_time * t.times.len())?;
         t.samples = samples.chunks_exact(6).map(|s| [s[0], s[1], s[2], s[3], s[4], s[5]]).collect();
     }
+    restore_flow_record(&mut world.resource_mut::<FlowRecord>(), c)
+}
+
+/// The whole state of a flow-only run: the solver and its record.
+pub fn save_flow_world(world: &World, scene_text: &str, output: &str) -> Checkpoint {
+    let solver = &world.resource::<FlowField>().solver;
+    let mut c = Checkpoint { scene: scene_text.into(), step: solver.step, time: solver.time, output: output.into(), ..Default::default() };
+    solver.save(&mut c, "flow");
+    save_flow_record(world.resource::<FlowRecord>(), &mut c);
+    c
+}
+
+pub fn restore_flow_world(world: &mut World, c: &Checkpoint) -> Result<(), CheckpointError> {
+    world.resource_mut::<FlowField>().solver.restore(c, "flow")?;
     restore_flow_record(&mut world.resource_mut::<FlowRecord>(), c)
 }

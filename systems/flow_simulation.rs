@@ -27,6 +27,8 @@ pub struct FlowSimulation {
     pub scene: Scene,
     pub scene_text: String,
     pub scene_path: PathBuf,
+    /// Where checkpoints go, and the simulated time of the next one.
+    checkpoints: Option<(PathBuf, f64)>,
 }
 
 impl FlowSimulation {
@@ -56,7 +58,7 @@ impl FlowSimulation {
         let mut world = world;
         let row = flow_series_row(&world.resource::<FlowField>().solver, 0.0);
         world.resource_mut::<FlowRecord>().rows.push(row);
-        Ok(FlowSimulation { world, schedule, pool, scene, scene_text: text, scene_path: path.to_path_buf() })
+        Ok(FlowSimulation { world, schedule, pool, scene, scene_text: text, scene_path: path.to_path_buf(), checkpoints: None })
     }
 
     pub fn solver(&self) -> &ChannelFlow {
@@ -73,6 +75,39 @@ impl FlowSimulation {
             .num_threads(threads.max(1))
             .build()
             .map_err(|e| SetupError::Schedule(format!("cannot start the worker threads: {e}")))?;
+        Ok(())
+    }
+
+    /// The run of the flow scene at `scene_path` continued from a checkpoint it wrote (see
+    /// `Simulation::resume`).
+    pub fn resume(scene_path: &Path, checkpoint: &Path) -> Result<FlowSimulation, SetupError> {
+        let mut sim = FlowSimulation::from_scene_file(scene_path)?;
+        let fail = |message: String| SetupError::Resume { path: checkpoint.to_path_buf(), message };
+        let c = crate::checkpoint::Checkpoint::read(checkpoint).map_err(|e| fail(e.to_string()))?;
+        super::checkpoint::check_same_scene(&c, &sim.scene, scene_path).map_err(fail)?;
+        super::checkpoint::restore_flow_world(&mut sim.world, &c).map_err(|e| fail(e.to_string()))?;
+        Ok(sim)
+    }
+
+    /// Write the whole state to `path` now (atomically).
+    pub fn write_checkpoint(&self, path: &Path) -> Result<(), crate::checkpoint::CheckpointError> {
+        let output = self.record().file.as_ref().map(|f| f.path().display().to_string()).unwrap_or_default();
+        super::checkpoint::save_flow_world(&self.world, &self.scene_text, &output).write(path)
+    }
+
+    /// Checkpoints at the scene's `output.checkpoint_interval` (if any) to `path`.
+    pub fn plan_checkpoints(&mut self, path: PathBuf) {
+        self.checkpoints = self.scene.output.checkpoint_interval.map(|t| (path, ((self.solver().time / t).floor() + 1.0) * t));
+    }
+
+    /// Go on writing the file of the run this one resumes: the fields after the checkpoint are
+    /// removed, the series and profiles rewritten.
+    pub fn reopen_output(&mut self, path: &Path) -> Result<(), SetupError> {
+        let wrap = |source| OutputError { path: path.to_path_buf(), source };
+        let file = hdf5::File::open_rw(path).map_err(wrap)?;
+        let step = self.solver().step;
+        self.world.resource_mut::<FlowRecord>().file = Some(FlowFile::reopen(file, path, step, false)?);
+        write_flow_series(&mut self.world, "running")?;
         Ok(())
     }
 
@@ -108,7 +143,7 @@ impl FlowSimulation {
         go_on: impl Fn(&ChannelFlow) -> bool + Send + Sync,
         mut progress: impl FnMut(&ChannelFlow) + Send,
     ) -> Result<(), FlowFailure> {
-        let FlowSimulation { world, schedule, pool, .. } = self;
+        let FlowSimulation { world, schedule, pool, checkpoints, scene, scene_text, .. } = self;
         pool.install(|| {
             while go_on(&world.resource::<FlowField>().solver) {
                 schedule.run(world);
@@ -119,6 +154,18 @@ impl FlowSimulation {
                     let s = &world.resource::<FlowField>().solver;
                     return Err(FlowFailure { step: s.step, time: s.time, what });
                 }
+                let (step, time) = (world.resource::<FlowField>().solver.step, world.resource::<FlowField>().solver.time);
+                if let Some((path, next)) = checkpoints.as_mut().filter(|(_, next)| time >= *next) {
+                    *next += scene.output.checkpoint_interval.unwrap_or(f64::INFINITY);
+                    let output = world.resource::<FlowRecord>().file.as_ref().map(|f| f.path().display().to_string()).unwrap_or_default();
+                    let written = super::checkpoint::save_flow_world(world, scene_text, &output)
+                        .write(path)
+                        .map_err(|e| e.to_string())
+                        .and_then(|_| write_flow_series(world, "running").map_err(|e| e.to_string()));
+                    if let Err(what) = written {
+                        return Err(FlowFailure { step, time, what });
+                    }
+                }
                 progress(&world.resource::<FlowField>().solver);
             }
             Ok(())
@@ -128,6 +175,11 @@ impl FlowSimulation {
     /// Close the run: a last series row and field, and the status. The file is valid
     /// whatever the status.
     pub fn finish(&mut self, status: &str) -> Result<(), OutputError> {
+        // A complete run leaves its final state (before the closing row and field), so that a
+        // longer duration can resume it.
+        if let Some((path, _)) = self.checkpoints.clone().filter(|_| status == "complete") {
+            self.write_checkpoint(&path).map_err(|e| OutputError { path: path.clone(), source: hdf5::Error::from(e.to_string()) })?;
+        }
         close_flow_record(&mut self.world, &self.pool);
         write_flow_series(&mut self.world, status)
     }

@@ -73,9 +73,14 @@ fn restart_is_bit_exact() {
     // The optional fluid forces keep state of their own: the previous field, the derivatives.
     a_run_resumed_from_a_checkpoint_has_the_same_bits_as_one_that_never_stopped("[Gravity, Drag, Lift, AddedMass]");
     bedload_run_resume_extends_a_run_into_the_same_file();
+    a_flow_only_run_resumes_bit_exactly();
 }
 
-fn same_datasets(a: &Path, b: &Path) {
+/// Datasets the coupled comparisons must see, so that they cannot pass on empty files.
+const COUPLED_RECORDS: &[&str] =
+    &["/snapshots/000006/position", "/flow/fields/000006/u", "/trajectories/position", "/statistics/jumps/lambda_d"];
+
+fn same_datasets(a: &Path, b: &Path, expected: &[&str]) {
     let (a, b) = (datasets(a), datasets(b));
     assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
     for (name, values) in &a {
@@ -83,7 +88,7 @@ fn same_datasets(a: &Path, b: &Path) {
         let first = values.iter().zip(other).position(|(x, y)| x != y);
         assert!(values == other, "{name} differs: lengths {} and {}, first difference at {first:?}", values.len(), other.len());
     }
-    for name in ["/snapshots/000006/position", "/flow/fields/000006/u", "/trajectories/position", "/statistics/jumps/lambda_d"] {
+    for &name in expected {
         assert!(a.contains_key(name), "{name} missing: the test would not see it");
     }
 }
@@ -125,7 +130,7 @@ fn a_run_resumed_from_a_checkpoint_has_the_same_bits_as_one_that_never_stopped(f
     assert_eq!(a.len(), b.len());
     assert!(a == b, "state differs at {} of {} words", a.iter().zip(&b).position(|(x, y)| x != y).unwrap(), a.len());
 
-    same_datasets(&dir.path().join("straight.h5"), &dir.path().join("stopped.h5"));
+    same_datasets(&dir.path().join("straight.h5"), &dir.path().join("stopped.h5"), COUPLED_RECORDS);
 }
 
 /// The command line: a run of half the duration leaves its final checkpoint; the scene with
@@ -146,8 +151,8 @@ fn bedload_run_resume_extends_a_run_into_the_same_file() {
     assert!(dir.path().join("resumed.checkpoint.h5").exists() && !dir.path().join("resumed.checkpoint.h5.partial").exists());
     let (code, err) = bedload(&["run", "full.ron", "--resume", "resumed.checkpoint.h5", "--threads", "2"]);
     assert_eq!(code, Some(0), "{err}");
-    assert!(err.contains("resuming at step"), "{err}");
-    same_datasets(&dir.path().join("straight.h5"), &dir.path().join("resumed.h5"));
+    assert!(err.contains("resuming at t = ") && err.contains("continuing resumed.h5"), "{err}");
+    same_datasets(&dir.path().join("straight.h5"), &dir.path().join("resumed.h5"), COUPLED_RECORDS);
     let status = |p: &str| {
         hdf5::File::open(dir.path().join(p))
             .unwrap()
@@ -164,4 +169,56 @@ fn bedload_run_resume_extends_a_run_into_the_same_file() {
     let (code, err) = bedload(&["run", "other.ron", "--resume", "resumed.checkpoint.h5"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("another scene") && err.contains("resumed.checkpoint.h5"), "{err}");
+}
+
+/// A flow-only run (turbulence spin-up, the input of the paper's cases) stopped at a checkpoint
+/// and resumed: the same solver bits and the same file as the run that never stopped.
+fn a_flow_only_run_resumes_bit_exactly() {
+    use bedload::systems::flow_simulation::FlowSimulation;
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("flow.ron");
+    std::fs::write(
+        &scene,
+        r#"Scene(
+    name: "flow",
+    domain: Domain(lx: 0.02, ly: 0.01, lz: 0.01),
+    fluid: Fluid(density: 1000, kinematic_viscosity: 1.003e-6),
+    flow: Flow(
+        grid: FlowGrid(nx: 16, ny: 16, nz: 16),
+        forcing: BulkVelocity(0.05),
+        step: Cfl(cfl: 1.0, max: 0.002),
+        initial: Laminar(perturbation: 0.01),
+        statistics_from: 0.0,
+        field_interval: 0.02,
+    ),
+    time: TimeStepping(duration: 1.0),
+    output: Output(series_interval: 0.01, checkpoint_interval: 0.05),
+)"#,
+    )
+    .unwrap();
+    let (n, half) = (60, 27);
+    let mut straight = FlowSimulation::from_scene_file(&scene).unwrap();
+    straight.open_output(&dir.path().join("straight.h5")).unwrap();
+    straight.run_steps(n).unwrap();
+    straight.finish("complete").unwrap();
+    let checkpoint = dir.path().join("stopped.checkpoint.h5");
+    {
+        let mut first = FlowSimulation::from_scene_file(&scene).unwrap();
+        first.set_threads(1).unwrap();
+        first.open_output(&dir.path().join("stopped.h5")).unwrap();
+        first.run_steps(half).unwrap();
+        first.write_checkpoint(&checkpoint).unwrap();
+        first.run_steps(11).unwrap();
+    }
+    let mut resumed = FlowSimulation::resume(&scene, &checkpoint).unwrap();
+    resumed.set_threads(2).unwrap();
+    resumed.reopen_output(&dir.path().join("stopped.h5")).unwrap();
+    resumed.run_steps(n - half).unwrap();
+    resumed.finish("complete").unwrap();
+    assert!(resumed.solver().state_bits() == straight.solver().state_bits());
+    same_datasets(
+        &dir.path().join("straight.h5"),
+        &dir.path().join("stopped.h5"),
+        &["/flow/fields/000002/u", "/flow/profiles/u_rms", "/flow/series/re_tau"],
+    );
 }
