@@ -243,6 +243,9 @@ pub type SnapshotState = (Vec<DVec3>, Vec<DVec3>, Vec<DVec3>);
 
 /// The last snapshot of a run file.
 pub fn read_last_snapshot(path: &Path) -> Result<SnapshotState, String> {
+    if !path.exists() {
+        return Err(format!("{} does not exist: run the scene that writes it first (its scene file says which)", path.display()));
+    }
     let fail = |e: hdf5::Error| format!("{}: {e}", path.display());
     let file = hdf5::File::open(path).map_err(fail)?;
     let snapshots = file.group("snapshots").map_err(|_| format!("{}: no /snapshots (not a bedload run file)", path.display()))?;

@@ -134,3 +134,18 @@ fn sweep_runs_each_scene_into_the_folder() {
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("1 of 2 scenes failed") && err.contains("missing.ron"), "{err}");
 }
+
+/// Every scene shipped in `scenes/` parses and passes the scene checks (the files it names,
+/// such as a settled bed or a developed flow, are read at set-up, not here).
+#[test]
+fn every_shipped_scene_parses() {
+    let mut count = 0;
+    for entry in std::fs::read_dir("scenes").unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "ron") {
+            bedload::scene::Scene::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
+            count += 1;
+        }
+    }
+    assert!(count >= 30, "{count} scenes");
+}

@@ -374,6 +374,9 @@ pub struct Profiles {
 pub type StoredField = (usize, usize, usize, Vec<f64>, Vec<f64>, Vec<f64>);
 
 pub fn read_last_field(path: &Path) -> Result<StoredField, String> {
+    if !path.exists() {
+        return Err(format!("{} does not exist: run the scene that writes it first (its scene file says which)", path.display()));
+    }
     let fail = |e: hdf5::Error| format!("{}: {e}", path.display());
     let file = hdf5::File::open(path).map_err(fail)?;
     let fields = file.group("flow/fields").map_err(|_| format!("{}: no /flow/fields (not a flow run file)", path.display()))?;
