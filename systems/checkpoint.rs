@@ -17,18 +17,33 @@ use glam::DVec3;
 /// checkpoint interval may differ.
 pub fn check_same_scene(checkpoint: &Checkpoint, scene: &Scene, path: &std::path::Path) -> Result<(), String> {
     let then = Scene::from_str(&checkpoint.scene, path).map_err(|e| format!("the checkpoint's scene does not parse: {e}"))?;
-    let mut now = scene.clone();
-    now.time.duration = then.time.duration;
-    now.output.checkpoint_interval = then.output.checkpoint_interval;
-    now.output.path = then.output.path.clone();
-    if now != then {
+    if !same_run(scene, &then) {
         return Err(format!(
             "the checkpoint was written by another scene (only time.duration and output.checkpoint_interval may change); its scene is:\n{}",
             checkpoint.scene
         ));
     }
-    if checkpoint.time > scene.time.duration {
-        return Err(format!("the checkpoint is at t = {} s, after the scene's duration {} s", checkpoint.time, scene.time.duration));
+    Ok(())
+}
+
+/// The same run, extended or not: the scenes differ at most in the duration, the checkpoint
+/// interval and the output path.
+pub fn same_run(a: &Scene, b: &Scene) -> bool {
+    let mut a = a.clone();
+    a.time.duration = b.time.duration;
+    a.output.checkpoint_interval = b.output.checkpoint_interval;
+    a.output.path = b.output.path.clone();
+    a == *b
+}
+
+/// Refuse to continue a run file that another scene wrote: its records would be overwritten.
+pub fn check_run_file(run_file: &std::path::Path, scene: &Scene) -> Result<(), String> {
+    let text = hdf5::File::open(run_file)
+        .and_then(|f| f.attr("scene")?.read_scalar::<hdf5::types::VarLenUnicode>())
+        .map_err(|e| format!("{} is not a run file to continue: {e}", run_file.display()))?;
+    let written = Scene::from_str(text.as_str(), run_file).map_err(|e| format!("{}: its scene does not parse: {e}", run_file.display()))?;
+    if !same_run(scene, &written) {
+        return Err(format!("{} was written by another scene; give --out a new file to start one", run_file.display()));
     }
     Ok(())
 }

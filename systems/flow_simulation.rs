@@ -103,6 +103,7 @@ impl FlowSimulation {
     /// Go on writing the file of the run this one resumes: the fields after the checkpoint are
     /// removed, the series and profiles rewritten.
     pub fn reopen_output(&mut self, path: &Path) -> Result<(), SetupError> {
+        super::checkpoint::check_run_file(path, &self.scene).map_err(|message| SetupError::Resume { path: path.to_path_buf(), message })?;
         let wrap = |source| OutputError { path: path.to_path_buf(), source };
         let file = hdf5::File::open_rw(path).map_err(wrap)?;
         let step = self.solver().step;

@@ -272,6 +272,7 @@ impl Simulation {
     /// Go on writing the file of the run this one resumes: the snapshots and fields after the
     /// checkpoint are removed, and the records (series, statistics) are rewritten whole.
     pub fn reopen_output(&mut self, path: &Path) -> Result<(), SetupError> {
+        super::checkpoint::check_run_file(path, &self.scene).map_err(|message| SetupError::Resume { path: path.to_path_buf(), message })?;
         let file = RunFile::reopen(path, self.clock().step)?;
         if self.world.contains_resource::<FlowRecord>() {
             // In the middle of a flow step the solver is already at its end, whose field the

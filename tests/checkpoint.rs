@@ -149,6 +149,7 @@ fn bedload_run_resume_extends_a_run_into_the_same_file() {
     let (code, err) = bedload(&["run", "half.ron", "--out", "resumed.h5", "--threads", "1"]);
     assert_eq!(code, Some(0), "{err}");
     assert!(dir.path().join("resumed.checkpoint.h5").exists() && !dir.path().join("resumed.checkpoint.h5.partial").exists());
+    std::fs::copy(dir.path().join("resumed.checkpoint.h5"), dir.path().join("half.checkpoint.h5")).unwrap();
     let (code, err) = bedload(&["run", "full.ron", "--resume", "resumed.checkpoint.h5", "--threads", "2"]);
     assert_eq!(code, Some(0), "{err}");
     assert!(err.contains("resuming at t = ") && err.contains("continuing resumed.h5"), "{err}");
@@ -164,11 +165,23 @@ fn bedload_run_resume_extends_a_run_into_the_same_file() {
     };
     assert_eq!(status("resumed.h5"), "complete");
 
+    // A run file of another scene is not overwritten.
+    let (code, err) = bedload(&["run", "full.ron", "--resume", "half.checkpoint.h5", "--out", "other.h5"]);
+    assert_eq!(code, Some(0), "{err}"); // a new file: fine
+    std::fs::write(dir.path().join("longer.ron"), scene_text(0.016).replace("z_max: 0.0022", "z_max: 0.0023")).unwrap();
+    let (code, _) = bedload(&["run", "longer.ron", "--out", "foreign.h5"]);
+    assert_eq!(code, Some(0));
+    let before = std::fs::read(dir.path().join("foreign.h5")).unwrap();
+    let (code, err) = bedload(&["run", "full.ron", "--resume", "half.checkpoint.h5", "--out", "foreign.h5"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("written by another scene"), "{err}");
+    assert!(std::fs::read(dir.path().join("foreign.h5")).unwrap() == before, "the foreign file was touched");
+
     // Another density is another scene.
     std::fs::write(dir.path().join("other.ron"), scene_text(0.016).replace("density: 1161", "density: 1347")).unwrap();
-    let (code, err) = bedload(&["run", "other.ron", "--resume", "resumed.checkpoint.h5"]);
+    let (code, err) = bedload(&["run", "other.ron", "--resume", "half.checkpoint.h5"]);
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("another scene") && err.contains("resumed.checkpoint.h5"), "{err}");
+    assert!(err.contains("another scene") && err.contains("half.checkpoint.h5"), "{err}");
 }
 
 /// A flow-only run (turbulence spin-up, the input of the paper's cases) stopped at a checkpoint
