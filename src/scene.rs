@@ -167,7 +167,9 @@ pub struct FlowSpec {
     pub step: FlowStep,
     #[serde(default)]
     pub initial: FlowInitial,
-    /// Mean profiles and rms are averaged over t ≥ this (s). Default 0.
+    /// Mean profiles and rms are averaged over t ≥ this (s), and with grains the transport
+    /// statistics (velocity pdfs and moments, activity, jumps) and the control-plane counts
+    /// start here too, after the start-up transient. Default 0.
     #[serde(default)]
     pub statistics_from: f64,
     /// Simulated time between velocity-field snapshots (s). Default: first and last only.

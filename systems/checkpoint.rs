@@ -241,7 +241,7 @@ pub fn save_world(world: &mut World, scene_text: &str, output: &str) -> Checkpoi
         c.put_integers("plane.current", [p.current]);
         c.put_floats("plane.count_times", p.counts.iter().map(|x| x.0));
         c.put_integers("plane.counts", p.counts.iter().map(|x| x.1));
-        world.resource::<TransportStatistics>().0.save(&mut c, "statistics");
+        world.resource::<TransportStatistics>().statistics.save(&mut c, "statistics");
         if let Some(t) = world.get_resource::<TrajectoryRecord>() {
             c.put_floats("trajectories.times", t.times.iter().copied());
             c.put_floats("trajectories.samples", t.samples.iter().flatten().copied());
@@ -317,7 +317,7 @@ pub fn restore_world(world: &mut World, c: &Checkpoint, pool: &rayon::ThreadPool
         let times = c.floats("plane.count_times")?;
         p.counts = times.iter().copied().zip(c.integers("plane.counts")?.iter().copied()).collect();
     }
-    world.resource_mut::<TransportStatistics>().0.restore(c, "statistics")?;
+    world.resource_mut::<TransportStatistics>().statistics.restore(c, "statistics")?;
     if let Some(mut t) = world.get_resource_mut::<TrajectoryRecord>() {
         t.times = c.floats("trajectories.times")?.to_vec();
         let per_time = t.slots.len();

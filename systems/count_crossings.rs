@@ -1,6 +1,6 @@
-//! `Measure` (coupled runs, at the end of each flow step): downstream crossings of the control
-//! plane since the last flow step, per grain, with upstream crossings discarded and the
-//! periodic wrap unwrapped (ANALYSIS.md §7).
+//! `Measure` (coupled runs, at the end of each flow step, counted from `flow.statistics_from`
+//! on): downstream crossings of the control plane since the last flow step, per grain, with
+//! upstream crossings discarded and the periodic wrap unwrapped (ANALYSIS.md §7).
 
 use super::components::{GrainIndex, Position};
 use super::resources::{Clock, ControlPlane};
@@ -8,7 +8,7 @@ use crate::analysis::trajectories::{downstream_crossings, unwrap_step};
 use bevy_ecs::prelude::*;
 
 pub fn count_crossings(clock: Res<Clock>, mut plane: ResMut<ControlPlane>, grains: Query<(&GrainIndex, &Position)>) {
-    let ControlPlane { plane: xp, lx, unwrapped, wrapped, current, counts } = &mut *plane;
+    let ControlPlane { plane: xp, from, lx, unwrapped, wrapped, current, counts } = &mut *plane;
     for (slot, x) in grains.iter() {
         let k = slot.0 as usize;
         let next = unwrap_step(unwrapped[k], wrapped[k], x.0.x, *lx);
@@ -16,6 +16,9 @@ pub fn count_crossings(clock: Res<Clock>, mut plane: ResMut<ControlPlane>, grain
         unwrapped[k] = next;
         wrapped[k] = x.0.x;
     }
-    counts.push((clock.time, *current));
+    // Grains are followed from the start (their unwrapped x), counted from `from` on.
+    if clock.time >= *from {
+        counts.push((clock.time, *current));
+    }
     *current = 0;
 }

@@ -1,5 +1,6 @@
-//! `Measure` (coupled runs, once per flow step): every grain's velocity and unwrapped x into
-//! the online transport statistics (ANALYSIS.md §3, §4, §6), in slot order.
+//! `Measure` (coupled runs, once per flow step, from `flow.statistics_from` on): every grain's
+//! velocity and unwrapped x into the online transport statistics (ANALYSIS.md §3, §4, §6), in
+//! slot order.
 
 use super::components::{GrainId, GrainIndex, Velocity};
 use super::resources::{Clock, ControlPlane, TransportStatistics};
@@ -11,7 +12,10 @@ pub fn online_statistics(
     mut statistics: ResMut<TransportStatistics>,
     grains: Query<(&GrainIndex, &GrainId, &Velocity)>,
 ) {
-    let s = &mut statistics.0;
+    if clock.time < statistics.from {
+        return;
+    }
+    let s = &mut statistics.statistics;
     for (slot, id, v) in grains.iter() {
         let k = slot.0 as usize;
         s.sample(k, id.0, clock.time, v.0.to_array(), plane.unwrapped[k]);

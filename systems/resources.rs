@@ -200,6 +200,8 @@ pub struct Feedback {
 #[derive(Resource, Clone, Debug)]
 pub struct ControlPlane {
     pub plane: f64,
+    /// Crossings are counted from this time on (`flow.statistics_from`).
+    pub from: f64,
     pub lx: f64,
     /// Per kernel slot: the unwrapped and the wrapped x at the last count.
     pub unwrapped: Vec<f64>,
@@ -210,7 +212,11 @@ pub struct ControlPlane {
 
 /// The online transport statistics of a coupled run (`coupling::statistics`).
 #[derive(Resource)]
-pub struct TransportStatistics(pub crate::coupling::statistics::OnlineStatistics);
+pub struct TransportStatistics {
+    pub statistics: crate::coupling::statistics::OnlineStatistics,
+    /// Sampled from this time on (`flow.statistics_from`).
+    pub from: f64,
+}
 
 /// Subsampled trajectories of chosen grains: their slots, and per record time the unwrapped
 /// position and the velocity of each.

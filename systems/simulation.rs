@@ -528,7 +528,7 @@ fn write_records(world: &mut World, status: &str) -> Result<(), OutputError> {
     let Some(file) = world.get_resource::<FlowRecord>().and_then(|r| r.file.as_ref()) else { return Ok(()) };
     let plane = world.resource::<ControlPlane>();
     file.write_crossings(plane.plane, &plane.counts)?;
-    file.write_statistics(&world.resource::<TransportStatistics>().0, &world.resource::<ContactState>().ids)?;
+    file.write_statistics(&world.resource::<TransportStatistics>().statistics, &world.resource::<ContactState>().ids)?;
     if let Some(t) = world.get_resource::<TrajectoryRecord>() {
         file.write_trajectories(&t.grains, &t.times, &t.samples)?;
     }
@@ -566,6 +566,7 @@ fn insert_coupling(
     let slot_x: Vec<f64> = positions.iter().map(|p| p.x).collect();
     world.insert_resource(ControlPlane {
         plane: spec.control_plane.unwrap_or(0.5 * scene.domain.lx),
+        from: spec.statistics_from,
         lx: scene.domain.lx,
         unwrapped: slot_x.clone(),
         wrapped: slot_x,
@@ -590,7 +591,10 @@ fn insert_coupling(
         }
         world.insert_resource(TrajectoryRecord { grains: t.grains.clone(), slots, every: t.every, ..Default::default() });
     }
-    world.insert_resource(TransportStatistics(OnlineStatistics::new(n, spec.critical_velocity, 2.0 * derived.radius)));
+    world.insert_resource(TransportStatistics {
+        statistics: OnlineStatistics::new(n, spec.critical_velocity, 2.0 * derived.radius),
+        from: spec.statistics_from,
+    });
     let two_way = scene.forces.iter().any(|f| f.is_hydrodynamic()) && spec.coupling == Coupling::TwoWay;
     if two_way {
         let (cells, faces) = (g.nx * g.ny * g.nz, g.nx * g.ny * (g.nz + 1));

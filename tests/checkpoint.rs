@@ -52,7 +52,7 @@ fn fingerprint(sim: &mut Simulation) -> Vec<u64> {
     let mut bits: Vec<u64> =
         g.positions.iter().chain(&g.velocities).chain(&g.angular_velocities).flat_map(|v| v.to_array()).map(f64::to_bits).collect();
     bits.extend(sim.world.resource::<FlowField>().solver.state_bits());
-    let s = &sim.world.resource::<TransportStatistics>().0;
+    let s = &sim.world.resource::<TransportStatistics>().statistics;
     bits.extend(s.activity.iter().flat_map(|a| [a.0.to_bits(), a.1]));
     bits.extend(s.jumps.iter().flat_map(|j| [j.t_start.to_bits(), j.t_end.to_bits(), j.lambda_d.to_bits(), j.grain as u64]));
     bits.extend(s.all.moments.iter().flat_map(|m| [m.sum.to_bits(), m.sum2.to_bits(), m.sum3.to_bits(), m.count]));

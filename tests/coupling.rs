@@ -328,3 +328,23 @@ fn analyze_sweep_reads_coupled_runs() {
     // Sorted by θ: the heavier grain has the smaller one.
     assert!(report.runs[0].theta < report.runs[1].theta && report.runs[0].file.contains("1347"));
 }
+
+/// `flow.statistics_from`: the transport statistics and the plane counts start there (after a
+/// start-up transient), one sample per flow step from then on, every grain in each.
+#[test]
+fn transport_statistics_start_at_statistics_from() {
+    let text = std::fs::read_to_string("scenes/coupled_tiny.ron")
+        .unwrap()
+        .replace("field_interval: 0.01,", "field_interval: 0.01,\n        statistics_from: 0.003,");
+    assert!(text.contains("statistics_from: 0.003"));
+    let mut sim = build(&text);
+    sim.run_until(0.006).unwrap();
+    let flow_times: Vec<f64> = sim.world.resource::<bedload::systems::resources::FlowRecord>().rows.iter().map(|r| r.time).collect();
+    let stats = &sim.world.resource::<bedload::systems::resources::TransportStatistics>().statistics;
+    let plane = sim.world.resource::<bedload::systems::resources::ControlPlane>();
+    assert!(!stats.activity.is_empty() && stats.activity.iter().all(|a| a.0 >= 0.003), "{:?}", stats.activity);
+    assert!(stats.activity.first().unwrap().0 < 0.003 + 5e-4, "the first sample is the first flow step after 0.003 s");
+    assert_eq!(plane.counts.len(), stats.activity.len());
+    assert_eq!(stats.all.moments[0].count as usize, 30 * stats.activity.len());
+    assert!(flow_times.iter().any(|&t| t < 0.003), "the flow record itself starts at 0");
+}
