@@ -464,6 +464,9 @@ trait Runner {
     fn scene(&self) -> &bedload::scene::Scene;
     fn set_threads(&mut self, threads: usize) -> Result<(), bedload::systems::simulation::SetupError>;
     fn open_output(&mut self, path: &Path) -> Result<(), bedload::systems::simulation::SetupError>;
+    fn reopen_output(&mut self, path: &Path) -> Result<(), bedload::systems::simulation::SetupError>;
+    /// Simulated time now (s).
+    fn time(&self) -> f64;
 }
 
 impl Runner for Simulation {
@@ -476,6 +479,12 @@ impl Runner for Simulation {
     fn open_output(&mut self, path: &Path) -> Result<(), bedload::systems::simulation::SetupError> {
         Simulation::open_output(self, path)
     }
+    fn reopen_output(&mut self, path: &Path) -> Result<(), bedload::systems::simulation::SetupError> {
+        Simulation::reopen_output(self, path)
+    }
+    fn time(&self) -> f64 {
+        self.clock().time
+    }
 }
 
 impl Runner for FlowSimulation {
@@ -487,6 +496,12 @@ impl Runner for FlowSimulation {
     }
     fn open_output(&mut self, path: &Path) -> Result<(), bedload::systems::simulation::SetupError> {
         FlowSimulation::open_output(self, path)
+    }
+    fn reopen_output(&mut self, path: &Path) -> Result<(), bedload::systems::simulation::SetupError> {
+        FlowSimulation::reopen_output(self, path)
+    }
+    fn time(&self) -> f64 {
+        self.solver().time
     }
 }
 
@@ -573,51 +588,51 @@ fn resume_run(scene_path: &Path, checkpoint: &Path, out: Option<PathBuf>, thread
         eprintln!("error: {e}");
         ExitCode::from(2)
     };
-    let recorded = bedload::checkpoint::Checkpoint::read(checkpoint).map(|c| c.output).unwrap_or_default();
-    let out_for = |name: &str| {
-        out.clone()
-            .or_else(|| (!recorded.is_empty()).then(|| PathBuf::from(&recorded)))
-            .unwrap_or_else(|| PathBuf::from(format!("{name}.h5")))
-    };
-    let announce = |out: &Path, time: f64| {
-        if out.exists() {
-            eprintln!("resuming at t = {time:.6e} s from {}, continuing {}", checkpoint.display(), out.display());
-        } else {
-            eprintln!(
-                "resuming at t = {time:.6e} s from {}; {} does not exist, a new run file starts here",
-                checkpoint.display(),
-                out.display()
-            );
-        }
-    };
     if is_flow_only(scene_path) {
-        let mut sim = match FlowSimulation::resume(scene_path, checkpoint) {
-            Ok(s) => s,
-            Err(e) => return fail(&e),
+        return match FlowSimulation::resume(scene_path, checkpoint) {
+            Ok(mut sim) => match continue_output(&mut sim, checkpoint, out, threads) {
+                Ok(out) => run_flow_prepared(sim, out, ""),
+                Err(code) => code,
+            },
+            Err(e) => fail(&e),
         };
-        if let Some(Err(e)) = threads.map(|n| sim.set_threads(n)) {
-            return fail(&e);
-        }
-        let out = out_for(&sim.scene.name);
-        announce(&out, sim.solver().time);
-        if let Err(e) = if out.exists() { sim.reopen_output(&out) } else { sim.open_output(&out) } {
-            return fail(&e);
-        }
-        return run_flow_prepared(sim, out, "");
     }
-    let mut sim = match Simulation::resume(scene_path, checkpoint) {
-        Ok(s) => s,
-        Err(e) => return fail(&e),
+    match Simulation::resume(scene_path, checkpoint) {
+        Ok(mut sim) => match continue_output(&mut sim, checkpoint, out, threads) {
+            Ok(out) => run_prepared(sim, out, ""),
+            Err(code) => code,
+        },
+        Err(e) => fail(&e),
+    }
+}
+
+/// Threads, then the run file of a resumed run (`--out`, else the one the checkpoint was
+/// writing, else <scene name>.h5): continued when it exists, else started.
+fn continue_output(sim: &mut impl Runner, checkpoint: &Path, out: Option<PathBuf>, threads: Option<usize>) -> Result<PathBuf, ExitCode> {
+    let fail = |e: &dyn std::fmt::Display| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
     };
-    if let Some(Err(e)) = threads.map(|n| sim.set_threads(n)) {
-        return fail(&e);
+    if let Some(n) = threads {
+        sim.set_threads(n).map_err(|e| fail(&e))?;
     }
-    let out = out_for(&sim.scene.name);
-    announce(&out, sim.clock().time);
-    if let Err(e) = if out.exists() { sim.reopen_output(&out) } else { sim.open_output(&out) } {
-        return fail(&e);
+    let recorded = bedload::checkpoint::Checkpoint::read(checkpoint).map(|c| c.output).unwrap_or_default();
+    let out = out
+        .or_else(|| (!recorded.is_empty()).then(|| PathBuf::from(&recorded)))
+        .unwrap_or_else(|| PathBuf::from(format!("{}.h5", sim.scene().name)));
+    let time = sim.time();
+    if out.exists() {
+        eprintln!("resuming at t = {time:.6e} s from {}, continuing {}", checkpoint.display(), out.display());
+        sim.reopen_output(&out).map_err(|e| fail(&e))?;
+    } else {
+        eprintln!(
+            "resuming at t = {time:.6e} s from {}; {} does not exist, a new run file starts here",
+            checkpoint.display(),
+            out.display()
+        );
+        sim.open_output(&out).map_err(|e| fail(&e))?;
     }
-    run_prepared(sim, out, "")
+    Ok(out)
 }
 
 /// Run an opened simulation to the end of its scene, with progress, checkpoints and close.

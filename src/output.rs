@@ -238,20 +238,26 @@ fn write_vectors(group: &hdf5::Group, name: &str, v: &[DVec3]) -> hdf5::Result<(
     Ok(())
 }
 
-/// Positions, velocities and angular velocities in scene order.
-pub type SnapshotState = (Vec<DVec3>, Vec<DVec3>, Vec<DVec3>);
-
-/// The last snapshot of a run file.
-pub fn read_last_snapshot(path: &Path) -> Result<SnapshotState, String> {
+/// The last of the numbered groups (snapshots, fields) under `under` in the run file `path`,
+/// which an earlier scene wrote; `kind` names that kind of file in the message if it is not one.
+pub(crate) fn last_group(path: &Path, under: &str, kind: &str) -> Result<hdf5::Group, String> {
     if !path.exists() {
         return Err(format!("{} does not exist: run the scene that writes it first (its scene file says which)", path.display()));
     }
     let fail = |e: hdf5::Error| format!("{}: {e}", path.display());
     let file = hdf5::File::open(path).map_err(fail)?;
-    let snapshots = file.group("snapshots").map_err(|_| format!("{}: no /snapshots (not a bedload run file)", path.display()))?;
-    let last =
-        snapshots.member_names().map_err(fail)?.into_iter().max().ok_or_else(|| format!("{}: /snapshots is empty", path.display()))?;
-    let group = snapshots.group(&last).map_err(fail)?;
+    let groups = file.group(under).map_err(|_| format!("{}: no /{under} (not {kind})", path.display()))?;
+    let last = groups.member_names().map_err(fail)?.into_iter().max().ok_or_else(|| format!("{}: /{under} is empty", path.display()))?;
+    groups.group(&last).map_err(fail)
+}
+
+/// Positions, velocities and angular velocities in scene order.
+pub type SnapshotState = (Vec<DVec3>, Vec<DVec3>, Vec<DVec3>);
+
+/// The last snapshot of a run file.
+pub fn read_last_snapshot(path: &Path) -> Result<SnapshotState, String> {
+    let group = last_group(path, "snapshots", "a bedload run file")?;
+    let fail = |e: hdf5::Error| format!("{}: {e}", path.display());
     let read = |name: &str| -> Result<Vec<DVec3>, String> {
         let a = group.dataset(name).and_then(|d| d.read_2d::<f64>()).map_err(fail)?;
         Ok(a.rows().into_iter().map(|r| DVec3::new(r[0], r[1], r[2])).collect())

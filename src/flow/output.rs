@@ -374,15 +374,8 @@ pub struct Profiles {
 pub type StoredField = (usize, usize, usize, Vec<f64>, Vec<f64>, Vec<f64>);
 
 pub fn read_last_field(path: &Path) -> Result<StoredField, String> {
-    if !path.exists() {
-        return Err(format!("{} does not exist: run the scene that writes it first (its scene file says which)", path.display()));
-    }
+    let group = crate::output::last_group(path, "flow/fields", "a flow run file")?;
     let fail = |e: hdf5::Error| format!("{}: {e}", path.display());
-    let file = hdf5::File::open(path).map_err(fail)?;
-    let fields = file.group("flow/fields").map_err(|_| format!("{}: no /flow/fields (not a flow run file)", path.display()))?;
-    let last =
-        fields.member_names().map_err(fail)?.into_iter().max().ok_or_else(|| format!("{}: /flow/fields is empty", path.display()))?;
-    let group = fields.group(&last).map_err(fail)?;
     let read = |name: &str| -> Result<ndarray::ArrayD<f64>, String> { group.dataset(name).and_then(|d| d.read_dyn::<f64>()).map_err(fail) };
     let (u, v, w) = (read("u")?, read("v")?, read("w")?);
     let shape = u.shape().to_vec();
