@@ -126,10 +126,10 @@ impl Checkpoint {
         let fail = |message: String| CheckpointError::File { path: path.to_path_buf(), message };
         let result = (|| -> hdf5::Result<()> {
             let file = hdf5::File::create(&partial)?;
-            let text = |s: &str| s.parse::<hdf5::types::VarLenUnicode>().expect("text without NUL");
-            file.new_attr::<hdf5::types::VarLenUnicode>().create("scene")?.write_scalar(&text(&self.scene))?;
-            file.new_attr::<hdf5::types::VarLenUnicode>().create("output")?.write_scalar(&text(&self.output))?;
-            file.new_attr::<hdf5::types::VarLenUnicode>().create("bedload_version")?.write_scalar(&text(env!("CARGO_PKG_VERSION")))?;
+            let text = |s: &str| s.parse::<hdf5::types::VarLenUnicode>().map_err(|e| hdf5::Error::from(format!("{e:?}")));
+            file.new_attr::<hdf5::types::VarLenUnicode>().create("scene")?.write_scalar(&text(&self.scene)?)?;
+            file.new_attr::<hdf5::types::VarLenUnicode>().create("output")?.write_scalar(&text(&self.output)?)?;
+            file.new_attr::<hdf5::types::VarLenUnicode>().create("bedload_version")?.write_scalar(&text(env!("CARGO_PKG_VERSION"))?)?;
             file.new_attr::<u64>().create("step")?.write_scalar(&self.step)?;
             file.new_attr::<f64>().create("time")?.write_scalar(&self.time)?;
             let floats = file.create_group("floats")?;
