@@ -1,9 +1,10 @@
 //! The state of a run with grains as a checkpoint, and back: everything a DEM step reads that
 //! an earlier step wrote (grain state and last forces, contact histories, the neighbour lists
 //! in their build order, the clock), and for a coupled run the flow solver's state, the frozen
-//! field's freshness (and the field before it, when a force needs ∂u/∂t), the coupling clock, the feedback accumulators, the control plane and the
-//! transport records. Derived data (the bed, masses, the interpolation stencils) come from the
-//! scene again, so the scene must be the same one (`check_same_scene`).
+//! field's freshness (and the field before it, when a force needs ∂u/∂t), the coupling clock,
+//! the feedback accumulators, the control plane and the transport records. Derived data (the
+//! bed, masses, the interpolation stencils) come from the scene again, so the scene must be the
+//! same one (`check_same_scene`). Flow-only runs: `save_flow_world`, `restore_flow_world`.
 
 use super::components::*;
 use super::resources::*;
@@ -13,8 +14,7 @@ use crate::scene::Scene;
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 
-/// Refuse a checkpoint of another scene. Only the duration (to extend a run) and the
-/// checkpoint interval may differ.
+/// Refuse a checkpoint of another scene (see `same_run`).
 pub fn check_same_scene(checkpoint: &Checkpoint, scene: &Scene, path: &std::path::Path) -> Result<(), String> {
     let then = Scene::from_str(&checkpoint.scene, path).map_err(|e| format!("the checkpoint's scene does not parse: {e}"))?;
     if !same_run(scene, &then) {
