@@ -157,7 +157,7 @@ fn the_fluid_acceleration_drives_the_added_mass() {
     sim.run_steps(2000).unwrap();
     let d = *sim.world.query::<&bedload::systems::components::FluidDerivativesAtParticle>().iter(&sim.world).next().unwrap();
     assert!(
-        (d.acceleration.x - g).abs() < 1e-9 * g && d.acceleration.y.abs() < 1e-12 && d.acceleration.z.abs() < 1e-12,
+        (d.acceleration.x - g).abs() < 1e-12 * g && d.acceleration.y.abs() < 1e-12 && d.acceleration.z.abs() < 1e-12,
         "{:?}",
         d.acceleration
     );
@@ -165,7 +165,7 @@ fn the_fluid_acceleration_drives_the_added_mass() {
     let (t, dt) = (sim.clock().time, 2e-6);
     let expected = m_a / (m + m_a) * g * (t - 0.5 * dt);
     let u = sim.grains().velocities[0].x;
-    assert!((u - expected).abs() < 1e-9 * expected, "{u} vs {expected}");
+    assert!((u - expected).abs() < 1e-12 * expected, "{u} vs {expected}");
 }
 
 /// Lift through the engine: a grain at rest in the laminar open channel, u = (3U/2)(2ζ − ζ²)
@@ -183,7 +183,7 @@ fn lift_in_the_laminar_channel_matches_the_formula() {
     let expected =
         bedload::coupling::lift::lift_force(8e-4, 1000.0, 1.003e-6, DVec3::new(u, 0.0, 0.0), DVec3::ZERO, DVec3::new(0.0, dudz, 0.0));
     assert!(expected.z > 0.0);
-    assert!((force - expected).length() < 1e-8 * expected.length(), "{force} vs {expected}");
+    assert!((force - expected).length() < 1e-12 * expected.length(), "{force} vs {expected}");
 }
 
 /// Optional forces cost nothing when absent: a drag-only scene keeps no previous field and no
