@@ -44,7 +44,7 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
             2.0 * contacts as f64 / grains as f64,
             sim.contact_state().lists.builds
         );
-        let per_simulated_second = seconds / steps as f64 / sim.derived.dem_step;
+        let per_simulated_second = seconds / steps as f64 / sim.clock().dem_step;
         println!(
             "    wall time per simulated second: {per_simulated_second:.0} s ({:.2} h for the scene's {} s)",
             per_simulated_second * sim.scene.time.duration / 3600.0,

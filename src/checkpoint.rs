@@ -171,6 +171,40 @@ impl Checkpoint {
     }
 }
 
+/// Refuse a checkpoint of another scene (see `same_run`).
+pub fn check_same_scene(checkpoint: &Checkpoint, scene: &crate::scene::Scene, path: &std::path::Path) -> Result<(), String> {
+    let then = crate::scene::Scene::from_str(&checkpoint.scene, path).map_err(|e| format!("the checkpoint's scene does not parse: {e}"))?;
+    if !same_run(scene, &then) {
+        return Err(format!(
+            "the checkpoint was written by another scene (only time.duration and output.checkpoint_interval may change); its scene is:\n{}",
+            checkpoint.scene
+        ));
+    }
+    Ok(())
+}
+
+/// The same run, extended or not: the scenes differ at most in the duration, the checkpoint
+/// interval and the output path.
+pub fn same_run(a: &crate::scene::Scene, b: &crate::scene::Scene) -> bool {
+    let mut a = a.clone();
+    a.time.duration = b.time.duration;
+    a.output.checkpoint_interval = b.output.checkpoint_interval;
+    a.output.path = b.output.path.clone();
+    a == *b
+}
+
+/// Refuse to continue a run file that another scene wrote: its records would be overwritten.
+pub fn check_run_file(run_file: &std::path::Path, scene: &crate::scene::Scene) -> Result<(), String> {
+    let text = hdf5::File::open(run_file)
+        .and_then(|f| f.attr("scene")?.read_scalar::<hdf5::types::VarLenUnicode>())
+        .map_err(|e| format!("{} is not a run file to continue: {e}", run_file.display()))?;
+    let written = crate::scene::Scene::from_str(text.as_str(), run_file).map_err(|e| format!("{}: its scene does not parse: {e}", run_file.display()))?;
+    if !same_run(scene, &written) {
+        return Err(format!("{} was written by another scene; give --out a new file to start one", run_file.display()));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,7 +1,6 @@
 //! `bedload`: run, check and benchmark scenes.
 
 use bedload::setup::slab_solid_fraction;
-use bedload::systems::flow_simulation::FlowSimulation;
 use bedload::systems::simulation::Simulation;
 use clap::{Parser, Subcommand};
 use std::fmt::Write as _;
@@ -193,14 +192,13 @@ fn load(scene: &Path) -> Result<Simulation, ExitCode> {
 }
 
 fn check(scene_path: &Path) -> ExitCode {
-    if is_flow_only(scene_path) {
-        return check_flow(scene_path);
-    }
     let mut sim = match load(scene_path) {
         Ok(s) => s,
         Err(code) => return code,
     };
-    let d = sim.derived.clone();
+    let Some(d) = sim.derived.clone() else {
+        return check_flow(&sim, scene_path);
+    };
     let scene = sim.scene.clone();
     let state = sim.contact_state();
     let n = state.positions.len();
@@ -303,23 +301,7 @@ fn check(scene_path: &Path) -> ExitCode {
 /// A round figure from `bedload bench` on the 4,998-grain bed, for cost estimates only.
 const NOMINAL_THROUGHPUT: f64 = 5e6;
 
-/// Whether the scene at `path` is flow-only (read errors surface in the loader).
-fn is_flow_only(path: &Path) -> bool {
-    bedload::scene::Scene::from_file(path).map(|(s, _)| s.grains.is_none()).unwrap_or(false)
-}
-
-fn load_flow(scene: &Path) -> Result<FlowSimulation, ExitCode> {
-    FlowSimulation::from_scene_file(scene).map_err(|e| {
-        eprintln!("error: {e}");
-        ExitCode::from(2)
-    })
-}
-
-fn check_flow(scene_path: &Path) -> ExitCode {
-    let sim = match load_flow(scene_path) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
+fn check_flow(sim: &Simulation, scene_path: &Path) -> ExitCode {
     let solver = sim.solver();
     let g = solver.geometry;
     let grid = solver.grid();
@@ -459,62 +441,16 @@ fn close<E: std::fmt::Display>(
     }
 }
 
-/// What `run` needs of either runner before it starts stepping.
-trait Runner {
-    fn scene(&self) -> &bedload::scene::Scene;
-    fn set_threads(&mut self, threads: usize) -> Result<(), bedload::systems::simulation::SetupError>;
-    fn open_output(&mut self, path: &Path) -> Result<(), bedload::systems::simulation::SetupError>;
-    fn reopen_output(&mut self, path: &Path) -> Result<(), bedload::systems::simulation::SetupError>;
-    /// Simulated time now (s).
-    fn time(&self) -> f64;
-}
-
-impl Runner for Simulation {
-    fn scene(&self) -> &bedload::scene::Scene {
-        &self.scene
-    }
-    fn set_threads(&mut self, threads: usize) -> Result<(), bedload::systems::simulation::SetupError> {
-        Simulation::set_threads(self, threads)
-    }
-    fn open_output(&mut self, path: &Path) -> Result<(), bedload::systems::simulation::SetupError> {
-        Simulation::open_output(self, path)
-    }
-    fn reopen_output(&mut self, path: &Path) -> Result<(), bedload::systems::simulation::SetupError> {
-        Simulation::reopen_output(self, path)
-    }
-    fn time(&self) -> f64 {
-        self.clock().time
-    }
-}
-
-impl Runner for FlowSimulation {
-    fn scene(&self) -> &bedload::scene::Scene {
-        &self.scene
-    }
-    fn set_threads(&mut self, threads: usize) -> Result<(), bedload::systems::simulation::SetupError> {
-        FlowSimulation::set_threads(self, threads)
-    }
-    fn open_output(&mut self, path: &Path) -> Result<(), bedload::systems::simulation::SetupError> {
-        FlowSimulation::open_output(self, path)
-    }
-    fn reopen_output(&mut self, path: &Path) -> Result<(), bedload::systems::simulation::SetupError> {
-        FlowSimulation::reopen_output(self, path)
-    }
-    fn time(&self) -> f64 {
-        self.solver().time
-    }
-}
-
 /// Threads, then the run file (`--out`, else the scene's output.path, else <scene name>.h5)
 /// opened; its path, or the exit code of the failure (already reported).
-fn prepare(sim: &mut impl Runner, scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>) -> Result<PathBuf, ExitCode> {
+fn prepare(sim: &mut Simulation, scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>) -> Result<PathBuf, ExitCode> {
     if let Some(n) = threads {
         sim.set_threads(n).map_err(|e| {
             eprintln!("error: {e}");
             ExitCode::from(2)
         })?;
     }
-    let scene = sim.scene();
+    let scene = &sim.scene;
     let out = out
         .or_else(|| scene.output.path.as_ref().map(|p| bedload::scene::Scene::resolve(scene_path, p)))
         .unwrap_or_else(|| PathBuf::from(format!("{}.h5", scene.name)));
@@ -525,27 +461,16 @@ fn prepare(sim: &mut impl Runner, scene_path: &Path, out: Option<PathBuf>, threa
     Ok(out)
 }
 
-fn run_flow(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, label: &str) -> ExitCode {
-    let mut sim = match load_flow(scene_path) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
-    let out = match prepare(&mut sim, scene_path, out, threads) {
-        Ok(path) => path,
-        Err(code) => return code,
-    };
-    run_flow_prepared(sim, out, label)
-}
-
 /// Run an opened flow simulation to the end of its scene, with progress, checkpoints and close.
-fn run_flow_prepared(mut sim: FlowSimulation, out: PathBuf, label: &str) -> ExitCode {
+fn run_flow_prepared(mut sim: Simulation, out: PathBuf, label: &str) -> ExitCode {
     sim.plan_checkpoints(bedload::systems::simulation::checkpoint_path_for(&out));
     let duration = sim.scene.time.duration;
     let g = sim.solver().geometry;
     eprintln!("bedload: {} — flow only, {} × {} × {} grid, {} s, writing {}", sim.scene.name, g.nx, g.ny, g.nz, duration, out.display());
     let mut progress = Progress::new();
     let first = sim.solver().step;
-    let result = sim.run(|s| {
+    let result = sim.run(1, |world| {
+        let s = &world.resource::<bedload::systems::resources::FlowField>().solver;
         let rate = (s.step - first) as f64 / progress.elapsed().max(1e-9);
         let (_, re_tau) = s.friction();
         let msg = format!(
@@ -565,9 +490,6 @@ fn run_flow_prepared(mut sim: FlowSimulation, out: PathBuf, label: &str) -> Exit
 }
 
 fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, label: &str) -> ExitCode {
-    if is_flow_only(scene_path) {
-        return run_flow(scene_path, out, threads, label);
-    }
     let mut sim = match load(scene_path) {
         Ok(s) => s,
         Err(code) => return code,
@@ -576,7 +498,7 @@ fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, label: &
         Ok(path) => path,
         Err(code) => return code,
     };
-    if let Some(w) = sim.derived.accuracy_warning() {
+    if let Some(w) = sim.derived.as_ref().and_then(|d| d.accuracy_warning()) {
         eprintln!("{w}");
     }
     run_prepared(sim, out, label)
@@ -588,15 +510,6 @@ fn resume_run(scene_path: &Path, checkpoint: &Path, out: Option<PathBuf>, thread
         eprintln!("error: {e}");
         ExitCode::from(2)
     };
-    if is_flow_only(scene_path) {
-        return match FlowSimulation::resume(scene_path, checkpoint) {
-            Ok(mut sim) => match continue_output(&mut sim, checkpoint, out, threads) {
-                Ok(out) => run_flow_prepared(sim, out, ""),
-                Err(code) => code,
-            },
-            Err(e) => fail(&e),
-        };
-    }
     match Simulation::resume(scene_path, checkpoint) {
         Ok(mut sim) => match continue_output(&mut sim, checkpoint, out, threads) {
             Ok(out) => run_prepared(sim, out, ""),
@@ -608,7 +521,7 @@ fn resume_run(scene_path: &Path, checkpoint: &Path, out: Option<PathBuf>, thread
 
 /// Threads, then the run file of a resumed run (`--out`, else the one the checkpoint was
 /// writing, else <scene name>.h5): continued when it exists, else started.
-fn continue_output(sim: &mut impl Runner, checkpoint: &Path, out: Option<PathBuf>, threads: Option<usize>) -> Result<PathBuf, ExitCode> {
+fn continue_output(sim: &mut Simulation, checkpoint: &Path, out: Option<PathBuf>, threads: Option<usize>) -> Result<PathBuf, ExitCode> {
     let fail = |e: &dyn std::fmt::Display| {
         eprintln!("error: {e}");
         ExitCode::from(2)
@@ -619,7 +532,7 @@ fn continue_output(sim: &mut impl Runner, checkpoint: &Path, out: Option<PathBuf
     let recorded = bedload::checkpoint::Checkpoint::read(checkpoint).map(|c| c.output).unwrap_or_default();
     let out = out
         .or_else(|| (!recorded.is_empty()).then(|| PathBuf::from(&recorded)))
-        .unwrap_or_else(|| PathBuf::from(format!("{}.h5", sim.scene().name)));
+        .unwrap_or_else(|| PathBuf::from(format!("{}.h5", sim.scene.name)));
     let time = sim.time();
     if out.exists() {
         eprintln!("resuming at t = {time:.6e} s from {}, continuing {}", checkpoint.display(), out.display());
@@ -636,22 +549,27 @@ fn continue_output(sim: &mut impl Runner, checkpoint: &Path, out: Option<PathBuf
 }
 
 /// Run an opened simulation to the end of its scene, with progress, checkpoints and close.
-fn run_prepared(mut sim: Simulation, out: PathBuf, label: &str) -> ExitCode {
+fn run_prepared(sim: Simulation, out: PathBuf, label: &str) -> ExitCode {
+    let Some(derived) = sim.derived.clone() else {
+        return run_flow_prepared(sim, out, label);
+    };
+    let mut sim = sim;
     sim.plan_checkpoints(bedload::systems::simulation::checkpoint_path_for(&out));
-    let total = sim.derived.steps;
+    let total = derived.steps;
     let duration = sim.scene.time.duration;
     eprintln!(
         "bedload: {} — {} grains, {} steps of {:.3e} s, writing {}",
         sim.scene.name,
         sim.contact_state().positions.len(),
         total,
-        sim.derived.dem_step,
+        derived.dem_step,
         out.display()
     );
     let mut progress = Progress::new();
     let every = (total / 1000).max(1);
     let first = sim.clock().step;
-    let result = sim.run(every, |clock, _| {
+    let result = sim.run(every, |world| {
+        let clock = world.resource::<bedload::systems::resources::Clock>();
         let rate = (clock.step - first) as f64 / progress.elapsed().max(1e-9);
         let msg = format!("{label}t = {:.4e}/{:.4e} s, {:.0} steps/s", clock.time, duration, rate);
         progress.update(clock.step as f64 / total as f64, msg);

@@ -385,6 +385,20 @@ pub enum SceneError {
     InFile { path: PathBuf, location: String, field: String, source: Box<SceneError> },
 }
 
+impl SceneError {
+    /// The value of `field` (a dotted path) is not allowed; the location is looked up in the
+    /// scene's text.
+    pub fn invalid(path: &Path, text: &str, field: &str, value: String, allowed: impl Into<String>) -> SceneError {
+        SceneError::Invalid {
+            path: path.to_path_buf(),
+            location: locate_field(text, field).map(|(l, c)| format!(":{l}:{c}")).unwrap_or_default(),
+            field: field.to_string(),
+            value,
+            allowed: allowed.into(),
+        }
+    }
+}
+
 impl Scene {
     /// Parse a scene from RON text; `path` is used in messages only.
     pub fn from_str(text: &str, path: &Path) -> Result<Scene, SceneError> {
@@ -406,13 +420,7 @@ impl Scene {
 
     /// Range checks of every number, before anything is built.
     fn validate(&self, text: &str, path: &Path) -> Result<(), SceneError> {
-        let fail = |field: &str, value: String, allowed: &str| SceneError::Invalid {
-            path: path.to_path_buf(),
-            location: locate_field(text, field).map(|(l, c)| format!(":{l}:{c}")).unwrap_or_default(),
-            field: field.to_string(),
-            value,
-            allowed: allowed.to_string(),
-        };
+        let fail = |field: &str, value: String, allowed: &str| SceneError::invalid(path, text, field, value, allowed);
         let positive = |field: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())

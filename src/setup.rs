@@ -61,17 +61,17 @@ impl Derived {
             DemStep::Auto(fraction) => fraction * contact_time,
         };
         if dem_step > stable_step {
-            return Err(SceneError::Invalid {
-                path: scene_path.to_path_buf(),
-                location: crate::scene::locate_field(text, "time.dem_step").map(|(l, c)| format!(":{l}:{c}")).unwrap_or_default(),
-                field: "time.dem_step".into(),
-                value: format!("{:?} = {dem_step:.4e} s", scene.dem_step_spec()),
-                allowed: format!(
+            return Err(invalid(
+                scene_path,
+                text,
+                "time.dem_step",
+                format!("{:?} = {dem_step:.4e} s", scene.dem_step_spec()),
+                format!(
                     "above the stability limit {stable_step:.4e} s for impacts at {v} m/s (contact time {contact_time:.4e} s); use Fixed({:.3e}) or less, or Auto({:.4})",
                     0.9 * stable_step,
                     (0.9 * stable_step / contact_time).min(MAX_AUTO_FRACTION)
                 ),
-            });
+            ));
         }
         let steps = (scene.time.duration / dem_step).round().max(1.0) as u64;
         Ok(Derived {
@@ -129,13 +129,7 @@ pub fn material_properties(scene: &Scene) -> MaterialProperties {
 }
 
 fn invalid(scene_path: &Path, text: &str, field: &str, value: String, allowed: String) -> SceneError {
-    SceneError::Invalid {
-        path: scene_path.to_path_buf(),
-        location: crate::scene::locate_field(text, field).map(|(l, c)| format!(":{l}:{c}")).unwrap_or_default(),
-        field: field.into(),
-        value,
-        allowed,
-    }
+    SceneError::invalid(scene_path, text, field, value, allowed)
 }
 
 /// An error in a file that the scene names, with the scene's field that named it.

@@ -58,11 +58,10 @@ pub struct FluidAtParticle {
     pub at: DVec3,
 }
 
-/// The drag on the grain in the current DEM step (N), and its impulse Σ F Δt_p summed over
-/// the substeps of the current flow step (N s), kept for the feedback on the flow.
+/// The impulse Σ F Δt_p of the hydrodynamic forces on the grain (drag, lift, added mass)
+/// over the substeps of the current flow step (N s), kept for the feedback on the flow.
 #[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
-pub struct DragForce {
-    pub force: DVec3,
+pub struct HydrodynamicImpulse {
     pub impulse: DVec3,
 }
 

@@ -61,13 +61,23 @@ pub struct StepDisplacement(pub f64);
 
 /// Why a run stopped early: the step, the entity and the numbers.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("step {step} (t = {time:.6e} s): grain {grain} (entity {entity}): {what}")]
+#[error("step {step} (t = {time:.6e} s): {}: {what}", self.subject())]
 pub struct RunFailure {
     pub step: u64,
     pub time: f64,
     pub grain: u32,
     pub entity: String,
     pub what: String,
+}
+
+impl RunFailure {
+    /// What failed: a grain (with its entity), or "flow" or "output".
+    fn subject(&self) -> String {
+        match self.entity.as_str() {
+            "flow" | "output" => self.entity.clone(),
+            entity => format!("grain {} (entity {entity})", self.grain),
+        }
+    }
 }
 
 /// The first failure seen, if any. Systems record; the runner stops.
@@ -116,6 +126,9 @@ pub struct Output {
 pub struct FlowField {
     pub solver: ChannelFlow,
     pub rule: StepRule,
+    /// The Δt of the next step when the coupling has fixed it (whole DEM substeps); the
+    /// scene's rule otherwise.
+    pub planned_step: Option<f64>,
 }
 
 /// The first flow failure, if any. The solve records; the runner stops.
@@ -161,12 +174,15 @@ pub struct FrozenFlow {
     pub flow_step: f64,
 }
 
-/// The fluid properties the hydrodynamic forces read.
+/// The constants the hydrodynamic forces read: the fluid's and the grain's.
 #[derive(Resource, Clone, Copy, Debug)]
-pub struct FluidProperties {
+pub struct HydrodynamicConstants {
+    /// ρ_f (kg/m³).
     pub density: f64,
-    pub viscosity: f64,
-    pub diameter: f64,
+    /// ν (m²/s).
+    pub kinematic_viscosity: f64,
+    /// d (m).
+    pub grain_diameter: f64,
 }
 
 /// When the next flow step is due: DEM substeps left in the current flow step, and how the

@@ -1,223 +1,115 @@
-//! One DEM step, in the order of the method (velocity Verlet with contact forces):
+//! The algorithm, outer loop first (PAPER.md's time structure):
 //!
-//! 0. `FlowSolve` (coupled runs): a flow step when the last one's substeps are used up.
-//! 1. `IntegrateFirstHalf`: kick by ½Δt with the old forces, drift by Δt.
-//! 2. `Neighbours`: gather the grain state into arrays, rebuild the Verlet lists if needed;
-//!    `Interpolate` (coupled runs): the fluid velocity at the grain centres.
-//! 3. `ParticleForces`: reset, then each scene force in its own slot, in scene order.
-//! 4. `Contact`: Hertz–Mindlin contact forces and torques; `SolvedForces`: forces that need
-//!    all the others (added mass).
-//! 5. `IntegrateSecondHalf`: kick by ½Δt with the new forces; advance the clock;
-//!    `Deposit` (two-way runs): the grains' reaction onto the flow grid.
-//! 6. `Measure`: the time series, and per flow step the crossings and transport statistics.
-//! 7. `Output`: snapshots and fields.
+//! ```text
+//! FlowStep      FlowSolve             one RK3 step over Δt = n Δt_p with the feedback of the
+//!                                     last flow step, then the new field frozen
+//! n × Substep   IntegrateFirstHalf    kick by ½Δt_p with the old forces, drift by Δt_p
+//!               Neighbours            grain state into arrays, Verlet lists rebuilt if needed
+//!               Interpolate           the frozen field at the grains (again only where a grain
+//!                                     moved farther than the tolerance since it last was)
+//!               ParticleForces        reset, then each scene force in its own slot
+//!               Contact               Hertz–Mindlin contact forces and torques
+//!               SolvedForces          forces that need all the others (added mass)
+//!               IntegrateSecondHalf   kick by ½Δt_p with the new forces; the clock
+//!               Record                the grains' series row and snapshot when due
+//! FlowStepEnd   Deposit               the grains' reaction onto the flow grid (Eq. 3)
+//!               Measure               control plane, transport statistics, flow statistics
+//!               Output                flow fields when due
+//! ```
+//!
+//! A DEM-only scene has no flow plugin: no `FlowSolve`, one substep per step, and nothing at
+//! the step's end. A flow-only scene has no DEM plugin: `FlowSolve`, then `Measure` and
+//! `Output`. Plugins add their systems to these phases (`Registrations`); each stage is one
+//! strict schedule, and `Simulation` runs them in this order, a flow step at a time or a DEM
+//! substep at a time (so a run can stop, and checkpoint, inside a flow step).
 
-use super::advance_clock::advance_clock;
-use super::contact_forces::contact_forces;
-use super::forces::systems_for;
-use super::gather_grains::gather_grains;
-use super::integrate_first_half::integrate_first_half;
-use super::integrate_second_half::integrate_second_half;
-use super::measure_series::measure_series;
-use super::reset_forces::reset_forces;
-use super::update_neighbours::update_neighbours;
-use super::write_snapshots::write_snapshots;
-use crate::scene::ForceSpec;
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::{LogLevel, ScheduleBuildSettings, ScheduleLabel};
 
+/// The phases of the method, in order.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum DemSet {
-    /// A coupled run's flow step, when the substeps of the last one are used up.
+pub enum Phase {
     FlowSolve,
     IntegrateFirstHalf,
     Neighbours,
-    /// The fluid velocity at the grain centres (coupled runs).
     Interpolate,
     ParticleForces,
     Contact,
-    /// Forces that need all the others (added mass), after the contacts.
     SolvedForces,
     IntegrateSecondHalf,
-    /// The grains' drag reaction onto the flow grid (two-way coupled runs).
+    Record,
     Deposit,
     Measure,
     Output,
 }
 
-/// One flow step of a flow-only scene: solve, measure, write.
-#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
-pub enum FlowSet {
-    FlowSolve,
-    FlowMeasure,
-    FlowOutput,
+impl Phase {
+    /// Once per flow step, before its substeps.
+    pub const FLOW_STEP: [Phase; 1] = [Phase::FlowSolve];
+    /// One DEM step in the frozen field.
+    pub const SUBSTEP: [Phase; 8] = [
+        Phase::IntegrateFirstHalf,
+        Phase::Neighbours,
+        Phase::Interpolate,
+        Phase::ParticleForces,
+        Phase::Contact,
+        Phase::SolvedForces,
+        Phase::IntegrateSecondHalf,
+        Phase::Record,
+    ];
+    /// Once per flow step, after its substeps.
+    pub const FLOW_STEP_END: [Phase; 3] = [Phase::Deposit, Phase::Measure, Phase::Output];
+    /// The forces of the current state (before the first step, which needs F(x₀)).
+    pub const FORCES: [Phase; 5] = [Phase::Neighbours, Phase::Interpolate, Phase::ParticleForces, Phase::Contact, Phase::SolvedForces];
 }
 
-#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
-pub struct FlowStep;
-
-/// The schedule of one flow step.
-pub fn flow_step_schedule() -> Schedule {
-    let mut schedule = Schedule::new(FlowStep);
-    strict(&mut schedule);
-    schedule.configure_sets((FlowSet::FlowSolve, FlowSet::FlowMeasure, FlowSet::FlowOutput).chain());
-    schedule.add_systems(super::flow_solve::flow_solve.in_set(FlowSet::FlowSolve));
-    schedule.add_systems(super::flow_statistics::flow_statistics.in_set(FlowSet::FlowMeasure));
-    schedule.add_systems(super::write_flow_fields::write_flow_fields.in_set(FlowSet::FlowOutput));
-    schedule
-}
-
-/// The slot of the k-th force of the scene's list, inside `ParticleForces`.
+/// The slot of the k-th force of the scene's list, inside `ParticleForces`: forces add into
+/// the same `Force`, so they run one after another in scene order.
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
 pub struct ForceSlot(pub usize);
 
-#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
-pub struct DemStep;
+/// The slot of the k-th solved force of the scene's list, inside `SolvedForces`.
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct SolvedSlot(pub usize);
 
 #[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
-pub struct EvaluateForces;
+pub struct Stage;
 
-pub fn strict(schedule: &mut Schedule) {
-    // Two systems touching the same data in an undefined order would make results depend
-    // on scheduling: refuse to build such a schedule.
-    schedule.set_build_settings(ScheduleBuildSettings { ambiguity_detection: LogLevel::Error, ..Default::default() });
+/// What a plugin adds to one phase: a function that adds its systems (and any set ordering
+/// inside the phase) to a schedule. Kept as functions so that the same systems can be laid
+/// out as the step, as the force evaluation, or one phase at a time for `bedload bench`.
+type AddSystems = Box<dyn Fn(&mut Schedule) + Send + Sync>;
+
+/// The systems of every plugin, by phase, in the order they were added.
+#[derive(Default)]
+pub struct Registrations {
+    entries: Vec<(Phase, AddSystems)>,
 }
 
-impl DemSet {
-    /// The sets of one DEM step, in order.
-    pub const ORDER: [DemSet; 11] = [
-        DemSet::FlowSolve,
-        DemSet::IntegrateFirstHalf,
-        DemSet::Neighbours,
-        DemSet::Interpolate,
-        DemSet::ParticleForces,
-        DemSet::Contact,
-        DemSet::SolvedForces,
-        DemSet::IntegrateSecondHalf,
-        DemSet::Deposit,
-        DemSet::Measure,
-        DemSet::Output,
-    ];
-}
-
-/// Each set after the one before it.
-fn chain_sets(schedule: &mut Schedule, sets: &[DemSet]) {
-    for pair in sets.windows(2) {
-        schedule.configure_sets(pair[1].after(pair[0]));
+impl Registrations {
+    pub fn add(&mut self, phase: Phase, add: impl Fn(&mut Schedule) + Send + Sync + 'static) {
+        self.entries.push((phase, Box::new(add)));
     }
-}
 
-/// The systems of one set, for a scene with these forces; `coupled`: with a flow; `two_way`:
-/// with the feedback.
-fn add_set(schedule: &mut Schedule, set: DemSet, forces: &[ForceSpec], coupled: bool, two_way: bool) {
-    match set {
-        DemSet::FlowSolve if coupled => {
-            schedule.add_systems(super::couple_flow::couple_flow.in_set(set));
+    /// Whether any plugin added systems to one of `phases`.
+    pub fn has_any(&self, phases: &[Phase]) -> bool {
+        self.entries.iter().any(|(p, _)| phases.contains(p))
+    }
+
+    /// One strict schedule of `phases`, chained in the given order, with their systems.
+    pub fn schedule(&self, phases: &[Phase]) -> Schedule {
+        let mut schedule = Schedule::new(Stage);
+        // Two systems touching the same data in an undefined order would make results depend
+        // on scheduling: refuse to build such a schedule.
+        schedule.set_build_settings(ScheduleBuildSettings { ambiguity_detection: LogLevel::Error, ..Default::default() });
+        for pair in phases.windows(2) {
+            schedule.configure_sets(pair[1].after(pair[0]));
         }
-        DemSet::IntegrateFirstHalf => {
-            schedule.add_systems(integrate_first_half.in_set(set));
-        }
-        DemSet::Neighbours => {
-            schedule.add_systems((gather_grains, update_neighbours).chain().in_set(set));
-        }
-        DemSet::Interpolate if coupled => {
-            use super::interpolate_fluid::interpolate_fluid;
-            schedule.add_systems(interpolate_fluid.in_set(set));
-            if forces.iter().any(|f| f.needs_fluid_derivatives()) {
-                let derivatives = super::interpolate_fluid_derivatives::interpolate_fluid_derivatives;
-                schedule.add_systems(derivatives.in_set(set).before(interpolate_fluid));
+        for (phase, add) in &self.entries {
+            if phases.contains(phase) {
+                add(&mut schedule);
             }
         }
-        DemSet::ParticleForces => {
-            schedule.add_systems(reset_forces.in_set(set).before(ForceSlot(0)));
-            let slotted: Vec<ForceSpec> = forces.iter().copied().filter(|&f| f != ForceSpec::AddedMass).collect();
-            for (k, &force) in slotted.iter().enumerate() {
-                schedule.configure_sets(ForceSlot(k).in_set(set));
-                if k > 0 {
-                    schedule.configure_sets(ForceSlot(k).after(ForceSlot(k - 1)));
-                }
-                schedule.add_systems(systems_for(force).in_set(ForceSlot(k)));
-            }
-        }
-        DemSet::Contact => {
-            schedule.add_systems(contact_forces.in_set(set));
-        }
-        DemSet::SolvedForces if forces.contains(&ForceSpec::AddedMass) => {
-            schedule.add_systems(systems_for(ForceSpec::AddedMass).in_set(set));
-        }
-        DemSet::IntegrateSecondHalf => {
-            schedule.add_systems((integrate_second_half, advance_clock).chain().in_set(set));
-        }
-        DemSet::Deposit if two_way => {
-            schedule.add_systems(super::deposit_feedback::deposit_feedback.in_set(set).run_if(flow_step_done));
-        }
-        DemSet::Measure => {
-            schedule.add_systems(measure_series.in_set(set));
-            if coupled {
-                use super::count_crossings::count_crossings;
-                // Crossings are counted per flow step: a grain moves far less than L/2 in one.
-                schedule.add_systems(count_crossings.in_set(set).run_if(flow_step_done));
-                schedule.add_systems(super::online_statistics::online_statistics.in_set(set).after(count_crossings).run_if(flow_step_done));
-                schedule.add_systems(
-                    super::record_trajectories::record_trajectories
-                        .in_set(set)
-                        .after(count_crossings)
-                        .run_if(flow_step_done)
-                        .run_if(resource_exists::<super::resources::TrajectoryRecord>),
-                );
-                // The flow's own record, once per flow step.
-                schedule.add_systems(super::flow_statistics::flow_statistics.in_set(set).run_if(flow_step_done));
-            }
-        }
-        DemSet::Output => {
-            schedule.add_systems(write_snapshots.in_set(set));
-            if coupled {
-                schedule.add_systems(super::write_flow_fields::write_flow_fields.in_set(set).run_if(flow_step_done));
-            }
-        }
-        _ => {}
+        schedule
     }
-}
-
-/// The schedule of one DEM step; `coupled` adds the flow step (when due), the interpolation
-/// of the fluid velocity and the coupled measurements, `two_way` the feedback.
-pub fn dem_step_schedule(forces: &[ForceSpec], coupled: bool, two_way: bool) -> Schedule {
-    let mut schedule = Schedule::new(DemStep);
-    strict(&mut schedule);
-    chain_sets(&mut schedule, &DemSet::ORDER);
-    for set in DemSet::ORDER {
-        add_set(&mut schedule, set, forces, coupled, two_way);
-    }
-    schedule
-}
-
-/// The same step as one schedule per set, run in `ORDER`: the same systems in the same order,
-/// for timing each set (`bedload bench`).
-pub fn dem_step_schedules_by_set(forces: &[ForceSpec], coupled: bool, two_way: bool) -> Vec<(DemSet, Schedule)> {
-    DemSet::ORDER
-        .iter()
-        .map(|&set| {
-            let mut schedule = Schedule::new(DemStep);
-            strict(&mut schedule);
-            add_set(&mut schedule, set, forces, coupled, two_way);
-            (set, schedule)
-        })
-        .collect()
-}
-
-/// True in the DEM step that ends a flow step's substeps.
-fn flow_step_done(coupling: Res<super::resources::CouplingClock>) -> bool {
-    coupling.substeps_left == 0
-}
-
-/// Forces of the current state only (before the first step, which needs F(x₀)).
-pub fn force_evaluation_schedule(forces: &[ForceSpec], coupled: bool) -> Schedule {
-    let mut schedule = Schedule::new(EvaluateForces);
-    strict(&mut schedule);
-    let sets = [DemSet::Neighbours, DemSet::Interpolate, DemSet::ParticleForces, DemSet::Contact, DemSet::SolvedForces];
-    chain_sets(&mut schedule, &sets);
-    for set in sets {
-        add_set(&mut schedule, set, forces, coupled, false);
-    }
-    schedule
 }

@@ -7,7 +7,7 @@
 //! step (what the closing field holds).
 
 use bedload::systems::simulation::Simulation;
-use bedload::systems::flow_simulation::FlowSimulation;
+
 use std::path::Path;
 
 /// FNV-1a over the bits of the values.
@@ -24,14 +24,14 @@ fn hash(values: impl IntoIterator<Item = f64>) -> u64 {
 
 fn grains_hash(scene: &str) -> u64 {
     let mut sim = Simulation::from_scene_file(Path::new(scene)).unwrap_or_else(|e| panic!("{e}"));
-    sim.run(u64::MAX, |_, _| {}).unwrap_or_else(|e| panic!("{scene}: {e}"));
+    sim.run(u64::MAX, |_| {}).unwrap_or_else(|e| panic!("{scene}: {e}"));
     let g = sim.grains();
     hash(g.positions.iter().chain(&g.velocities).chain(&g.angular_velocities).flat_map(|v| v.to_array()))
 }
 
 fn flow_hash(scene: &str) -> u64 {
-    let mut sim = FlowSimulation::from_scene_file(Path::new(scene)).unwrap_or_else(|e| panic!("{e}"));
-    sim.run(|_| {}).unwrap_or_else(|e| panic!("{scene}: {e}"));
+    let mut sim = Simulation::from_scene_file(Path::new(scene)).unwrap_or_else(|e| panic!("{e}"));
+    sim.run(1, |_| {}).unwrap_or_else(|e| panic!("{scene}: {e}"));
     let (u, v, w) = sim.solver().velocity();
     hash(u.into_iter().chain(v).chain(w))
 }

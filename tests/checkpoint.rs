@@ -187,7 +187,7 @@ fn bedload_run_resume_extends_a_run_into_the_same_file() {
 /// A flow-only run (turbulence spin-up, the input of the paper's cases) stopped at a checkpoint
 /// and resumed: the same solver bits and the same file as the run that never stopped.
 fn a_flow_only_run_resumes_bit_exactly() {
-    use bedload::systems::flow_simulation::FlowSimulation;
+
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("flow.ron");
     std::fs::write(
@@ -210,20 +210,20 @@ fn a_flow_only_run_resumes_bit_exactly() {
     )
     .unwrap();
     let (n, half) = (60, 27);
-    let mut straight = FlowSimulation::from_scene_file(&scene).unwrap();
+    let mut straight = Simulation::from_scene_file(&scene).unwrap();
     straight.open_output(&dir.path().join("straight.h5")).unwrap();
     straight.run_steps(n).unwrap();
     straight.finish("complete").unwrap();
     let checkpoint = dir.path().join("stopped.checkpoint.h5");
     {
-        let mut first = FlowSimulation::from_scene_file(&scene).unwrap();
+        let mut first = Simulation::from_scene_file(&scene).unwrap();
         first.set_threads(1).unwrap();
         first.open_output(&dir.path().join("stopped.h5")).unwrap();
         first.run_steps(half).unwrap();
         first.write_checkpoint(&checkpoint).unwrap();
         first.run_steps(11).unwrap();
     }
-    let mut resumed = FlowSimulation::resume(&scene, &checkpoint).unwrap();
+    let mut resumed = Simulation::resume(&scene, &checkpoint).unwrap();
     resumed.set_threads(2).unwrap();
     resumed.reopen_output(&dir.path().join("stopped.h5")).unwrap();
     resumed.run_steps(n - half).unwrap();

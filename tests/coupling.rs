@@ -96,7 +96,7 @@ fn two_way_coupling_conserves_momentum() {
         }
         let mass = 1161.0 * std::f64::consts::PI / 6.0 * 8e-4f64.powi(3);
         let total = |sim: &mut Simulation| {
-            use bedload::systems::components::{DragForce, Force};
+            use bedload::systems::components::{Force, HydrodynamicImpulse as DragForce};
             let (force, hydro) = sim.world.query::<(&Force, &DragForce)>().iter(&sim.world).map(|(f, d)| (f.0, *d)).next().unwrap();
             let grain = sim.grains().velocities[0] * mass + 0.5 * 2e-6 * force;
             let fluid = sim.world.resource::<bedload::systems::resources::FlowField>().solver.momentum();

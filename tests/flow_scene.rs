@@ -2,7 +2,7 @@
 //! run file and its sidecar, restarts from a file, and the scene checks (issue 3, "Scenes",
 //! "Initial conditions", "Diagnostics and output", verification 8).
 
-use bedload::systems::flow_simulation::FlowSimulation;
+use bedload::systems::simulation::Simulation;
 use std::path::Path;
 
 fn flow_scene(grid: (usize, usize, usize), forcing: &str, step: &str, initial: &str, duration: f64) -> String {
@@ -25,12 +25,12 @@ fn flow_scene(grid: (usize, usize, usize), forcing: &str, step: &str, initial: &
     )
 }
 
-fn build(text: &str, path: &Path) -> FlowSimulation {
-    FlowSimulation::from_scene_text(text, path).unwrap_or_else(|e| panic!("{e}"))
+fn build(text: &str, path: &Path) -> Simulation {
+    Simulation::from_scene_text(text, path).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn error(text: &str) -> String {
-    match FlowSimulation::from_scene_text(text, Path::new("flow.ron")) {
+    match Simulation::from_scene_text(text, Path::new("flow.ron")) {
         Ok(_) => panic!("the scene should be refused"),
         Err(e) => e.to_string(),
     }
@@ -50,7 +50,7 @@ fn laminar_run_writes_a_complete_file() {
     // (2.2e-3 off at n_z = 16, measured).
     let exact = 1.875e-5 * 0.04f64.powi(2) / (3.0 * 1e-6);
     assert!((bulk / exact - 1.0).abs() < 4e-3, "{bulk} vs {exact}");
-    sim.run(|_| {}).unwrap();
+    sim.run(1, |_| {}).unwrap();
     sim.finish("complete").unwrap();
 
     let file = hdf5::File::open(&path).unwrap();
@@ -87,7 +87,7 @@ fn a_run_restarts_from_the_last_field_of_a_file() {
     let first = flow_scene((8, 8, 12), "BulkVelocity(0.05)", "Cfl(cfl: 1.0, max: 0.02)", "Laminar(perturbation: 0.005)", 0.1);
     let mut sim = build(&first, &dir.path().join("first.ron"));
     sim.open_output(&dir.path().join("first.h5")).unwrap();
-    sim.run(|_| {}).unwrap();
+    sim.run(1, |_| {}).unwrap();
     sim.finish("complete").unwrap();
     let (u, _, w) = sim.solver().velocity();
 
@@ -98,7 +98,7 @@ fn a_run_restarts_from_the_last_field_of_a_file() {
     assert!(u.iter().zip(&u2).chain(w.iter().zip(&w2)).all(|(a, b)| (a - b).abs() < 1e-12 * scale));
 
     let other = flow_scene((8, 8, 16), "BulkVelocity(0.05)", "Cfl(cfl: 1.0, max: 0.02)", r#"File(path: "first.h5")"#, 0.1);
-    let e = match FlowSimulation::from_scene_text(&other, &dir.path().join("other.ron")) {
+    let e = match Simulation::from_scene_text(&other, &dir.path().join("other.ron")) {
         Ok(_) => panic!("a field of another grid must be refused"),
         Err(e) => e.to_string(),
     };

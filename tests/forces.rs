@@ -3,7 +3,7 @@
 
 mod common;
 use bedload::systems::components::Force;
-use bedload::systems::schedule::{strict, DemStep};
+use bedload::systems::schedule::{Phase, Registrations};
 use bevy_ecs::prelude::*;
 use common::*;
 use std::path::Path;
@@ -62,12 +62,16 @@ fn racing_force_systems_are_refused() {
     }
     let mut world = World::new();
     world.spawn(Force::default());
-    let mut schedule = Schedule::new(DemStep);
-    strict(&mut schedule);
-    schedule.add_systems((push_x, push_y));
+    let mut racing = Registrations::default();
+    racing.add(Phase::ParticleForces, |s| {
+        s.add_systems((push_x, push_y).in_set(Phase::ParticleForces));
+    });
+    let mut schedule = racing.schedule(&[Phase::ParticleForces]);
     assert!(schedule.initialize(&mut world).is_err(), "ambiguous systems were accepted");
-    let mut ordered = Schedule::new(DemStep);
-    strict(&mut ordered);
-    ordered.add_systems((push_x, push_y).chain());
+    let mut chained = Registrations::default();
+    chained.add(Phase::ParticleForces, |s| {
+        s.add_systems((push_x, push_y).chain().in_set(Phase::ParticleForces));
+    });
+    let mut ordered = chained.schedule(&[Phase::ParticleForces]);
     assert!(ordered.initialize(&mut world).is_ok());
 }

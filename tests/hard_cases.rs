@@ -42,7 +42,7 @@ fn heavily_damped_impact_at_the_largest_accepted_step() {
         placement,
         "gravity: (0, 0, 0), time: TimeStepping(dem_step: Fixed(1e-7), duration: 0.002, impact_velocity: 0.2)",
     );
-    let limit = build(&base).derived.stable_step;
+    let limit = build(&base).derived.unwrap().stable_step;
     let text = base.replace("Fixed(1e-7)", &format!("Fixed({:e})", limit * 0.999));
     let mut sim = build(&text);
     sim.run_until(0.002).expect("stable at the limit");

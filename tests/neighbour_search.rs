@@ -39,7 +39,7 @@ fn lists_find_every_contact_of_an_agitated_gas() {
         "gravity: (0, 0, 0), time: TimeStepping(dem_step: Auto(0.02), duration: 0.01)",
     );
     let mut sim = build(&text);
-    let periodic = sim.derived.periodic;
+    let periodic = sim.derived.as_ref().unwrap().periodic;
     let mut checked_contacts = 0;
     for _ in 0..1500 {
         sim.step().unwrap();

@@ -14,7 +14,7 @@ fn pile() -> Simulation {
 #[test]
 fn poured_pile_comes_to_rest_as_a_random_packing() {
     let mut sim = pile();
-    sim.run(u64::MAX, |_, _| {}).expect("the pour must not fail");
+    sim.run(u64::MAX, |_| {}).expect("the pour must not fail");
     let peak = sim.series().rows.iter().map(|r| r.kinetic_energy).fold(0.0, f64::max);
     let last = sim.kinetic_energy();
     assert!(peak > 1e-7, "the grains should have fallen: peak energy {peak:e} J");

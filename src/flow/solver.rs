@@ -56,6 +56,22 @@ pub enum StepRule {
     },
 }
 
+impl StepRule {
+    /// The Δt of a step that starts at this advection rate (1/s).
+    pub fn step_for(self, rate: f64) -> f64 {
+        match self {
+            StepRule::Fixed(dt) => dt,
+            StepRule::Cfl { target, max } => {
+                if rate > 0.0 {
+                    (target / rate).min(max)
+                } else {
+                    max
+                }
+            }
+        }
+    }
+}
+
 /// The RK3 scheme is stable for advection while Δt |λ| ≤ √3 (the imaginary-axis limit of the
 /// third-order Runge–Kutta stability region).
 pub const CFL_LIMIT: f64 = 1.732_050_807_568_877;
@@ -371,16 +387,7 @@ impl ChannelFlow {
             if k == 0 {
                 self.check_finite()?;
                 self.advection_rate = rate;
-                dt = match rule {
-                    StepRule::Fixed(dt) => dt,
-                    StepRule::Cfl { target, max } => {
-                        if rate > 0.0 {
-                            (target / rate).min(max)
-                        } else {
-                            max
-                        }
-                    }
-                };
+                dt = rule.step_for(rate);
                 if rate * dt > CFL_LIMIT {
                     return Err(self.failure(format!(
                         "CFL {:.3} exceeds the RK3 stability limit √3 at Δt = {dt:e} s (advection rate {rate:.4e} 1/s); a Δt below {:e} s would be stable",

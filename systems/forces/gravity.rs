@@ -1,9 +1,18 @@
 //! Gravity with buoyancy: (ρ_p − ρ_f) ∀_p g = m (1 − ρ_f/ρ_p) g (PAPER.md Eq. 4, first term).
 
-use super::components::{Force, Mass};
-use super::resources::DemParameters;
+use super::{no_resources, FluidNeeds, ForceDefinition, ForcePhase};
+use crate::systems::components::{Force, Mass};
+use crate::systems::resources::DemParameters;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
+
+pub const DEFINITION: ForceDefinition = ForceDefinition {
+    phase: ForcePhase::Slot,
+    fluid: FluidNeeds::None,
+    reacts_on_flow: false,
+    system: || gravity.into_configs(),
+    insert_resources: no_resources,
+};
 
 pub fn gravity(parameters: Res<DemParameters>, mut grains: Query<(&mut Force, &Mass)>) {
     let g = parameters.buoyant_gravity;

@@ -1,0 +1,30 @@
+//! `SolvedForces` (scene force `AddedMass`): the added-mass force, solved against every other
+//! force on the grain (`coupling::added_mass`), so it runs after the contacts. Its impulse joins
+//! the drag's for the feedback on the flow.
+
+use super::{add_hydrodynamic, no_resources, FluidNeeds, ForceDefinition, ForcePhase};
+use crate::coupling::added_mass::{added_mass, added_mass_force};
+use crate::systems::components::{FluidDerivativesAtParticle, Force, HydrodynamicImpulse, Mass};
+use crate::systems::resources::{Clock, HydrodynamicConstants};
+use bevy_ecs::prelude::*;
+
+pub const DEFINITION: ForceDefinition = ForceDefinition {
+    phase: ForcePhase::Solved,
+    fluid: FluidNeeds::Derivatives,
+    reacts_on_flow: true,
+    system: || added_mass_force_system.into_configs(),
+    insert_resources: no_resources,
+};
+
+pub fn added_mass_force_system(
+    clock: Res<Clock>,
+    fluid: Res<HydrodynamicConstants>,
+    mut grains: Query<(&mut Force, &mut HydrodynamicImpulse, &Mass, &FluidDerivativesAtParticle)>,
+) {
+    let added = added_mass(fluid.grain_diameter, fluid.density);
+    for (mut force, mut hydro, m, d) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
+        add_hydrodynamic(force.bypass_change_detection(), hydro.bypass_change_detection(), clock.dem_step, |i, total| {
+            added_mass_force(m[i].mass, added, d[i].acceleration, total)
+        });
+    }
+}

@@ -1,0 +1,30 @@
+//! Lift (scene force `Lift`): the Saffman–Mei shear lift (`coupling::lift`) from the slip and
+//! the fluid vorticity at the grain; its impulse joins the drag's for the feedback on the flow.
+
+use super::{add_hydrodynamic, no_resources, FluidNeeds, ForceDefinition, ForcePhase};
+use crate::coupling::lift::{lift_force, vorticity};
+use crate::systems::components::{FluidAtParticle, FluidDerivativesAtParticle, Force, HydrodynamicImpulse, Velocity};
+use crate::systems::resources::{Clock, HydrodynamicConstants};
+use bevy_ecs::prelude::*;
+
+pub const DEFINITION: ForceDefinition = ForceDefinition {
+    phase: ForcePhase::Slot,
+    fluid: FluidNeeds::Derivatives,
+    reacts_on_flow: true,
+    system: || lift.into_configs(),
+    insert_resources: no_resources,
+};
+
+#[allow(clippy::type_complexity)]
+pub fn lift(
+    clock: Res<Clock>,
+    fluid: Res<HydrodynamicConstants>,
+    mut grains: Query<(&mut Force, &mut HydrodynamicImpulse, &Velocity, &FluidAtParticle, &FluidDerivativesAtParticle)>,
+) {
+    let f = *fluid;
+    for (mut force, mut hydro, v, u, d) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
+        add_hydrodynamic(force.bypass_change_detection(), hydro.bypass_change_detection(), clock.dem_step, |i, _| {
+            lift_force(f.grain_diameter, f.density, f.kinematic_viscosity, u[i].velocity, v[i].0, vorticity(&d[i].gradient))
+        });
+    }
+}

@@ -1,0 +1,88 @@
+//! The force registry: what each scene force is, and which system applies it.
+//!
+//! A force declares its phase (a slot in `ParticleForces`, or `SolvedForces` after the
+//! contacts), what it needs from the fluid, whether its reaction goes back to the flow, and how
+//! it builds its system and resources. Every force adds into `Force`; to keep the sum
+//! independent of scheduling, the slotted forces run one after another in scene order.
+//!
+//! To add a force: write `systems/forces/<name>.rs` with its system and a `DEFINITION`, add a
+//! variant to `ForceSpec` in `src/scene.rs`, add its line to `definition` below, and add a test
+//! with an analytic answer (`tests/forces.rs` then runs the registry-wide checks on it too).
+
+pub mod added_mass;
+pub mod body_acceleration;
+pub mod drag;
+pub mod gravity;
+pub mod lift;
+
+use super::components::{Force, HydrodynamicImpulse};
+use crate::scene::ForceSpec;
+use bevy_ecs::prelude::*;
+use bevy_ecs::schedule::ScheduleConfigs;
+use bevy_ecs::system::ScheduleSystem;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Where a force runs in the DEM substep.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ForcePhase {
+    /// Its own slot in `ParticleForces`, in scene order.
+    Slot,
+    /// In `SolvedForces`, after the contacts: it needs every other force on the grain.
+    Solved,
+}
+
+/// What the fluid must provide at the grain for a force.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FluidNeeds {
+    /// Nothing: the force does not involve the fluid.
+    None,
+    /// The fluid velocity (`FluidAtParticle`).
+    Velocity,
+    /// The velocity and its derivatives: gradient (hence vorticity) and Du/Dt
+    /// (`FluidDerivativesAtParticle`).
+    Derivatives,
+}
+
+/// One entry of the registry.
+#[derive(Clone, Copy)]
+pub struct ForceDefinition {
+    pub phase: ForcePhase,
+    pub fluid: FluidNeeds,
+    /// Its reaction goes back to the flow (two-way coupling, PAPER.md Eq. 3).
+    pub reacts_on_flow: bool,
+    /// The system that applies it.
+    pub system: fn() -> ScheduleConfigs<ScheduleSystem>,
+    /// The resources it reads, from its scene entry.
+    pub insert_resources: fn(&ForceSpec, &mut World),
+}
+
+/// For forces that read no resource of their own.
+pub fn no_resources(_: &ForceSpec, _: &mut World) {}
+
+/// The registry: one line per force.
+pub fn definition(force: &ForceSpec) -> ForceDefinition {
+    match force {
+        ForceSpec::Gravity => gravity::DEFINITION,
+        ForceSpec::BodyAcceleration(_) => body_acceleration::DEFINITION,
+        ForceSpec::Drag => drag::DEFINITION,
+        ForceSpec::Lift => lift::DEFINITION,
+        ForceSpec::AddedMass => added_mass::DEFINITION,
+    }
+}
+
+/// The loop every hydrodynamic force shares: for each grain, the force `of(i, current force)`
+/// is added to its `Force` and its impulse over the DEM step to the grain's
+/// `HydrodynamicImpulse`, which `Deposit` hands to the flow.
+pub fn add_hydrodynamic(
+    forces: &mut [Force],
+    impulses: &mut [HydrodynamicImpulse],
+    dt: f64,
+    of: impl Fn(usize, DVec3) -> DVec3 + Sync + Send,
+) {
+    forces.par_iter_mut().zip(impulses.par_iter_mut()).enumerate().with_min_len(512).for_each(|(i, (force, hydro))| {
+        let f = of(i, force.0);
+        hydro.impulse += f * dt;
+        force.0 += f;
+    });
+}

@@ -1,0 +1,166 @@
+//! Grains and bed, contact, integration and the scene's forces: the DEM substep.
+
+use super::{Assembly, Plugin};
+use crate::neighbours::NeighbourLists;
+use crate::setup::{build_bed, largest_initial_overlap, place_grains, spatial_order, Derived, InitialGrains};
+use crate::systems::components::*;
+use crate::systems::forces::{definition, FluidNeeds, ForcePhase};
+use crate::systems::resources::*;
+use crate::systems::schedule::{ForceSlot, Phase, SolvedSlot};
+use crate::systems::simulation::SetupError;
+use crate::systems::{
+    advance_clock::advance_clock, contact_forces::contact_forces, gather_grains::gather_grains, integrate_first_half::integrate_first_half,
+    integrate_second_half::integrate_second_half, measure_series::measure_series, reset_forces::reset_forces,
+    update_neighbours::update_neighbours,
+};
+use bevy_ecs::prelude::*;
+use glam::DVec3;
+
+pub struct DemPlugin;
+
+impl Plugin for DemPlugin {
+    fn build(&self, a: &mut Assembly) -> Result<(), SetupError> {
+        let (scene, path, text) = (a.scene, a.path, a.text);
+        let derived = Derived::from_scene(scene, path, text)?;
+        let bed = build_bed(scene, path, text)?;
+        let initial = place_grains(scene, path, text, &bed)?;
+        let reach = 2.0 * derived.radius + derived.skin(scene);
+        if scene.domain.lx <= 2.0 * reach || scene.domain.ly <= 2.0 * reach {
+            return Err(a
+                .invalid(
+                    "domain",
+                    format!("lx = {:e}, ly = {:e}", scene.domain.lx, scene.domain.ly),
+                    format!("both must exceed twice the contact reach 2(d + skin) = {:e} m for periodic images to be unique", 2.0 * reach),
+                )
+                .into());
+        }
+        if let Some((ratio, what)) = largest_initial_overlap(&initial.positions, derived.radius, &derived.periodic, &bed) {
+            if ratio > scene.contact.initial_overlap_fraction {
+                return Err(a
+                    .invalid(
+                        "grains.placement",
+                        format!("{what} overlap by {ratio:.4} d"),
+                        format!(
+                            "initial overlaps must not exceed contact.initial_overlap_fraction = {} of the diameter",
+                            scene.contact.initial_overlap_fraction
+                        ),
+                    )
+                    .into());
+            }
+        }
+        for force in &scene.forces {
+            if definition(force).fluid != FluidNeeds::None && (scene.flow.is_none() || scene.fluid.is_none()) {
+                return Err(a.invalid("forces", format!("{force:?}"), "a fluid force needs a fluid and a flow (add `flow: Flow(...)`)".into()).into());
+            }
+        }
+
+        // Slots follow the grains' places in space, for cache locality.
+        let order = spatial_order(&initial.positions, reach, &derived.periodic);
+        let initial = InitialGrains {
+            positions: order.iter().map(|&s| initial.positions[s]).collect(),
+            velocities: order.iter().map(|&s| initial.velocities[s]).collect(),
+            angular_velocities: order.iter().map(|&s| initial.angular_velocities[s]).collect(),
+        };
+        let n = initial.positions.len();
+        let world = &mut a.world;
+        for (i, ((&x, &v), &w)) in initial.positions.iter().zip(&initial.velocities).zip(&initial.angular_velocities).enumerate() {
+            world.spawn((
+                GrainIndex(i as u32),
+                GrainId(order[i] as u32),
+                Position(x),
+                Velocity(v),
+                AngularVelocity(w),
+                Mass { mass: derived.mass, inertia: derived.inertia },
+                Radius(derived.radius),
+                Force::default(),
+                Torque::default(),
+            ));
+        }
+        for (k, (&c, &r)) in bed.centres.iter().zip(&bed.radii).enumerate() {
+            world.spawn((Position(c), Radius(r), Roughness(k as u32)));
+        }
+        world.insert_resource(Clock { dem_step: derived.dem_step, time: 0.0, step: 0 });
+        world.insert_resource(DemParameters {
+            contact_kinds: derived.contact_kinds(bed.max_radius),
+            periodic: derived.periodic,
+            buoyant_gravity: derived.buoyant_gravity,
+            max_overlap_fraction: scene.contact.max_overlap_fraction,
+            predict_velocity: scene.contact.predict_velocity,
+        });
+        let lists = NeighbourLists::new(n, derived.radius, derived.radius, derived.skin(scene), &bed);
+        world.insert_resource(ContactState {
+            lists,
+            terms: Default::default(),
+            bed,
+            positions: initial.positions.clone(),
+            velocities: initial.velocities.clone(),
+            angular_velocities: initial.angular_velocities.clone(),
+            radii: vec![derived.radius; n],
+            masses: vec![derived.mass; n],
+            ids: order.iter().map(|&s| s as u32).collect(),
+            forces: vec![DVec3::ZERO; n],
+            torques: vec![DVec3::ZERO; n],
+            stats: Default::default(),
+            primed: false,
+        });
+        world.insert_resource(Health::default());
+        world.insert_resource(StepDisplacement::default());
+        let series_every =
+            scene.output.series_interval.map(|t| (t / derived.dem_step).round() as u64).unwrap_or(derived.steps / 200).max(1);
+        world.insert_resource(Series { every_steps: series_every, rows: Vec::new(), started: std::time::Instant::now(), energy: vec![0.0; n] });
+        for force in &scene.forces {
+            (definition(force).insert_resources)(force, world);
+        }
+
+        let s = &mut a.systems;
+        s.add(Phase::IntegrateFirstHalf, |schedule| {
+            schedule.add_systems(integrate_first_half.in_set(Phase::IntegrateFirstHalf));
+        });
+        s.add(Phase::Neighbours, |schedule| {
+            schedule.add_systems((gather_grains, update_neighbours).chain().in_set(Phase::Neighbours));
+        });
+        let slotted: Vec<_> = scene.forces.iter().map(definition).filter(|d| d.phase == ForcePhase::Slot).collect();
+        s.add(Phase::ParticleForces, move |schedule| {
+            schedule.add_systems(reset_forces.in_set(Phase::ParticleForces).before(ForceSlot(0)));
+            for (k, force) in slotted.iter().enumerate() {
+                schedule.configure_sets(ForceSlot(k).in_set(Phase::ParticleForces));
+                if k > 0 {
+                    schedule.configure_sets(ForceSlot(k).after(ForceSlot(k - 1)));
+                }
+                schedule.add_systems((force.system)().in_set(ForceSlot(k)));
+            }
+        });
+        s.add(Phase::Contact, |schedule| {
+            schedule.add_systems(contact_forces.in_set(Phase::Contact));
+        });
+        let solved: Vec<_> = scene.forces.iter().map(definition).filter(|d| d.phase == ForcePhase::Solved).collect();
+        s.add(Phase::SolvedForces, move |schedule| {
+            for (k, force) in solved.iter().enumerate() {
+                schedule.configure_sets(SolvedSlot(k).in_set(Phase::SolvedForces));
+                if k > 0 {
+                    schedule.configure_sets(SolvedSlot(k).after(SolvedSlot(k - 1)));
+                }
+                schedule.add_systems((force.system)().in_set(SolvedSlot(k)));
+            }
+        });
+        s.add(Phase::IntegrateSecondHalf, |schedule| {
+            schedule.add_systems((integrate_second_half, advance_clock).chain().in_set(Phase::IntegrateSecondHalf));
+        });
+        s.add(Phase::Record, |schedule| {
+            schedule.add_systems(measure_series.in_set(Phase::Record));
+        });
+
+        let saved = &mut a.saved;
+        saved.resource::<Clock>("clock");
+        saved.grain_component::<Position>();
+        saved.grain_component::<Velocity>();
+        saved.grain_component::<AngularVelocity>();
+        saved.grain_component::<Force>();
+        saved.grain_component::<Torque>();
+        saved.resource::<ContactState>("contact");
+        saved.resource::<StepDisplacement>("contact.step_displacement");
+        saved.resource::<Series>("series");
+        a.derived = Some(derived);
+        Ok(())
+    }
+}

@@ -1,0 +1,71 @@
+//! The plugins a `Simulation` is assembled from. Each adds its own resources, entities and
+//! components, its systems to the phases of `schedule::Phase`, and the state it needs after a
+//! restart to `SavedState`:
+//!
+//! * `DemPlugin`: grains and bed, contact, integration, the scene's force list, the grains'
+//!   time series (scenes with grains);
+//! * `FlowPlugin`: the channel flow, its statistics and fields (scenes with a flow);
+//! * `CouplingPlugin`: the frozen field, interpolation, feedback, control plane, online
+//!   statistics and trajectories (scenes with both);
+//! * `OutputPlugin`: the grains' snapshots in the run file (scenes with grains).
+//!
+//! A new plugin (an MPI exchange, a new boundary condition) is a `Plugin` added in
+//! `plugins_for`.
+
+mod coupling;
+mod dem;
+mod flow;
+mod output;
+
+pub use coupling::CouplingPlugin;
+pub use dem::DemPlugin;
+pub use flow::{flow_header, FlowPlugin};
+pub use output::OutputPlugin;
+
+use super::saved_state::SavedState;
+use super::schedule::Registrations;
+use super::simulation::SetupError;
+use crate::scene::{Scene, SceneError};
+use crate::setup::Derived;
+use bevy_ecs::prelude::*;
+use std::path::Path;
+
+/// What the plugins build into: the world, the systems by phase and the saved state.
+pub struct Assembly<'a> {
+    pub world: World,
+    pub systems: Registrations,
+    pub saved: SavedState,
+    pub scene: &'a Scene,
+    pub text: &'a str,
+    pub path: &'a Path,
+    pub pool: &'a rayon::ThreadPool,
+    /// The DEM's derived constants, once `DemPlugin` has run.
+    pub derived: Option<Derived>,
+}
+
+impl Assembly<'_> {
+    /// A scene error at `field`, located in the scene text.
+    pub fn invalid(&self, field: &str, value: String, allowed: String) -> SceneError {
+        SceneError::invalid(self.path, self.text, field, value, allowed)
+    }
+}
+
+pub trait Plugin {
+    fn build(&self, assembly: &mut Assembly) -> Result<(), SetupError>;
+}
+
+/// The plugins a scene needs, in the order they are built.
+pub fn plugins_for(scene: &Scene) -> Vec<Box<dyn Plugin>> {
+    let mut plugins: Vec<Box<dyn Plugin>> = Vec::new();
+    if scene.grains.is_some() {
+        plugins.push(Box::new(DemPlugin));
+        plugins.push(Box::new(OutputPlugin));
+    }
+    if scene.flow.is_some() {
+        plugins.push(Box::new(FlowPlugin));
+        if scene.grains.is_some() {
+            plugins.push(Box::new(CouplingPlugin));
+        }
+    }
+    plugins
+}

@@ -1,0 +1,31 @@
+//! The grains' snapshots in the run file, at the scene's snapshot interval (the file itself is
+//! opened by `Simulation::open_output`).
+
+use super::{Assembly, Plugin};
+use crate::systems::resources::Output;
+use crate::systems::schedule::Phase;
+use crate::systems::simulation::SetupError;
+use crate::systems::write_snapshots::write_snapshots;
+use glam::DVec3;
+
+pub struct OutputPlugin;
+
+impl Plugin for OutputPlugin {
+    fn build(&self, a: &mut Assembly) -> Result<(), SetupError> {
+        let dem_step = a.derived.as_ref().map(|d| d.dem_step).ok_or_else(|| SetupError::Schedule("the output needs the DEM plugin first".into()))?;
+        let n = a.world.resource::<crate::systems::resources::ContactState>().positions.len();
+        let snapshot_every = a.scene.output.snapshot_interval.map(|t| ((t / dem_step).round() as u64).max(1)).unwrap_or(0);
+        a.world.insert_resource(Output {
+            file: None,
+            snapshot_every,
+            error: None,
+            positions: vec![DVec3::ZERO; n],
+            velocities: vec![DVec3::ZERO; n],
+            angular_velocities: vec![DVec3::ZERO; n],
+        });
+        a.systems.add(Phase::Record, |s| {
+            s.add_systems(bevy_ecs::prelude::IntoScheduleConfigs::in_set(write_snapshots, Phase::Record));
+        });
+        Ok(())
+    }
+}
