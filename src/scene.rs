@@ -298,18 +298,6 @@ pub enum ForceSpec {
     AddedMass,
 }
 
-impl ForceSpec {
-    /// A force of the fluid on the grain, whose reaction a two-way coupling feeds back.
-    pub fn is_hydrodynamic(self) -> bool {
-        matches!(self, ForceSpec::Drag | ForceSpec::Lift | ForceSpec::AddedMass)
-    }
-
-    /// Needs the velocity gradient and the fluid acceleration at the grain.
-    pub fn needs_fluid_derivatives(self) -> bool {
-        matches!(self, ForceSpec::Lift | ForceSpec::AddedMass)
-    }
-}
-
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default, rename = "Contact")]
 pub struct ContactSettings {
@@ -539,9 +527,6 @@ impl Scene {
                 return Err(fail("forces", format!("{f:?} twice"), "each force may be listed once"));
             }
             seen.push(kind);
-            if f.is_hydrodynamic() && (self.flow.is_none() || self.fluid.is_none()) {
-                return Err(fail("forces", format!("{f:?}"), "a fluid force needs a fluid and a flow (add `flow: Flow(...)`)"));
-            }
             if let ForceSpec::BodyAcceleration(a) = f {
                 if !(a.0.is_finite() && a.1.is_finite() && a.2.is_finite()) {
                     return Err(fail("forces", format!("{f:?}"), "the acceleration must be finite"));

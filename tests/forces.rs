@@ -2,7 +2,9 @@
 //! schedule refuses systems that would race on the same data.
 
 mod common;
-use bedload::systems::components::Force;
+use bedload::scene::ForceSpec;
+use bedload::systems::components::{Force, Velocity};
+use bedload::systems::simulation::Simulation;
 use bedload::systems::schedule::{Phase, Registrations};
 use bevy_ecs::prelude::*;
 use common::*;
@@ -74,4 +76,94 @@ fn racing_force_systems_are_refused() {
     });
     let mut ordered = chained.schedule(&[Phase::ParticleForces]);
     assert!(ordered.initialize(&mut world).is_ok());
+}
+
+/// A registered force with drag beside it (so that every case is two-way coupled), on two free
+/// grains moving through still water in a stretched channel (γ = 2, as the paper's scenes).
+fn registry_scene(force: &ForceSpec) -> String {
+    let forces = if *force == ForceSpec::Drag { "[Drag]".to_string() } else { format!("[Drag, {force:?}]") };
+    format!(
+        r#"Scene(
+    name: "registry",
+    domain: Domain(lx: 0.012, ly: 0.012, lz: 0.02),
+    fluid: Fluid(density: 1000, kinematic_viscosity: 1.003e-6),
+    material: Material(youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: 0.01, friction: 0.6),
+    grains: Grains(diameter: 8e-4, density: 1161, placement: List([
+        GrainInit(position: (0.004, 0.006, 0.012), velocity: (0.02, -0.01, 0.0)),
+        GrainInit(position: (0.009, 0.003, 0.010), velocity: (-0.01, 0.015, 0.005)),
+    ])),
+    flow: Flow(grid: FlowGrid(nx: 8, ny: 8, nz: 16), stretching: 2.0, forcing: PressureGradient(0.0), step: Fixed(1e-3)),
+    forces: {forces},
+    time: TimeStepping(dem_step: Fixed(2e-6), duration: 0.05, impact_velocity: 0.05),
+)"#
+    )
+}
+
+/// Grain momentum (x, y) as velocity Verlet carries it (m v + ½ Δt F), plus the fluid's, plus
+/// the impulse on its way from the grains to the fluid.
+fn horizontal_momentum(sim: &mut Simulation) -> [f64; 2] {
+    use bedload::systems::components::HydrodynamicImpulse;
+    use bedload::systems::resources::{Feedback, FlowField};
+    let mut total = glam::DVec3::ZERO;
+    for (v, f, hydro) in sim.world.query::<(&Velocity, &Force, &HydrodynamicImpulse)>().iter(&sim.world) {
+        total += mass() * v.0 + 0.5 * 2e-6 * f.0 - hydro.impulse;
+    }
+    let fluid = sim.world.resource::<FlowField>().solver.momentum();
+    let feedback = sim.world.resource::<Feedback>();
+    let deposited = feedback.grid.total(&feedback.fx, &feedback.fy, &feedback.fz);
+    [total.x + 1000.0 * (fluid[0] + deposited[0]), total.y + 1000.0 * (fluid[1] + deposited[1])]
+}
+
+fn bits(sim: &mut Simulation) -> Vec<u64> {
+    let g = sim.grains();
+    let mut bits: Vec<u64> = g.positions.iter().chain(&g.velocities).chain(&g.angular_velocities).flat_map(|v| v.to_array()).map(f64::to_bits).collect();
+    bits.extend(sim.solver().state_bits());
+    bits
+}
+
+/// Every line of the force registry: two-way momentum is conserved up to the force's own
+/// external impulse, the bits do not depend on the thread count, and a run stopped inside a
+/// flow step and resumed from its checkpoint has the bits of one that never stopped.
+#[test]
+fn every_registered_force_conserves_momentum_is_deterministic_and_restarts_exactly() {
+    use bedload::systems::forces::REGISTRY;
+    let dir = tempfile::tempdir().unwrap();
+    for (force, _) in REGISTRY {
+        let text = registry_scene(&force);
+        let path = dir.path().join("registry.ron");
+        std::fs::write(&path, &text).unwrap();
+
+        let mut straight = Simulation::from_scene_file(&path).unwrap();
+        straight.set_threads(1).unwrap();
+        let before = horizontal_momentum(&mut straight);
+        straight.run_until(0.0303).unwrap();
+        let after = horizontal_momentum(&mut straight);
+        let elapsed = straight.clock().time;
+        let external = match force {
+            ForceSpec::BodyAcceleration(a) => [2.0 * mass() * a.0 * elapsed, 2.0 * mass() * a.1 * elapsed],
+            _ => [0.0, 0.0],
+        };
+        // Measured: at most 7e-12 of the grains' momentum (Gravity), 2e-13 for the fluid forces.
+        let scale = mass() * 0.02;
+        for i in 0..2 {
+            let error = after[i] - before[i] - external[i];
+            assert!(error.abs() < 1e-10 * scale, "{force:?}, component {i}: momentum changed by {error:e} beyond the external impulse");
+        }
+        let straight_bits = bits(&mut straight);
+
+        let mut two_threads = Simulation::from_scene_file(&path).unwrap();
+        two_threads.set_threads(2).unwrap();
+        two_threads.run_until(0.0303).unwrap();
+        assert!(bits(&mut two_threads) == straight_bits, "{force:?}: 1 and 2 threads differ");
+
+        let checkpoint = dir.path().join("registry.checkpoint.h5");
+        let mut first = Simulation::from_scene_file(&path).unwrap();
+        first.run_until(0.0151).unwrap();
+        first.write_checkpoint(&checkpoint).unwrap();
+        first.run_until(0.02).unwrap();
+        let mut resumed = Simulation::resume(&path, &checkpoint).unwrap();
+        assert_eq!(resumed.clock().step, 7550, "{force:?}: resumed at the checkpoint, inside a flow step");
+        resumed.run_until(0.0303).unwrap();
+        assert!(bits(&mut resumed) == straight_bits, "{force:?}: the resumed run differs from the straight one");
+    }
 }

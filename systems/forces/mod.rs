@@ -6,8 +6,9 @@
 //! independent of scheduling, the slotted forces run one after another in scene order.
 //!
 //! To add a force: write `systems/forces/<name>.rs` with its system and a `DEFINITION`, add a
-//! variant to `ForceSpec` in `src/scene.rs`, add its line to `definition` below, and add a test
-//! with an analytic answer (`tests/forces.rs` then runs the registry-wide checks on it too).
+//! variant to `ForceSpec` in `src/scene.rs`, add its line to `REGISTRY` below, and add a test
+//! with an analytic answer; `tests/forces.rs` runs the registry-wide checks (momentum,
+//! determinism across threads, checkpoint round trip) on every line of `REGISTRY`.
 
 pub mod added_mass;
 pub mod body_acceleration;
@@ -60,15 +61,20 @@ pub struct ForceDefinition {
 /// For forces that read no resource of their own.
 pub fn no_resources(_: &ForceSpec, _: &mut World) {}
 
-/// The registry: one line per force.
+/// The registry: one line per force, with an example of its scene entry (the registry-wide
+/// tests in `tests/forces.rs` run over these).
+pub const REGISTRY: [(ForceSpec, ForceDefinition); 5] = [
+    (ForceSpec::Gravity, gravity::DEFINITION),
+    (ForceSpec::BodyAcceleration((0.5, -0.25, 0.0)), body_acceleration::DEFINITION),
+    (ForceSpec::Drag, drag::DEFINITION),
+    (ForceSpec::Lift, lift::DEFINITION),
+    (ForceSpec::AddedMass, added_mass::DEFINITION),
+];
+
+/// The registry's entry for a scene force.
 pub fn definition(force: &ForceSpec) -> ForceDefinition {
-    match force {
-        ForceSpec::Gravity => gravity::DEFINITION,
-        ForceSpec::BodyAcceleration(_) => body_acceleration::DEFINITION,
-        ForceSpec::Drag => drag::DEFINITION,
-        ForceSpec::Lift => lift::DEFINITION,
-        ForceSpec::AddedMass => added_mass::DEFINITION,
-    }
+    let kind = std::mem::discriminant(force);
+    REGISTRY.iter().find(|(f, _)| std::mem::discriminant(f) == kind).map(|(_, d)| *d).expect("every ForceSpec variant has a line in REGISTRY")
 }
 
 /// The loop every hydrodynamic force shares: for each grain, the force `of(i, current force)`
