@@ -1,6 +1,7 @@
 pub mod checkpoint;
 pub mod contact;
 pub mod contact_forces;
+pub mod dimensionless;
 pub mod coupling;
 pub mod integrate;
 pub mod neighbours;
@@ -11,7 +12,6 @@ pub mod setup;
 
 pub mod analysis;
 pub mod analyze;
-pub mod bench;
 pub mod flow;
 pub mod impact;
 pub mod plots;

@@ -358,6 +358,9 @@ fn default_impact_velocity() -> f64 {
     1.0
 }
 
+/// The largest `Auto` fraction of the contact time a scene may ask for.
+pub const MAX_AUTO_FRACTION: f64 = 0.2;
+
 /// What is wrong with a scene, with where and what would be valid.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
@@ -496,7 +499,7 @@ impl Scene {
         }
         match self.time.dem_step {
             Some(DemStep::Fixed(dt)) => positive("time.dem_step", dt)?,
-            Some(DemStep::Auto(f)) if !(f > 0.0 && f <= crate::setup::MAX_AUTO_FRACTION) => {
+            Some(DemStep::Auto(f)) if !(f > 0.0 && f <= MAX_AUTO_FRACTION) => {
                 return Err(fail("time.dem_step", format!("Auto({f})"), "Auto(fraction) needs 0 < fraction ≤ 0.2 of the contact time"));
             }
             _ => {}

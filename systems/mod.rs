@@ -11,7 +11,7 @@ pub mod schedule;
 pub mod simulation;
 
 pub mod advance_clock;
-pub mod contact_forces;
+pub mod apply_contact_forces;
 pub mod count_crossings;
 pub mod deposit_feedback;
 pub mod flow_solve;

@@ -226,10 +226,10 @@ pub struct ControlPlane {
     pub counts: Vec<(f64, u64)>,
 }
 
-/// The online transport statistics of a coupled run (`coupling::statistics`).
+/// The online transport statistics of a coupled run (`analysis::online`).
 #[derive(Resource)]
 pub struct TransportStatistics {
-    pub statistics: crate::coupling::statistics::OnlineStatistics,
+    pub statistics: crate::analysis::online::OnlineStatistics,
     /// Sampled from this time on (`flow.statistics_from`).
     pub from: f64,
 }

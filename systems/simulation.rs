@@ -184,15 +184,16 @@ fn finest_clock(world: &World) -> (u64, f64) {
 impl Simulation {
     pub fn from_scene_file(path: &Path) -> Result<Simulation, SetupError> {
         let (scene, text) = Scene::from_file(path)?;
-        Simulation::from_scene(scene, text, path)
+        Simulation::new(scene, text, path)
     }
 
     pub fn from_scene_text(text: &str, path: &Path) -> Result<Simulation, SetupError> {
         let scene = Scene::from_str(text, path)?;
-        Simulation::from_scene(scene, text.to_string(), path)
+        Simulation::new(scene, text.to_string(), path)
     }
 
-    fn from_scene(scene: Scene, text: String, path: &Path) -> Result<Simulation, SetupError> {
+    /// A run of a parsed scene; `text` is its source, for locating fields in messages.
+    pub fn new(scene: Scene, text: String, path: &Path) -> Result<Simulation, SetupError> {
         let pool = thread_pool(None)?;
         let mut a = Assembly {
             world: World::new(),

@@ -149,3 +149,27 @@ fn every_shipped_scene_parses() {
     }
     assert!(count >= 30, "{count} scenes");
 }
+
+/// A scene whose input run file does not exist yet (issue 10, item 6): `check` checks the rest,
+/// names the file and the scene beside it that writes it, and exits 0; `run` refuses it (2).
+#[test]
+fn check_accepts_a_scene_whose_input_run_is_not_written_yet() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("pour.ron"), GOOD.replace("time:", "output: Output(path: \"runs/bed.h5\"),\n    time:")).unwrap();
+    let coupled = GOOD.replace("Random(count: 20, z_min: 0.001, z_max: 0.005)", "Run(path: \"runs/bed.h5\")");
+    std::fs::write(d.join("on_bed.ron"), &coupled).unwrap();
+    let scene = d.join("on_bed.ron");
+    let (code, out, err) = bedload(&["check", scene.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let needs = format!("needs: {} (run {} first", d.join("runs/bed.h5").display(), d.join("pour.ron").display());
+    assert!(out.contains(&needs), "expected `{needs}` in:\n{out}");
+    assert!(out.contains("DEM step") && out.contains("bed hemispheres"), "the rest is checked:\n{out}");
+    let (code, _, err) = bedload(&["run", scene.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains(&needs), "{err}");
+    // A bad field elsewhere is still an error.
+    std::fs::write(&scene, coupled.replace("friction: 0.6", "friction: -0.6")).unwrap();
+    let (code, _, err) = bedload(&["check", scene.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+}

@@ -3,6 +3,7 @@
 
 pub mod fits;
 pub mod flux;
+pub mod online;
 pub mod special;
 pub mod stats;
 pub mod trajectories;

@@ -5,4 +5,3 @@ pub mod deposit;
 pub mod drag;
 pub mod interpolation;
 pub mod lift;
-pub mod statistics;

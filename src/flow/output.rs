@@ -245,7 +245,7 @@ impl FlowFile {
     }
 
     /// The online transport statistics under `/statistics` (README: layout), replaced.
-    pub fn write_statistics(&self, s: &crate::coupling::statistics::OnlineStatistics, ids_by_slot: &[u32]) -> Result<(), OutputError> {
+    pub fn write_statistics(&self, s: &crate::analysis::online::OnlineStatistics, ids_by_slot: &[u32]) -> Result<(), OutputError> {
         (|| -> hdf5::Result<()> {
             if self.file.link_exists("statistics") {
                 self.file.unlink("statistics")?;

@@ -10,11 +10,11 @@
 //! with an analytic answer; `tests/forces.rs` runs the registry-wide checks (momentum,
 //! determinism across threads, checkpoint round trip) on every line of `REGISTRY`.
 
-pub mod added_mass;
-pub mod body_acceleration;
-pub mod drag;
-pub mod gravity;
-pub mod lift;
+pub mod apply_added_mass;
+pub mod apply_body_acceleration;
+pub mod apply_drag;
+pub mod apply_gravity;
+pub mod apply_lift;
 
 use super::components::{Force, HydrodynamicImpulse};
 use crate::scene::ForceSpec;
@@ -64,11 +64,11 @@ pub fn no_resources(_: &ForceSpec, _: &mut World) {}
 /// The registry: one line per force, with an example of its scene entry (the registry-wide
 /// tests in `tests/forces.rs` run over these).
 pub const REGISTRY: [(ForceSpec, ForceDefinition); 5] = [
-    (ForceSpec::Gravity, gravity::DEFINITION),
-    (ForceSpec::BodyAcceleration((0.5, -0.25, 0.0)), body_acceleration::DEFINITION),
-    (ForceSpec::Drag, drag::DEFINITION),
-    (ForceSpec::Lift, lift::DEFINITION),
-    (ForceSpec::AddedMass, added_mass::DEFINITION),
+    (ForceSpec::Gravity, apply_gravity::DEFINITION),
+    (ForceSpec::BodyAcceleration((0.5, -0.25, 0.0)), apply_body_acceleration::DEFINITION),
+    (ForceSpec::Drag, apply_drag::DEFINITION),
+    (ForceSpec::Lift, apply_lift::DEFINITION),
+    (ForceSpec::AddedMass, apply_added_mass::DEFINITION),
 ];
 
 /// The registry's entry for a scene force.

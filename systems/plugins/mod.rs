@@ -12,15 +12,15 @@
 //! A new plugin (an MPI exchange, a new boundary condition) is a `Plugin` added in
 //! `plugins_for`.
 
-mod coupling;
-mod dem;
-mod flow;
-mod output;
+mod coupling_plugin;
+mod dem_plugin;
+mod flow_plugin;
+mod output_plugin;
 
-pub use coupling::CouplingPlugin;
-pub use dem::DemPlugin;
-pub use flow::{flow_header, FlowPlugin};
-pub use output::OutputPlugin;
+pub use coupling_plugin::CouplingPlugin;
+pub use dem_plugin::DemPlugin;
+pub use flow_plugin::{flow_header, FlowPlugin};
+pub use output_plugin::OutputPlugin;
 
 use super::saved_state::SavedState;
 use super::schedule::Registrations;

@@ -2,14 +2,14 @@
 
 use super::{Assembly, Plugin};
 use crate::neighbours::NeighbourLists;
-use crate::setup::{build_bed, largest_initial_overlap, place_grains, spatial_order, Derived, InitialGrains};
+use crate::setup::{initial_state, DemInitialState};
 use crate::systems::components::*;
 use crate::systems::forces::{definition, FluidNeeds, ForcePhase};
 use crate::systems::resources::*;
 use crate::systems::schedule::{ForceSlot, Phase, SolvedSlot};
 use crate::systems::simulation::SetupError;
 use crate::systems::{
-    advance_clock::advance_clock, contact_forces::contact_forces, gather_grains::gather_grains, integrate_first_half::integrate_first_half,
+    advance_clock::advance_clock, apply_contact_forces::apply_contact_forces, gather_grains::gather_grains, integrate_first_half::integrate_first_half,
     integrate_second_half::integrate_second_half, measure_series::measure_series, reset_forces::reset_forces,
     update_neighbours::update_neighbours,
 };
@@ -20,53 +20,19 @@ pub struct DemPlugin;
 
 impl Plugin for DemPlugin {
     fn build(&self, a: &mut Assembly) -> Result<(), SetupError> {
-        let (scene, path, text) = (a.scene, a.path, a.text);
-        let derived = Derived::from_scene(scene, path, text)?;
-        let bed = build_bed(scene, path, text)?;
-        let initial = place_grains(scene, path, text, &bed)?;
-        let reach = 2.0 * derived.radius + derived.skin(scene);
-        if scene.domain.lx <= 2.0 * reach || scene.domain.ly <= 2.0 * reach {
-            return Err(a
-                .invalid(
-                    "domain",
-                    format!("lx = {:e}, ly = {:e}", scene.domain.lx, scene.domain.ly),
-                    format!("both must exceed twice the contact reach 2(d + skin) = {:e} m for periodic images to be unique", 2.0 * reach),
-                )
-                .into());
-        }
-        if let Some((ratio, what)) = largest_initial_overlap(&initial.positions, derived.radius, &derived.periodic, &bed) {
-            if ratio > scene.contact.initial_overlap_fraction {
-                return Err(a
-                    .invalid(
-                        "grains.placement",
-                        format!("{what} overlap by {ratio:.4} d"),
-                        format!(
-                            "initial overlaps must not exceed contact.initial_overlap_fraction = {} of the diameter",
-                            scene.contact.initial_overlap_fraction
-                        ),
-                    )
-                    .into());
-            }
-        }
+        let scene = a.scene;
+        let DemInitialState { derived, bed, grains: initial, ids } = initial_state(scene, a.path, a.text)?;
         for force in &scene.forces {
             if definition(force).fluid != FluidNeeds::None && (scene.flow.is_none() || scene.fluid.is_none()) {
                 return Err(a.invalid("forces", format!("{force:?}"), "a fluid force needs a fluid and a flow (add `flow: Flow(...)`)".into()).into());
             }
         }
-
-        // Slots follow the grains' places in space, for cache locality.
-        let order = spatial_order(&initial.positions, reach, &derived.periodic);
-        let initial = InitialGrains {
-            positions: order.iter().map(|&s| initial.positions[s]).collect(),
-            velocities: order.iter().map(|&s| initial.velocities[s]).collect(),
-            angular_velocities: order.iter().map(|&s| initial.angular_velocities[s]).collect(),
-        };
         let n = initial.positions.len();
         let world = &mut a.world;
         for (i, ((&x, &v), &w)) in initial.positions.iter().zip(&initial.velocities).zip(&initial.angular_velocities).enumerate() {
             world.spawn((
                 GrainIndex(i as u32),
-                GrainId(order[i] as u32),
+                GrainId(ids[i]),
                 Position(x),
                 Velocity(v),
                 AngularVelocity(w),
@@ -97,7 +63,7 @@ impl Plugin for DemPlugin {
             angular_velocities: initial.angular_velocities.clone(),
             radii: vec![derived.radius; n],
             masses: vec![derived.mass; n],
-            ids: order.iter().map(|&s| s as u32).collect(),
+            ids,
             forces: vec![DVec3::ZERO; n],
             torques: vec![DVec3::ZERO; n],
             stats: Default::default(),
@@ -131,7 +97,7 @@ impl Plugin for DemPlugin {
             }
         });
         s.add(Phase::Contact, |schedule| {
-            schedule.add_systems(contact_forces.in_set(Phase::Contact));
+            schedule.add_systems(apply_contact_forces.in_set(Phase::Contact));
         });
         let solved: Vec<_> = scene.forces.iter().map(definition).filter(|d| d.phase == ForcePhase::Solved).collect();
         s.add(Phase::SolvedForces, move |schedule| {

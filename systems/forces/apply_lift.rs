@@ -11,12 +11,12 @@ pub const DEFINITION: ForceDefinition = ForceDefinition {
     phase: ForcePhase::Slot,
     fluid: FluidNeeds::Derivatives,
     reacts_on_flow: true,
-    system: || lift.into_configs(),
+    system: || apply_lift.into_configs(),
     insert_resources: no_resources,
 };
 
 #[allow(clippy::type_complexity)]
-pub fn lift(
+pub fn apply_lift(
     clock: Res<Clock>,
     fluid: Res<HydrodynamicConstants>,
     mut grains: Query<(&mut Force, &mut HydrodynamicImpulse, &Velocity, &FluidAtParticle, &FluidDerivativesAtParticle)>,

@@ -10,11 +10,11 @@ pub const DEFINITION: ForceDefinition = ForceDefinition {
     phase: ForcePhase::Slot,
     fluid: FluidNeeds::None,
     reacts_on_flow: false,
-    system: || gravity.into_configs(),
+    system: || apply_gravity.into_configs(),
     insert_resources: no_resources,
 };
 
-pub fn gravity(parameters: Res<DemParameters>, mut grains: Query<(&mut Force, &Mass)>) {
+pub fn apply_gravity(parameters: Res<DemParameters>, mut grains: Query<(&mut Force, &Mass)>) {
     let g = parameters.buoyant_gravity;
     for (mut f, m) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
         f.bypass_change_detection().par_iter_mut().zip(m.par_iter()).with_min_len(1024).for_each(|(f, m)| f.0 += m.mass * g);

@@ -12,11 +12,11 @@ pub const DEFINITION: ForceDefinition = ForceDefinition {
     phase: ForcePhase::Solved,
     fluid: FluidNeeds::Derivatives,
     reacts_on_flow: true,
-    system: || added_mass_force_system.into_configs(),
+    system: || apply_added_mass.into_configs(),
     insert_resources: no_resources,
 };
 
-pub fn added_mass_force_system(
+pub fn apply_added_mass(
     clock: Res<Clock>,
     fluid: Res<HydrodynamicConstants>,
     mut grains: Query<(&mut Force, &mut HydrodynamicImpulse, &Mass, &FluidDerivativesAtParticle)>,

@@ -2,9 +2,9 @@
 //! restitution error of a head-on wall impact against Δt_p next to the cost per simulated
 //! second of that bed (speed against error). A driver, not a kernel.
 
-use crate::contact::{MaterialProperties, PairConstants};
-use crate::impact::head_on_impact;
-use crate::systems::simulation::Simulation;
+use bedload::contact::{MaterialProperties, PairConstants};
+use bedload::impact::head_on_impact;
+use bedload::systems::simulation::Simulation;
 use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -104,8 +104,8 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
 /// a step makes (per substep u, v, w back and six products forward), timed alone
 /// (`bedload bench --flow 128x256x128`).
 pub fn flow_step(size: &str, steps: u64, threads: &[usize]) -> ExitCode {
-    use crate::flow::grid::Top;
-    use crate::flow::solver::{ChannelFlow, ChannelGeometry, Forcing, StepRule};
+    use bedload::flow::grid::Top;
+    use bedload::flow::solver::{ChannelFlow, ChannelGeometry, Forcing, StepRule};
     let dims: Vec<usize> = size.split('x').filter_map(|v| v.parse().ok()).collect();
     let [nx, ny, nz] = dims[..] else {
         eprintln!("error: --flow {size}: expected NXxNYxNZ, e.g. 128x256x128");

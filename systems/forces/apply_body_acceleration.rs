@@ -11,7 +11,7 @@ pub const DEFINITION: ForceDefinition = ForceDefinition {
     phase: ForcePhase::Slot,
     fluid: FluidNeeds::None,
     reacts_on_flow: false,
-    system: || body_acceleration.into_configs(),
+    system: || apply_body_acceleration.into_configs(),
     insert_resources,
 };
 
@@ -25,7 +25,7 @@ fn insert_resources(force: &ForceSpec, world: &mut World) {
     }
 }
 
-pub fn body_acceleration(acceleration: Res<BodyAcceleration>, mut grains: Query<(&mut Force, &Mass)>) {
+pub fn apply_body_acceleration(acceleration: Res<BodyAcceleration>, mut grains: Query<(&mut Force, &Mass)>) {
     let a = acceleration.0;
     for (mut f, m) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
         f.bypass_change_detection().par_iter_mut().zip(m.par_iter()).with_min_len(1024).for_each(|(f, m)| f.0 += m.mass * a);

@@ -1,15 +1,13 @@
-//! From a scene to the initial state: the bed, the grains, the material constants and the
-//! numbers derived from them (contact time, step, stability limit, cost). No ECS here.
+//! The grains and the bed of a scene: the bed, the grains, the material constants and the
+//! numbers derived from them (contact time, step, stability limit, cost), and the checked
+//! initial state in slot order (`initial_state`).
 
 use crate::contact::{self, MaterialProperties, PairConstants};
 use crate::neighbours::{BedGeometry, NeighbourLists, PeriodicBox};
 use crate::rng::SplitMix64;
-use crate::scene::{BedLayout, DemStep, Placement, Scene, SceneError};
+use crate::scene::{BedLayout, DemStep, Placement, Scene, SceneError, MAX_AUTO_FRACTION};
 use glam::DVec3;
 use std::path::Path;
-
-/// The largest `Auto` fraction of the contact time a scene may ask for.
-pub const MAX_AUTO_FRACTION: f64 = 0.2;
 
 /// Fewer DEM steps per contact than this make the restitution error large (README table).
 pub const FEW_STEPS_PER_CONTACT: f64 = 20.0;
@@ -20,6 +18,34 @@ pub struct InitialGrains {
     pub positions: Vec<DVec3>,
     pub velocities: Vec<DVec3>,
     pub angular_velocities: Vec<DVec3>,
+}
+
+/// The checked initial state of a scene's grains and bed, the grains in slot order.
+#[derive(Clone, Debug)]
+pub struct DemInitialState {
+    pub derived: Derived,
+    pub bed: BedGeometry,
+    pub grains: InitialGrains,
+    /// The scene row (`GrainId`) of the grain in each slot.
+    pub ids: Vec<u32>,
+}
+
+/// The bed and the grains of a scene, checked (`setup::checks`), with the grains ordered by
+/// their place in space (slots), for cache locality in the kernels.
+pub fn initial_state(scene: &Scene, path: &Path, text: &str) -> Result<DemInitialState, SceneError> {
+    let derived = Derived::from_scene(scene, path, text)?;
+    let bed = build_bed(scene, path, text)?;
+    let initial = place_grains(scene, path, text, &bed)?;
+    super::checks::domain_holds_the_contact_reach(scene, &derived, path, text)?;
+    super::checks::initial_overlaps_are_small(scene, &derived, &initial, &bed, path, text)?;
+    let reach = 2.0 * derived.radius + derived.skin(scene);
+    let order = spatial_order(&initial.positions, reach, &derived.periodic);
+    let grains = InitialGrains {
+        positions: order.iter().map(|&s| initial.positions[s]).collect(),
+        velocities: order.iter().map(|&s| initial.velocities[s]).collect(),
+        angular_velocities: order.iter().map(|&s| initial.angular_velocities[s]).collect(),
+    };
+    Ok(DemInitialState { derived, bed, grains, ids: order.iter().map(|&s| s as u32).collect() })
 }
 
 /// Numbers that follow from the scene; `bedload check` prints them.

@@ -11,11 +11,11 @@ pub const DEFINITION: ForceDefinition = ForceDefinition {
     phase: ForcePhase::Slot,
     fluid: FluidNeeds::Velocity,
     reacts_on_flow: true,
-    system: || drag.into_configs(),
+    system: || apply_drag.into_configs(),
     insert_resources: no_resources,
 };
 
-pub fn drag(
+pub fn apply_drag(
     clock: Res<Clock>,
     fluid: Res<HydrodynamicConstants>,
     mut grains: Query<(&mut Force, &mut HydrodynamicImpulse, &Velocity, &FluidAtParticle)>,

@@ -4,7 +4,7 @@
 use super::{Assembly, Plugin};
 use crate::coupling::deposit::FeedbackGrid;
 use crate::coupling::interpolation::VelocityInterpolator;
-use crate::coupling::statistics::OnlineStatistics;
+use crate::analysis::online::OnlineStatistics;
 use crate::flow::grid::Top;
 use crate::scene::Coupling;
 use crate::systems::components::*;

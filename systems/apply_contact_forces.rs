@@ -7,7 +7,7 @@ use crate::contact_forces::{contact_forces as kernel, GrainArrays};
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
-pub fn contact_forces(
+pub fn apply_contact_forces(
     mut state: ResMut<ContactState>,
     parameters: Res<DemParameters>,
     clock: Res<Clock>,

@@ -1,0 +1,165 @@
+//! The command line: every command, argument and option, with its unit.
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(name = "bedload", version, about = "DEM (and, as it grows, DNS-coupled) simulation of bedload transport")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Run a scene and write its HDF5 file (and an XDMF sidecar for ParaView).
+    Run {
+        scene: PathBuf,
+        /// Output file; default: the scene's output.path, else <scene name>.h5.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores). Results are identical for any count.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Continue the run of SCENE from this checkpoint (written at the scene's
+        /// output.checkpoint_interval): the same bits as a run that never stopped. Its run
+        /// file (or `--out`) is continued when it exists, else a new one is started.
+        #[arg(long, value_name = "CHECKPOINT")]
+        resume: Option<PathBuf>,
+    },
+    /// Run several scenes one after another (e.g. the Shields series), one file each in DIR.
+    Sweep {
+        scenes: Vec<PathBuf>,
+        /// Folder for the run files, named <scene name>.h5.
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Validate a scene and print the numbers derived from it.
+    Check { scene: PathBuf },
+    /// Transport statistics of a flux series, an activity series or particle trajectories.
+    Analyze {
+        #[command(subcommand)]
+        what: Analyze,
+    },
+    /// DEM throughput on a settled bed, and restitution error against Δt_p.
+    Bench {
+        /// Scene of the bed to time.
+        #[arg(long, default_value = "scenes/bench_bed_4998.ron")]
+        scene: PathBuf,
+        /// DEM steps timed per thread count.
+        #[arg(long, default_value_t = 2000)]
+        steps: u64,
+        /// Thread counts to time.
+        #[arg(long, value_delimiter = ',', default_value = "1,2")]
+        threads: Vec<usize>,
+        /// Time the flow solver's RK3 step and its FFT floor on an NXxNYxNZ grid instead
+        /// (e.g. 128x256x128); `--steps` timed steps.
+        #[arg(long)]
+        flow: Option<String>,
+    },
+}
+
+#[derive(Subcommand)]
+pub enum Analyze {
+    /// One non-negative integer per line (grains crossing the plane per step): D0 and the
+    /// multifractal spectrum of the staircase.
+    Flux {
+        file: PathBuf,
+        /// Scales r in steps (default: powers of 2 up to T/16).
+        #[arg(long, value_delimiter = ',')]
+        scales: Option<Vec<u64>>,
+        #[arg(long, default_value_t = -5.0, allow_hyphen_values = true)]
+        q_min: f64,
+        #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
+        q_max: f64,
+        #[arg(long, default_value_t = 0.25)]
+        q_step: f64,
+        /// box (default) or event (the paper's Eq. 11).
+        #[arg(long, default_value = "box")]
+        partition: String,
+        #[arg(long)]
+        json: bool,
+        /// Write PNG and SVG figures and report.md into this folder.
+        #[arg(long)]
+        plots: Option<PathBuf>,
+    },
+    /// One value per line (active grains per step): Gamma and negative-binomial fits.
+    Activity {
+        file: PathBuf,
+        #[arg(long)]
+        json: bool,
+        #[arg(long)]
+        plots: Option<PathBuf>,
+    },
+    /// A run's HDF5 file: its snapshots as trajectories, their activity fits and flux statistics.
+    Run {
+        file: PathBuf,
+        #[arg(long, default_value_t = 0.0125)]
+        vcr: f64,
+        /// Control plane x (m); default L/2.
+        #[arg(long)]
+        plane: Option<f64>,
+        #[arg(long)]
+        json: bool,
+        #[arg(long)]
+        plots: Option<PathBuf>,
+    },
+    /// Several runs: k(θ), β(θ), D0(θ), skewness(θ), P(w≥0)/P(w<0) against θ, and where k = 1.
+    Sweep {
+        files: Vec<PathBuf>,
+        /// θ of each file, in order (default: each file's `theta` attribute).
+        #[arg(long, value_delimiter = ',')]
+        theta: Option<Vec<f64>>,
+        #[arg(long, default_value_t = 0.0125)]
+        vcr: f64,
+        #[arg(long)]
+        json: bool,
+        #[arg(long)]
+        plots: Option<PathBuf>,
+    },
+    /// A coupled run's HDF5 file: the statistics it recorded as it ran (activity and its fits,
+    /// the control plane's flux, velocity pdfs and skewness, jumps).
+    Online {
+        file: PathBuf,
+        #[arg(long)]
+        json: bool,
+        /// Write the activity and flux figures into this folder.
+        #[arg(long)]
+        plots: Option<PathBuf>,
+    },
+    /// A flow run's HDF5 file: its averaged profiles in wall units against Spalding's law.
+    Flow {
+        file: PathBuf,
+        #[arg(long)]
+        json: bool,
+        /// Write flow_profiles.png and .svg into this folder.
+        #[arg(long)]
+        plots: Option<PathBuf>,
+    },
+    /// CSV `particle_id,t,x,y,z,u,v,w` (SI): jumps, activity, crossings, velocity statistics.
+    Trajectories {
+        file: PathBuf,
+        /// Periodic streamwise length (m).
+        #[arg(long)]
+        lx: f64,
+        /// Grain diameter (m), the unit of jump lengths.
+        #[arg(long)]
+        diameter: f64,
+        /// Critical velocity (m/s).
+        #[arg(long, default_value_t = 0.0125)]
+        vcr: f64,
+        /// Control plane x (m); default L/2.
+        #[arg(long)]
+        plane: Option<f64>,
+        /// Output step (s); default: the median gap between distinct times.
+        #[arg(long)]
+        dt: Option<f64>,
+        #[arg(long)]
+        json: bool,
+        #[arg(long)]
+        plots: Option<PathBuf>,
+    },
+}
+

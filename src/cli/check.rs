@@ -1,0 +1,187 @@
+//! `bedload check`: validate a scene and print the numbers that follow from it.
+
+use bedload::scene::Scene;
+use bedload::setup::checks::{missing_inputs, needs_lines, without_missing_inputs};
+use bedload::dimensionless::{froude, particle_reynolds, reynolds, shields, stokes};
+use bedload::setup::slab_solid_fraction;
+use bedload::systems::simulation::Simulation;
+use std::fmt::Write as _;
+use std::path::Path;
+use std::process::ExitCode;
+
+/// Everything about the scene that can be checked now. An input run file that does not exist
+/// yet (a poured bed, a developed flow) is not an error here: the scene is checked with a
+/// stand-in (no grains, a laminar flow) and a `needs:` line names the file and the scene that
+/// writes it; `run` refuses the scene until it exists.
+pub fn check(scene_path: &Path) -> ExitCode {
+    let (scene, text) = match Scene::from_file(scene_path) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let missing = missing_inputs(&scene, scene_path);
+    let mut sim = match Simulation::new(without_missing_inputs(&scene, &missing), text, scene_path) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let needs = needs_lines(&missing, scene_path);
+    let Some(d) = sim.derived.clone() else {
+        return check_flow(&sim, scene_path, &needs);
+    };
+    let scene = sim.scene.clone();
+    let state = sim.contact_state();
+    let n = state.positions.len();
+    let bed_count = state.bed.centres.len();
+    let bed_top = state.bed.centres.iter().map(|c| c.z).fold(0.0f64, f64::max) + state.bed.max_radius;
+    let grains = sim.grains();
+    let top = grains.positions.iter().map(|p| p.z + d.radius).fold(0.0f64, f64::max);
+    let area = scene.domain.lx * scene.domain.ly;
+    let mut out = String::new();
+    let _ = writeln!(out, "scene            {} ({})", scene.name, scene_path.display());
+    let _ = writeln!(
+        out,
+        "domain           {:.4e} × {:.4e} × {:.4e} m, periodic in x and y",
+        scene.domain.lx, scene.domain.ly, scene.domain.lz
+    );
+    let grains_missing = missing.iter().any(|(field, _)| *field == "grains.placement");
+    let count = if grains_missing { "none yet (see needs:)".to_string() } else { n.to_string() };
+    let _ = writeln!(
+        out,
+        "grains           {count} (d = {:.3e} m, ρ_s = {} kg/m³, m = {:.4e} kg)",
+        scene.grains_spec().diameter,
+        scene.grains_spec().density,
+        d.mass
+    );
+    let _ = writeln!(out, "bed hemispheres  {bed_count}");
+    if n > 0 && top > bed_top {
+        let _ = writeln!(
+            out,
+            "packing          {:.3} (solid fraction of the grains between the bed top {:.3e} m and the highest grain top {:.3e} m)",
+            slab_solid_fraction(&grains.positions, d.radius, bed_top, top, area),
+            bed_top,
+            top
+        );
+    }
+    let _ = writeln!(out, "buoyant gravity  {:.6} m/s² (|g|(1 − ρ_f/ρ_s))", d.buoyant_gravity.length());
+    let _ = writeln!(
+        out,
+        "contact time     {:.4e} s (Hertz, grain–grain at {} m/s); Rayleigh time {:.4e} s",
+        d.contact_time, scene.time.impact_velocity, d.rayleigh_time
+    );
+    let _ = writeln!(
+        out,
+        "DEM step         {:.4e} s = contact time / {:.1}; stability limit {:.4e} s ({:.1}× the step)",
+        d.dem_step,
+        d.contact_time / d.dem_step,
+        d.stable_step,
+        d.stable_step / d.dem_step
+    );
+    let _ = writeln!(out, "steps            {} for {} s", d.steps, scene.time.duration);
+    if let Some(w) = d.accuracy_warning() {
+        let _ = writeln!(out, "{w}");
+    }
+    if let (Some(flow), Some(fluid)) = (sim.world.get_resource::<bedload::systems::resources::FlowField>(), scene.fluid) {
+        // PAPER.md Table 1 and Eqs. 6–7, with u* from the wall stress of the initial field.
+        let solver = &flow.solver;
+        let (u, h, nu, d_p) = (solver.bulk_velocity(), solver.geometry.height, fluid.kinematic_viscosity, scene.grains_spec().diameter);
+        let g = (scene.gravity.0.powi(2) + scene.gravity.1.powi(2) + scene.gravity.2.powi(2)).sqrt();
+        let (u_star, _) = solver.friction();
+        let rho_s = scene.grains_spec().density;
+        let theta = |u_star: f64| shields(u_star, fluid.density, rho_s, g, d_p);
+        let g_ = solver.geometry;
+        let _ = writeln!(
+            out,
+            "flow             {} × {} × {} grid, {:?} top, {:?}, coupling {:?}",
+            g_.nx,
+            g_.ny,
+            g_.nz,
+            g_.top,
+            solver.forcing,
+            scene.flow.as_ref().map(|f| f.coupling).unwrap_or_default()
+        );
+        let _ = writeln!(out, "Re = U z_L/ν     {:.1} (U = {u:.4e} m/s, the bulk velocity of the initial field)", reynolds(u, h, nu));
+        let _ = writeln!(out, "Fr = U/√(g z_L)  {:.3}", froude(u, g, h));
+        let _ = writeln!(out, "St (Eq. 7)       {:.3}", stokes(rho_s, d_p, u, fluid.density, nu, h));
+        let _ = writeln!(
+            out,
+            "u*, θ, Re_p*     {u_star:.4e} m/s, θ = {:.4}, Re_p* = {:.2} (from the wall stress of the initial field, which has no grains)",
+            theta(u_star),
+            particle_reynolds(u_star, d_p, nu)
+        );
+        // Eq. 6 with the u* that PAPER.md reports over its grain bed (Table 1).
+        let _ = writeln!(
+            out,
+            "θ at laden u*    {:.3}–{:.3} for u* = 0.0081–0.0089 m/s (PAPER.md's range over the grain bed; Eq. 6)",
+            theta(0.0081),
+            theta(0.0089)
+        );
+    }
+    let work = n as f64 * d.steps as f64;
+    if !grains_missing {
+        let _ = writeln!(
+            out,
+            "estimated cost   {:.3e} particle-steps ≈ {:.0} s on one core at {:.0e} particle-steps/s (see `bedload bench`)",
+            work,
+            work / NOMINAL_THROUGHPUT,
+            NOMINAL_THROUGHPUT
+        );
+    }
+    out += &needs;
+    // A closed pipe (`bedload check scene | head`) is not an error worth a panic.
+    let _ = std::io::Write::write_all(&mut std::io::stdout(), out.as_bytes());
+    ExitCode::SUCCESS
+}
+
+/// A round figure from `bedload bench` on the 4,998-grain bed, for cost estimates only.
+const NOMINAL_THROUGHPUT: f64 = 5e6;
+
+fn check_flow(sim: &Simulation, scene_path: &Path, needs: &str) -> ExitCode {
+    let solver = sim.solver();
+    let g = solver.geometry;
+    let grid = solver.grid();
+    let nu = solver.viscosity;
+    let (u_star, re_tau) = solver.friction();
+    let u_b = solver.bulk_velocity();
+    let mut out = String::new();
+    let _ = writeln!(out, "scene            {} ({})", sim.scene.name, scene_path.display());
+    let _ = writeln!(out, "domain           {:.4e} × {:.4e} × {:.4e} m, periodic in x and y, {:?} top", g.lx, g.ly, g.height, g.top);
+    let _ = writeln!(
+        out,
+        "grid             {} × {} Fourier modes × {} cells ({} modes kept by the 2/3 rule); Δz {:.3e} m at the wall, {:.3e} m largest",
+        g.nx,
+        g.ny,
+        g.nz,
+        solver.modes.len(),
+        grid.widths[0],
+        grid.widths.iter().fold(0.0f64, |a, &b| a.max(b))
+    );
+    let _ = writeln!(out, "forcing          {:?}", solver.forcing);
+    let _ = writeln!(
+        out,
+        "initial state    U_b {:.4e} m/s, Re_b = U_b h/ν = {:.1}, u* {:.4e} m/s, Re_τ {:.1}",
+        u_b,
+        u_b * g.height / nu,
+        u_star,
+        re_tau
+    );
+    if u_star > 0.0 {
+        let _ = writeln!(
+            out,
+            "wall units       ν/u* = {:.3e} m: Δx+ {:.2}, Δy+ {:.2}, first centre z+ {:.2} (initial u*; turbulence raises it)",
+            nu / u_star,
+            g.lx / g.nx as f64 * u_star / nu,
+            g.ly / g.ny as f64 * u_star / nu,
+            grid.centres[0] * u_star / nu
+        );
+    }
+    let _ = writeln!(out, "duration         {} s", sim.scene.time.duration);
+    out += needs;
+    let _ = std::io::Write::write_all(&mut std::io::stdout(), out.as_bytes());
+    ExitCode::SUCCESS
+}
+
