@@ -198,7 +198,8 @@ pub fn check_run_file(run_file: &std::path::Path, scene: &crate::scene::Scene) -
     let text = hdf5::File::open(run_file)
         .and_then(|f| f.attr("scene")?.read_scalar::<hdf5::types::VarLenUnicode>())
         .map_err(|e| format!("{} is not a run file to continue: {e}", run_file.display()))?;
-    let written = crate::scene::Scene::from_str(text.as_str(), run_file).map_err(|e| format!("{}: its scene does not parse: {e}", run_file.display()))?;
+    let written = crate::scene::Scene::from_str(text.as_str(), run_file)
+        .map_err(|e| format!("{}: its scene does not parse: {e}", run_file.display()))?;
     if !same_run(scene, &written) {
         return Err(format!("{} was written by another scene; give --out a new file to start one", run_file.display()));
     }

@@ -20,4 +20,3 @@ fn main() -> ExitCode {
         Command::Analyze { what } => cli::analyze_report::analyze(what),
     }
 }
-

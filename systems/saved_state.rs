@@ -23,10 +23,7 @@ pub struct SavedState {
 impl SavedState {
     /// A resource that saves itself under `prefix`.
     pub fn resource<T: Resource<Mutability = Mutable> + Checkpointed>(&mut self, prefix: &'static str) {
-        self.custom(
-            move |world, c| world.resource::<T>().save(c, prefix),
-            move |world, c| world.resource_mut::<T>().restore(c, prefix),
-        );
+        self.custom(move |world, c| world.resource::<T>().save(c, prefix), move |world, c| world.resource_mut::<T>().restore(c, prefix));
     }
 
     /// A per-grain component, as vectors in slot order.
@@ -340,7 +337,9 @@ impl Checkpointed for CouplingClock {
 impl Checkpointed for Feedback {
     fn save(&self, c: &mut Checkpoint, prefix: &str) {
         let [force_x, force_y, force_z] = &self.force;
-        for (name, values) in [("fx", &self.fx), ("fy", &self.fy), ("fz", &self.fz), ("force_x", force_x), ("force_y", force_y), ("force_z", force_z)] {
+        for (name, values) in
+            [("fx", &self.fx), ("fy", &self.fy), ("fz", &self.fz), ("force_x", force_x), ("force_y", force_y), ("force_z", force_z)]
+        {
             c.put_floats(&format!("{prefix}.{name}"), values.iter().copied());
         }
     }

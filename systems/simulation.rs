@@ -235,7 +235,14 @@ impl Simulation {
         if sim.has_grains() {
             sim.push_series_row();
             if let Some(f) = sim.world.resource_mut::<Health>().failure.take() {
-                return Err(SceneError::invalid(path, &sim.scene_text, "grains.placement", f.to_string(), "the initial state must be valid").into());
+                return Err(SceneError::invalid(
+                    path,
+                    &sim.scene_text,
+                    "grains.placement",
+                    f.to_string(),
+                    "the initial state must be valid",
+                )
+                .into());
             }
         }
         Ok(sim)

@@ -187,7 +187,6 @@ fn bedload_run_resume_extends_a_run_into_the_same_file() {
 /// A flow-only run (turbulence spin-up, the input of the paper's cases) stopped at a checkpoint
 /// and resumed: the same solver bits and the same file as the run that never stopped.
 fn a_flow_only_run_resumes_bit_exactly() {
-
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("flow.ron");
     std::fs::write(

@@ -4,8 +4,8 @@
 mod common;
 use bedload::scene::ForceSpec;
 use bedload::systems::components::{Force, Velocity};
-use bedload::systems::simulation::Simulation;
 use bedload::systems::schedule::{Phase, Registrations};
+use bedload::systems::simulation::Simulation;
 use bevy_ecs::prelude::*;
 use common::*;
 use std::path::Path;
@@ -116,7 +116,8 @@ fn horizontal_momentum(sim: &mut Simulation) -> [f64; 2] {
 
 fn bits(sim: &mut Simulation) -> Vec<u64> {
     let g = sim.grains();
-    let mut bits: Vec<u64> = g.positions.iter().chain(&g.velocities).chain(&g.angular_velocities).flat_map(|v| v.to_array()).map(f64::to_bits).collect();
+    let mut bits: Vec<u64> =
+        g.positions.iter().chain(&g.velocities).chain(&g.angular_velocities).flat_map(|v| v.to_array()).map(f64::to_bits).collect();
     bits.extend(sim.solver().state_bits());
     bits
 }

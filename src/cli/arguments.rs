@@ -162,4 +162,3 @@ pub enum Analyze {
         plots: Option<PathBuf>,
     },
 }
-

@@ -1,8 +1,8 @@
 //! `bedload check`: validate a scene and print the numbers that follow from it.
 
+use bedload::dimensionless::{froude, particle_reynolds, reynolds, shields, stokes};
 use bedload::scene::Scene;
 use bedload::setup::checks::{missing_inputs, needs_lines, without_missing_inputs};
-use bedload::dimensionless::{froude, particle_reynolds, reynolds, shields, stokes};
 use bedload::setup::slab_solid_fraction;
 use bedload::systems::simulation::Simulation;
 use std::fmt::Write as _;
@@ -184,4 +184,3 @@ fn check_flow(sim: &Simulation, scene_path: &Path, needs: &str) -> ExitCode {
     let _ = std::io::Write::write_all(&mut std::io::stdout(), out.as_bytes());
     ExitCode::SUCCESS
 }
-

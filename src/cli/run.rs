@@ -226,4 +226,3 @@ fn run_prepared(sim: Simulation, out: PathBuf, label: &str) -> ExitCode {
     let done = format!("{} steps in {:.1} s", sim.clock().step - first, progress.elapsed());
     close(result, |status| sim.finish(status), done, &out)
 }
-

@@ -74,7 +74,11 @@ pub const REGISTRY: [(ForceSpec, ForceDefinition); 5] = [
 /// The registry's entry for a scene force.
 pub fn definition(force: &ForceSpec) -> ForceDefinition {
     let kind = std::mem::discriminant(force);
-    REGISTRY.iter().find(|(f, _)| std::mem::discriminant(f) == kind).map(|(_, d)| *d).expect("every ForceSpec variant has a line in REGISTRY")
+    REGISTRY
+        .iter()
+        .find(|(f, _)| std::mem::discriminant(f) == kind)
+        .map(|(_, d)| *d)
+        .expect("every ForceSpec variant has a line in REGISTRY")
 }
 
 /// The loop every hydrodynamic force shares: for each grain, the force `of(i, current force)`

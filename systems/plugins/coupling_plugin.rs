@@ -2,9 +2,9 @@
 //! the flow (two-way), the control plane, the online transport statistics and trajectories.
 
 use super::{Assembly, Plugin};
+use crate::analysis::online::OnlineStatistics;
 use crate::coupling::deposit::FeedbackGrid;
 use crate::coupling::interpolation::VelocityInterpolator;
-use crate::analysis::online::OnlineStatistics;
 use crate::flow::grid::Top;
 use crate::scene::Coupling;
 use crate::systems::components::*;
@@ -44,7 +44,11 @@ impl Plugin for CouplingPlugin {
                 for &id in &t.grains {
                     let Some(slot) = ids.iter().position(|&s| s == id) else {
                         return Err(a
-                            .invalid("flow.trajectories.grains", id.to_string(), format!("grain rows run from 0 to {}", n.saturating_sub(1)))
+                            .invalid(
+                                "flow.trajectories.grains",
+                                id.to_string(),
+                                format!("grain rows run from 0 to {}", n.saturating_sub(1)),
+                            )
                             .into());
                     };
                     slots.push(slot);

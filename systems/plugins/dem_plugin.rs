@@ -9,9 +9,9 @@ use crate::systems::resources::*;
 use crate::systems::schedule::{ForceSlot, Phase, SolvedSlot};
 use crate::systems::simulation::SetupError;
 use crate::systems::{
-    advance_clock::advance_clock, apply_contact_forces::apply_contact_forces, gather_grains::gather_grains, integrate_first_half::integrate_first_half,
-    integrate_second_half::integrate_second_half, measure_series::measure_series, reset_forces::reset_forces,
-    update_neighbours::update_neighbours,
+    advance_clock::advance_clock, apply_contact_forces::apply_contact_forces, gather_grains::gather_grains,
+    integrate_first_half::integrate_first_half, integrate_second_half::integrate_second_half, measure_series::measure_series,
+    reset_forces::reset_forces, update_neighbours::update_neighbours,
 };
 use bevy_ecs::prelude::*;
 use glam::DVec3;
@@ -24,7 +24,9 @@ impl Plugin for DemPlugin {
         let DemInitialState { derived, bed, grains: initial, ids } = initial_state(scene, a.path, a.text)?;
         for force in &scene.forces {
             if definition(force).fluid != FluidNeeds::None && (scene.flow.is_none() || scene.fluid.is_none()) {
-                return Err(a.invalid("forces", format!("{force:?}"), "a fluid force needs a fluid and a flow (add `flow: Flow(...)`)".into()).into());
+                return Err(a
+                    .invalid("forces", format!("{force:?}"), "a fluid force needs a fluid and a flow (add `flow: Flow(...)`)".into())
+                    .into());
             }
         }
         let n = initial.positions.len();
@@ -73,7 +75,12 @@ impl Plugin for DemPlugin {
         world.insert_resource(StepDisplacement::default());
         let series_every =
             scene.output.series_interval.map(|t| (t / derived.dem_step).round() as u64).unwrap_or(derived.steps / 200).max(1);
-        world.insert_resource(Series { every_steps: series_every, rows: Vec::new(), started: std::time::Instant::now(), energy: vec![0.0; n] });
+        world.insert_resource(Series {
+            every_steps: series_every,
+            rows: Vec::new(),
+            started: std::time::Instant::now(),
+            energy: vec![0.0; n],
+        });
         for force in &scene.forces {
             (definition(force).insert_resources)(force, world);
         }

@@ -7,8 +7,8 @@ use crate::flow::output::{FlowHeader, Profiles};
 use crate::flow::solver::ChannelFlow;
 use crate::scene::{FlowSpec, Scene};
 use crate::setup::flow::initial_flow;
-use crate::systems::flow_statistics::{flow_series_row, flow_statistics};
 use crate::systems::flow_solve::flow_solve;
+use crate::systems::flow_statistics::{flow_series_row, flow_statistics};
 use crate::systems::resources::{FlowField, FlowHealth, FlowRecord};
 use crate::systems::schedule::Phase;
 use crate::systems::simulation::SetupError;
@@ -85,4 +85,3 @@ fn flow_record(scene: &Scene, spec: &FlowSpec, solver: &ChannelFlow) -> FlowReco
         started: std::time::Instant::now(),
     }
 }
-

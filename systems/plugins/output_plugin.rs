@@ -12,7 +12,8 @@ pub struct OutputPlugin;
 
 impl Plugin for OutputPlugin {
     fn build(&self, a: &mut Assembly) -> Result<(), SetupError> {
-        let dem_step = a.derived.as_ref().map(|d| d.dem_step).ok_or_else(|| SetupError::Schedule("the output needs the DEM plugin first".into()))?;
+        let dem_step =
+            a.derived.as_ref().map(|d| d.dem_step).ok_or_else(|| SetupError::Schedule("the output needs the DEM plugin first".into()))?;
         let n = a.world.resource::<crate::systems::resources::ContactState>().positions.len();
         let snapshot_every = a.scene.output.snapshot_interval.map(|t| ((t / dem_step).round() as u64).max(1)).unwrap_or(0);
         a.world.insert_resource(Output {

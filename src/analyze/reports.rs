@@ -1,59 +1,16 @@
-//! `bedload analyze`: the transport statistics of plain-text inputs, printed for people or
-//! as stable JSON for scripts (keys documented in the README). A driver, not a kernel.
+//! The reports of `bedload analyze`: one function per mode, from its input to a serialisable
+//! report (and, with a plots folder, its figures).
 
+use super::figures::*;
+use super::inputs::*;
 use crate::analysis::fits::{fit_gamma, fit_negative_binomial, GammaFit, NegativeBinomialFit};
 use crate::analysis::flux::{box_counting, default_q, default_scales, spectrum, BoxCounting, Partition, Spectrum};
-use crate::analysis::special::ln_gamma;
 use crate::analysis::stats::{histogram_of, skewness, up_down_ratio, Histogram};
 use crate::analysis::trajectories::{Jump, Trajectories};
 use crate::plots::{render, Chart, Curve, Style};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
-
-/// What went wrong, with the file and (where there is one) the line.
-#[derive(Debug, thiserror::Error)]
-#[error("{path}{}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
-pub struct AnalyzeError {
-    pub path: String,
-    pub line: Option<usize>,
-    pub message: String,
-}
-
-fn error(path: &Path, line: Option<usize>, message: impl Into<String>) -> AnalyzeError {
-    AnalyzeError { path: path.display().to_string(), line, message: message.into() }
-}
-
-fn read(path: &Path) -> Result<String, AnalyzeError> {
-    std::fs::read_to_string(path).map_err(|e| error(path, None, format!("cannot read: {e}")))
-}
-
-/// One number per line (blank lines skipped); `integers` also requires non-negative integers.
-fn read_column(path: &Path, integers: bool) -> Result<Vec<f64>, AnalyzeError> {
-    let text = read(path)?;
-    let mut values = Vec::new();
-    for (k, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() {
-            continue;
-        }
-        let value = if integers {
-            line.parse::<u64>().map(|v| v as f64).map_err(|_| {
-                error(path, Some(k + 1), format!("`{line}` is not a non-negative integer (one count of crossings per line)"))
-            })?
-        } else {
-            line.parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite() && *v >= 0.0)
-                .ok_or_else(|| error(path, Some(k + 1), format!("`{line}` is not a finite number ≥ 0")))?
-        };
-        values.push(value);
-    }
-    if values.is_empty() {
-        return Err(error(path, None, "no values: the file is empty"));
-    }
-    Ok(values)
-}
 
 /// Options of `analyze flux`.
 pub struct FluxOptions {
@@ -209,7 +166,7 @@ pub struct TrajectoryReport {
     pub moving_velocities: VelocityStats,
 }
 
-fn velocity_stats(u: &[f64], v: &[f64], w: &[f64]) -> VelocityStats {
+pub(super) fn velocity_stats(u: &[f64], v: &[f64], w: &[f64]) -> VelocityStats {
     VelocityStats {
         samples: u.len(),
         skewness: Skewness { u: skewness(u), v: skewness(v), w: skewness(w) },
@@ -228,7 +185,7 @@ pub fn trajectories(path: &Path, options: &TrajectoryOptions, plots: Option<&Pat
     Ok(report)
 }
 
-fn trajectory_report(path: &Path, options: &TrajectoryOptions) -> Result<TrajectoryReport, AnalyzeError> {
+pub(super) fn trajectory_report(path: &Path, options: &TrajectoryOptions) -> Result<TrajectoryReport, AnalyzeError> {
     if !(options.lx > 0.0 && options.diameter > 0.0 && options.v_cr >= 0.0) {
         return Err(error(
             path,
@@ -245,7 +202,7 @@ fn trajectory_report(path: &Path, options: &TrajectoryOptions) -> Result<Traject
     Ok(trajectory_summary(&t, options))
 }
 
-fn trajectory_summary(t: &Trajectories, options: &TrajectoryOptions) -> TrajectoryReport {
+pub(super) fn trajectory_summary(t: &Trajectories, options: &TrajectoryOptions) -> TrajectoryReport {
     let plane = options.plane.unwrap_or(0.5 * options.lx);
     let (jumps, excluded) = t.jumps(options.v_cr, options.diameter);
     let moving: Vec<usize> =
@@ -267,207 +224,6 @@ fn trajectory_summary(t: &Trajectories, options: &TrajectoryOptions) -> Trajecto
         moving_velocities: velocity_stats(&pick(&t.u), &pick(&t.v), &pick(&t.w)),
         velocities: all,
     }
-}
-
-fn prepare(dir: &Path) -> Result<(), String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create the plots folder: {e}"))
-}
-
-fn write_report(dir: &Path, text: &str) -> Result<(), String> {
-    std::fs::write(dir.join("report.md"), text).map_err(|e| format!("cannot write report.md: {e}"))
-}
-
-/// Bin centres and densities of a histogram, as step points (left edges plus the last edge).
-fn steps(h: &Histogram) -> Vec<(f64, f64)> {
-    let mut p: Vec<(f64, f64)> = h.edges.iter().zip(&h.density).map(|(&e, &d)| (e, d)).collect();
-    if let (Some(&last), Some(&d)) = (h.edges.last(), h.density.last()) {
-        p.push((last, d));
-    }
-    p
-}
-
-fn centres(h: &Histogram) -> Vec<(f64, f64)> {
-    h.edges.windows(2).zip(&h.density).map(|(e, &d)| (0.5 * (e[0] + e[1]), d)).collect()
-}
-
-/// The staircase with a zoom, N(r) with its fit, ζ(q), f(α); and report.md.
-pub fn plot_flux(report: &FluxReport, s: &[f64], dir: &Path) -> Result<(), String> {
-    prepare(dir)?;
-    let (b, r) = (&report.boxes, &report.spectrum);
-    let mut staircase = Vec::with_capacity(s.len() + 1);
-    let mut total = 0.0;
-    staircase.push((0.0, 0.0));
-    for (n, &x) in s.iter().enumerate() {
-        total += x;
-        staircase.push(((n + 1) as f64, total));
-    }
-    let zoom = (s.len() / 20).max(16).min(s.len());
-    let stair = |title: &str, pts: Vec<(f64, f64)>| Chart {
-        title: title.into(),
-        x_label: "step n".into(),
-        y_label: "S(n), grains".into(),
-        curves: vec![Curve::new("", pts, Style::Line)],
-        ..Default::default()
-    };
-    render(
-        &[stair("Devil's staircase S(n)", staircase.clone()), stair(&format!("first {zoom} steps"), staircase[..=zoom].to_vec())],
-        &dir.join("staircase"),
-    )?;
-    let x: Vec<f64> = b.scales.iter().map(|&v| (v as f64).ln()).collect();
-    let y: Vec<f64> = b.cover_counts.iter().map(|v| v.ln()).collect();
-    let (slope, intercept, _) = crate::analysis::stats::least_squares(&x, &y);
-    let fit: Vec<(f64, f64)> = b.scales.iter().map(|&v| (v as f64, (intercept + slope * (v as f64).ln()).exp())).collect();
-    render(
-        &[Chart {
-            title: "Box counting of the no-transport plateaus".into(),
-            x_label: "scale r (steps)".into(),
-            y_label: "N(r)".into(),
-            log_x: true,
-            log_y: true,
-            curves: vec![
-                Curve::new("N(r)", b.scales.iter().zip(&b.cover_counts).map(|(&a, &n)| (a as f64, n)).collect(), Style::Points),
-                Curve::new(format!("fit, D0 = {:.3}", b.d0), fit, Style::Line),
-            ],
-            ..Default::default()
-        }],
-        &dir.join("box_counting"),
-    )?;
-    render(
-        &[Chart {
-            title: format!("Moment exponents ({:?} partition)", r.partition).to_lowercase(),
-            x_label: "q".into(),
-            y_label: "zeta(q)".into(),
-            curves: vec![
-                Curve::new("zeta(q)", r.q.iter().cloned().zip(r.zeta.iter().cloned()).collect(), Style::Line),
-                Curve::new("q - 1 (monofractal, D0 = 1)", r.q.iter().map(|&q| (q, q - 1.0)).collect(), Style::Line),
-            ],
-            ..Default::default()
-        }],
-        &dir.join("zeta"),
-    )?;
-    let mut spectra = vec![Curve::new("Legendre", r.alpha.iter().cloned().zip(r.f.iter().cloned()).collect(), Style::Line)];
-    if !r.alpha_cj.is_empty() {
-        spectra.push(Curve::new("Chhabra-Jensen", r.alpha_cj.iter().cloned().zip(r.f_cj.iter().cloned()).collect(), Style::Points));
-    }
-    render(
-        &[Chart {
-            title: "Multifractal spectrum".into(),
-            x_label: "Hoelder exponent alpha".into(),
-            y_label: "f(alpha)".into(),
-            curves: spectra,
-            ..Default::default()
-        }],
-        &dir.join("spectrum"),
-    )?;
-    let mut md = format!("# Flux analysis\n\n{} steps, {} crossings; partition: {:?}.\n\n", report.steps, report.total_flux, r.partition);
-    let _ = writeln!(
-        md,
-        "![staircase](staircase.png)\n\n![box counting](box_counting.png)\n\n**D0 = {:.4}** (R² = {:.4}) over scales {:?}.\n",
-        b.d0, b.r2, b.scales
-    );
-    let _ = writeln!(md, "| r | N(r) | local slope |\n|---|---|---|");
-    for (k, (&sc, &n)) in b.scales.iter().zip(&b.cover_counts).enumerate() {
-        let _ = writeln!(md, "| {sc} | {n:.2} | {} |", if k > 0 { format!("{:.4}", b.local_slopes[k - 1]) } else { "".into() });
-    }
-    let _ = writeln!(
-        md,
-        "\n![zeta](zeta.png) ![spectrum](spectrum.png)\n\n| q | ζ(q) | R² | α | f(α) | α (CJ) | f (CJ) |\n|---|---|---|---|---|---|---|"
-    );
-    for k in 0..r.q.len() {
-        let cj = |v: &Vec<f64>| v.get(k).map(|x| format!("{x:.4}")).unwrap_or_default();
-        let _ = writeln!(
-            md,
-            "| {:.2}{} | {:.4} | {:.4} | {:.4} | {:.4} | {} | {} |",
-            r.q[k],
-            if r.q[k] < 0.0 { " (low confidence)" } else { "" },
-            r.zeta[k],
-            r.zeta_r2[k],
-            r.alpha[k],
-            r.f[k],
-            cj(&r.alpha_cj),
-            cj(&r.f_cj)
-        );
-    }
-    for w in &report.warnings {
-        let _ = writeln!(md, "\nWarning: {w}");
-    }
-    write_report(dir, &md)
-}
-
-/// The activity pdf with the Gamma fit over it; and report.md.
-pub fn plot_activity(r: &ActivityReport, dir: &Path) -> Result<(), String> {
-    prepare(dir)?;
-    let g = &r.gamma;
-    let lo = r.histogram.edges.first().cloned().unwrap_or(0.0).max(1e-9);
-    let hi = r.histogram.edges.last().cloned().unwrap_or(1.0);
-    // The Gamma density describes the positive samples: scale it by their fraction.
-    let pdf: Vec<(f64, f64)> = (0..200)
-        .map(|k| lo + (hi - lo) * k as f64 / 199.0)
-        .filter(|&x| x > 0.0)
-        .map(|x| (x, (1.0 - g.zero_fraction) * ((g.k - 1.0) * x.ln() - x / g.beta - g.k * g.beta.ln() - ln_gamma(g.k)).exp()))
-        .collect();
-    render(
-        &[Chart {
-            title: "Activity".into(),
-            x_label: "active grains A".into(),
-            y_label: "pdf".into(),
-            curves: vec![
-                Curve::new("data", steps(&r.histogram), Style::Steps),
-                Curve::new(format!("Gamma k = {:.3}, beta = {:.3}", g.k, g.beta), pdf, Style::Line),
-            ],
-            ..Default::default()
-        }],
-        &dir.join("activity_pdf"),
-    )?;
-    let nb = match (&r.negative_binomial, &r.negative_binomial_reason) {
-        (Some(nb), _) => format!("Negative binomial: r = {:.4}, p = {:.4}.", nb.r, nb.p),
-        (None, Some(why)) => format!("Negative binomial: none ({why})."),
-        _ => String::new(),
-    };
-    write_report(
-        dir,
-        &format!(
-            "# Activity\n\n![activity pdf](activity_pdf.png)\n\n{} samples, mean {:.4}.\n\nGamma (MLE of the positive samples): **k = {:.4} ± {:.4}**, β = {:.4} ± {:.4}; {} fitted, zero fraction {:.4}. k < 1: often nothing moves; k > 1: something always moves.\n\n{nb}\n",
-            r.samples, r.mean, g.k, g.k_stderr, g.beta, g.beta_stderr, g.n_fitted, g.zero_fraction
-        ),
-    )
-}
-
-/// Velocity pdfs on semi-log axes with ±v_cr, jump-length pdfs (linear and semi-log); report.md.
-pub fn plot_trajectories(r: &TrajectoryReport, options: &TrajectoryOptions, dir: &Path) -> Result<(), String> {
-    prepare(dir)?;
-    let v = &r.velocities;
-    let markers = vec![(-options.v_cr, "-v_cr".to_string()), (options.v_cr, "+v_cr".to_string())];
-    let pdf = |title: &str, h: &Histogram| Chart {
-        title: title.into(),
-        x_label: "velocity (m/s)".into(),
-        y_label: "pdf (s/m)".into(),
-        log_y: true,
-        curves: vec![Curve::new("all samples", centres(h), Style::Line)],
-        markers: markers.clone(),
-        ..Default::default()
-    };
-    render(&[pdf("streamwise u_p", &v.u), pdf("spanwise v_p", &v.v), pdf("vertical w_p", &v.w)], &dir.join("velocity_pdfs"))?;
-    let lambdas: Vec<f64> = r.jumps.iter().map(|j| j.lambda_d).collect();
-    let h = crate::analysis::stats::histogram_of(&lambdas, 30);
-    let jump = |log_y: bool| Chart {
-        title: if log_y { "jump lengths (semi-log)" } else { "jump lengths" }.into(),
-        x_label: "lambda / d".into(),
-        y_label: "pdf".into(),
-        log_y,
-        curves: vec![Curve::new("", centres(&h), if log_y { Style::Points } else { Style::Steps })],
-        ..Default::default()
-    };
-    render(&[jump(false), jump(true)], &dir.join("jump_lengths"))?;
-    let mean = if lambdas.is_empty() { f64::NAN } else { lambdas.iter().sum::<f64>() / lambdas.len() as f64 };
-    write_report(
-        dir,
-        &format!(
-            "# Trajectories\n\n{} particles × {} output times (Δt = {:.4e} s), v_cr = {} m/s.\n\n![velocity pdfs](velocity_pdfs.png)\n\nSkewness (all samples): u {:?}, v {:?}, w {:?}; P(w ≥ 0)/P(w < 0) = {:?}. Moving samples: {} (skewness u {:?}).\n\n![jump lengths](jump_lengths.png)\n\n{} jumps, mean λ = {:.3} d; {} episodes excluded (censored or single-sample). Crossings of x = {} m: {} in {} intervals.\n",
-            r.particles, r.output_times, r.dt, r.v_cr, r.skewness.u, r.skewness.v, r.skewness.w, r.w_up_down_ratio, r.moving_velocities.samples, r.moving_velocities.skewness.u,
-            r.jumps.len(), mean, r.excluded.len(), r.plane, r.crossings.iter().sum::<u64>(), r.crossings.len()
-        ),
-    )
 }
 
 /// Everything `analyze run` can say about a run file today: its snapshots as trajectories,
@@ -593,8 +349,8 @@ pub fn laden_shields(path: &Path) -> Result<f64, AnalyzeError> {
         return Err(error(path, None, "no flow series to take u* from: give --theta"));
     }
     let g = (scene.gravity.0.powi(2) + scene.gravity.1.powi(2) + scene.gravity.2.powi(2)).sqrt();
-    let u_star_squared = later.iter().sum::<f64>() / later.len() as f64 * scene.domain.lz;
-    Ok(fluid.density * u_star_squared / ((grains.density - fluid.density) * g * grains.diameter))
+    let u_star = (later.iter().sum::<f64>() / later.len() as f64 * scene.domain.lz).sqrt();
+    Ok(crate::dimensionless::shields(u_star, fluid.density, grains.density, g, grains.diameter))
 }
 
 pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, plots: Option<&Path>) -> Result<SweepReport, AnalyzeError> {
@@ -646,48 +402,6 @@ pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, pl
         plot_sweep(&report, dir).map_err(|m| error(dir, None, m))?;
     }
     Ok(report)
-}
-
-fn plot_sweep(r: &SweepReport, dir: &Path) -> Result<(), String> {
-    prepare(dir)?;
-    let series =
-        |pick: &dyn Fn(&SweepRow) -> Option<f64>| r.runs.iter().filter_map(|row| Some((row.theta, pick(row)?))).collect::<Vec<_>>();
-    let panel = |title: &str, y: &str, points: Vec<(f64, f64)>| Chart {
-        title: title.into(),
-        x_label: "Shields number theta".into(),
-        y_label: y.into(),
-        curves: vec![Curve::new("", points, Style::Line)],
-        ..Default::default()
-    };
-    let mut k = panel("Gamma shape k", "k", series(&|row| row.k));
-    k.curves.push(Curve::new("k = 1", r.runs.iter().map(|row| (row.theta, 1.0)).collect(), Style::Line));
-    render(&[k, panel("Gamma scale beta", "beta (grains)", series(&|row| row.beta))], &dir.join("sweep_gamma"))?;
-    render(
-        &[
-            panel("box-counting dimension", "D0", series(&|row| row.d0)),
-            panel("skewness of u_p", "g1", series(&|row| row.skewness_u)),
-            panel("P(w >= 0) / P(w < 0)", "ratio", series(&|row| row.w_up_down_ratio)),
-        ],
-        &dir.join("sweep_statistics"),
-    )?;
-    let mut md = String::from("# Sweep\n\n![k and beta](sweep_gamma.png)\n\n![D0, skewness, ratio](sweep_statistics.png)\n\n| θ | k | β | D0 | skew u | skew w | P(w≥0)/P(w<0) | file |\n|---|---|---|---|---|---|---|---|\n");
-    let cell = |v: Option<f64>| v.map(|x| format!("{x:.4}")).unwrap_or_else(|| "–".into());
-    for row in &r.runs {
-        let _ = writeln!(
-            md,
-            "| {:.4} | {} | {} | {} | {} | {} | {} | {} |",
-            row.theta,
-            cell(row.k),
-            cell(row.beta),
-            cell(row.d0),
-            cell(row.skewness_u),
-            cell(row.skewness_w),
-            cell(row.w_up_down_ratio),
-            row.file
-        );
-    }
-    let _ = writeln!(md, "\nk crosses 1 at θ = {:?}.", r.theta_k_equals_1);
-    write_report(dir, &md)
 }
 
 /// One height of `analyze flow`, in wall units (distance from the nearer wall).
@@ -804,37 +518,6 @@ pub fn flow_text(r: &FlowReport) -> String {
     s
 }
 
-fn plot_flow(r: &FlowReport, dir: &Path) -> Result<(), String> {
-    std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
-    let series = |f: fn(&WallRow) -> f64| r.rows.iter().filter(|w| w.z_plus > 0.0).map(|w| (w.z_plus, f(w))).collect::<Vec<_>>();
-    let panels = [
-        Chart {
-            title: format!("Mean velocity, Re_tau {:.0}", r.re_tau),
-            x_label: "z+".into(),
-            y_label: "U+".into(),
-            log_x: true,
-            curves: vec![
-                Curve::new("bedload", series(|w| w.u_plus), Style::Points),
-                Curve::new("Spalding (0.41, 5.0)", series(|w| w.spalding_u_plus), Style::Line),
-            ],
-            ..Default::default()
-        },
-        Chart {
-            title: "rms velocity and shear stress".into(),
-            x_label: "z+".into(),
-            y_label: "/ u*".into(),
-            curves: vec![
-                Curve::new("u'", series(|w| w.u_rms), Style::Line),
-                Curve::new("v' (spanwise)", series(|w| w.v_rms), Style::Line),
-                Curve::new("w' (normal)", series(|w| w.w_rms), Style::Line),
-                Curve::new("-u'w'", series(|w| w.shear_stress), Style::Line),
-            ],
-            ..Default::default()
-        },
-    ];
-    render(&panels, &dir.join("flow_profiles"))
-}
-
 /// One population's velocity statistics from a run's online record.
 #[derive(Clone, Debug, Serialize)]
 pub struct OnlinePopulation {
@@ -870,7 +553,7 @@ pub struct OnlineReport {
 }
 
 /// The activity fits of a series, or why there are none.
-fn fit_activity(activity: &[f64]) -> (Option<ActivityReport>, Option<String>) {
+pub(super) fn fit_activity(activity: &[f64]) -> (Option<ActivityReport>, Option<String>) {
     match activity_of(activity) {
         Ok(r) => (Some(r), None),
         Err(why) => (None, Some(why)),
@@ -879,7 +562,7 @@ fn fit_activity(activity: &[f64]) -> (Option<ActivityReport>, Option<String>) {
 
 /// The flux statistics of a crossing series with the default scales and q grid, or why there
 /// are none; `unit` names its entries in the message.
-fn flux_with_defaults(crossings: &[f64], unit: &str) -> (Option<FluxReport>, Option<String>) {
+pub(super) fn flux_with_defaults(crossings: &[f64], unit: &str) -> (Option<FluxReport>, Option<String>) {
     if crossings.len() < 32 {
         return (None, Some(format!("{} {unit}: at least 32 are needed for the scales", crossings.len())));
     }
