@@ -7,6 +7,7 @@ use crate::coupling::added_mass::{added_mass, added_mass_force};
 use crate::systems::components::{FluidDerivativesAtParticle, Force, HydrodynamicImpulse, Mass};
 use crate::systems::resources::{Clock, HydrodynamicConstants};
 use bevy_ecs::prelude::*;
+use rayon::prelude::*;
 
 pub const DEFINITION: ForceDefinition = ForceDefinition {
     phase: ForcePhase::Solved,
@@ -23,8 +24,9 @@ pub fn apply_added_mass(
 ) {
     let added = added_mass(fluid.grain_diameter, fluid.density);
     for (mut force, mut hydro, m, d) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
-        add_hydrodynamic(force.bypass_change_detection(), hydro.bypass_change_detection(), clock.dem_step, |i, total| {
-            added_mass_force(m[i].mass, added, d[i].acceleration, total)
+        let inputs = m.par_iter().zip(d.par_iter());
+        add_hydrodynamic(force.bypass_change_detection(), hydro.bypass_change_detection(), clock.dem_step, inputs, |(m, d), total| {
+            added_mass_force(m.mass, added, d.acceleration, total)
         });
     }
 }

@@ -6,6 +6,7 @@ use crate::coupling::drag::drag_force;
 use crate::systems::components::{FluidAtParticle, Force, HydrodynamicImpulse, Velocity};
 use crate::systems::resources::{Clock, HydrodynamicConstants};
 use bevy_ecs::prelude::*;
+use rayon::prelude::*;
 
 pub const DEFINITION: ForceDefinition = ForceDefinition {
     phase: ForcePhase::Slot,
@@ -22,8 +23,9 @@ pub fn apply_drag(
 ) {
     let f = *fluid;
     for (mut force, mut hydro, v, u) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
-        add_hydrodynamic(force.bypass_change_detection(), hydro.bypass_change_detection(), clock.dem_step, |i, _| {
-            drag_force(f.grain_diameter, f.density, f.kinematic_viscosity, u[i].velocity, v[i].0)
+        let inputs = v.par_iter().zip(u.par_iter());
+        add_hydrodynamic(force.bypass_change_detection(), hydro.bypass_change_detection(), clock.dem_step, inputs, |(v, u), _| {
+            drag_force(f.grain_diameter, f.density, f.kinematic_viscosity, u.velocity, v.0)
         });
     }
 }

@@ -6,6 +6,7 @@ use crate::coupling::lift::{lift_force, vorticity};
 use crate::systems::components::{FluidAtParticle, FluidDerivativesAtParticle, Force, HydrodynamicImpulse, Velocity};
 use crate::systems::resources::{Clock, HydrodynamicConstants};
 use bevy_ecs::prelude::*;
+use rayon::prelude::*;
 
 pub const DEFINITION: ForceDefinition = ForceDefinition {
     phase: ForcePhase::Slot,
@@ -23,8 +24,9 @@ pub fn apply_lift(
 ) {
     let f = *fluid;
     for (mut force, mut hydro, v, u, d) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
-        add_hydrodynamic(force.bypass_change_detection(), hydro.bypass_change_detection(), clock.dem_step, |i, _| {
-            lift_force(f.grain_diameter, f.density, f.kinematic_viscosity, u[i].velocity, v[i].0, vorticity(&d[i].gradient))
+        let inputs = v.par_iter().zip(u.par_iter()).zip(d.par_iter());
+        add_hydrodynamic(force.bypass_change_detection(), hydro.bypass_change_detection(), clock.dem_step, inputs, |((v, u), d), _| {
+            lift_force(f.grain_diameter, f.density, f.kinematic_viscosity, u.velocity, v.0, vorticity(&d.gradient))
         });
     }
 }

@@ -81,17 +81,21 @@ pub fn definition(force: &ForceSpec) -> ForceDefinition {
         .expect("every ForceSpec variant has a line in REGISTRY")
 }
 
-/// The loop every hydrodynamic force shares: for each grain, the force `of(i, current force)`
-/// is added to its `Force` and its impulse over the DEM step to the grain's
-/// `HydrodynamicImpulse`, which `Deposit` hands to the flow.
-pub fn add_hydrodynamic(
+/// The loop every hydrodynamic force shares: for each grain, the force `of(its inputs, the
+/// force on it so far)` is added to its `Force`, and its impulse over the DEM step to its
+/// `HydrodynamicImpulse`, which `Deposit` hands to the flow. `inputs` runs over the grains in
+/// the same order as `forces`.
+pub fn add_hydrodynamic<I>(
     forces: &mut [Force],
     impulses: &mut [HydrodynamicImpulse],
     dt: f64,
-    of: impl Fn(usize, DVec3) -> DVec3 + Sync + Send,
-) {
-    forces.par_iter_mut().zip(impulses.par_iter_mut()).enumerate().with_min_len(512).for_each(|(i, (force, hydro))| {
-        let f = of(i, force.0);
+    inputs: I,
+    of: impl Fn(I::Item, DVec3) -> DVec3 + Sync + Send,
+) where
+    I: IndexedParallelIterator,
+{
+    forces.par_iter_mut().zip(impulses.par_iter_mut()).zip(inputs).with_min_len(512).for_each(|((force, hydro), input)| {
+        let f = of(input, force.0);
         hydro.impulse += f * dt;
         force.0 += f;
     });
