@@ -65,10 +65,12 @@ pub struct RunHeader<'a> {
 }
 
 impl RunFile {
-    /// Create the file and write the header: scene, bed, grain properties.
+    /// Create the file and write the header: scene, bed, grain properties. The file is written
+    /// as `<path>.partial` until it is set up and moved into place (`publish`), so that an
+    /// earlier file at `path` stays whole if the set-up fails.
     pub fn create(path: &Path, header: &RunHeader) -> Result<RunFile, OutputError> {
         let wrap = |source| OutputError { path: path.to_path_buf(), source };
-        let file = hdf5::File::create(path).map_err(wrap)?;
+        let file = create_unlocked(&partial_path(path)).map_err(wrap)?;
         let run = RunFile {
             path: path.to_path_buf(),
             file,
@@ -85,7 +87,7 @@ impl RunFile {
     /// "running" until the run closes it.
     pub fn reopen(path: &Path, step: u64) -> Result<RunFile, OutputError> {
         let wrap = |source| OutputError { path: path.to_path_buf(), source };
-        let file = hdf5::File::open_rw(path).map_err(wrap)?;
+        let file = open_rw_unlocked(path).map_err(wrap)?;
         let (grain_count, bed_count, snapshots) = (|| -> hdf5::Result<_> {
             let grains = file.dataset("grains/radius")?.size();
             let bed = file.dataset("bed/radii")?.size();
@@ -123,11 +125,7 @@ impl RunFile {
     }
 
     fn string_attr(&self, name: &str, value: &str) -> hdf5::Result<()> {
-        let v: VarLenUnicode = value.parse().map_err(|e| hdf5::Error::from(format!("{e:?}")))?;
-        if self.file.attr(name).is_ok() {
-            self.file.delete_attr(name)?;
-        }
-        self.file.new_attr::<VarLenUnicode>().create(name)?.write_scalar(&v)
+        set_text_attr(&self.file, name, value)
     }
 
     pub fn path(&self) -> &Path {
@@ -192,6 +190,31 @@ impl RunFile {
     }
 }
 
+/// The name a new run file is written under until it is set up.
+pub fn partial_path(path: &Path) -> PathBuf {
+    PathBuf::from(format!("{}.partial", path.display()))
+}
+
+/// A new HDF5 file without HDF5's file lock: readers with default settings (h5py, `bedload
+/// analyze`) can open it while the run writes it. Every write is followed by a flush, so what
+/// they read is whole up to the last flush.
+pub(crate) fn create_unlocked(path: &Path) -> hdf5::Result<hdf5::File> {
+    hdf5::File::with_options().with_fapl(|p| p.file_locking(false)).create(path)
+}
+
+/// An existing run file opened to continue it, without HDF5's file lock (see `create_unlocked`).
+pub fn open_rw_unlocked(path: &Path) -> hdf5::Result<hdf5::File> {
+    hdf5::File::with_options().with_fapl(|p| p.file_locking(false)).open_rw(path)
+}
+
+/// Rename a file set up under its partial name into place.
+pub fn publish(partial: &Path, path: &Path) -> Result<(), OutputError> {
+    std::fs::rename(partial, path).map_err(|e| OutputError {
+        path: path.to_path_buf(),
+        source: hdf5::Error::from(format!("cannot move {} into place: {e}", partial.display())),
+    })
+}
+
 pub(crate) fn mark_closing(file: &hdf5::File, group: &str) -> hdf5::Result<()> {
     let g = file.group(group)?;
     if g.attr("closing").is_err() {
@@ -221,14 +244,30 @@ pub(crate) fn keep_groups_up_to(group: &hdf5::Group, step: u64) -> hdf5::Result<
     Ok(kept)
 }
 
-/// Write `values` as the 1-D dataset `name`, replacing any dataset of that name.
-fn replace<T: hdf5::H5Type>(group: &hdf5::Group, name: &str, values: impl Iterator<Item = T>) -> hdf5::Result<()> {
+/// Write `values` as the 1-D dataset `name`: resized and rewritten in place when it exists,
+/// so that a reader of the running file never finds it missing; created extendable otherwise.
+pub(crate) fn replace<T: hdf5::H5Type>(group: &hdf5::Group, name: &str, values: impl Iterator<Item = T>) -> hdf5::Result<()> {
     let data: Vec<T> = values.collect();
     if group.link_exists(name) {
+        let dataset = group.dataset(name)?;
+        if dataset.is_resizable() {
+            dataset.resize(data.len())?;
+            return dataset.write_raw(&data[..]);
+        }
         group.unlink(name)?;
     }
-    group.new_dataset_builder().with_data(&data[..]).create(name)?;
-    Ok(())
+    let dataset = group.new_dataset::<T>().chunk(1024).shape(0..).create(name)?;
+    dataset.resize(data.len())?;
+    dataset.write_raw(&data[..])
+}
+
+/// Set a text attribute, rewriting it in place when it exists (a reader never finds it missing).
+pub(crate) fn set_text_attr(location: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
+    let v: VarLenUnicode = value.parse().map_err(|e| hdf5::Error::from(format!("{e:?}")))?;
+    match location.attr(name) {
+        Ok(attr) => attr.write_scalar(&v),
+        Err(_) => location.new_attr::<VarLenUnicode>().create(name)?.write_scalar(&v),
+    }
 }
 
 fn write_vectors(group: &hdf5::Group, name: &str, v: &[DVec3]) -> hdf5::Result<()> {

@@ -114,6 +114,9 @@ pub struct Output {
     /// Steps between snapshots; 0 for first and last only.
     pub snapshot_every: u64,
     pub error: Option<String>,
+    /// A snapshot was written in this step: the records go into the file with it, so that a
+    /// run killed outright loses at most one snapshot interval.
+    pub records_due: bool,
     /// Scratch arrays a snapshot is gathered into (allocated once).
     pub positions: Vec<DVec3>,
     pub velocities: Vec<DVec3>,
@@ -152,6 +155,8 @@ pub struct FlowRecord {
     pub next_field: f64,
     pub file: Option<FlowFile>,
     pub error: Option<String>,
+    /// A field was written in this step: the records go into the file with it.
+    pub records_due: bool,
     pub started: std::time::Instant,
 }
 

@@ -20,7 +20,7 @@ use super::write_snapshots::write_snapshot_now;
 use crate::checkpoint::{check_run_file, check_same_scene, Checkpoint, CheckpointError};
 use crate::flow::output::FlowFile;
 use crate::flow::solver::ChannelFlow;
-use crate::output::{OutputError, RunFile, RunHeader};
+use crate::output::{partial_path, publish, OutputError, RunFile, RunHeader};
 use crate::scene::{Scene, SceneError};
 use crate::setup::Derived;
 use bevy_ecs::prelude::*;
@@ -290,7 +290,7 @@ impl Simulation {
     pub fn reopen_output(&mut self, path: &Path) -> Result<(), SetupError> {
         check_run_file(path, &self.scene).map_err(|message| SetupError::Resume { path: path.to_path_buf(), message })?;
         if !self.has_grains() {
-            let file = hdf5::File::open_rw(path).map_err(|source| OutputError { path: path.to_path_buf(), source })?;
+            let file = crate::output::open_rw_unlocked(path).map_err(|source| OutputError { path: path.to_path_buf(), source })?;
             let step = self.solver().step;
             self.world.resource_mut::<FlowRecord>().file = Some(FlowFile::reopen(file, path, step, false)?);
             write_records(&mut self.world, "running")?;
@@ -310,8 +310,23 @@ impl Simulation {
     }
 
     /// Write the run to `path`: the header and the initial snapshot and field now, the rest as
-    /// it runs.
+    /// it runs. The file is set up under `<path>.partial` and moved to `path` once that has
+    /// worked, so that a failed set-up leaves an earlier file at `path` whole.
     pub fn open_output(&mut self, path: &Path) -> Result<(), SetupError> {
+        let opened = self.open_partial_output(path).and_then(|_| publish(&partial_path(path), path).map_err(SetupError::from));
+        if opened.is_err() {
+            if let Some(mut record) = self.world.get_resource_mut::<FlowRecord>() {
+                record.file = None;
+            }
+            if let Some(mut output) = self.world.get_resource_mut::<Output>() {
+                output.file = None;
+            }
+            let _ = std::fs::remove_file(partial_path(path));
+        }
+        opened
+    }
+
+    fn open_partial_output(&mut self, path: &Path) -> Result<(), SetupError> {
         if !self.has_grains() {
             let header = flow_header(self.solver(), &self.scene, &self.scene_text);
             let file = FlowFile::create(path, &header)?;
@@ -418,6 +433,9 @@ impl Simulation {
                 }
                 if let Some(what) = world.get_resource_mut::<Output>().and_then(|mut o| o.error.take()) {
                     return Err(failure_of(world, "output", what));
+                }
+                if take_records_due(world) {
+                    write_records(world, "running").map_err(|e| failure_of(world, "output", e.to_string()))?;
                 }
                 let (step, time) = finest_clock(world);
                 if let Some(plan) = checkpoints.as_mut() {
@@ -580,6 +598,13 @@ fn output_path_of(world: &World) -> Option<&Path> {
         Some(o) => o.file.as_ref().map(|f| f.path()),
         None => world.get_resource::<FlowRecord>().and_then(|r| r.file.as_ref()).map(|f| f.path()),
     }
+}
+
+/// Whether a snapshot or a field was written in the last step (and clear that).
+fn take_records_due(world: &mut World) -> bool {
+    let grains = world.get_resource_mut::<Output>().is_some_and(|mut o| std::mem::take(&mut o.records_due));
+    let flow = world.get_resource_mut::<FlowRecord>().is_some_and(|mut r| std::mem::take(&mut r.records_due));
+    grains || flow
 }
 
 /// The checkpoint of the run now: every registered state, one loop.

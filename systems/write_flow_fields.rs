@@ -16,8 +16,9 @@ pub fn write_flow_fields(flow: Res<FlowField>, mut record: ResMut<FlowRecord>) {
 pub fn write_field_now(flow: &FlowField, record: &mut FlowRecord) {
     let Some(file) = record.file.as_mut() else { return };
     let (u, v, w) = flow.solver.velocity();
-    if let Err(e) = file.write_field(flow.solver.step, flow.solver.time, &u, &v, &w) {
-        record.error = Some(e.to_string());
+    match file.write_field(flow.solver.step, flow.solver.time, &u, &v, &w) {
+        Ok(()) => record.records_due = true,
+        Err(e) => record.error = Some(e.to_string()),
     }
 }
 

@@ -23,7 +23,8 @@ pub fn write_snapshot_now(clock: &Clock, output: &mut Output, grains: &Query<(&G
         output.velocities[i] = v.0;
         output.angular_velocities[i] = w.0;
     }
-    if let Err(e) = file.write_snapshot(clock.step, clock.time, &output.positions, &output.velocities, &output.angular_velocities) {
-        output.error = Some(e.to_string());
+    match file.write_snapshot(clock.step, clock.time, &output.positions, &output.velocities, &output.angular_velocities) {
+        Ok(()) => output.records_due = true,
+        Err(e) => output.error = Some(e.to_string()),
     }
 }

@@ -15,7 +15,6 @@
 //! ```
 
 use crate::output::OutputError;
-use hdf5::types::VarLenUnicode;
 use std::path::{Path, PathBuf};
 
 /// One row of the flow's time series (the state after the step).
@@ -68,26 +67,20 @@ pub struct FlowFile {
 }
 
 fn string_attr(location: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
-    let v: VarLenUnicode = value.parse().map_err(|e| hdf5::Error::from(format!("{e:?}")))?;
-    if location.attr(name).is_ok() {
-        location.delete_attr(name)?;
-    }
-    location.new_attr::<VarLenUnicode>().create(name)?.write_scalar(&v)
+    crate::output::set_text_attr(location, name, value)
 }
 
 fn replace(group: &hdf5::Group, name: &str, data: &[f64]) -> hdf5::Result<()> {
-    if group.link_exists(name) {
-        group.unlink(name)?;
-    }
-    group.new_dataset_builder().with_data(data).create(name)?;
-    Ok(())
+    crate::output::replace(group, name, data.iter().copied())
 }
 
 impl FlowFile {
     /// A new file holding the flow only, with the scene attributes at its root.
+    /// Written as `<path>.partial` until it is moved into place (`output::publish`), as a run
+    /// file is.
     pub fn create(path: &Path, h: &FlowHeader) -> Result<FlowFile, OutputError> {
         let wrap = |source| OutputError { path: path.to_path_buf(), source };
-        let file = hdf5::File::create(path).map_err(wrap)?;
+        let file = crate::output::create_unlocked(&crate::output::partial_path(path)).map_err(wrap)?;
         (|| -> hdf5::Result<()> {
             string_attr(&file, "scene", h.scene_text)?;
             string_attr(&file, "scene_name", h.scene_name)?;

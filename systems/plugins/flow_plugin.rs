@@ -82,6 +82,7 @@ fn flow_record(scene: &Scene, spec: &FlowSpec, solver: &ChannelFlow) -> FlowReco
         next_field: spec.field_interval.unwrap_or(0.0),
         file: None,
         error: None,
+        records_due: false,
         started: std::time::Instant::now(),
     }
 }

@@ -20,6 +20,7 @@ impl Plugin for OutputPlugin {
             file: None,
             snapshot_every,
             error: None,
+            records_due: false,
             positions: vec![DVec3::ZERO; n],
             velocities: vec![DVec3::ZERO; n],
             angular_velocities: vec![DVec3::ZERO; n],

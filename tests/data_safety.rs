@@ -1,0 +1,103 @@
+//! Nothing already written is lost (issue 11, "Data that is lost today"): each test reproduces
+//! a way a run used to destroy or hide data, through the `bedload` binary as a user meets it.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn bedload(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_bedload")).args(args).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+/// 200 grains poured for `duration` s with a snapshot every 1 ms.
+fn pour(duration: f64) -> String {
+    format!(
+        r#"Scene(
+    name: "pour",
+    domain: Domain(lx: 0.01, ly: 0.01, lz: 0.01),
+    material: Material(youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: 0.5, friction: 0.6),
+    grains: Grains(diameter: 8e-4, density: 1161, placement: Random(count: 200, z_min: 0.001, z_max: 0.009)),
+    time: TimeStepping(dem_step: Auto(0.02), duration: {duration}),
+    output: Output(snapshot_interval: 0.001, series_interval: 0.0005),
+)
+"#
+    )
+}
+
+fn status(path: &Path) -> String {
+    let file = hdf5::File::open(path).unwrap();
+    file.attr("status").unwrap().read_scalar::<hdf5::types::VarLenUnicode>().unwrap().as_str().to_string()
+}
+
+/// A run into a file that another program holds open (as h5py does) used to truncate that
+/// file to 0 bytes and then fail on HDF5's lock. The new run is written under another name and
+/// moved into place once set up: it completes, and the reader keeps the file it opened.
+#[test]
+fn a_run_into_a_file_held_open_elsewhere_destroys_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("pour.ron");
+    std::fs::write(&scene, pour(0.002)).unwrap();
+    let out = dir.path().join("pour.h5");
+    let (code, _, err) = bedload(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let held = hdf5::File::open(&out).unwrap();
+    let before: Vec<f64> = held.dataset("series/time").unwrap().read_raw().unwrap();
+
+    std::fs::write(&scene, pour(0.003)).unwrap();
+    let (code, _, err) = bedload(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(status(&out), "complete");
+    let again: Vec<f64> = held.dataset("series/time").unwrap().read_raw().unwrap();
+    assert_eq!(again, before, "the reader's file changed under it");
+    let new: Vec<f64> = hdf5::File::open(&out).unwrap().dataset("series/time").unwrap().read_raw().unwrap();
+    assert!(new.last() > before.last(), "the new run is in place");
+    assert!(!dir.path().join("pour.h5.partial").exists());
+}
+
+/// A run file is readable while the run goes on, by a reader with HDF5's default settings (the
+/// writer used to hold HDF5's lock, which refused h5py and `bedload analyze` with errno 11);
+/// snapshots appear as they are written, with the series up to the last of them.
+#[test]
+fn a_reader_polls_a_running_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("pour.ron");
+    std::fs::write(&scene, pour(0.2)).unwrap();
+    let out = dir.path().join("live.h5");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_bedload"))
+        .args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "1"])
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    let mut seen = Vec::new();
+    let mut analyzed = false;
+    while child.try_wait().unwrap().is_none() && started.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(100));
+        let Ok(file) = hdf5::File::open(&out) else { continue };
+        let status = file.attr("status").and_then(|a| a.read_scalar::<hdf5::types::VarLenUnicode>()).map(|s| s.to_string()).unwrap_or_default();
+        let snapshots = file.group("snapshots").and_then(|g| g.member_names()).map(|m| m.len()).unwrap_or(0);
+        // Without a lock between them, a read can meet the writer mid-flush: such a sample is
+        // skipped, and enough whole ones must remain.
+        let series: Vec<f64> = file.dataset("series/time").and_then(|d| d.read_raw()).unwrap_or_default();
+        drop(file);
+        if status == "running" && snapshots > 2 && !series.is_empty() {
+            seen.push((snapshots, series.last().copied().unwrap_or(0.0)));
+            if !analyzed {
+                let (code, _, err) = bedload(&["analyze", "run", out.to_str().unwrap(), "--json"]);
+                assert_eq!(code, 0, "analyze on a live file: {err}");
+                analyzed = true;
+            }
+        }
+    }
+    let done = child.wait().unwrap();
+    assert!(done.success());
+    assert!(seen.len() >= 2 && analyzed, "the running file was read {} times", seen.len());
+    assert!(seen.last().unwrap().0 > seen[0].0, "snapshots appear while it runs: {seen:?}");
+    // The series is written right after each snapshot: a reader sees it reach the snapshot
+    // before the last (the last may have been flushed just before its series), to within one
+    // series interval (0.5 ms; the two intervals round to whole steps apart).
+    for &(snapshots, last_row) in &seen {
+        assert!(last_row >= 0.001 * (snapshots - 2) as f64 - 0.0005 - 1e-9, "{snapshots} snapshots, series to {last_row} s");
+    }
+}
