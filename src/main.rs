@@ -7,6 +7,12 @@ use cli::arguments::{Cli, Command};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    // HDF5's file lock would refuse every reader (h5py, `bedload analyze`) of a run file while
+    // the run writes it. The run writes each record whole and flushes it, so readers need no
+    // lock; a user's own setting is kept.
+    if std::env::var_os("HDF5_USE_FILE_LOCKING").is_none() {
+        std::env::set_var("HDF5_USE_FILE_LOCKING", "FALSE");
+    }
     let cli = Cli::parse();
     match cli.command {
         Command::Run { scene, out, threads, resume } => match resume {

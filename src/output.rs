@@ -70,7 +70,7 @@ impl RunFile {
     /// earlier file at `path` stays whole if the set-up fails.
     pub fn create(path: &Path, header: &RunHeader) -> Result<RunFile, OutputError> {
         let wrap = |source| OutputError { path: path.to_path_buf(), source };
-        let file = create_unlocked(&partial_path(path)).map_err(wrap)?;
+        let file = hdf5::File::create(partial_path(path)).map_err(wrap)?;
         let run = RunFile {
             path: path.to_path_buf(),
             file,
@@ -87,7 +87,7 @@ impl RunFile {
     /// "running" until the run closes it.
     pub fn reopen(path: &Path, step: u64) -> Result<RunFile, OutputError> {
         let wrap = |source| OutputError { path: path.to_path_buf(), source };
-        let file = open_rw_unlocked(path).map_err(wrap)?;
+        let file = hdf5::File::open_rw(path).map_err(wrap)?;
         let (grain_count, bed_count, snapshots) = (|| -> hdf5::Result<_> {
             let grains = file.dataset("grains/radius")?.size();
             let bed = file.dataset("bed/radii")?.size();
@@ -193,18 +193,6 @@ impl RunFile {
 /// The name a new run file is written under until it is set up.
 pub fn partial_path(path: &Path) -> PathBuf {
     PathBuf::from(format!("{}.partial", path.display()))
-}
-
-/// A new HDF5 file without HDF5's file lock: readers with default settings (h5py, `bedload
-/// analyze`) can open it while the run writes it. Every write is followed by a flush, so what
-/// they read is whole up to the last flush.
-pub(crate) fn create_unlocked(path: &Path) -> hdf5::Result<hdf5::File> {
-    hdf5::File::with_options().with_fapl(|p| p.file_locking(false)).create(path)
-}
-
-/// An existing run file opened to continue it, without HDF5's file lock (see `create_unlocked`).
-pub fn open_rw_unlocked(path: &Path) -> hdf5::Result<hdf5::File> {
-    hdf5::File::with_options().with_fapl(|p| p.file_locking(false)).open_rw(path)
 }
 
 /// Rename a file set up under its partial name into place.

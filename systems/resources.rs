@@ -71,10 +71,10 @@ pub struct RunFailure {
 }
 
 impl RunFailure {
-    /// What failed: a grain (with its entity), or "flow" or "output".
+    /// What failed: a grain (with its entity), or "flow", "output" or "signal".
     fn subject(&self) -> String {
         match self.entity.as_str() {
-            "flow" | "output" => self.entity.clone(),
+            "flow" | "output" | "signal" => self.entity.clone(),
             entity => format!("grain {} (entity {entity})", self.grain),
         }
     }

@@ -27,6 +27,8 @@ use bevy_ecs::prelude::*;
 use bevy_ecs::system::SystemState;
 use glam::DVec3;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
 
 #[derive(Debug, thiserror::Error)]
 pub enum SetupError {
@@ -151,6 +153,8 @@ pub struct Simulation {
     /// The DEM's derived constants (scenes with grains).
     pub derived: Option<Derived>,
     pub checkpoints: Option<CheckpointPlan>,
+    /// Set (to the signal's number) by a signal handler: the run stops after the step.
+    stop: Option<Arc<AtomicUsize>>,
 }
 
 fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, SetupError> {
@@ -231,6 +235,7 @@ impl Simulation {
             scene_path: path.to_path_buf(),
             derived,
             checkpoints: None,
+            stop: None,
         };
         if sim.has_grains() {
             sim.push_series_row();
@@ -290,7 +295,7 @@ impl Simulation {
     pub fn reopen_output(&mut self, path: &Path) -> Result<(), SetupError> {
         check_run_file(path, &self.scene).map_err(|message| SetupError::Resume { path: path.to_path_buf(), message })?;
         if !self.has_grains() {
-            let file = crate::output::open_rw_unlocked(path).map_err(|source| OutputError { path: path.to_path_buf(), source })?;
+            let file = hdf5::File::open_rw(path).map_err(|source| OutputError { path: path.to_path_buf(), source })?;
             let step = self.solver().step;
             self.world.resource_mut::<FlowRecord>().file = Some(FlowFile::reopen(file, path, step, false)?);
             write_records(&mut self.world, "running")?;
@@ -379,6 +384,22 @@ impl Simulation {
         }
     }
 
+    /// Stop after the step in which `flag` becomes non-zero (a signal handler sets it to the
+    /// signal's number); the run then returns a failure with entity "signal".
+    pub fn stop_on(&mut self, flag: Arc<AtomicUsize>) {
+        self.stop = Some(flag);
+    }
+
+    /// The signal that stopped the run (see `stop_on`), if one did.
+    pub fn stopped_by(&self) -> Option<i32> {
+        self.stop.as_ref().map(|f| f.load(Ordering::Relaxed) as i32).filter(|&s| s != 0)
+    }
+
+    /// Steps of the finest clock done so far (DEM steps; flow steps without grains).
+    pub fn run_steps_done(&self) -> u64 {
+        finest_clock(&self.world).0
+    }
+
     /// Use `threads` workers from now on (default: one per core). Results do not depend on it.
     pub fn set_threads(&mut self, threads: usize) -> Result<(), SetupError> {
         self.pool = thread_pool(Some(threads))?;
@@ -418,7 +439,7 @@ impl Simulation {
         every: u64,
         mut progress: impl FnMut(&World) + Send,
     ) -> Result<(), RunFailure> {
-        let Simulation { world, stages, saved, pool, checkpoints, scene_text, .. } = self;
+        let Simulation { world, stages, saved, pool, checkpoints, scene_text, stop, .. } = self;
         pool.install(|| {
             while go_on(world) {
                 stages.step(world);
@@ -452,6 +473,9 @@ impl Simulation {
                 }
                 if step % every.max(1) == 0 {
                     progress(world);
+                }
+                if let Some(signal) = stop.as_ref().map(|f| f.load(Ordering::Relaxed)).filter(|&s| s != 0) {
+                    return Err(failure_of(world, "signal", format!("interrupted (signal {signal})")));
                 }
             }
             Ok(())

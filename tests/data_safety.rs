@@ -101,3 +101,47 @@ fn a_reader_polls_a_running_file() {
         assert!(last_row >= 0.001 * (snapshots - 2) as f64 - 0.0005 - 1e-9, "{snapshots} snapshots, series to {last_row} s");
     }
 }
+
+/// Ctrl-C (SIGINT) and SIGTERM used to kill a run with no message, its status left "running"
+/// and its series lost. Now the run finishes the step, writes its records and a checkpoint, sets
+/// `status = "stopped: interrupted"` and exits with 130 or 143; the checkpoint resumes it.
+#[test]
+fn an_interrupted_run_keeps_its_records_and_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("pour.ron");
+    std::fs::write(&scene, pour(0.03)).unwrap();
+    for (signal, code) in [("-INT", 130), ("-TERM", 143)] {
+        let out = dir.path().join(format!("stopped{code}.h5"));
+        let mut child = Command::new(env!("CARGO_BIN_EXE_bedload"))
+            .args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "1"])
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Once a few snapshots are in the file, the run is well under way.
+        let started = Instant::now();
+        loop {
+            std::thread::sleep(Duration::from_millis(50));
+            let snapshots = hdf5::File::open(&out).and_then(|f| f.group("snapshots")?.member_names()).map(|m| m.len()).unwrap_or(0);
+            if snapshots >= 3 || started.elapsed() > Duration::from_secs(30) {
+                break;
+            }
+        }
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before the signal");
+        Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
+        let output = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(code), "{err}");
+        assert!(err.contains("interrupted at t =") && err.contains("--resume"), "{err}");
+        assert_eq!(status(&out), "stopped: interrupted");
+        let file = hdf5::File::open(&out).unwrap();
+        let series: Vec<f64> = file.dataset("series/time").unwrap().read_raw().unwrap();
+        let snapshots = file.group("snapshots").unwrap().member_names().unwrap().len();
+        assert!(series.len() > 5 && *series.last().unwrap() >= 0.001 * (snapshots as f64 - 2.0), "{} rows to {:?}", series.len(), series.last());
+        drop(file);
+        let checkpoint = dir.path().join(format!("stopped{code}.checkpoint.h5"));
+        assert!(checkpoint.exists());
+        let (resumed, _, err) = bedload(&["run", scene.to_str().unwrap(), "--resume", checkpoint.to_str().unwrap()]);
+        assert_eq!(resumed, 0, "{err}");
+        assert_eq!(status(&out), "complete");
+    }
+}

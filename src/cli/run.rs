@@ -4,7 +4,10 @@
 use super::progress::Progress;
 use bedload::scene::Scene;
 use bedload::setup::checks::{missing_inputs, needs_lines};
-use bedload::systems::simulation::Simulation;
+use bedload::systems::resources::{Clock, FlowField, RunFailure};
+use bedload::systems::simulation::{checkpoint_path_for, Simulation};
+use std::sync::atomic::{AtomicBool, AtomicUsize};
+use std::sync::Arc;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -42,7 +45,12 @@ pub fn sweep(scenes: &[PathBuf], dir: &Path, threads: Option<usize>) -> ExitCode
             }
         };
         let label = format!("[{}/{} {name}] ", k + 1, scenes.len());
-        if run(scene, Some(dir.join(format!("{name}.h5"))), threads, &label) != ExitCode::SUCCESS {
+        let code = run(scene, Some(dir.join(format!("{name}.h5"))), threads, &label);
+        if code == ExitCode::from(130) || code == ExitCode::from(143) {
+            eprintln!("sweep: interrupted at {}; the scenes after it did not run", scene.display());
+            return code;
+        }
+        if code != ExitCode::SUCCESS {
             failed.push(scene.display().to_string());
         }
     }
@@ -55,31 +63,66 @@ pub fn sweep(scenes: &[PathBuf], dir: &Path, threads: Option<usize>) -> ExitCode
     }
 }
 
-/// Close a run: its status into the file, then the outcome for the person at the terminal.
-fn close<E: std::fmt::Display>(
-    result: Result<(), E>,
-    finish: impl FnOnce(&str) -> Result<(), bedload::output::OutputError>,
-    done: String,
-    out: &Path,
-) -> ExitCode {
-    let status = match &result {
-        Ok(()) => "complete".to_string(),
-        Err(f) => format!("stopped: {f}"),
+/// Close a run: its status into the file, then the outcome for the person at the terminal. An
+/// interrupted run (SIGINT, SIGTERM) also leaves a checkpoint to resume from, and exits with
+/// 128 + the signal's number (130, 143), as a shell expects.
+fn close(mut sim: Simulation, result: Result<(), RunFailure>, done: String, out: &Path, scene_path: &Path) -> ExitCode {
+    let signal = match &result {
+        Err(f) if f.entity == "signal" => sim.stopped_by(),
+        _ => None,
     };
-    if let Err(e) = finish(&status) {
+    let status = match (&result, signal) {
+        (Ok(()), _) => "complete".to_string(),
+        (Err(_), Some(_)) => "stopped: interrupted".to_string(),
+        (Err(f), None) => format!("stopped: {f}"),
+    };
+    let checkpoint = checkpoint_path_for(out);
+    if signal.is_some() {
+        if let Err(e) = sim.write_checkpoint(&checkpoint) {
+            eprintln!("error: {e}");
+        }
+    }
+    if let Err(e) = sim.finish(&status) {
         eprintln!("error: {e}");
         return ExitCode::from(1);
     }
-    match result {
-        Ok(()) => {
+    match (result, signal) {
+        (Ok(()), _) => {
             eprintln!("done: {done}; wrote {}", out.display());
             ExitCode::SUCCESS
         }
-        Err(f) => {
+        (Err(f), Some(number)) => {
+            eprintln!(
+                "interrupted at t = {:.6e} s (step {}); {} holds everything up to here and {} the state to go on from:\n  bedload run {} --resume {}",
+                f.time,
+                f.step,
+                out.display(),
+                checkpoint.display(),
+                scene_path.display(),
+                checkpoint.display()
+            );
+            ExitCode::from((128 + number).min(255) as u8)
+        }
+        (Err(f), None) => {
             eprintln!("error: run stopped at {f}\nthe file {} holds everything up to that step", out.display());
             ExitCode::from(1)
         }
     }
+}
+
+/// SIGINT and SIGTERM ask the run to stop after the current step (a second one ends the
+/// process at once): the flag holds the signal's number.
+fn watch_signals() -> Arc<AtomicUsize> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let flag = Arc::new(AtomicUsize::new(0));
+    let seen = Arc::new(AtomicBool::new(false));
+    for signal in [SIGINT, SIGTERM] {
+        // Registered first, so that it sees the flag of an earlier signal.
+        let _ = signal_hook::flag::register_conditional_shutdown(signal, 128 + signal, Arc::clone(&seen));
+        let _ = signal_hook::flag::register(signal, Arc::clone(&seen));
+        let _ = signal_hook::flag::register_usize(signal, Arc::clone(&flag), signal as usize);
+    }
+    flag
 }
 
 /// Threads, then the run file (`--out`, else the scene's output.path, else <scene name>.h5)
@@ -107,34 +150,6 @@ fn prepare(sim: &mut Simulation, scene_path: &Path, out: Option<PathBuf>, thread
         ExitCode::from(2)
     })?;
     Ok(out)
-}
-
-/// Run an opened flow simulation to the end of its scene, with progress, checkpoints and close.
-fn run_flow_prepared(mut sim: Simulation, out: PathBuf, label: &str) -> ExitCode {
-    sim.plan_checkpoints(bedload::systems::simulation::checkpoint_path_for(&out));
-    let duration = sim.scene.time.duration;
-    let g = sim.solver().geometry;
-    eprintln!("bedload: {} — flow only, {} × {} × {} grid, {} s, writing {}", sim.scene.name, g.nx, g.ny, g.nz, duration, out.display());
-    let mut progress = Progress::new();
-    let first = sim.solver().step;
-    let result = sim.run(1, |world| {
-        let s = &world.resource::<bedload::systems::resources::FlowField>().solver;
-        let rate = (s.step - first) as f64 / progress.elapsed().max(1e-9);
-        let (_, re_tau) = s.friction();
-        let msg = format!(
-            "{label}t = {:.4e}/{:.4e} s, {:.1} steps/s, CFL {:.2}, U_b {:.4e}, Re_τ {:.1}",
-            s.time,
-            duration,
-            rate,
-            s.advection_rate * s.last_dt,
-            s.bulk_velocity(),
-            re_tau
-        );
-        progress.update(s.time / duration, msg);
-    });
-    progress.bar.finish_and_clear();
-    let done = format!("{} flow steps in {:.1} s", sim.solver().step - first, progress.elapsed());
-    close(result, |status| sim.finish(status), done, &out)
 }
 
 pub fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, label: &str) -> ExitCode {
@@ -196,33 +211,56 @@ fn continue_output(sim: &mut Simulation, checkpoint: &Path, out: Option<PathBuf>
     Ok(out)
 }
 
-/// Run an opened simulation to the end of its scene, with progress, checkpoints and close.
-fn run_prepared(sim: Simulation, out: PathBuf, label: &str) -> ExitCode {
-    let Some(derived) = sim.derived.clone() else {
-        return run_flow_prepared(sim, out, label);
-    };
-    let mut sim = sim;
-    sim.plan_checkpoints(bedload::systems::simulation::checkpoint_path_for(&out));
-    let total = derived.steps;
+/// Run an opened simulation to the end of its scene, with progress, checkpoints, signals and
+/// the close.
+fn run_prepared(mut sim: Simulation, out: PathBuf, label: &str) -> ExitCode {
+    sim.plan_checkpoints(checkpoint_path_for(&out));
+    sim.stop_on(watch_signals());
     let duration = sim.scene.time.duration;
-    eprintln!(
-        "bedload: {} — {} grains, {} steps of {:.3e} s, writing {}",
-        sim.scene.name,
-        sim.contact_state().positions.len(),
-        total,
-        derived.dem_step,
-        out.display()
-    );
+    let total = sim.derived.as_ref().map(|d| d.steps);
+    match &sim.derived {
+        Some(d) => eprintln!(
+            "bedload: {} — {} grains, {} steps of {:.3e} s, writing {}",
+            sim.scene.name,
+            sim.contact_state().positions.len(),
+            d.steps,
+            d.dem_step,
+            out.display()
+        ),
+        None => {
+            let g = sim.solver().geometry;
+            eprintln!("bedload: {} — flow only, {} × {} × {} grid, {} s, writing {}", sim.scene.name, g.nx, g.ny, g.nz, duration, out.display())
+        }
+    }
     let mut progress = Progress::new();
-    let every = (total / 1000).max(1);
-    let first = sim.clock().step;
+    let every = total.map_or(1, |t| (t / 1000).max(1));
+    let first = sim.run_steps_done();
     let result = sim.run(every, |world| {
-        let clock = world.resource::<bedload::systems::resources::Clock>();
-        let rate = (clock.step - first) as f64 / progress.elapsed().max(1e-9);
-        let msg = format!("{label}t = {:.4e}/{:.4e} s, {:.0} steps/s", clock.time, duration, rate);
-        progress.update(clock.step as f64 / total as f64, msg);
+        let (fraction, msg) = match world.get_resource::<Clock>() {
+            Some(clock) => {
+                let rate = (clock.step - first) as f64 / progress.elapsed().max(1e-9);
+                (clock.time / duration, format!("{label}t = {:.4e}/{:.4e} s, {:.0} steps/s", clock.time, duration, rate))
+            }
+            None => {
+                let s = &world.resource::<FlowField>().solver;
+                let rate = (s.step - first) as f64 / progress.elapsed().max(1e-9);
+                let (_, re_tau) = s.friction();
+                let cfl = s.advection_rate * s.last_dt;
+                let msg = format!(
+                    "{label}t = {:.4e}/{:.4e} s, {:.1} steps/s, CFL {cfl:.2}, U_b {:.4e}, Re_τ {re_tau:.1}",
+                    s.time,
+                    duration,
+                    rate,
+                    s.bulk_velocity()
+                );
+                (s.time / duration, msg)
+            }
+        };
+        progress.update(fraction, msg);
     });
     progress.bar.finish_and_clear();
-    let done = format!("{} steps in {:.1} s", sim.clock().step - first, progress.elapsed());
-    close(result, |status| sim.finish(status), done, &out)
+    let kind = if sim.has_grains() { "steps" } else { "flow steps" };
+    let done = format!("{} {kind} in {:.1} s", sim.run_steps_done() - first, progress.elapsed());
+    let scene_path = sim.scene_path.clone();
+    close(sim, result, done, &out, &scene_path)
 }

@@ -80,7 +80,7 @@ impl FlowFile {
     /// file is.
     pub fn create(path: &Path, h: &FlowHeader) -> Result<FlowFile, OutputError> {
         let wrap = |source| OutputError { path: path.to_path_buf(), source };
-        let file = crate::output::create_unlocked(&crate::output::partial_path(path)).map_err(wrap)?;
+        let file = hdf5::File::create(crate::output::partial_path(path)).map_err(wrap)?;
         (|| -> hdf5::Result<()> {
             string_attr(&file, "scene", h.scene_text)?;
             string_attr(&file, "scene_name", h.scene_name)?;
