@@ -123,7 +123,18 @@ impl Checkpoint {
     /// Write atomically: `<path>.partial`, synced, then renamed over `path`.
     pub fn write(&self, path: &Path) -> Result<(), CheckpointError> {
         let partial = PathBuf::from(format!("{}.partial", path.display()));
+        let written = self.write_partial(path, &partial);
+        if written.is_err() {
+            // The previous checkpoint stays; a broken new one is not left beside it.
+            let _ = std::fs::remove_file(&partial);
+        }
+        written
+    }
+
+    fn write_partial(&self, path: &Path, partial: &Path) -> Result<(), CheckpointError> {
         let fail = |message: String| CheckpointError::File { path: path.to_path_buf(), message };
+        let bytes = 8 * (self.floats.values().map(Vec::len).sum::<usize>() + self.integers.values().map(Vec::len).sum::<usize>()) as u64;
+        crate::output::ensure_space(path, bytes).map_err(|e| fail(format!("{}; the previous checkpoint is kept", e.source)))?;
         let result = (|| -> hdf5::Result<()> {
             let file = hdf5::File::create(&partial)?;
             let text = |s: &str| s.parse::<hdf5::types::VarLenUnicode>().map_err(|e| hdf5::Error::from(format!("{e:?}")));
@@ -144,8 +155,8 @@ impl Checkpoint {
             Ok(())
         })();
         result.map_err(|e| fail(format!("cannot write {}: {e}", partial.display())))?;
-        std::fs::File::open(&partial).and_then(|f| f.sync_all()).map_err(|e| fail(format!("cannot sync {}: {e}", partial.display())))?;
-        std::fs::rename(&partial, path).map_err(|e| fail(format!("cannot move {} into place: {e}", partial.display())))
+        std::fs::File::open(partial).and_then(|f| f.sync_all()).map_err(|e| fail(format!("cannot sync {}: {e}", partial.display())))?;
+        std::fs::rename(partial, path).map_err(|e| fail(format!("cannot move {} into place: {e}", partial.display())))
     }
 
     pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {

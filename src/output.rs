@@ -150,6 +150,7 @@ impl RunFile {
         velocities: &[DVec3],
         angular: &[DVec3],
     ) -> Result<(), OutputError> {
+        ensure_space(&self.path, 8 * 3 * (positions.len() + velocities.len() + angular.len()) as u64)?;
         let result = (|| -> hdf5::Result<()> {
             let group = self.file.group("snapshots")?.create_group(&format!("{:06}", self.snapshots.len()))?;
             group.new_attr::<f64>().create("time")?.write_scalar(&time)?;
@@ -167,6 +168,10 @@ impl RunFile {
 
     /// Replace the time series with `rows` and record the run status; flushes the file.
     pub fn write_series(&mut self, rows: &[SeriesRow], status: &str) -> Result<(), OutputError> {
+        // The status alone (a closing write) goes through whatever the space.
+        if status == "running" {
+            ensure_space(&self.path, 7 * 8 * rows.len() as u64)?;
+        }
         let result = (|| -> hdf5::Result<()> {
             let series = self.file.group("series")?;
             replace(&series, "time", rows.iter().map(|r| r.time))?;
@@ -193,6 +198,34 @@ impl RunFile {
 /// The name a new run file is written under until it is set up.
 pub fn partial_path(path: &Path) -> PathBuf {
     PathBuf::from(format!("{}.partial", path.display()))
+}
+
+/// Bytes free to an unprivileged writer on the file system that holds `path` (or its folder).
+pub fn free_bytes(path: &Path) -> Option<u64> {
+    let dir = if path.is_dir() { path } else { path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new(".")) };
+    let c = std::ffi::CString::new(dir.as_os_str().as_encoded_bytes()).ok()?;
+    let mut stat: libc::statvfs = unsafe { std::mem::zeroed() };
+    // SAFETY: `c` is a valid NUL-terminated path and `stat` a properly sized out-parameter.
+    (unsafe { libc::statvfs(c.as_ptr(), &mut stat) } == 0).then(|| stat.f_bavail as u64 * stat.f_frsize as u64)
+}
+
+/// Room left for the metadata and the status of a file whose next write is refused.
+const SPACE_RESERVE: u64 = 64 * 1024;
+
+/// Refuse a write of about `bytes` that would fill the disk: HDF5 cannot recover from a full
+/// disk in the middle of a write (the file it leaves cannot be read), so the run stops before
+/// it, with every earlier record whole and room left to write its status.
+pub fn ensure_space(path: &Path, bytes: u64) -> Result<(), OutputError> {
+    let need = 2 * bytes + SPACE_RESERVE;
+    match free_bytes(path) {
+        Some(free) if free < need => Err(OutputError {
+            path: path.to_path_buf(),
+            source: hdf5::Error::from(format!(
+                "no space left on the device: {free} bytes free, the next write needs about {need} (twice its {bytes} bytes and a reserve); everything written before it is in the file"
+            )),
+        }),
+        _ => Ok(()),
+    }
 }
 
 /// Rename a file set up under its partial name into place.

@@ -530,13 +530,16 @@ impl Simulation {
         }
         if self.has_grains() {
             self.push_series_row();
-            let last_snapshot_step = self.world.resource::<Output>().file.as_ref().map(|f| f.snapshot_count());
-            if last_snapshot_step.is_some() {
+            let snapshots = self.world.resource::<Output>().file.as_ref().map(|f| f.snapshot_count());
+            if let Some(before) = snapshots {
                 let every = self.world.resource::<Output>().snapshot_every;
                 let step = self.clock().step;
                 if every == 0 || !step.is_multiple_of(every) {
                     self.write_snapshot();
-                    if let Some(file) = self.world.resource::<Output>().file.as_ref() {
+                    // A closing snapshot that could not be written (a full disk) is left out;
+                    // the status says why the run stopped.
+                    self.world.resource_mut::<Output>().error = None;
+                    if let Some(file) = self.world.resource::<Output>().file.as_ref().filter(|f| f.snapshot_count() > before) {
                         file.mark_last_closing()?;
                     }
                 }

@@ -53,7 +53,9 @@ pub fn close_flow_record(world: &mut World, pool: &rayon::ThreadPool) {
     if record.file.as_ref().is_some_and(|f| f.last_step() != Some(step)) {
         write_field_in(world, pool);
         let mut record = world.resource_mut::<FlowRecord>();
-        if let Some(Err(e)) = record.file.as_ref().map(|f| f.mark_last_closing()) {
+        // A closing field that could not be written (a full disk) is left out.
+        record.error = None;
+        if let Some(Err(e)) = record.file.as_ref().filter(|f| f.last_step() == Some(step)).map(|f| f.mark_last_closing()) {
             record.error = Some(e.to_string());
         }
     }

@@ -1,6 +1,7 @@
 //! Nothing already written is lost (issue 11, "Data that is lost today"): each test reproduces
 //! a way a run used to destroy or hide data, through the `bedload` binary as a user meets it.
 
+use bedload::checkpoint::Checkpoint;
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -143,5 +144,59 @@ fn an_interrupted_run_keeps_its_records_and_resumes() {
         let (resumed, _, err) = bedload(&["run", scene.to_str().unwrap(), "--resume", checkpoint.to_str().unwrap()]);
         assert_eq!(resumed, 0, "{err}");
         assert_eq!(status(&out), "complete");
+    }
+}
+
+/// A small tmpfs, unmounted when dropped (mounting needs root, as CI and the sessions have).
+struct SmallDisk(std::path::PathBuf);
+
+impl SmallDisk {
+    fn mount(kib: u64) -> SmallDisk {
+        let dir = tempfile::tempdir().unwrap().keep();
+        let status = Command::new("mount").args(["-t", "tmpfs", "-o", &format!("size={kib}k"), "tmpfs", dir.to_str().unwrap()]).status().unwrap();
+        assert!(status.success(), "cannot mount a {kib} KiB tmpfs at {} (this test needs root)", dir.display());
+        SmallDisk(dir)
+    }
+}
+
+impl Drop for SmallDisk {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+        let _ = std::fs::remove_dir(&self.0);
+    }
+}
+
+/// A full disk used to leave a file no reader could open (the last snapshot broken, one series
+/// row, status "running") and a message about HDF5's cache. Now the write that would not fit
+/// is refused before it starts: the run stops naming the file and the cause, every earlier
+/// snapshot and the series are readable, the status says why, and no `.partial` is left.
+#[test]
+fn a_full_disk_stops_the_run_with_every_earlier_record_readable() {
+    for (case, checkpoints) in [("snapshots", ""), ("checkpoints", ", checkpoint_interval: 0.01")] {
+        let disk = SmallDisk::mount(1500);
+        let scene = disk.0.join("pour.ron");
+        std::fs::write(&scene, pour(0.2).replace("series_interval: 0.0005)", &format!("series_interval: 0.0005{checkpoints})"))).unwrap();
+        let out = disk.0.join("pour.h5");
+        let (code, _, err) = bedload(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "1"]);
+        assert_eq!(code, 1, "{case}: {err}");
+        assert!(err.contains("no space left on the device") && err.contains(disk.0.to_str().unwrap()), "{case}: {err}");
+        let status = status(&out);
+        assert!(status.starts_with("stopped:") && status.contains("no space left"), "{case}: {status}");
+        let file = hdf5::File::open(&out).unwrap();
+        let snapshots = file.group("snapshots").unwrap();
+        let names = snapshots.member_names().unwrap();
+        assert!(names.len() > 10, "{case}: {} snapshots", names.len());
+        for name in &names {
+            let position = snapshots.group(name).unwrap().dataset("position").unwrap().read_2d::<f64>().unwrap();
+            assert_eq!(position.nrows(), 200, "{case}: snapshot {name}");
+        }
+        let series: Vec<f64> = file.dataset("series/time").unwrap().read_raw().unwrap();
+        assert!(*series.last().unwrap() >= 0.001 * (names.len() as f64 - 2.0), "{case}: series to {:?}", series.last());
+        drop(file);
+        let partial: Vec<_> = std::fs::read_dir(&disk.0).unwrap().filter_map(|e| e.ok()).filter(|e| e.path().to_string_lossy().ends_with(".partial")).collect();
+        assert!(partial.is_empty(), "{case}: left {partial:?}");
+        if !checkpoints.is_empty() {
+            assert!(Checkpoint::read(&disk.0.join("pour.checkpoint.h5")).is_ok(), "the previous checkpoint is whole");
+        }
     }
 }

@@ -191,6 +191,7 @@ impl FlowFile {
         let (nx, ny, nz) = self.dims;
         let plane = nx * ny;
         let w_centre: Vec<f64> = (0..nz * plane).map(|i| 0.5 * (w[i] + w[i + plane])).collect();
+        crate::output::ensure_space(&self.path, 8 * (u.len() + v.len() + w_centre.len() + w.len()) as u64)?;
         (|| -> hdf5::Result<()> {
             let group = self.file.group("flow/fields")?.create_group(&format!("{:06}", self.fields.len()))?;
             group.new_attr::<f64>().create("time")?.write_scalar(&time)?;
