@@ -18,11 +18,24 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, thiserror::Error)]
+/// Why a checkpoint could not be written or read.
 pub enum CheckpointError {
     #[error("{path}: {message}")]
-    File { path: PathBuf, message: String },
+    /// The file cannot be written or read.
+    File {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
     #[error("checkpoint entry `{name}`: {message}")]
-    Entry { name: String, message: String },
+    /// An entry is missing or does not fit the scene.
+    Entry {
+        /// The entry.
+        name: String,
+        /// What is wrong.
+        message: String,
+    },
 }
 
 fn missing(name: &str) -> CheckpointError {
@@ -34,39 +47,52 @@ fn wrong_length(name: &str, found: usize, expected: usize) -> CheckpointError {
 }
 
 #[derive(Clone, Debug, Default, PartialEq)]
+/// The whole state of a run as named arrays.
 pub struct Checkpoint {
+    /// The scene's RON text.
     pub scene: String,
+    /// Steps of the finest clock done.
     pub step: u64,
+    /// Simulated time (s).
     pub time: f64,
     /// The run file the checkpointed run was writing.
     pub output: String,
+    /// Float arrays by name.
     pub floats: BTreeMap<String, Vec<f64>>,
+    /// Integer arrays by name.
     pub integers: BTreeMap<String, Vec<u64>>,
 }
 
 /// State that goes into a checkpoint and comes back from one, under a name prefix.
 pub trait Checkpointed {
+    /// Put this state into `checkpoint` under `prefix`.
     fn save(&self, checkpoint: &mut Checkpoint, prefix: &str);
+    /// Take this state back from `checkpoint`.
     fn restore(&mut self, checkpoint: &Checkpoint, prefix: &str) -> Result<(), CheckpointError>;
 }
 
 impl Checkpoint {
+    /// Store floats under `name`.
     pub fn put_floats(&mut self, name: &str, values: impl IntoIterator<Item = f64>) {
         self.floats.insert(name.into(), values.into_iter().collect());
     }
 
+    /// Store integers under `name`.
     pub fn put_integers(&mut self, name: &str, values: impl IntoIterator<Item = u64>) {
         self.integers.insert(name.into(), values.into_iter().collect());
     }
 
+    /// Store vectors under `name`, three floats each.
     pub fn put_vectors(&mut self, name: &str, values: &[DVec3]) {
         self.put_floats(name, values.iter().flat_map(|v| v.to_array()));
     }
 
+    /// The floats stored under `name`.
     pub fn floats(&self, name: &str) -> Result<&[f64], CheckpointError> {
         self.floats.get(name).map(|v| &v[..]).ok_or_else(|| missing(name))
     }
 
+    /// The integers stored under `name`.
     pub fn integers(&self, name: &str) -> Result<&[u64], CheckpointError> {
         self.integers.get(name).map(|v| &v[..]).ok_or_else(|| missing(name))
     }
@@ -86,10 +112,12 @@ impl Checkpoint {
         Ok(())
     }
 
+    /// Exactly one float.
     pub fn float(&self, name: &str) -> Result<f64, CheckpointError> {
         Ok(self.floats_of(name, 1)?[0])
     }
 
+    /// Exactly one integer.
     pub fn integer(&self, name: &str) -> Result<u64, CheckpointError> {
         let v = self.integers(name)?;
         if v.len() != 1 {
@@ -107,6 +135,7 @@ impl Checkpoint {
         Ok(v.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])).collect())
     }
 
+    /// Copy exactly `into.len()` vectors.
     pub fn vectors_into(&self, name: &str, into: &mut [DVec3]) -> Result<(), CheckpointError> {
         into.copy_from_slice(&self.vectors(name, Some(into.len()))?);
         Ok(())
@@ -159,6 +188,7 @@ impl Checkpoint {
         std::fs::rename(partial, path).map_err(|e| fail(format!("cannot move {} into place: {e}", partial.display())))
     }
 
+    /// Read a checkpoint written by `write`.
     pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
         let fail = |e: hdf5::Error| CheckpointError::File { path: path.to_path_buf(), message: format!("not a readable checkpoint: {e}") };
         let file = hdf5::File::open(path).map_err(fail)?;

@@ -22,9 +22,13 @@ pub struct PairConstants {
 /// Elastic and damping properties of one material.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MaterialProperties {
+    /// Y (Pa).
     pub youngs_modulus: f64,
+    /// ν.
     pub poisson_ratio: f64,
+    /// Normal restitution e.
     pub restitution: f64,
+    /// Sliding friction μ.
     pub friction: f64,
 }
 
@@ -71,11 +75,14 @@ pub struct PairCoefficients {
     pub normal_damping: f64,
     /// γ_t = tangential_damping · √a: 2 √(5/6) |B| √(8 G* m*), Eqs. 21 and 23.
     pub tangential_damping: f64,
+    /// Sliding friction μ of the pair.
     pub friction: f64,
+    /// Clip the normal force at zero (no pull).
     pub clip_attractive_normal: bool,
 }
 
 impl PairCoefficients {
+    /// The coefficients of a pair with R* and m*.
     pub fn new(constants: &PairConstants, effective_radius: f64, effective_mass: f64) -> Self {
         let scale = 2.0 * (5.0f64 / 6.0).sqrt() * constants.damping_factor;
         PairCoefficients {
@@ -116,7 +123,9 @@ pub struct ContactGeometry {
 /// Force on body i.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactForce {
+    /// Normal part of the force on body i (N).
     pub normal_force: DVec3,
+    /// Tangential part (N).
     pub tangential_force: DVec3,
     /// The scalar normal force F_n (positive is repulsive); for diagnostics and tests.
     pub normal_magnitude: f64,

@@ -14,17 +14,24 @@ use rayon::prelude::*;
 
 /// Grain state gathered into contiguous arrays, indexed by grain.
 pub struct GrainArrays<'a> {
+    /// Centres (m).
     pub positions: &'a [DVec3],
+    /// Velocities (m/s).
     pub velocities: &'a [DVec3],
+    /// Angular velocities (rad/s).
     pub angular_velocities: &'a [DVec3],
+    /// Radii (m).
     pub radii: &'a [f64],
 }
 
 /// The coefficients of the three kinds of contact.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactKinds {
+    /// Between two grains.
     pub grain_grain: PairCoefficients,
+    /// Between a grain and a bed hemisphere.
     pub grain_bed: PairCoefficients,
+    /// Between a grain and the wall or the lid.
     pub grain_wall: PairCoefficients,
 }
 
@@ -34,13 +41,18 @@ pub struct ContactKinds {
 /// One slot's terms together, so that the partner reads one cache line.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SlotTerm {
+    /// Force on the row's grain (N).
     pub force: DVec3,
+    /// n × F_t.
     pub arm: DVec3,
+    /// δ_n / 2 (m).
     pub half_overlap: f64,
 }
 
 #[derive(Clone, Debug, Default)]
+/// Every grain–grain slot's terms of the current step.
 pub struct SlotTerms {
+    /// One per slot of the half grain list.
     pub pairs: Vec<SlotTerm>,
 }
 

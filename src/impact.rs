@@ -13,7 +13,9 @@ pub struct ImpactResult {
     pub restitution: f64,
     /// Time from first touch to separation (s).
     pub duration: f64,
+    /// Largest overlap (m).
     pub peak_overlap: f64,
+    /// Largest normal force (N).
     pub peak_force: f64,
     /// Steps spent in contact.
     pub steps_in_contact: u64,

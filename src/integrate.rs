@@ -4,11 +4,13 @@
 use glam::DVec3;
 
 #[inline(always)]
+/// rate += Δt · inverse_inertia · load (called with ½Δt for a half kick).
 pub fn kick(rate: &mut DVec3, load: DVec3, inverse_inertia: f64, dt: f64) {
     *rate += (dt * inverse_inertia) * load;
 }
 
 #[inline(always)]
+/// position + Δt velocity.
 pub fn drift(position: DVec3, velocity: DVec3, dt: f64) -> DVec3 {
     position + dt * velocity
 }

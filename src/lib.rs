@@ -19,6 +19,7 @@
 //! Glue: [`systems`]: components, resources, one system per file, the plugins that assemble a
 //! run, the schedule (the method's listing), saved state, and the headless
 //! [`systems::simulation::Simulation`].
+#![warn(missing_docs)]
 
 pub mod analysis;
 pub mod analyze;

@@ -14,8 +14,11 @@ use rayon::prelude::*;
 /// Periodic in x and y, bounded in z by the wall (z = 0) and the lid (z = lz).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PeriodicBox {
+    /// Box length (m).
     pub lx: f64,
+    /// Box width (m).
     pub ly: f64,
+    /// Height of the lid (m).
     pub lz: f64,
 }
 
@@ -75,9 +78,13 @@ pub fn bed_capacity(min_radius: f64, bed_radius: f64, cutoff: f64) -> usize {
 /// The row that a grain's neighbours are written to could not hold them all.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NeighbourOverflow {
+    /// The grain (slot).
     pub grain: usize,
+    /// Candidates found.
     pub count: usize,
+    /// Room in its row.
     pub capacity: usize,
+    /// In the bed list (else the grain list).
     pub bed: bool,
 }
 
@@ -86,12 +93,17 @@ pub struct NeighbourOverflow {
 /// grains' places in space, so a pass over slots walks memory in order.
 #[derive(Clone, Debug, Default)]
 pub struct Rows {
+    /// Row starts, rows + 1 of them.
     pub start: Vec<u32>,
+    /// Neighbour of each slot.
     pub index: Vec<u32>,
+    /// Row of each slot.
     pub row_of: Vec<u32>,
+    /// Tangential history of each slot's pair (m).
     pub history: Vec<DVec3>,
     /// Only for the half grain list (empty for the bed): see `build_reverse`.
     pub reverse_start: Vec<u32>,
+    /// The slots of each grain as the partner, by `reverse_start`.
     pub reverse_slots: Vec<u32>,
     reverse_fill: Vec<u32>,
     counts: Vec<u32>,
@@ -102,10 +114,12 @@ impl Rows {
         Rows { start: vec![0; rows + 1], ..Default::default() }
     }
 
+    /// The slots of row i.
     pub fn range(&self, i: usize) -> std::ops::Range<usize> {
         self.start[i] as usize..self.start[i + 1] as usize
     }
 
+    /// Row i's neighbours and histories.
     pub fn row(&self, i: usize) -> (&[u32], &[DVec3]) {
         let r = self.range(i);
         (&self.index[r.clone()], &self.history[r])
@@ -233,22 +247,30 @@ fn wrapped_range(c: usize, n: usize) -> ([usize; 3], usize) {
 /// The fixed bed: sphere centres (on or near the wall) and radii.
 #[derive(Clone, Debug, Default)]
 pub struct BedGeometry {
+    /// Centres (m).
     pub centres: Vec<DVec3>,
+    /// Radii (m).
     pub radii: Vec<f64>,
+    /// The largest radius (m).
     pub max_radius: f64,
 }
 
 /// All contact candidates and their histories, with what is needed to rebuild them.
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourLists {
+    /// Verlet skin (m).
     pub skin: f64,
     /// Most candidates a grain may have before the lists call it a runaway overlap.
     pub grain_capacity: usize,
+    /// Most bed candidates a grain may have.
     pub bed_capacity: usize,
+    /// Grain–grain candidates (half list).
     pub grains: Rows,
+    /// Grain–bed candidates.
     pub bed: Rows,
     /// Tangential history against the wall (z = 0) and against the lid (z = lz), per grain.
     pub wall_history: Vec<DVec3>,
+    /// Against the lid.
     pub lid_history: Vec<DVec3>,
     /// Σ over steps since the last build of the largest one-step displacement: a bound on
     /// how far any grain has moved since then (m).
@@ -258,10 +280,12 @@ pub struct NeighbourLists {
     old_bed: Rows,
     cells: Cells,
     bed_cells: Cells,
+    /// Builds so far.
     pub builds: u64,
 }
 
 impl NeighbourLists {
+    /// Empty lists for `grains` grains of radii in [min_radius, max_radius].
     pub fn new(grains: usize, min_radius: f64, max_radius: f64, skin: f64, bed: &BedGeometry) -> Self {
         let bed_min_radius = bed.radii.iter().cloned().fold(f64::INFINITY, f64::min);
         NeighbourLists {

@@ -19,26 +19,34 @@ use std::path::{Path, PathBuf};
 /// One row of the time series.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SeriesRow {
+    /// DEM steps done.
     pub step: u64,
+    /// Simulated time (s).
     pub time: f64,
     /// Translational plus rotational kinetic energy of the grains (J).
     pub kinetic_energy: f64,
+    /// Grain–grain, grain–bed and grain–wall contacts.
     pub contacts: u64,
     /// Largest overlap over the smaller diameter of the pair (δ_n / d).
     pub max_overlap_ratio: f64,
     /// Wall-clock seconds since the run started.
     pub wall_seconds: f64,
+    /// Neighbour-list builds so far.
     pub neighbour_builds: u64,
 }
 
 #[derive(Debug, thiserror::Error)]
 #[error("{path}: HDF5 output failed: {source}")]
+/// A run file could not be written.
 pub struct OutputError {
+    /// The file.
     pub path: PathBuf,
     #[source]
+    /// HDF5's error, or ours.
     pub source: hdf5::Error,
 }
 
+/// The run file of a run with grains.
 pub struct RunFile {
     path: PathBuf,
     file: hdf5::File,
@@ -53,14 +61,21 @@ fn flat(v: &[DVec3]) -> Vec<f64> {
 
 /// What never changes during a run, written once when the file is created.
 pub struct RunHeader<'a> {
+    /// The scene's RON text.
     pub scene_text: &'a str,
+    /// The scene's name.
     pub scene_name: &'a str,
+    /// Δt_p (s).
     pub dem_step: f64,
+    /// The scene's seed.
     pub seed: u64,
+    /// Bed centres (m).
     pub bed_centres: &'a [DVec3],
+    /// Bed radii (m).
     pub bed_radii: &'a [f64],
     /// Per grain, in scene order.
     pub radii: &'a [f64],
+    /// Per grain, in scene order (kg).
     pub masses: &'a [f64],
 }
 
@@ -128,6 +143,7 @@ impl RunFile {
         set_text_attr(&self.file, name, value)
     }
 
+    /// The file's path.
     pub fn path(&self) -> &Path {
         &self.path
     }
@@ -137,6 +153,7 @@ impl RunFile {
         self.file.clone()
     }
 
+    /// Snapshots written.
     pub fn snapshot_count(&self) -> usize {
         self.snapshots.len()
     }

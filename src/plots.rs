@@ -19,33 +19,48 @@ fn register_font() {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
+/// How a curve is drawn.
 pub enum Style {
+    /// Joined by lines.
     Line,
+    /// Marks only.
     Points,
     /// A histogram drawn as steps between bin edges (points are (edge, density) pairs).
     Steps,
 }
 
 #[derive(Clone, Debug)]
+/// One curve of a chart.
 pub struct Curve {
+    /// Its legend entry.
     pub label: String,
+    /// Its points (x, y).
     pub points: Vec<(f64, f64)>,
+    /// How it is drawn.
     pub style: Style,
 }
 
 impl Curve {
+    /// A curve.
     pub fn new(label: impl Into<String>, points: Vec<(f64, f64)>, style: Style) -> Self {
         Curve { label: label.into(), points, style }
     }
 }
 
 #[derive(Clone, Debug, Default)]
+/// A chart: title, axes and curves.
 pub struct Chart {
+    /// Title.
     pub title: String,
+    /// x axis label.
     pub x_label: String,
+    /// y axis label.
     pub y_label: String,
+    /// Logarithmic x axis.
     pub log_x: bool,
+    /// Logarithmic y axis.
     pub log_y: bool,
+    /// The curves.
     pub curves: Vec<Curve>,
     /// Vertical marker lines at these x, with a label.
     pub markers: Vec<(f64, String)>,

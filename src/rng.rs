@@ -1,12 +1,15 @@
 //! A small deterministic generator (SplitMix64), so that a scene and seed fix every bit.
 
+/// SplitMix64: a small, fast, reproducible generator (Steele, Lea & Flood 2014).
 pub struct SplitMix64(u64);
 
 impl SplitMix64 {
+    /// Seeded.
     pub fn new(seed: u64) -> Self {
         SplitMix64(seed)
     }
 
+    /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;

@@ -2,6 +2,8 @@
 //! step one. Every error names the file, the place (line:column or field path) and the value,
 //! and says what would be valid.
 
+mod validation;
+
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -11,6 +13,7 @@ use std::path::{Path, PathBuf};
 pub struct Scene {
     /// A short name, used in logs and as the default output file name.
     pub name: String,
+    /// The box.
     pub domain: Domain,
     /// The carrier fluid. Absent for a dry DEM scene; present, it makes gravity buoyant.
     #[serde(default)]
@@ -30,13 +33,16 @@ pub struct Scene {
     /// Fixed roughness hemispheres centred on the wall. Absent: a flat wall.
     #[serde(default)]
     pub bed: Option<Bed>,
+    /// Steps and duration.
     pub time: TimeStepping,
     /// Particle forces, applied in this order. Default: [Gravity].
     #[serde(default = "default_forces")]
     pub forces: Vec<ForceSpec>,
     #[serde(default)]
+    /// Neighbour lists and contact-law options. Default: `Contact()`.
     pub contact: ContactSettings,
     #[serde(default)]
+    /// What is written and when. Default: `Output()`.
     pub output: OutputSpec,
     /// Seed of every random choice the scene makes (grain placement). Default 1.
     #[serde(default = "default_seed")]
@@ -47,13 +53,17 @@ pub struct Scene {
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Domain {
+    /// x_L (m), streamwise.
     pub lx: f64,
+    /// y_L (m), spanwise.
     pub ly: f64,
+    /// z_L (m), the depth.
     pub lz: f64,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
+/// The carrier fluid.
 pub struct Fluid {
     /// ρ_f (kg/m³).
     pub density: f64,
@@ -63,6 +73,7 @@ pub struct Fluid {
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
+/// The material of grains, bed and walls (PAPER.md Table 1).
 pub struct Material {
     /// Y (Pa).
     pub youngs_modulus: f64,
@@ -76,59 +87,91 @@ pub struct Material {
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
+/// One species of mobile grains.
 pub struct Grains {
     /// d (m).
     pub diameter: f64,
     /// ρ_s (kg/m³).
     pub density: f64,
+    /// Where they start.
     pub placement: Placement,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+/// Where the grains start.
 pub enum Placement {
     /// `count` grains at random, non-overlapping, centres in z_min ≤ z ≤ z_max, at rest.
-    Random { count: usize, z_min: f64, z_max: f64 },
+    Random {
+        /// How many.
+        count: usize,
+        /// Lowest centre (m).
+        z_min: f64,
+        /// Highest centre (m).
+        z_max: f64,
+    },
     /// Rows `x,y,z[,u,v,w]` (SI, header line optional); a relative path is taken from the
     /// scene file's folder.
-    Csv { path: String },
+    Csv {
+        /// The file.
+        path: String,
+    },
     /// Grains given one by one.
     List(Vec<GrainInit>),
     /// The grains of the last snapshot of an earlier run file (positions, velocities and
     /// spins), e.g. a bed settled by a DEM-only scene; relative to the scene file's folder.
-    Run { path: String },
+    Run {
+        /// The run file.
+        path: String,
+    },
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
+/// One grain of a `List` placement.
 pub struct GrainInit {
+    /// Centre (m).
     pub position: (f64, f64, f64),
     #[serde(default)]
+    /// Velocity (m/s). Default 0.
     pub velocity: (f64, f64, f64),
     #[serde(default)]
+    /// Angular velocity (rad/s). Default 0.
     pub angular_velocity: (f64, f64, f64),
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
+/// The fixed roughness hemispheres, centred on the wall.
 pub struct Bed {
     /// Radius of the hemispheres (m).
     pub radius: f64,
+    /// Where their centres are.
     pub layout: BedLayout,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+/// Where the bed's hemispheres are.
 pub enum BedLayout {
     /// Touching hemispheres in a close-packed triangular pattern; rows are fitted to the
     /// periodic box, so the spacing is stretched slightly where the box is not commensurate.
     Hexagonal,
     /// n_x × n_y centres on a rectangular grid filling the box (the paper: 99 × 49).
-    Grid { nx: usize, ny: usize },
+    Grid {
+        /// Centres in x.
+        nx: usize,
+        /// Centres in y.
+        ny: usize,
+    },
     /// Rows `x,y,z` (header optional), relative to the scene file's folder.
-    Csv { path: String },
+    Csv {
+        /// The file.
+        path: String,
+    },
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
+/// The steps and the duration.
 pub struct TimeStepping {
     /// The DEM step Δt_p. Needed with grains.
     #[serde(default)]
@@ -143,6 +186,7 @@ pub struct TimeStepping {
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+/// How Δt_p is chosen.
 pub enum DemStep {
     /// A fixed step (s), refused if above the stability limit.
     Fixed(f64),
@@ -163,9 +207,12 @@ pub struct FlowSpec {
     /// Default FreeSlip (the open channel); NoSlip makes a closed channel.
     #[serde(default)]
     pub top: FlowTop,
+    /// How the flow is driven.
     pub forcing: FlowForcing,
+    /// How Δt is chosen.
     pub step: FlowStep,
     #[serde(default)]
+    /// The initial field. Default `Laminar(perturbation: 0)`.
     pub initial: FlowInitial,
     /// Mean profiles and rms are averaged over t ≥ this (s), and with grains the transport
     /// statistics (velocity pdfs and moments, activity, jumps) and the control-plane counts
@@ -199,9 +246,12 @@ pub struct FlowSpec {
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, rename = "Trajectories")]
+/// Grains whose trajectories are recorded.
 pub struct TrajectorySpec {
+    /// Scene rows of the grains.
     pub grains: Vec<u32>,
     #[serde(default = "default_every")]
+    /// Flow steps between records. Default 1.
     pub every: u64,
 }
 
@@ -218,6 +268,7 @@ fn default_critical_velocity() -> f64 {
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
+/// Whether the grains act back on the flow.
 pub enum Coupling {
     /// The flow moves the grains and the grains' drag acts back on the flow.
     #[default]
@@ -228,13 +279,18 @@ pub enum Coupling {
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
+/// The flow grid.
 pub struct FlowGrid {
+    /// Fourier modes in x (even, ≥ 4).
     pub nx: usize,
+    /// Fourier modes in y (even, ≥ 4).
     pub ny: usize,
+    /// Cells in z (≥ 4).
     pub nz: usize,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Default)]
+/// The top boundary.
 pub enum FlowTop {
     /// Rigid lid: w = 0, ∂u/∂z = ∂v/∂z = 0.
     #[default]
@@ -244,6 +300,7 @@ pub enum FlowTop {
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+/// How the flow is driven.
 pub enum FlowForcing {
     /// Hold the bulk velocity at U (m/s) by adjusting the mean pressure gradient every substep.
     BulkVelocity(f64),
@@ -252,21 +309,34 @@ pub enum FlowForcing {
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+/// How the flow step is chosen.
 pub enum FlowStep {
     /// Δt (s), refused if the initial field would exceed the RK3 limit CFL √3.
     Fixed(f64),
     /// Δt = cfl / (advection rate), at most `max` (s); cfl must be ≤ √3 (1.0 is a safe choice).
-    Cfl { cfl: f64, max: f64 },
+    Cfl {
+        /// The CFL number aimed at (≤ √3).
+        cfl: f64,
+        /// The largest Δt (s).
+        max: f64,
+    },
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+/// The initial field of the flow.
 pub enum FlowInitial {
     /// The laminar profile of the forcing plus seeded divergence-free perturbations of rms
     /// `perturbation` (m/s) in the lowest modes (0: the exact laminar state).
-    Laminar { perturbation: f64 },
+    Laminar {
+        /// rms of the perturbations (m/s).
+        perturbation: f64,
+    },
     /// The last velocity field of a run file written by an earlier run on the same grid
     /// (relative to the scene file's folder).
-    File { path: String },
+    File {
+        /// The run file.
+        path: String,
+    },
 }
 
 impl Default for FlowInitial {
@@ -300,6 +370,7 @@ pub enum ForceSpec {
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default, rename = "Contact")]
+/// Neighbour lists and contact-law options.
 pub struct ContactSettings {
     /// Verlet skin as a fraction of the grain diameter. Default 0.1: a larger skin rebuilds
     /// less often but checks more candidate pairs every step.
@@ -332,6 +403,7 @@ impl Default for ContactSettings {
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Default)]
 #[serde(deny_unknown_fields, default, rename = "Output")]
+/// What a run writes, and when.
 pub struct OutputSpec {
     /// HDF5 file to write; `bedload run --out` overrides it. Default: `<name>.h5`.
     pub path: Option<String>,
@@ -365,15 +437,61 @@ pub const MAX_AUTO_FRACTION: f64 = 0.2;
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
     #[error("{path}: cannot read: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    /// The file cannot be read.
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why it cannot be read.
+        source: std::io::Error,
+    },
     #[error("{path}:{line}:{column}: {message}")]
-    Syntax { path: PathBuf, line: usize, column: usize, message: String },
+    /// The RON does not parse.
+    Syntax {
+        /// The file.
+        path: PathBuf,
+        /// Line.
+        line: usize,
+        /// Column.
+        column: usize,
+        /// What the parser expected.
+        message: String,
+    },
     #[error("{path}{location}: field `{field}` = {value}: {allowed}")]
-    Invalid { path: PathBuf, location: String, field: String, value: String, allowed: String },
+    /// A value is not allowed.
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// `:line:column`, when the field is found in the text.
+        location: String,
+        /// The field, as a dotted path.
+        field: String,
+        /// Its value.
+        value: String,
+        /// What is allowed, or what would work.
+        allowed: String,
+    },
     #[error("{path}:{line}: {message}")]
-    DataFile { path: PathBuf, line: usize, message: String },
+    /// A data file the scene names has a bad line.
+    DataFile {
+        /// The data file.
+        path: PathBuf,
+        /// Line.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
     #[error("{path}{location}: field `{field}`: {source}")]
-    InFile { path: PathBuf, location: String, field: String, source: Box<SceneError> },
+    /// A file the scene names is wrong.
+    InFile {
+        /// The scene file.
+        path: PathBuf,
+        /// `:line:column` of the field.
+        location: String,
+        /// The field that names the file.
+        field: String,
+        /// The error in that file.
+        source: Box<SceneError>,
+    },
 }
 
 impl SceneError {
@@ -404,234 +522,25 @@ impl Scene {
         Ok(scene)
     }
 
+    /// Read and parse a scene file; its text comes back too (it is stored in run files).
     pub fn from_file(path: &Path) -> Result<(Scene, String), SceneError> {
         let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
         Ok((Scene::from_str(&text, path)?, text))
     }
 
-    /// Range checks of every number, before anything is built.
-    fn validate(&self, text: &str, path: &Path) -> Result<(), SceneError> {
-        let fail = |field: &str, value: String, allowed: &str| SceneError::invalid(path, text, field, value, allowed);
-        let positive = |field: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(fail(field, format!("{v:e}"), "must be a finite number > 0"))
-            }
-        };
-        positive("domain.lx", self.domain.lx)?;
-        positive("domain.ly", self.domain.ly)?;
-        positive("domain.lz", self.domain.lz)?;
-        if let Some(f) = &self.fluid {
-            positive("fluid.density", f.density)?;
-            positive("fluid.kinematic_viscosity", f.kinematic_viscosity)?;
-            if let Some(grains) = &self.grains {
-                if f.density >= grains.density {
-                    return Err(fail(
-                        "fluid.density",
-                        format!("{}", f.density),
-                        &format!("must be below the grain density {} for grains to settle", grains.density),
-                    ));
-                }
-            }
-        }
-        let g = self.gravity;
-        if !(g.0.is_finite() && g.1.is_finite() && g.2.is_finite()) {
-            return Err(fail("gravity", format!("{g:?}"), "must be finite"));
-        }
-        match (&self.grains, &self.flow) {
-            (None, None) => return Err(fail("grains", "absent".into(), "a scene needs grains, a flow, or both")),
-            (Some(_), _) if self.material.is_none() => {
-                return Err(fail(
-                    "material",
-                    "absent".into(),
-                    "grains need a material (youngs_modulus, poisson_ratio, restitution, friction)",
-                ))
-            }
-            (Some(_), _) if self.time.dem_step.is_none() => {
-                return Err(fail(
-                    "time.dem_step",
-                    "absent".into(),
-                    "grains need a DEM step: Fixed(seconds) or Auto(fraction of the contact time)",
-                ))
-            }
-            _ => {}
-        }
-        if let Some(m) = &self.material {
-            positive("material.youngs_modulus", m.youngs_modulus)?;
-            if !(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5) {
-                return Err(fail("material.poisson_ratio", format!("{}", m.poisson_ratio), "must lie in (−1, 0.5)"));
-            }
-            if !(m.restitution > 0.0 && m.restitution <= 1.0) {
-                return Err(fail("material.restitution", format!("{}", m.restitution), "must lie in (0, 1]"));
-            }
-            if !(m.friction >= 0.0 && m.friction.is_finite()) {
-                return Err(fail("material.friction", format!("{}", m.friction), "must be ≥ 0"));
-            }
-        }
-        if let Some(grains) = &self.grains {
-            positive("grains.diameter", grains.diameter)?;
-            positive("grains.density", grains.density)?;
-            let d = grains.diameter;
-            if let Placement::Random { count, z_min, z_max } = grains.placement {
-                if count == 0 {
-                    return Err(fail("grains.placement.count", "0".into(), "must be ≥ 1 (leave `grains` out for a flow-only scene)"));
-                }
-                if !(z_min >= 0.5 * d && z_min <= z_max && z_max <= self.domain.lz - 0.5 * d) {
-                    return Err(fail(
-                        "grains.placement.z_min",
-                        format!("{z_min:e}..{z_max:e}"),
-                        &format!("need d/2 = {:e} ≤ z_min ≤ z_max ≤ z_L − d/2 = {:e}", 0.5 * d, self.domain.lz - 0.5 * d),
-                    ));
-                }
-            }
-        }
-        if let Some(flow) = &self.flow {
-            self.validate_flow(flow, &fail)?;
-        }
-        if let Some(bed) = &self.bed {
-            positive("bed.radius", bed.radius)?;
-            if let BedLayout::Grid { nx, ny } = bed.layout {
-                if nx == 0 || ny == 0 {
-                    return Err(fail("bed.layout", format!("Grid(nx: {nx}, ny: {ny})"), "nx and ny must be ≥ 1"));
-                }
-            }
-        }
-        match self.time.dem_step {
-            Some(DemStep::Fixed(dt)) => positive("time.dem_step", dt)?,
-            Some(DemStep::Auto(f)) if !(f > 0.0 && f <= MAX_AUTO_FRACTION) => {
-                return Err(fail("time.dem_step", format!("Auto({f})"), "Auto(fraction) needs 0 < fraction ≤ 0.2 of the contact time"));
-            }
-            _ => {}
-        }
-        positive("time.duration", self.time.duration)?;
-        positive("time.impact_velocity", self.time.impact_velocity)?;
-        let c = &self.contact;
-        positive("contact.skin_fraction", c.skin_fraction)?;
-        if !(c.max_overlap_fraction > 0.0 && c.max_overlap_fraction < 1.0) {
-            return Err(fail("contact.max_overlap_fraction", format!("{}", c.max_overlap_fraction), "must lie in (0, 1)"));
-        }
-        if !(c.initial_overlap_fraction >= 0.0 && c.initial_overlap_fraction < 0.5) {
-            return Err(fail("contact.initial_overlap_fraction", format!("{}", c.initial_overlap_fraction), "must lie in [0, 0.5)"));
-        }
-        if let Some(dt) = self.output.checkpoint_interval {
-            positive("output.checkpoint_interval", dt)?;
-        }
-        if let Some(dt) = self.output.snapshot_interval {
-            positive("output.snapshot_interval", dt)?;
-        }
-        if let Some(dt) = self.output.series_interval {
-            positive("output.series_interval", dt)?;
-        }
-        let mut seen = Vec::new();
-        for f in &self.forces {
-            let kind = std::mem::discriminant(f);
-            if seen.contains(&kind) {
-                return Err(fail("forces", format!("{f:?} twice"), "each force may be listed once"));
-            }
-            seen.push(kind);
-            if let ForceSpec::BodyAcceleration(a) = f {
-                if !(a.0.is_finite() && a.1.is_finite() && a.2.is_finite()) {
-                    return Err(fail("forces", format!("{f:?}"), "the acceleration must be finite"));
-                }
-            }
-        }
-        Ok(())
-    }
-
-    fn validate_flow(&self, flow: &FlowSpec, fail: &dyn Fn(&str, String, &str) -> SceneError) -> Result<(), SceneError> {
-        if self.fluid.is_none() {
-            return Err(fail("fluid", "absent".into(), "a flow needs a fluid (density, kinematic_viscosity)"));
-        }
-        let FlowGrid { nx, ny, nz } = flow.grid;
-        if nx < 4 || ny < 4 || nx % 2 == 1 || ny % 2 == 1 {
-            return Err(fail("flow.grid", format!("nx: {nx}, ny: {ny}"), "nx and ny must be even and ≥ 4 (the 2/3 rule keeps n/3 modes)"));
-        }
-        if nz < 4 {
-            return Err(fail("flow.grid.nz", nz.to_string(), "must be ≥ 4 cells"));
-        }
-        if !(flow.stretching.is_finite() && (0.0..=4.0).contains(&flow.stretching)) {
-            return Err(fail("flow.stretching", flow.stretching.to_string(), "must lie in [0, 4] (0: uniform; 1.5–2.5 is typical)"));
-        }
-        match flow.forcing {
-            FlowForcing::BulkVelocity(u) if !(u.is_finite() && u > 0.0) => {
-                return Err(fail("flow.forcing", format!("BulkVelocity({u})"), "the bulk velocity must be > 0"))
-            }
-            FlowForcing::PressureGradient(g) if !g.is_finite() => {
-                return Err(fail("flow.forcing", format!("PressureGradient({g})"), "must be finite"))
-            }
-            _ => {}
-        }
-        match flow.step {
-            FlowStep::Fixed(dt) if !(dt.is_finite() && dt > 0.0) => return Err(fail("flow.step", format!("Fixed({dt})"), "must be > 0")),
-            FlowStep::Cfl { cfl, max } if !(cfl > 0.0 && cfl <= crate::flow::solver::CFL_LIMIT && max > 0.0) => {
-                return Err(fail(
-                    "flow.step",
-                    format!("Cfl(cfl: {cfl}, max: {max})"),
-                    "need 0 < cfl ≤ √3 (the RK3 limit; 1.0 is safe) and max > 0",
-                ))
-            }
-            _ => {}
-        }
-        if let FlowInitial::Laminar { perturbation } = flow.initial {
-            if !(perturbation.is_finite() && perturbation >= 0.0) {
-                return Err(fail("flow.initial", format!("Laminar(perturbation: {perturbation})"), "the perturbation must be ≥ 0"));
-            }
-        }
-        if !(flow.statistics_from.is_finite() && flow.statistics_from >= 0.0) {
-            return Err(fail("flow.statistics_from", flow.statistics_from.to_string(), "must be ≥ 0"));
-        }
-        if let (Some(t), Some(grains)) = (&flow.trajectories, &self.grains) {
-            let count = match &grains.placement {
-                Placement::Random { count, .. } => Some(*count),
-                Placement::List(list) => Some(list.len()),
-                Placement::Csv { .. } | Placement::Run { .. } => None,
-            };
-            if let Some(bad) = t.grains.iter().find(|&&g| count.is_some_and(|c| g as usize >= c)) {
-                return Err(fail(
-                    "flow.trajectories.grains",
-                    bad.to_string(),
-                    &format!("grain rows run from 0 to {}", count.unwrap_or(0).saturating_sub(1)),
-                ));
-            }
-            if t.every == 0 {
-                return Err(fail("flow.trajectories.every", "0".into(), "must be ≥ 1 flow step"));
-            }
-        }
-        if !(flow.interpolation_tolerance.is_finite() && (0.0..=1.0).contains(&flow.interpolation_tolerance)) {
-            return Err(fail(
-                "flow.interpolation_tolerance",
-                flow.interpolation_tolerance.to_string(),
-                "must lie in [0, 1] (a fraction of the smallest grid spacing)",
-            ));
-        }
-        if !(flow.critical_velocity.is_finite() && flow.critical_velocity > 0.0) {
-            return Err(fail("flow.critical_velocity", flow.critical_velocity.to_string(), "must be > 0 (m/s)"));
-        }
-        if let Some(x) = flow.control_plane {
-            if !(x.is_finite() && (0.0..self.domain.lx).contains(&x)) {
-                return Err(fail("flow.control_plane", x.to_string(), &format!("must lie in [0, lx = {})", self.domain.lx)));
-            }
-        }
-        if let Some(dt) = flow.field_interval {
-            if !(dt.is_finite() && dt > 0.0) {
-                return Err(fail("flow.field_interval", dt.to_string(), "must be > 0"));
-            }
-        }
-        Ok(())
-    }
-
     /// The grains of a scene that has them. The DEM is only built for such scenes
-    /// (`Simulation::from_scene` refuses others), and validation guarantees that grains come
+    /// (the DEM plugin is built only for those), and validation guarantees that grains come
     /// with a material and a DEM step.
     pub fn grains_spec(&self) -> &Grains {
         self.grains.as_ref().expect("the DEM is built only for scenes with grains")
     }
 
+    /// The material of a scene with grains.
     pub fn material_spec(&self) -> &Material {
         self.material.as_ref().expect("validated: grains come with a material")
     }
 
+    /// The DEM step of a scene with grains.
     pub fn dem_step_spec(&self) -> DemStep {
         self.time.dem_step.expect("validated: grains come with a DEM step")
     }

@@ -3,6 +3,7 @@
 use super::resources::{Clock, CouplingClock};
 use bevy_ecs::prelude::*;
 
+/// One DEM step done: the step count, the time from it, and the substeps left in the flow step.
 pub fn advance_clock(mut clock: ResMut<Clock>, coupling: Option<ResMut<CouplingClock>>) {
     clock.step += 1;
     if let Some(mut coupling) = coupling {

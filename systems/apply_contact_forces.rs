@@ -7,6 +7,7 @@ use crate::contact_forces::{contact_forces as kernel, GrainArrays};
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
+/// `Contact`: the Hertz–Mindlin forces and torques of every contact, added to the grains.
 pub fn apply_contact_forces(
     mut state: ResMut<ContactState>,
     parameters: Res<DemParameters>,

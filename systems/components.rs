@@ -19,7 +19,9 @@ pub struct AngularVelocity(pub DVec3);
 /// Mass (kg) and moment of inertia about the centre (kg m²), I = (2/5) m R² for a sphere.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct Mass {
+    /// m (kg).
     pub mass: f64,
+    /// I (kg m²).
     pub inertia: f64,
 }
 
@@ -54,7 +56,9 @@ pub struct Roughness(pub u32);
 /// when the scene has a flow.
 #[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
 pub struct FluidAtParticle {
+    /// u_f at the grain centre (m/s).
     pub velocity: DVec3,
+    /// Where it was interpolated (m).
     pub at: DVec3,
 }
 
@@ -62,6 +66,7 @@ pub struct FluidAtParticle {
 /// over the substeps of the current flow step (N s), kept for the feedback on the flow.
 #[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
 pub struct HydrodynamicImpulse {
+    /// Σ F Δt_p of the hydrodynamic forces in this flow step (N s).
     pub impulse: DVec3,
 }
 
@@ -70,7 +75,10 @@ pub struct HydrodynamicImpulse {
 /// forces ask for them (lift, added mass).
 #[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
 pub struct FluidDerivativesAtParticle {
+    /// g[i][k] = ∂u_i/∂x_k (1/s).
     pub gradient: [[f64; 3]; 3],
+    /// Du/Dt (m/s²).
     pub acceleration: DVec3,
+    /// Where they were computed (m).
     pub at: DVec3,
 }

@@ -7,6 +7,7 @@ use super::resources::{Clock, ControlPlane};
 use crate::analysis::trajectories::{downstream_crossings, unwrap_step};
 use bevy_ecs::prelude::*;
 
+/// `Measure`: the control plane's downstream crossings of this flow step.
 pub fn count_crossings(clock: Res<Clock>, mut plane: ResMut<ControlPlane>, grains: Query<(&GrainIndex, &Position)>) {
     let ControlPlane { plane: xp, from, lx, unwrapped, wrapped, current, counts } = &mut *plane;
     for (slot, x) in grains.iter() {

@@ -9,6 +9,7 @@ use super::components::{HydrodynamicImpulse, Position};
 use super::resources::{Feedback, HydrodynamicConstants};
 use bevy_ecs::prelude::*;
 
+/// `Deposit`: the grains' hydrodynamic impulses onto the flow grid, in slot order.
 pub fn deposit_feedback(
     fluid: Res<HydrodynamicConstants>,
     mut feedback: ResMut<Feedback>,

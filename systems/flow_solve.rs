@@ -5,6 +5,7 @@ use super::resources::{FlowField, FlowHealth};
 use crate::flow::solver::StepRule;
 use bevy_ecs::prelude::*;
 
+/// `FlowSolve`: one RK3 step of the flow.
 pub fn flow_solve(mut flow: ResMut<FlowField>, mut health: ResMut<FlowHealth>) {
     if health.failure.is_some() {
         return;

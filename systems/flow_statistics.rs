@@ -6,6 +6,7 @@ use crate::flow::output::FlowSeriesRow;
 use crate::flow::solver::ChannelFlow;
 use bevy_ecs::prelude::*;
 
+/// `Measure`: the flow's series row when due and its profile sums.
 pub fn flow_statistics(flow: Res<FlowField>, mut record: ResMut<FlowRecord>) {
     let solver = &flow.solver;
     if solver.time >= record.statistics_from {

@@ -4,6 +4,7 @@
 use super::resources::{CouplingClock, FlowField, FlowHealth, FrozenFlow};
 use bevy_ecs::prelude::*;
 
+/// `FlowSolve`, after the solve: freeze the new field for the substeps.
 pub fn freeze_flow(mut coupling: ResMut<CouplingClock>, flow: Res<FlowField>, mut frozen: ResMut<FrozenFlow>, health: Res<FlowHealth>) {
     if health.failure.is_some() {
         return;

@@ -13,6 +13,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 #[allow(clippy::type_complexity)]
+/// `Neighbours`: the grain state into the kernels' arrays, by slot.
 pub fn gather_grains(
     mut state: ResMut<ContactState>,
     parameters: Res<DemParameters>,

@@ -13,6 +13,7 @@ use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
 #[allow(clippy::type_complexity)]
+/// `IntegrateFirstHalf`: kick, drift and the run checks.
 pub fn integrate_first_half(
     clock: Res<Clock>,
     parameters: Res<DemParameters>,

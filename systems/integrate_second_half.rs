@@ -7,6 +7,7 @@ use crate::integrate::kick;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
+/// `IntegrateSecondHalf`: the second half kick with the new forces.
 pub fn integrate_second_half(clock: Res<Clock>, mut grains: Query<(&mut Velocity, &mut AngularVelocity, &Force, &Torque, &Mass)>) {
     let half = 0.5 * clock.dem_step;
     for (mut v, mut w, f, t, m) in grains.contiguous_iter_mut().expect("grain components are table-stored") {

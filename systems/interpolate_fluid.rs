@@ -10,6 +10,7 @@ use super::resources::FrozenFlow;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
+/// `Interpolate`: the fluid velocity at the grains that need it.
 pub fn interpolate_fluid(mut flow: ResMut<FrozenFlow>, mut grains: Query<(&Position, &mut FluidAtParticle)>) {
     let flow = flow.bypass_change_detection();
     let (fresh, tolerance2) = (flow.fresh, flow.tolerance * flow.tolerance);

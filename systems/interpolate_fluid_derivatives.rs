@@ -12,6 +12,7 @@ use bevy_ecs::prelude::*;
 use glam::DVec3;
 use rayon::prelude::*;
 
+/// `Interpolate`: the velocity gradient and Du/Dt at the grains that need them.
 pub fn interpolate_fluid_derivatives(flow: Res<FrozenFlow>, mut grains: Query<(&Position, &mut FluidDerivativesAtParticle)>) {
     let (fresh, tolerance2) = (flow.fresh, flow.tolerance * flow.tolerance);
     let f = &*flow;

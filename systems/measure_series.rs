@@ -6,6 +6,7 @@ use super::resources::{Clock, ContactState, Series};
 use crate::output::SeriesRow;
 use bevy_ecs::prelude::*;
 
+/// `Record`: a series row every `Series::every_steps` steps.
 pub fn measure_series(
     clock: Res<Clock>,
     state: Res<ContactState>,

@@ -6,6 +6,7 @@ use super::components::{GrainId, GrainIndex, Velocity};
 use super::resources::{Clock, ControlPlane, TransportStatistics};
 use bevy_ecs::prelude::*;
 
+/// `Measure`: every grain's sample into the online statistics.
 pub fn online_statistics(
     clock: Res<Clock>,
     plane: Res<ControlPlane>,

@@ -7,6 +7,7 @@ use super::resources::{Clock, CouplingClock, Feedback, FlowField, FlowHealth};
 use crate::flow::solver::StepRule;
 use bevy_ecs::prelude::*;
 
+/// `FlowSolve`, before the solve: the flow step's Δt and the feedback.
 pub fn plan_flow_step(
     clock: Res<Clock>,
     mut coupling: ResMut<CouplingClock>,

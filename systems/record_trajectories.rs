@@ -5,6 +5,7 @@ use super::components::{GrainIndex, Position, Velocity};
 use super::resources::{Clock, ControlPlane, CouplingClock, TrajectoryRecord};
 use bevy_ecs::prelude::*;
 
+/// `Measure`: the chosen grains' positions and velocities every `every` flow steps.
 pub fn record_trajectories(
     clock: Res<Clock>,
     coupling: Res<CouplingClock>,

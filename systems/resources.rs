@@ -22,7 +22,9 @@ pub struct Clock {
 /// Constants the DEM systems read.
 #[derive(Resource, Clone, Debug)]
 pub struct DemParameters {
+    /// The coefficients of the three kinds of contact.
     pub contact_kinds: ContactKinds,
+    /// The periodic box.
     pub periodic: PeriodicBox,
     /// (1 − ρ_f/ρ_p) g (m/s²).
     pub buoyant_gravity: DVec3,
@@ -36,18 +38,29 @@ pub struct DemParameters {
 /// their tangential histories, the bed, and the contact forces of the current step.
 #[derive(Resource, Debug)]
 pub struct ContactState {
+    /// Verlet lists with their tangential histories.
     pub lists: NeighbourLists,
+    /// The fixed bed.
     pub bed: BedGeometry,
+    /// Centres by slot (m).
     pub positions: Vec<DVec3>,
+    /// Velocities by slot (m/s).
     pub velocities: Vec<DVec3>,
+    /// Angular velocities by slot (rad/s).
     pub angular_velocities: Vec<DVec3>,
+    /// Radii by slot (m).
     pub radii: Vec<f64>,
+    /// Masses by slot (kg).
     pub masses: Vec<f64>,
     /// The `GrainId` of each slot, for diagnostics.
     pub ids: Vec<u32>,
+    /// Contact forces of the step by slot (N).
     pub forces: Vec<DVec3>,
+    /// Contact torques of the step by slot (N m).
     pub torques: Vec<DVec3>,
+    /// What the first contact pass leaves for the second.
     pub terms: SlotTerms,
+    /// Contacts and the largest overlap of the step.
     pub stats: ContactStats,
     /// False until the forces of the initial state have been evaluated; histories do not
     /// advance in that evaluation.
@@ -63,10 +76,15 @@ pub struct StepDisplacement(pub f64);
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("step {step} (t = {time:.6e} s): {}: {what}", self.subject())]
 pub struct RunFailure {
+    /// DEM step (or flow step without grains).
     pub step: u64,
+    /// Simulated time (s).
     pub time: f64,
+    /// The grain's scene row (0 when the failure is not a grain's).
     pub grain: u32,
+    /// The grain's entity, or "flow", "output" or "signal".
     pub entity: String,
+    /// What went wrong, with the numbers.
     pub what: String,
 }
 
@@ -83,6 +101,7 @@ impl RunFailure {
 /// The first failure seen, if any. Systems record; the runner stops.
 #[derive(Resource, Clone, Debug, Default)]
 pub struct Health {
+    /// The failure, if any.
     pub failure: Option<RunFailure>,
 }
 
@@ -100,8 +119,11 @@ impl Health {
 /// The time series and when to sample it.
 #[derive(Resource, Clone, Debug)]
 pub struct Series {
+    /// DEM steps between rows.
     pub every_steps: u64,
+    /// The rows so far.
     pub rows: Vec<SeriesRow>,
+    /// When the run started (wall clock).
     pub started: std::time::Instant,
     /// Per-grain kinetic energy, summed in grain order (allocated once).
     pub energy: Vec<f64>,
@@ -110,16 +132,20 @@ pub struct Series {
 /// The run file, if the run writes one, and when to write snapshots.
 #[derive(Resource, Default)]
 pub struct Output {
+    /// The run file, once open.
     pub file: Option<RunFile>,
     /// Steps between snapshots; 0 for first and last only.
     pub snapshot_every: u64,
+    /// A write error, for the runner to stop on.
     pub error: Option<String>,
     /// A snapshot was written in this step: the records go into the file with it, so that a
     /// run killed outright loses at most one snapshot interval.
     pub records_due: bool,
     /// Scratch arrays a snapshot is gathered into (allocated once).
     pub positions: Vec<DVec3>,
+    /// Scratch for the velocities.
     pub velocities: Vec<DVec3>,
+    /// Scratch for the angular velocities.
     pub angular_velocities: Vec<DVec3>,
 }
 
@@ -127,7 +153,9 @@ pub struct Output {
 /// and body-force hook, and how its steps are chosen.
 #[derive(Resource)]
 pub struct FlowField {
+    /// The solver.
     pub solver: ChannelFlow,
+    /// The scene's step rule.
     pub rule: StepRule,
     /// The Δt of the next step when the coupling has fixed it (whole DEM substeps); the
     /// scene's rule otherwise.
@@ -137,26 +165,34 @@ pub struct FlowField {
 /// The first flow failure, if any. The solve records; the runner stops.
 #[derive(Resource, Clone, Debug, Default)]
 pub struct FlowHealth {
+    /// The failure, if any.
     pub failure: Option<FlowFailure>,
 }
 
 /// The flow's record: time series, averaged profiles, field snapshots and the file.
 #[derive(Resource)]
 pub struct FlowRecord {
+    /// The series rows so far.
     pub rows: Vec<FlowSeriesRow>,
     /// Simulated time between series rows (s), and the time of the next.
     pub series_interval: f64,
+    /// Time of the next row (s).
     pub next_series: f64,
+    /// The profile sums.
     pub profiles: Profiles,
     /// Profiles are averaged over t ≥ this (s).
     pub statistics_from: f64,
     /// Simulated time between field snapshots (s); None: first and last only.
     pub field_interval: Option<f64>,
+    /// Time of the next field (s).
     pub next_field: f64,
+    /// The file, once open.
     pub file: Option<FlowFile>,
+    /// A write error, for the runner to stop on.
     pub error: Option<String>,
     /// A field was written in this step: the records go into the file with it.
     pub records_due: bool,
+    /// When the run started (wall clock).
     pub started: std::time::Instant,
 }
 
@@ -164,9 +200,13 @@ pub struct FlowRecord {
 /// space and the interpolator onto grain centres.
 #[derive(Resource)]
 pub struct FrozenFlow {
+    /// u at the cell centres (m/s).
     pub u: Vec<f64>,
+    /// v at the cell centres (m/s).
     pub v: Vec<f64>,
+    /// w on the faces (m/s).
     pub w: Vec<f64>,
+    /// The stencils onto grain centres.
     pub interpolator: crate::coupling::interpolation::VelocityInterpolator,
     /// True when the field is new (every grain is interpolated again).
     pub fresh: bool,
@@ -176,6 +216,7 @@ pub struct FrozenFlow {
     /// The field frozen before this one and the flow step between them, for ∂u/∂t; kept only
     /// when a force needs the fluid acceleration.
     pub previous: Option<[Vec<f64>; 3]>,
+    /// Δt between `previous` and this field (s).
     pub flow_step: f64,
 }
 
@@ -194,11 +235,13 @@ pub struct HydrodynamicConstants {
 /// next flow step's substep count is chosen.
 #[derive(Resource, Clone, Copy, Debug)]
 pub struct CouplingClock {
+    /// Substeps left in this flow step.
     pub substeps_left: u64,
     /// Substeps of the current flow step (Δt = substeps × Δt_p).
     pub substeps: u64,
     /// The flow's step rule, quantised to whole DEM steps.
     pub rule: crate::flow::solver::StepRule,
+    /// Flow steps done.
     pub flow_steps: u64,
 }
 
@@ -207,9 +250,13 @@ pub struct CouplingClock {
 /// handed to the next flow step as its body force.
 #[derive(Resource)]
 pub struct Feedback {
+    /// The grid and its node volumes.
     pub grid: crate::coupling::deposit::FeedbackGrid,
+    /// x impulse per node (m/s).
     pub fx: Vec<f64>,
+    /// y impulse per node (m/s).
     pub fy: Vec<f64>,
+    /// z impulse per face node (m/s).
     pub fz: Vec<f64>,
     /// Scratch for the body force handed to the flow (allocated once).
     pub force: [Vec<f64>; 3],
@@ -220,20 +267,26 @@ pub struct Feedback {
 /// (its end time and s), so S(t) is their running sum.
 #[derive(Resource, Clone, Debug)]
 pub struct ControlPlane {
+    /// x of the plane (m).
     pub plane: f64,
     /// Crossings are counted from this time on (`flow.statistics_from`).
     pub from: f64,
+    /// Box length (m).
     pub lx: f64,
     /// Per kernel slot: the unwrapped and the wrapped x at the last count.
     pub unwrapped: Vec<f64>,
+    /// Wrapped x at the last count (m).
     pub wrapped: Vec<f64>,
+    /// Crossings in the current flow step.
     pub current: u64,
+    /// (end time, crossings) of each flow step.
     pub counts: Vec<(f64, u64)>,
 }
 
 /// The online transport statistics of a coupled run (`analysis::online`).
 #[derive(Resource)]
 pub struct TransportStatistics {
+    /// The accumulators.
     pub statistics: crate::analysis::online::OnlineStatistics,
     /// Sampled from this time on (`flow.statistics_from`).
     pub from: f64,
@@ -245,8 +298,11 @@ pub struct TransportStatistics {
 pub struct TrajectoryRecord {
     /// Scene rows of the grains, and their kernel slots.
     pub grains: Vec<u32>,
+    /// Their kernel slots.
     pub slots: Vec<usize>,
+    /// Flow steps between records.
     pub every: u64,
+    /// Record times (s).
     pub times: Vec<f64>,
     /// [record][grain][X, y, z, u, v, w].
     pub samples: Vec<[f64; 6]>,

@@ -61,12 +61,14 @@ impl SavedState {
         self.entries.push((Box::new(save), Box::new(restore)));
     }
 
+    /// Save every registered state into `c`.
     pub fn save(&self, world: &mut World, c: &mut Checkpoint) {
         for (save, _) in &self.entries {
             save(world, c);
         }
     }
 
+    /// Restore every registered state from `c`, in registration order.
     pub fn restore(&self, world: &mut World, c: &Checkpoint) -> Result<(), CheckpointError> {
         self.entries.iter().try_for_each(|(_, restore)| restore(world, c))
     }
@@ -78,8 +80,11 @@ fn grain_count(world: &World) -> usize {
 
 /// A per-grain component made of vectors, each saved under its own name.
 pub trait GrainVectors: Component<Mutability = Mutable> {
+    /// The checkpoint names of its vectors.
     const NAMES: &'static [&'static str];
+    /// Its k-th vector.
     fn get(&self, k: usize) -> DVec3;
+    /// Set its k-th vector.
     fn set(&mut self, k: usize, value: DVec3);
 }
 
@@ -305,6 +310,7 @@ pub fn save_frozen_flow(world: &mut World, c: &mut Checkpoint) {
     }
 }
 
+/// Recompute the frozen field from the restored solver, with its freshness and the field before it.
 pub fn restore_frozen_flow(world: &mut World, c: &Checkpoint) -> Result<(), CheckpointError> {
     world.resource_scope(|world, mut frozen: Mut<FrozenFlow>| {
         let frozen = &mut *frozen;

@@ -29,17 +29,29 @@ use bevy_ecs::schedule::{LogLevel, ScheduleBuildSettings, ScheduleLabel};
 /// The phases of the method, in order.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Phase {
+    /// One RK3 step of the flow (once per flow step).
     FlowSolve,
+    /// Kick by ½Δt_p, drift by Δt_p.
     IntegrateFirstHalf,
+    /// The grain arrays and the Verlet lists.
     Neighbours,
+    /// The frozen field at the grains.
     Interpolate,
+    /// Reset, then the scene's forces in slots.
     ParticleForces,
+    /// The contact forces.
     Contact,
+    /// Forces that need all the others.
     SolvedForces,
+    /// Kick by ½Δt_p; the clock.
     IntegrateSecondHalf,
+    /// The grains' series row and snapshot, when due.
     Record,
+    /// The feedback onto the flow grid (once per flow step).
     Deposit,
+    /// Control plane and statistics (once per flow step).
     Measure,
+    /// Flow fields (once per flow step).
     Output,
 }
 
@@ -73,6 +85,7 @@ pub struct ForceSlot(pub usize);
 pub struct SolvedSlot(pub usize);
 
 #[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
+/// The label of every stage's schedule.
 pub struct Stage;
 
 /// What a plugin adds to one phase: a function that adds its systems (and any set ordering
@@ -87,6 +100,7 @@ pub struct Registrations {
 }
 
 impl Registrations {
+    /// Add systems to `phase`: `add` lays them into a schedule.
     pub fn add(&mut self, phase: Phase, add: impl Fn(&mut Schedule) + Send + Sync + 'static) {
         self.entries.push((phase, Box::new(add)));
     }

@@ -31,15 +31,25 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
 #[derive(Debug, thiserror::Error)]
+/// Why a simulation could not be built or resumed.
 pub enum SetupError {
     #[error(transparent)]
+    /// The scene is invalid.
     Scene(#[from] SceneError),
     #[error(transparent)]
+    /// The run file cannot be written.
     Output(#[from] OutputError),
     #[error("schedule: {0}")]
+    /// The schedule or the worker threads cannot be built.
     Schedule(String),
     #[error("{path}: cannot resume from this checkpoint: {message}")]
-    Resume { path: PathBuf, message: String },
+    /// The checkpoint does not fit this scene.
+    Resume {
+        /// The checkpoint.
+        path: PathBuf,
+        /// Why it does not fit.
+        message: String,
+    },
 }
 
 /// When a run writes its checkpoint: every so many DEM steps (runs with grains) or at
@@ -53,6 +63,7 @@ enum CheckpointDue {
 /// Where and how often a run writes its checkpoint.
 #[derive(Clone, Debug)]
 pub struct CheckpointPlan {
+    /// The checkpoint file.
     pub path: PathBuf,
     due: CheckpointDue,
 }
@@ -81,8 +92,11 @@ pub fn checkpoint_path_for(output: &Path) -> PathBuf {
 /// Grain state in scene order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GrainState {
+    /// m, by scene row.
     pub positions: Vec<DVec3>,
+    /// m/s, by scene row.
     pub velocities: Vec<DVec3>,
+    /// rad/s, by scene row.
     pub angular_velocities: Vec<DVec3>,
 }
 
@@ -138,7 +152,9 @@ fn substeps_left(world: &World) -> u64 {
     world.resource::<CouplingClock>().substeps_left
 }
 
+/// A run of one scene: the world its plugins built and the stages that step it.
 pub struct Simulation {
+    /// Every entity and resource of the run (public for tests and tools).
     pub world: World,
     stages: Stages,
     /// Every plugin's systems by phase, kept to lay them out one phase at a time (`profile_steps`).
@@ -147,11 +163,15 @@ pub struct Simulation {
     /// The run's own workers: every parallel kernel runs inside it, so that a step loop
     /// pays no hand-off between the caller's thread and the pool.
     pool: rayon::ThreadPool,
+    /// The scene as parsed.
     pub scene: Scene,
+    /// The scene's text (stored in the run file and checkpoints).
     pub scene_text: String,
+    /// The scene's file.
     pub scene_path: PathBuf,
     /// The DEM's derived constants (scenes with grains).
     pub derived: Option<Derived>,
+    /// Where and when checkpoints are written (`plan_checkpoints`).
     pub checkpoints: Option<CheckpointPlan>,
     /// Set (to the signal's number) by a signal handler: the run stops after the step.
     stop: Option<Arc<AtomicUsize>>,
@@ -186,11 +206,13 @@ fn finest_clock(world: &World) -> (u64, f64) {
 }
 
 impl Simulation {
+    /// The simulation of the scene file at `path`.
     pub fn from_scene_file(path: &Path) -> Result<Simulation, SetupError> {
         let (scene, text) = Scene::from_file(path)?;
         Simulation::new(scene, text, path)
     }
 
+    /// The simulation of scene text; `path` names it in messages and resolves relative paths.
     pub fn from_scene_text(text: &str, path: &Path) -> Result<Simulation, SetupError> {
         let scene = Scene::from_str(text, path)?;
         Simulation::new(scene, text.to_string(), path)
@@ -406,6 +428,7 @@ impl Simulation {
         Ok(())
     }
 
+    /// Worker threads in use.
     pub fn threads(&self) -> usize {
         self.pool.current_num_threads()
     }
@@ -561,10 +584,12 @@ impl Simulation {
         finest_clock(&self.world).1
     }
 
+    /// The grains' time series (scenes with grains).
     pub fn series(&self) -> &Series {
         self.world.resource::<Series>()
     }
 
+    /// Contact arrays, lists and bed (scenes with grains).
     pub fn contact_state(&self) -> &ContactState {
         self.world.resource::<ContactState>()
     }
@@ -579,6 +604,7 @@ impl Simulation {
         self.world.resource::<FlowRecord>()
     }
 
+    /// The run file, once open.
     pub fn output_path(&self) -> Option<&Path> {
         output_path_of(&self.world)
     }

@@ -3,6 +3,7 @@
 use super::resources::{Clock, ContactState, DemParameters, Health, RunFailure, StepDisplacement};
 use bevy_ecs::prelude::*;
 
+/// `Neighbours`: rebuild the Verlet lists when the drift bound says so.
 pub fn update_neighbours(
     mut state: ResMut<ContactState>,
     parameters: Res<DemParameters>,

@@ -3,6 +3,7 @@
 use super::resources::{FlowField, FlowRecord};
 use bevy_ecs::prelude::*;
 
+/// `Output`: a flow field at the scene's interval.
 pub fn write_flow_fields(flow: Res<FlowField>, mut record: ResMut<FlowRecord>) {
     let Some(interval) = record.field_interval else { return };
     if flow.solver.time < record.next_field {

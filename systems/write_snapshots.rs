@@ -4,6 +4,7 @@ use super::components::*;
 use super::resources::{Clock, Output};
 use bevy_ecs::prelude::*;
 
+/// `Record`: a snapshot at the scene's interval.
 pub fn write_snapshots(clock: Res<Clock>, mut output: ResMut<Output>, grains: Query<(&GrainId, &Position, &Velocity, &AngularVelocity)>) {
     if output.snapshot_every == 0 || !clock.step.is_multiple_of(output.snapshot_every) {
         return;

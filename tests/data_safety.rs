@@ -76,7 +76,8 @@ fn a_reader_polls_a_running_file() {
     while child.try_wait().unwrap().is_none() && started.elapsed() < Duration::from_secs(60) {
         std::thread::sleep(Duration::from_millis(100));
         let Ok(file) = hdf5::File::open(&out) else { continue };
-        let status = file.attr("status").and_then(|a| a.read_scalar::<hdf5::types::VarLenUnicode>()).map(|s| s.to_string()).unwrap_or_default();
+        let status =
+            file.attr("status").and_then(|a| a.read_scalar::<hdf5::types::VarLenUnicode>()).map(|s| s.to_string()).unwrap_or_default();
         let snapshots = file.group("snapshots").and_then(|g| g.member_names()).map(|m| m.len()).unwrap_or(0);
         // Without a lock between them, a read can meet the writer mid-flush: such a sample is
         // skipped, and enough whole ones must remain.
@@ -137,7 +138,12 @@ fn an_interrupted_run_keeps_its_records_and_resumes() {
         let file = hdf5::File::open(&out).unwrap();
         let series: Vec<f64> = file.dataset("series/time").unwrap().read_raw().unwrap();
         let snapshots = file.group("snapshots").unwrap().member_names().unwrap().len();
-        assert!(series.len() > 5 && *series.last().unwrap() >= 0.001 * (snapshots as f64 - 2.0), "{} rows to {:?}", series.len(), series.last());
+        assert!(
+            series.len() > 5 && *series.last().unwrap() >= 0.001 * (snapshots as f64 - 2.0),
+            "{} rows to {:?}",
+            series.len(),
+            series.last()
+        );
         drop(file);
         let checkpoint = dir.path().join(format!("stopped{code}.checkpoint.h5"));
         assert!(checkpoint.exists());
@@ -153,7 +159,8 @@ struct SmallDisk(std::path::PathBuf);
 impl SmallDisk {
     fn mount(kib: u64) -> SmallDisk {
         let dir = tempfile::tempdir().unwrap().keep();
-        let status = Command::new("mount").args(["-t", "tmpfs", "-o", &format!("size={kib}k"), "tmpfs", dir.to_str().unwrap()]).status().unwrap();
+        let status =
+            Command::new("mount").args(["-t", "tmpfs", "-o", &format!("size={kib}k"), "tmpfs", dir.to_str().unwrap()]).status().unwrap();
         assert!(status.success(), "cannot mount a {kib} KiB tmpfs at {} (this test needs root)", dir.display());
         SmallDisk(dir)
     }
@@ -193,7 +200,11 @@ fn a_full_disk_stops_the_run_with_every_earlier_record_readable() {
         let series: Vec<f64> = file.dataset("series/time").unwrap().read_raw().unwrap();
         assert!(*series.last().unwrap() >= 0.001 * (names.len() as f64 - 2.0), "{case}: series to {:?}", series.last());
         drop(file);
-        let partial: Vec<_> = std::fs::read_dir(&disk.0).unwrap().filter_map(|e| e.ok()).filter(|e| e.path().to_string_lossy().ends_with(".partial")).collect();
+        let partial: Vec<_> = std::fs::read_dir(&disk.0)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.path().to_string_lossy().ends_with(".partial"))
+            .collect();
         assert!(partial.is_empty(), "{case}: left {partial:?}");
         if !checkpoints.is_empty() {
             assert!(Checkpoint::read(&disk.0.join("pour.checkpoint.h5")).is_ok(), "the previous checkpoint is whole");

@@ -6,9 +6,13 @@ use super::special::{digamma, trigamma};
 /// Gamma fit f(x | k, β) = x^{k−1} e^{−x/β} / (β^k Γ(k)), location fixed at 0.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct GammaFit {
+    /// Shape k.
     pub k: f64,
+    /// Scale β (in the unit of the data).
     pub beta: f64,
+    /// Standard error of k (Fisher information).
     pub k_stderr: f64,
+    /// Standard error of β.
     pub beta_stderr: f64,
     /// Samples fitted (the positive ones).
     pub n_fitted: usize,
@@ -17,14 +21,24 @@ pub struct GammaFit {
 }
 
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+/// Why a fit could not be made.
 pub enum FitError {
     #[error("no samples to fit")]
+    /// No samples.
     Empty,
     #[error("sample {index} is {value}: the Gamma distribution needs values ≥ 0")]
-    Negative { index: usize, value: f64 },
+    /// A negative sample.
+    Negative {
+        /// Its place.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
     #[error("every sample is zero: nothing to fit")]
+    /// Every sample is zero.
     AllZero,
     #[error("all {0} positive samples are equal: the Gamma MLE has no finite shape")]
+    /// Every positive sample has the same value.
     AllEqual(usize),
 }
 
@@ -91,7 +105,9 @@ pub fn fit_gamma(samples: &[f64]) -> Result<GammaFit, FitError> {
 /// Negative binomial P(x) = Γ(x + r)/(Γ(r) x!) p^r (1 − p)^x on x = 0, 1, 2, …
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct NegativeBinomialFit {
+    /// Shape r.
     pub r: f64,
+    /// Probability p.
     pub p: f64,
 }
 

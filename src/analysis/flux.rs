@@ -8,10 +8,15 @@ use serde::Serialize;
 /// The box-counting result: N(r) per scale, the fitted D0, local slopes and R².
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BoxCounting {
+    /// Box sizes r (steps).
     pub scales: Vec<u64>,
+    /// N(r): boxes holding at least one crossing.
     pub cover_counts: Vec<f64>,
+    /// Box-counting dimension D0 (slope of log N against log 1/r).
     pub d0: f64,
+    /// Slopes between neighbouring scales.
     pub local_slopes: Vec<f64>,
+    /// R² of the fit.
     pub r2: f64,
 }
 
@@ -28,29 +33,52 @@ pub enum Partition {
 /// ζ(q) with its R², and α, f(α) by the Legendre transform and by Chhabra–Jensen.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Spectrum {
+    /// How the measure is partitioned.
     pub partition: Partition,
+    /// Moment orders q.
     pub q: Vec<f64>,
+    /// Mass exponents ζ(q).
     pub zeta: Vec<f64>,
+    /// R² of each ζ(q) fit.
     pub zeta_r2: Vec<f64>,
+    /// Singularity strengths α(q).
     pub alpha: Vec<f64>,
+    /// Spectrum f(α(q)) by the Legendre transform.
     pub f: Vec<f64>,
     /// Chhabra–Jensen; computed for the box partition only (empty for events).
     pub alpha_cj: Vec<f64>,
+    /// f(α) by the Chhabra–Jensen direct method.
     pub f_cj: Vec<f64>,
 }
 
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+/// Why the flux statistics could not be computed.
 pub enum FluxError {
     #[error("the flux series is empty")]
+    /// No samples.
     Empty,
     #[error("no grain crossed the plane: the staircase is flat")]
+    /// No crossing at all.
     NoTransport,
     #[error("scale {scale} is not allowed: scales must be ≥ 1 and at most the record length {length}")]
-    BadScale { scale: u64, length: usize },
+    /// A scale outside 1..=length.
+    BadScale {
+        /// The scale.
+        scale: u64,
+        /// The series length.
+        length: usize,
+    },
     #[error("at least two scales are needed for a fit, {0} given")]
+    /// Fewer than two usable scales.
     TooFewScales(usize),
     #[error("scale {scale}: {what}")]
-    Degenerate { scale: u64, what: String },
+    /// A degenerate fit at a scale.
+    Degenerate {
+        /// The scale.
+        scale: u64,
+        /// What is degenerate.
+        what: String,
+    },
 }
 
 /// Lengths (in steps) of the maximal runs of s = 0, including runs touching either end.

@@ -10,14 +10,20 @@ use serde::Serialize;
 /// A fixed-bin histogram with the samples below and above its range counted apart.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Histogram {
+    /// Lower edge.
     pub min: f64,
+    /// Upper edge.
     pub max: f64,
+    /// Counts per bin.
     pub counts: Vec<u64>,
+    /// Samples below `min`.
     pub below: u64,
+    /// Samples above `max`.
     pub above: u64,
 }
 
 impl Histogram {
+    /// `bins` equal bins over [min, max).
     pub fn new(min: f64, max: f64, bins: usize) -> Self {
         Histogram { min, max, counts: vec![0; bins], below: 0, above: 0 }
     }
@@ -34,6 +40,7 @@ impl Histogram {
         }
     }
 
+    /// The bin edges (bins + 1).
     pub fn edges(&self) -> Vec<f64> {
         let bins = self.counts.len();
         (0..=bins).map(|k| self.min + (self.max - self.min) * k as f64 / bins as f64).collect()
@@ -43,9 +50,13 @@ impl Histogram {
 /// Sums of x, x², x³ and the count, for the population skewness m3/m2^{3/2}.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Moments {
+    /// Samples.
     pub count: u64,
+    /// Σ x.
     pub sum: f64,
+    /// Σ x².
     pub sum2: f64,
+    /// Σ x³.
     pub sum3: f64,
 }
 
@@ -57,6 +68,7 @@ impl Moments {
         self.sum3 += x * x * x;
     }
 
+    /// The mean (NaN without samples).
     pub fn mean(&self) -> f64 {
         self.sum / self.count as f64
     }
@@ -76,9 +88,11 @@ impl Moments {
 pub struct Population {
     /// u, v, w.
     pub histograms: [Histogram; 3],
+    /// Moments of u, v, w.
     pub moments: [Moments; 3],
     /// #{w ≥ 0}, #{w < 0}.
     pub w_up: u64,
+    /// Samples with w < 0.
     pub w_down: u64,
 }
 
@@ -110,10 +124,15 @@ impl Population {
 /// running at the end), "single" (one sample), or none.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct JumpEvent {
+    /// Scene row of the grain.
     pub grain: u32,
+    /// Start of the episode (s).
     pub t_start: f64,
+    /// End of the episode (s).
     pub t_end: f64,
+    /// Jump length in diameters.
     pub lambda_d: f64,
+    /// None, or how it is censored: "left", "right" or "single".
     pub censored: Option<&'static str>,
 }
 
@@ -127,13 +146,19 @@ struct Open {
     last_x: f64,
 }
 
+/// The online transport statistics of a coupled run.
 pub struct OnlineStatistics {
+    /// v_cr (m/s): a grain with |v| ≥ v_cr is moving.
     pub critical_velocity: f64,
+    /// d (m), the unit of jump lengths.
     pub diameter: f64,
+    /// Every sample.
     pub all: Population,
+    /// The samples of moving grains.
     pub moving: Population,
     /// (time, A_n) at every sample.
     pub activity: Vec<(f64, u64)>,
+    /// Jump episodes, complete and censored.
     pub jumps: Vec<JumpEvent>,
     open: Vec<Option<Open>>,
     samples: u64,
@@ -141,6 +166,7 @@ pub struct OnlineStatistics {
 }
 
 impl OnlineStatistics {
+    /// Statistics for `grains` grains.
     pub fn new(grains: usize, critical_velocity: f64, diameter: f64) -> Self {
         OnlineStatistics {
             critical_velocity,

@@ -5,8 +5,11 @@ use serde::Serialize;
 /// An equal-width histogram: `edges` has one more entry than `counts`; `density` integrates to 1.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Histogram {
+    /// Bin edges (bins + 1).
     pub edges: Vec<f64>,
+    /// Counts per bin.
     pub counts: Vec<u64>,
+    /// Probability density per bin.
     pub density: Vec<f64>,
 }
 

@@ -10,33 +10,68 @@ use std::collections::BTreeMap;
 pub struct Trajectories {
     /// Δt, the output step (s).
     pub dt: f64,
+    /// Particle id of each trajectory.
     pub particle_ids: Vec<u64>,
     /// The output times round(t/Δt), shared by every particle.
     pub time_index: Vec<i64>,
     /// Unwrapped streamwise position X (§2).
     pub x: Vec<f64>,
+    /// u per particle and time (m/s).
     pub u: Vec<f64>,
+    /// v per particle and time (m/s).
     pub v: Vec<f64>,
+    /// w per particle and time (m/s).
     pub w: Vec<f64>,
 }
 
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+/// What is wrong with a trajectory file.
 pub enum TrajectoryError {
     #[error("line 1: the header must be `particle_id,t,x,y,z,u,v,w`, found `{0}`")]
+    /// The header lacks a column.
     Header(String),
     #[error("line {line}: {message}")]
-    Row { line: usize, message: String },
+    /// A row that does not parse.
+    Row {
+        /// The line.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
     #[error("the file has no data rows")]
+    /// No rows.
     Empty,
     #[error("particle {particle} has {found} samples on its own times, but particle {reference} has {expected}: every particle must share the same output times (first difference at t = {at})")]
-    TimeGrid { particle: u64, found: usize, reference: u64, expected: usize, at: String },
+    /// A particle sampled on another time grid.
+    TimeGrid {
+        /// The particle.
+        particle: u64,
+        /// Its samples.
+        found: usize,
+        /// The particle whose grid is the reference.
+        reference: u64,
+        /// Its samples.
+        expected: usize,
+        /// Where the grids part.
+        at: String,
+    },
     #[error("particle {particle} has two rows at output time index {index} (t ≈ {t})")]
-    Duplicate { particle: u64, index: i64, t: f64 },
+    /// A particle sampled twice at one time.
+    Duplicate {
+        /// The particle.
+        particle: u64,
+        /// The output index.
+        index: i64,
+        /// The time (s).
+        t: f64,
+    },
     #[error("cannot tell the output step: {0}")]
+    /// No output step can be found.
     Step(String),
 }
 
 impl Trajectories {
+    /// Samples per particle.
     pub fn samples(&self) -> usize {
         self.time_index.len()
     }
@@ -287,13 +322,20 @@ pub fn unwrap_step(unwrapped_previous: f64, x_previous: f64, x: f64, lx: f64) ->
 /// One episode of u ≥ v_cr: positions in the record, times, and its length in diameters.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Jump {
+    /// Particle id.
     pub particle_id: u64,
+    /// Index of the first sample of the jump.
     pub start_index: usize,
+    /// Index of the last sample.
     pub end_index: usize,
+    /// Start time (s).
     pub t_start: f64,
+    /// End time (s).
     pub t_end: f64,
+    /// Jump length in diameters.
     pub lambda_d: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
+    /// Why the episode is left out.
     pub reason: Option<&'static str>,
 }
 

@@ -1,6 +1,7 @@
 //! The figures of `bedload analyze` (PNG and SVG through `plots`) and the report.md beside them.
 
 use super::reports::*;
+use super::run_reports::*;
 use crate::analysis::special::ln_gamma;
 use crate::analysis::stats::Histogram;
 use crate::plots::{render, Chart, Curve, Style};

@@ -6,8 +6,11 @@ use std::path::Path;
 #[derive(Debug, thiserror::Error)]
 #[error("{path}{}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
 pub struct AnalyzeError {
+    /// The file.
     pub path: String,
+    /// The line, when the error is on one.
     pub line: Option<usize>,
+    /// What is wrong and what is expected.
     pub message: String,
 }
 

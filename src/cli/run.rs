@@ -6,10 +6,10 @@ use bedload::scene::Scene;
 use bedload::setup::checks::{missing_inputs, needs_lines};
 use bedload::systems::resources::{Clock, FlowField, RunFailure};
 use bedload::systems::simulation::{checkpoint_path_for, Simulation};
-use std::sync::atomic::{AtomicBool, AtomicUsize};
-use std::sync::Arc;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, AtomicUsize};
+use std::sync::Arc;
 
 /// The scene's simulation, refused (exit 2, reported) when it is invalid or an input run file
 /// it starts from does not exist yet.
@@ -229,7 +229,15 @@ fn run_prepared(mut sim: Simulation, out: PathBuf, label: &str) -> ExitCode {
         ),
         None => {
             let g = sim.solver().geometry;
-            eprintln!("bedload: {} — flow only, {} × {} × {} grid, {} s, writing {}", sim.scene.name, g.nx, g.ny, g.nz, duration, out.display())
+            eprintln!(
+                "bedload: {} — flow only, {} × {} × {} grid, {} s, writing {}",
+                sim.scene.name,
+                g.nx,
+                g.ny,
+                g.nz,
+                duration,
+                out.display()
+            )
         }
     }
     let mut progress = Progress::new();

@@ -31,7 +31,9 @@ fn bounded_pair(z: f64, nodes: &[f64]) -> Pair {
 
 /// The grid a feedback field lives on, with the volume of each node's cell.
 pub struct FeedbackGrid {
+    /// Cells in x.
     pub nx: usize,
+    /// Cells in y.
     pub ny: usize,
     dx: f64,
     dy: f64,
@@ -44,6 +46,7 @@ pub struct FeedbackGrid {
 }
 
 impl FeedbackGrid {
+    /// The grid of the flow's cells (`centres`) and faces in z on an nx × ny × lx × ly box.
     pub fn new(nx: usize, ny: usize, lx: f64, ly: f64, centres: &[f64], faces: &[f64]) -> Self {
         let n = centres.len();
         FeedbackGrid {

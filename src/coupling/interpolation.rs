@@ -8,6 +8,7 @@
 pub struct Stencil {
     /// Index of the first node (for a periodic direction, before wrapping).
     pub first: isize,
+    /// Lagrange weights of the six nodes.
     pub weights: [f64; 6],
 }
 

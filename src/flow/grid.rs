@@ -12,7 +12,9 @@ pub enum Top {
 }
 
 #[derive(Clone, Debug, PartialEq)]
+/// The stretched vertical grid: faces, centres and widths.
 pub struct VerticalGrid {
+    /// Depth h (m).
     pub height: f64,
     /// n + 1 faces, 0 … h.
     pub faces: Vec<f64>,
@@ -20,6 +22,7 @@ pub struct VerticalGrid {
     pub centres: Vec<f64>,
     /// n cell widths Δz_k.
     pub widths: Vec<f64>,
+    /// The lid's condition.
     pub top: Top,
 }
 
@@ -45,6 +48,7 @@ impl VerticalGrid {
         VerticalGrid { height, faces, centres, widths, top }
     }
 
+    /// Cells n.
     pub fn cells(&self) -> usize {
         self.centres.len()
     }

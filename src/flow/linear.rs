@@ -12,14 +12,19 @@ use super::rk3::{ALPHA, GAMMA, ZETA};
 use super::tridiagonal;
 use rustfft::num_complex::Complex64;
 
+/// One Fourier mode of the linearised solver (the Orr–Sommerfeld checks).
 pub struct LinearMode {
+    /// The vertical grid.
     pub grid: VerticalGrid,
+    /// k_x (1/m).
     pub kx: f64,
+    /// ν (m²/s).
     pub viscosity: f64,
     /// U and dU/dz at cell centres, U at faces.
     base_centre: Vec<f64>,
     shear_centre: Vec<f64>,
     base_face: Vec<f64>,
+    /// The mode's velocity.
     pub mode: Mode,
     d2_centre: (Vec<f64>, Vec<f64>, Vec<f64>),
     d2_face: (Vec<f64>, Vec<f64>, Vec<f64>),
@@ -91,6 +96,7 @@ impl LinearMode {
         cells + faces
     }
 
+    /// Advance by one RK3 step of `dt`.
     pub fn step(&mut self, dt: f64) {
         let n = self.grid.cells();
         let i = Complex64::i();

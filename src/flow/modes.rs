@@ -14,14 +14,20 @@ use rustfft::num_complex::Complex64;
 /// The constant vertical operators: rows (a, b, c) of D2 at the centres and on the faces,
 /// and of the Poisson operator D G.
 pub struct Operators {
+    /// The vertical grid.
     pub grid: VerticalGrid,
+    /// D2 at the centres.
     pub d2_centre: (Vec<f64>, Vec<f64>, Vec<f64>),
+    /// D2 on the faces.
     pub d2_face: (Vec<f64>, Vec<f64>, Vec<f64>),
+    /// The Poisson operator D G.
     pub poisson: (Vec<f64>, Vec<f64>, Vec<f64>),
+    /// ν (m²/s).
     pub viscosity: f64,
 }
 
 impl Operators {
+    /// The operators of `grid`.
     pub fn new(grid: VerticalGrid, viscosity: f64) -> Self {
         let n = grid.cells();
         let z = &grid.centres;
@@ -41,21 +47,32 @@ impl Operators {
 
 /// The wavenumbers of a group's K modes, and which one (if any) is the mean mode k = 0.
 pub struct Wavenumbers {
+    /// k_x of each mode (1/m).
     pub kx: Vec<f64>,
+    /// k_y of each mode (1/m).
     pub ky: Vec<f64>,
+    /// k² of each mode (1/m²).
     pub k2: Vec<f64>,
+    /// The mean mode's place, if the group holds it.
     pub mean: Option<usize>,
 }
 
 /// A group's fields, split out of its chunk: u, v, p, N_u, N_v per cell plane, w, N_w per
 /// face plane.
 pub struct GroupFields<'a> {
+    /// u per cell plane.
     pub u: &'a mut [Complex64],
+    /// v per cell plane.
     pub v: &'a mut [Complex64],
+    /// p per cell plane.
     pub p: &'a mut [Complex64],
+    /// N_u per cell plane.
     pub nu: &'a mut [Complex64],
+    /// N_v per cell plane.
     pub nv: &'a mut [Complex64],
+    /// w per face plane.
     pub w: &'a mut [Complex64],
+    /// N_w per face plane.
     pub nw: &'a mut [Complex64],
 }
 
@@ -73,6 +90,7 @@ pub fn product_offsets(nz: usize, k: usize) -> ([usize; 6], usize) {
     ([0, cells, 2 * cells, 3 * cells, 4 * cells, 4 * cells + faces], 4 * cells + 2 * faces)
 }
 
+/// The fields of a group's chunk, for `nz` cells and `k` modes.
 pub fn split_fields(chunk: &mut [Complex64], nz: usize, k: usize) -> GroupFields<'_> {
     let cells = nz * k;
     let faces = (nz + 1) * k;
@@ -97,10 +115,12 @@ pub struct GroupScratch {
     below: Vec<Complex64>,
     current: Vec<Complex64>,
     phi: Vec<Complex64>,
+    /// The largest squared divergence the last projection left.
     pub max_divergence_squared: f64,
 }
 
 impl GroupScratch {
+    /// Scratch for one group.
     pub fn new(ops: &Operators, waves: &Wavenumbers) -> Self {
         let (nz, k) = (ops.grid.cells(), waves.k2.len());
         let mut s = GroupScratch {
@@ -196,7 +216,9 @@ fn poisson(ops: &Operators) -> Banded<'_> {
 
 /// The explicit terms and their constant parts for one substep.
 pub struct Substep<'a> {
+    /// The substep (0, 1, 2).
     pub k: usize,
+    /// The whole step's Δt (s).
     pub dt: f64,
     /// uu, uv, vv, ww, uw, vw of this group.
     pub products: [&'a [Complex64]; 6],

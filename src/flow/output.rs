@@ -20,19 +20,31 @@ use std::path::{Path, PathBuf};
 /// One row of the flow's time series (the state after the step).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FlowSeriesRow {
+    /// Flow steps done.
     pub step: u64,
+    /// Simulated time (s).
     pub time: f64,
+    /// Δt of the step (s).
     pub dt: f64,
     /// Δt times the advection rate of the state at the start of the step (RK3 limit √3).
     pub cfl: f64,
+    /// U_b (m/s).
     pub bulk_velocity: f64,
+    /// The mean driving pressure gradient G (m/s²).
     pub pressure_gradient: f64,
+    /// ν ∂⟨u⟩/∂z at the wall (m²/s²).
     pub wall_shear: f64,
+    /// u* = √(wall shear) (m/s).
     pub friction_velocity: f64,
+    /// Re_τ = u* h / ν.
     pub re_tau: f64,
+    /// Kinetic energy per unit mass, mean flow and fluctuations (m²/s²).
     pub kinetic_energy: f64,
+    /// Of the fluctuations alone (m²/s²).
     pub fluctuation_energy: f64,
+    /// Largest |∇·u| after the projection (1/s).
     pub max_divergence: f64,
+    /// Wall-clock seconds since the run started.
     pub wall_seconds: f64,
 }
 
@@ -41,20 +53,33 @@ type SeriesColumn = (&'static str, fn(&FlowSeriesRow) -> f64);
 
 /// Grid facts written once.
 pub struct FlowHeader<'a> {
+    /// The scene's RON text.
     pub scene_text: &'a str,
+    /// The scene's name.
     pub scene_name: &'a str,
+    /// The scene's seed.
     pub seed: u64,
+    /// Fourier modes in x.
     pub nx: usize,
+    /// Fourier modes in y.
     pub ny: usize,
+    /// Box length (m).
     pub lx: f64,
+    /// Box width (m).
     pub ly: f64,
+    /// Depth h (m).
     pub height: f64,
+    /// ν (m²/s).
     pub viscosity: f64,
+    /// "free-slip" or "no-slip".
     pub top: &'a str,
+    /// Cell centres (m).
     pub z_centres: &'a [f64],
+    /// Cell faces (m).
     pub z_faces: &'a [f64],
 }
 
+/// The flow's part of a run file: fields, series, profiles (and a coupled run's records).
 pub struct FlowFile {
     path: PathBuf,
     file: hdf5::File,
@@ -167,10 +192,12 @@ impl FlowFile {
         .map_err(|source| OutputError { path: self.path.clone(), source })
     }
 
+    /// The file.
     pub fn path(&self) -> &Path {
         &self.path
     }
 
+    /// Fields written.
     pub fn field_count(&self) -> usize {
         self.fields.len()
     }
@@ -182,6 +209,7 @@ impl FlowFile {
             .map_err(|source| OutputError { path: self.path.clone(), source })
     }
 
+    /// The step of the last field written.
     pub fn last_step(&self) -> Option<u64> {
         self.fields.last().map(|f| f.0)
     }
@@ -355,18 +383,22 @@ impl FlowFile {
 /// Horizontal and time averages at the cell centres (sums of `ChannelFlow::accumulate_profiles`).
 #[derive(Clone, Debug, Default)]
 pub struct Profiles {
+    /// Cell centres (m).
     pub z: Vec<f64>,
     /// ⟨u⟩, ⟨u'²⟩, ⟨v'²⟩, ⟨w'²⟩, ⟨u'w'⟩ summed over samples, n_z values each.
     pub sums: Vec<f64>,
+    /// Samples summed.
     pub samples: u64,
     /// First and last sample times (s).
     pub from: f64,
+    /// Last sample time (s).
     pub to: f64,
 }
 
 /// The last velocity field of a run file: (nx, ny, nz, u, v, w on faces).
 pub type StoredField = (usize, usize, usize, Vec<f64>, Vec<f64>, Vec<f64>);
 
+/// The last velocity field of a run file: its grid and u, v, w.
 pub fn read_last_field(path: &Path) -> Result<StoredField, String> {
     let group = crate::output::last_group(path, "flow/fields", "a flow run file")?;
     let fail = |e: hdf5::Error| format!("{}: {e}", path.display());

@@ -10,10 +10,15 @@ use rustfft::num_complex::Complex64;
 /// One mode's velocity: `u`, `v` per cell, `w` per face (n + 1, the two ends zero).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mode {
+    /// k_x (1/m).
     pub kx: f64,
+    /// k_y (1/m).
     pub ky: f64,
+    /// u per cell.
     pub u: Vec<Complex64>,
+    /// v per cell.
     pub v: Vec<Complex64>,
+    /// w per face.
     pub w: Vec<Complex64>,
 }
 
@@ -40,6 +45,7 @@ impl ProjectionScratch {
         &self.pressure
     }
 
+    /// Scratch for `cells` cells.
     pub fn new(cells: usize) -> Self {
         ProjectionScratch {
             lower: vec![0.0; cells],

@@ -34,24 +34,34 @@ pub enum Forcing {
 /// The box and the grid.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ChannelGeometry {
+    /// Fourier modes in x.
     pub nx: usize,
+    /// Fourier modes in y.
     pub ny: usize,
+    /// Cells in z.
     pub nz: usize,
+    /// Box length (m).
     pub lx: f64,
+    /// Box width (m).
     pub ly: f64,
+    /// Depth h (m).
     pub height: f64,
     /// γ of the tanh stretching in z (0: uniform).
     pub stretching: f64,
+    /// The lid's condition.
     pub top: Top,
 }
 
 /// How each step's Δt is chosen.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum StepRule {
+    /// A fixed Δt (s).
     Fixed(f64),
     /// Δt = target / (advection rate of the state at the start of the step), at most `max`.
     Cfl {
+        /// The CFL number aimed at.
         target: f64,
+        /// The largest Δt (s).
         max: f64,
     },
 }
@@ -80,8 +90,11 @@ pub const CFL_LIMIT: f64 = 1.732_050_807_568_877;
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("flow step {step} (t = {time:.6e} s): {what}")]
 pub struct FlowFailure {
+    /// Flow step.
     pub step: u64,
+    /// Simulated time (s).
     pub time: f64,
+    /// What went wrong, with the numbers.
     pub what: String,
 }
 
@@ -101,11 +114,17 @@ struct PlaneStats {
     first_bad: Option<(usize, f64)>,
 }
 
+/// The channel-flow solver: pseudospectral in x–y, finite differences in z, RK3 (PAPER.md Eqs. 1–2).
 pub struct ChannelFlow {
+    /// The box and the grid.
     pub geometry: ChannelGeometry,
+    /// ν (m²/s).
     pub viscosity: f64,
+    /// How the flow is driven.
     pub forcing: Forcing,
+    /// The horizontal FFTs.
     pub transform: HorizontalTransform,
+    /// The kept Fourier modes.
     pub modes: ModeSet,
     operators: Operators,
     /// Modes per plane of a group (rows × GROUP).
@@ -127,8 +146,11 @@ pub struct ChannelFlow {
     pub pressure_gradient: f64,
     /// max(|u| k_x,max + |v| k_y,max + |w|/Δz) of the state at the start of the last step (1/s).
     pub advection_rate: f64,
+    /// Simulated time (s).
     pub time: f64,
+    /// Steps done.
     pub step: u64,
+    /// Δt of the last step (s).
     pub last_dt: f64,
 }
 
@@ -203,6 +225,7 @@ impl ChannelFlow {
         }
     }
 
+    /// The vertical grid.
     pub fn grid(&self) -> &VerticalGrid {
         &self.operators.grid
     }

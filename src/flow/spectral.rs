@@ -22,11 +22,17 @@ struct PlaneScratch {
     plane: Vec<Complex64>,
 }
 
+/// The horizontal transforms between physical planes and kept modes.
 pub struct HorizontalTransform {
+    /// Points in x.
     pub nx: usize,
+    /// Points in y.
     pub ny: usize,
+    /// Planes.
     pub nz: usize,
+    /// Box length (m).
     pub lx: f64,
+    /// Box width (m).
     pub ly: f64,
     forward_x: Arc<dyn RealToComplex<f64>>,
     inverse_x: Arc<dyn ComplexToReal<f64>>,
@@ -36,6 +42,7 @@ pub struct HorizontalTransform {
 }
 
 impl HorizontalTransform {
+    /// Plans for nx × ny planes, nz of them.
     pub fn new(nx: usize, ny: usize, nz: usize, lx: f64, ly: f64) -> Self {
         let mut real = RealFftPlanner::<f64>::new();
         let mut complex = FftPlanner::<f64>::new();
@@ -73,6 +80,7 @@ impl HorizontalTransform {
         std::f64::consts::TAU * signed / self.ly
     }
 
+    /// Physical planes to kept modes, by group.
     pub fn forward(&self, physical: &[f64], spectral: &mut [Complex64]) {
         let (nx, ny, mx) = (self.nx, self.ny, self.nx / 2 + 1);
         spectral.par_chunks_mut(self.plane_len()).zip(physical.par_chunks(nx * ny)).zip(self.scratch.par_iter()).for_each(
@@ -124,7 +132,9 @@ impl HorizontalTransform {
 /// columns that stay zero.
 #[derive(Clone, Debug)]
 pub struct ModeSet {
+    /// Kept k_x indices.
     pub columns: Vec<usize>,
+    /// Kept k_y indices.
     pub rows: Vec<usize>,
 }
 
@@ -132,6 +142,7 @@ pub struct ModeSet {
 pub const GROUP: usize = 4;
 
 impl ModeSet {
+    /// The modes kept by the 2/3 rule on an nx × ny grid.
     pub fn new(nx: usize, ny: usize) -> Self {
         let columns = (0..=nx / 3).filter(|&m| 2 * m != nx || nx == 0).collect();
         let rows = (0..ny).filter(|&n| n.min(ny - n) <= ny / 3 && 2 * n != ny).collect();
@@ -143,10 +154,12 @@ impl ModeSet {
         self.columns.len() * self.rows.len()
     }
 
+    /// No mode kept.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
 
+    /// Groups of `GROUP` columns.
     pub fn groups(&self) -> usize {
         self.columns.len().div_ceil(GROUP)
     }
@@ -166,7 +179,9 @@ impl ModeSet {
 /// field's planes start at `offset` inside it.
 #[derive(Clone, Copy, Debug)]
 pub struct FieldSlot {
+    /// Values per group.
     pub chunk: usize,
+    /// Where the field starts in a group.
     pub offset: usize,
 }
 

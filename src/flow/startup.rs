@@ -7,9 +7,13 @@ use super::grid::VerticalGrid;
 use super::rk3::{ALPHA, GAMMA, ZETA};
 use super::tridiagonal;
 
+/// The mean flow alone: the start-up of the laminar channel (a check against the series solution).
 pub struct MeanFlow {
+    /// The vertical grid.
     pub grid: VerticalGrid,
+    /// ν (m²/s).
     pub viscosity: f64,
+    /// ⟨u⟩ per cell (m/s).
     pub u: Vec<f64>,
     d2: (Vec<f64>, Vec<f64>, Vec<f64>),
     rhs: Vec<f64>,
@@ -20,6 +24,7 @@ pub struct MeanFlow {
 }
 
 impl MeanFlow {
+    /// Water at rest.
     pub fn at_rest(grid: VerticalGrid, viscosity: f64) -> Self {
         let n = grid.cells();
         let d2 = grid.second_derivative();
@@ -64,6 +69,7 @@ impl MeanFlow {
         tridiagonal::solve(a, b, c, u, scratch);
     }
 
+    /// U_b (m/s).
     pub fn bulk_velocity(&self) -> f64 {
         self.grid.bulk_average(&self.u)
     }

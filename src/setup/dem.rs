@@ -15,16 +15,22 @@ pub const FEW_STEPS_PER_CONTACT: f64 = 20.0;
 /// Initial position and velocity of every grain, in scene order.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct InitialGrains {
+    /// Centres (m).
     pub positions: Vec<DVec3>,
+    /// Velocities (m/s).
     pub velocities: Vec<DVec3>,
+    /// Angular velocities (rad/s).
     pub angular_velocities: Vec<DVec3>,
 }
 
 /// The checked initial state of a scene's grains and bed, the grains in slot order.
 #[derive(Clone, Debug)]
 pub struct DemInitialState {
+    /// The constants that follow from the scene.
     pub derived: Derived,
+    /// The fixed bed.
     pub bed: BedGeometry,
+    /// The grains, by slot.
     pub grains: InitialGrains,
     /// The scene row (`GrainId`) of the grain in each slot.
     pub ids: Vec<u32>,
@@ -51,24 +57,32 @@ pub fn initial_state(scene: &Scene, path: &Path, text: &str) -> Result<DemInitia
 /// Numbers that follow from the scene; `bedload check` prints them.
 #[derive(Clone, Debug)]
 pub struct Derived {
+    /// R (m).
     pub radius: f64,
+    /// m (kg).
     pub mass: f64,
     /// I = (2/5) m R² (kg m²).
     pub inertia: f64,
     /// (1 − ρ_f/ρ_p) g: the buoyant acceleration of a grain (m/s²).
     pub buoyant_gravity: DVec3,
+    /// The pair constants of the material.
     pub constants: PairConstants,
     /// Hertz contact time of a grain–grain impact at the scene's impact velocity (s).
     pub contact_time: f64,
+    /// Rayleigh time of the grain (s).
     pub rayleigh_time: f64,
     /// Largest stable Δt_p (grain–grain and grain–wall impacts at the impact velocity).
     pub stable_step: f64,
+    /// Δt_p (s).
     pub dem_step: f64,
+    /// DEM steps for the scene's duration.
     pub steps: u64,
+    /// The periodic box.
     pub periodic: PeriodicBox,
 }
 
 impl Derived {
+    /// The derived constants of a scene; a DEM step above the stability limit is refused.
     pub fn from_scene(scene: &Scene, scene_path: &Path, text: &str) -> Result<Derived, SceneError> {
         let radius = 0.5 * scene.grains_spec().diameter;
         let volume = std::f64::consts::PI / 6.0 * scene.grains_spec().diameter.powi(3);
@@ -139,11 +153,13 @@ impl Derived {
         })
     }
 
+    /// The Verlet skin (m).
     pub fn skin(&self, scene: &Scene) -> f64 {
         scene.contact.skin_fraction * scene.grains_spec().diameter
     }
 }
 
+/// The scene's material as the contact law takes it.
 pub fn material_properties(scene: &Scene) -> MaterialProperties {
     let m = scene.material_spec();
     MaterialProperties {

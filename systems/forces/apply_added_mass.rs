@@ -9,6 +9,7 @@ use crate::systems::resources::{Clock, HydrodynamicConstants};
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
+/// Solved after the contacts; needs Du/Dt; reacts on the flow.
 pub const DEFINITION: ForceDefinition = ForceDefinition {
     phase: ForcePhase::Solved,
     fluid: FluidNeeds::Derivatives,
@@ -17,6 +18,7 @@ pub const DEFINITION: ForceDefinition = ForceDefinition {
     insert_resources: no_resources,
 };
 
+/// Adds the added-mass force, solved against the force on the grain so far.
 pub fn apply_added_mass(
     clock: Res<Clock>,
     fluid: Res<HydrodynamicConstants>,

@@ -7,6 +7,7 @@ use bevy_ecs::prelude::*;
 use glam::DVec3;
 use rayon::prelude::*;
 
+/// A slot force; no fluid; no reaction on the flow.
 pub const DEFINITION: ForceDefinition = ForceDefinition {
     phase: ForcePhase::Slot,
     fluid: FluidNeeds::None,
@@ -25,6 +26,7 @@ fn insert_resources(force: &ForceSpec, world: &mut World) {
     }
 }
 
+/// Adds m a to every grain.
 pub fn apply_body_acceleration(acceleration: Res<BodyAcceleration>, mut grains: Query<(&mut Force, &Mass)>) {
     let a = acceleration.0;
     for (mut f, m) in grains.contiguous_iter_mut().expect("grain components are table-stored") {

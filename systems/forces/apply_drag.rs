@@ -8,6 +8,7 @@ use crate::systems::resources::{Clock, HydrodynamicConstants};
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
+/// A slot force; needs the fluid velocity; reacts on the flow.
 pub const DEFINITION: ForceDefinition = ForceDefinition {
     phase: ForcePhase::Slot,
     fluid: FluidNeeds::Velocity,
@@ -16,6 +17,7 @@ pub const DEFINITION: ForceDefinition = ForceDefinition {
     insert_resources: no_resources,
 };
 
+/// Adds the drag of Eqs. 4–5 to every grain.
 pub fn apply_drag(
     clock: Res<Clock>,
     fluid: Res<HydrodynamicConstants>,

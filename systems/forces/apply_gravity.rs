@@ -6,6 +6,7 @@ use crate::systems::resources::DemParameters;
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
+/// A slot force; no fluid; no reaction on the flow.
 pub const DEFINITION: ForceDefinition = ForceDefinition {
     phase: ForcePhase::Slot,
     fluid: FluidNeeds::None,
@@ -14,6 +15,7 @@ pub const DEFINITION: ForceDefinition = ForceDefinition {
     insert_resources: no_resources,
 };
 
+/// Adds the buoyant weight to every grain.
 pub fn apply_gravity(parameters: Res<DemParameters>, mut grains: Query<(&mut Force, &Mass)>) {
     let g = parameters.buoyant_gravity;
     for (mut f, m) in grains.contiguous_iter_mut().expect("grain components are table-stored") {

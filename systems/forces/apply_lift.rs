@@ -8,6 +8,7 @@ use crate::systems::resources::{Clock, HydrodynamicConstants};
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
+/// A slot force; needs the velocity gradient; reacts on the flow.
 pub const DEFINITION: ForceDefinition = ForceDefinition {
     phase: ForcePhase::Slot,
     fluid: FluidNeeds::Derivatives,
@@ -17,6 +18,7 @@ pub const DEFINITION: ForceDefinition = ForceDefinition {
 };
 
 #[allow(clippy::type_complexity)]
+/// Adds the Saffman–Mei lift to every grain.
 pub fn apply_lift(
     clock: Res<Clock>,
     fluid: Res<HydrodynamicConstants>,

@@ -48,7 +48,9 @@ pub enum FluidNeeds {
 /// One entry of the registry.
 #[derive(Clone, Copy)]
 pub struct ForceDefinition {
+    /// Where it runs in the substep.
     pub phase: ForcePhase,
+    /// What it needs from the fluid.
     pub fluid: FluidNeeds,
     /// Its reaction goes back to the flow (two-way coupling, PAPER.md Eq. 3).
     pub reacts_on_flow: bool,

@@ -24,6 +24,7 @@ use crate::systems::schedule::Phase;
 use crate::systems::simulation::SetupError;
 use bevy_ecs::prelude::*;
 
+/// Grains in the flow (scenes with grains and a flow).
 pub struct CouplingPlugin;
 
 impl Plugin for CouplingPlugin {

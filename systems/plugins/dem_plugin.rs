@@ -16,6 +16,7 @@ use crate::systems::{
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 
+/// Grains, bed, contact, integration and forces (scenes with grains).
 pub struct DemPlugin;
 
 impl Plugin for DemPlugin {

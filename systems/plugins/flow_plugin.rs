@@ -15,6 +15,7 @@ use crate::systems::simulation::SetupError;
 use crate::systems::write_flow_fields::write_flow_fields;
 use bevy_ecs::prelude::*;
 
+/// The channel flow (scenes with a flow).
 pub struct FlowPlugin;
 
 impl Plugin for FlowPlugin {

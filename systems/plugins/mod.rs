@@ -32,12 +32,19 @@ use std::path::Path;
 
 /// What the plugins build into: the world, the systems by phase and the saved state.
 pub struct Assembly<'a> {
+    /// The world being built.
     pub world: World,
+    /// The systems each plugin added, by phase.
     pub systems: Registrations,
+    /// The state each plugin registered for restarts.
     pub saved: SavedState,
+    /// The scene being built.
     pub scene: &'a Scene,
+    /// The scene's text, for locating fields in messages.
     pub text: &'a str,
+    /// The scene's file, for messages and relative paths.
     pub path: &'a Path,
+    /// The run's workers (set-up work that is parallel runs in them).
     pub pool: &'a rayon::ThreadPool,
     /// The DEM's derived constants, once `DemPlugin` has run.
     pub derived: Option<Derived>,
@@ -50,7 +57,9 @@ impl Assembly<'_> {
     }
 }
 
+/// A part of a simulation: its resources, entities, systems and saved state.
 pub trait Plugin {
+    /// Add this plugin's part to the assembly.
     fn build(&self, assembly: &mut Assembly) -> Result<(), SetupError>;
 }
 

@@ -8,6 +8,7 @@ use crate::systems::simulation::SetupError;
 use crate::systems::write_snapshots::write_snapshots;
 use glam::DVec3;
 
+/// The grains' snapshots (scenes with grains).
 pub struct OutputPlugin;
 
 impl Plugin for OutputPlugin {

@@ -1,0 +1,537 @@
+//! The reports of `bedload analyze` on run files: `run` (snapshots), `sweep` (several runs
+//! against θ), `flow` (profiles in wall units) and `online` (a coupled run's statistics).
+
+use super::figures::*;
+use super::inputs::*;
+use super::reports::*;
+use crate::analysis::flux::Partition;
+use crate::analysis::stats::Histogram;
+use crate::analysis::trajectories::Trajectories;
+use crate::plots::{render, Chart, Curve, Style};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Everything `analyze run` can say about a run file today: its snapshots as trajectories,
+/// the Gamma/NB fits of their activity, and the flux statistics of their plane crossings.
+#[derive(Serialize)]
+pub struct RunReport {
+    /// Where the samples came from ("snapshots", until runs record online statistics).
+    pub source: String,
+    /// Snapshots read.
+    pub snapshots_used: usize,
+    /// Snapshots left out (not on the common output step).
+    pub snapshots_skipped: usize,
+    /// The trajectory statistics of the snapshots.
+    pub trajectories: TrajectoryReport,
+    /// The activity fits, when there is activity.
+    pub activity_fit: Option<ActivityReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    /// Why there are none.
+    pub activity_fit_reason: Option<String>,
+    /// The flux statistics of the crossings, when there are any.
+    pub flux: Option<FluxReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    /// Why there are none.
+    pub flux_reason: Option<String>,
+}
+
+/// `analyze run` of a run file's snapshots.
+pub fn run(path: &Path, v_cr: f64, plane: Option<f64>, plots: Option<&Path>) -> Result<RunReport, AnalyzeError> {
+    let fail = |m: String| error(path, None, m);
+    let file = hdf5::File::open(path).map_err(|e| fail(format!("cannot open as HDF5: {e}")))?;
+    let scene_text: hdf5::types::VarLenUnicode =
+        file.attr("scene").and_then(|a| a.read_scalar()).map_err(|e| fail(format!("no scene attribute: {e}")))?;
+    let scene =
+        crate::scene::Scene::from_str(scene_text.as_str(), path).map_err(|e| fail(format!("the stored scene does not parse: {e}")))?;
+    let snapshots = file.group("snapshots").map_err(|e| fail(format!("no /snapshots: {e}")))?;
+    let mut names = snapshots.member_names().map_err(|e| fail(e.to_string()))?;
+    names.sort();
+    let mut frames = Vec::new();
+    for name in &names {
+        let g = snapshots.group(name).map_err(|e| fail(e.to_string()))?;
+        let time: f64 = g.attr("time").and_then(|a| a.read_scalar()).map_err(|e| fail(format!("/snapshots/{name}: {e}")))?;
+        let x = g.dataset("position").and_then(|d| d.read_raw::<f64>()).map_err(|e| fail(format!("/snapshots/{name}/position: {e}")))?;
+        let v = g.dataset("velocity").and_then(|d| d.read_raw::<f64>()).map_err(|e| fail(format!("/snapshots/{name}/velocity: {e}")))?;
+        frames.push((time, x, v));
+    }
+    if frames.len() < 3 {
+        return Err(fail(format!("{} snapshots: at least 3 are needed (set output.snapshot_interval)", frames.len())));
+    }
+    // The snapshot grid: the median gap; a last snapshot off the grid (the run's end) is skipped.
+    let mut gaps: Vec<f64> = frames.windows(2).map(|w| w[1].0 - w[0].0).collect();
+    gaps.sort_by(f64::total_cmp);
+    let dt = gaps[gaps.len() / 2];
+    let total = frames.len();
+    frames.retain(|(t, _, _)| ((t / dt) - (t / dt).round()).abs() < 1e-6);
+    let n = frames[0].1.len() / 3;
+    let n_t = frames.len();
+    let (mut x, mut u, mut v, mut w) = (vec![0.0; n * n_t], vec![0.0; n * n_t], vec![0.0; n * n_t], vec![0.0; n * n_t]);
+    for (k, (_, pos, vel)) in frames.iter().enumerate() {
+        for p in 0..n {
+            x[p * n_t + k] = pos[3 * p];
+            (u[p * n_t + k], v[p * n_t + k], w[p * n_t + k]) = (vel[3 * p], vel[3 * p + 1], vel[3 * p + 2]);
+        }
+    }
+    let lx = scene.domain.lx;
+    let diameter = scene.grains_spec().diameter;
+    let t =
+        Trajectories::from_grid(dt, (0..n as u64).collect(), frames.iter().map(|f| (f.0 / dt).round() as i64).collect(), &x, u, v, w, lx);
+    let options = TrajectoryOptions { lx, diameter, v_cr, plane, dt: Some(dt) };
+    let trajectories = trajectory_summary(&t, &options);
+    let activity: Vec<f64> = trajectories.activity.iter().map(|&a| a as f64).collect();
+    let crossings: Vec<f64> = trajectories.crossings.iter().map(|&c| c as f64).collect();
+    let ((activity_fit, activity_fit_reason), (flux, flux_reason)) = (fit_activity(&activity), flux_with_defaults(&crossings, "intervals"));
+    if let Some(dir) = plots {
+        plot_trajectories(&trajectories, &options, dir).map_err(|m| error(dir, None, m))?;
+        if let Some(a) = &activity_fit {
+            plot_activity(a, &dir.join("activity")).map_err(|m| error(dir, None, m))?;
+        }
+        if let Some(f) = &flux {
+            plot_flux(f, &crossings, &dir.join("flux")).map_err(|m| error(dir, None, m))?;
+        }
+    }
+    Ok(RunReport {
+        source: "snapshots".into(),
+        snapshots_used: n_t,
+        snapshots_skipped: total - n_t,
+        trajectories,
+        activity_fit,
+        activity_fit_reason,
+        flux,
+        flux_reason,
+    })
+}
+
+/// One run of a sweep: its θ and the statistics that trace the threshold of motion.
+#[derive(Serialize)]
+pub struct SweepRow {
+    /// The run file.
+    pub file: String,
+    /// Shields number θ (PAPER.md Eq. 6).
+    pub theta: f64,
+    /// Gamma shape k of the activity.
+    pub k: Option<f64>,
+    /// Gamma scale β.
+    pub beta: Option<f64>,
+    /// Box-counting dimension D0 of the flux.
+    pub d0: Option<f64>,
+    /// Skewness of u (moving samples).
+    pub skewness_u: Option<f64>,
+    /// Skewness of w (moving samples).
+    pub skewness_w: Option<f64>,
+    /// #{w ≥ 0}/#{w < 0} (moving samples).
+    pub w_up_down_ratio: Option<f64>,
+}
+
+#[derive(Serialize)]
+/// `analyze sweep`: one row per run, by θ, and where k crosses 1.
+pub struct SweepReport {
+    /// The runs, by θ.
+    pub runs: Vec<SweepRow>,
+    /// θ where the Gamma shape k crosses 1 (from "something always moves" to "often nothing
+    /// moves"), by linear interpolation between runs; empty if it does not.
+    pub theta_k_equals_1: Vec<f64>,
+}
+
+/// `analyze sweep`: θ from each file's `theta` attribute, or from `thetas` in file order.
+/// The Shields number of a coupled run (PAPER.md Eq. 6) with the total stress the flow carried:
+/// u*² = ⟨G⟩ h, ⟨G⟩ the mean driving pressure gradient over the second half of the run (it
+/// balances the wall's and the grains' resistance together), h the depth; ρ_s, ρ_f, d and g
+/// from the scene stored in the file.
+pub fn laden_shields(path: &Path) -> Result<f64, AnalyzeError> {
+    let fail = |e: hdf5::Error| error(path, None, e.to_string());
+    let file = hdf5::File::open(path).map_err(fail)?;
+    let text = file.attr("scene").and_then(|a| a.read_scalar::<hdf5::types::VarLenUnicode>()).map_err(fail)?.to_string();
+    let scene = crate::scene::Scene::from_str(&text, path).map_err(|e| error(path, None, format!("its scene: {e}")))?;
+    let (Some(fluid), Some(grains)) = (scene.fluid, scene.grains.as_ref()) else {
+        return Err(error(path, None, "its scene has no fluid or no grains: give --theta"));
+    };
+    let gradient: Vec<f64> = file.dataset("flow/series/pressure_gradient").and_then(|d| d.read_raw()).map_err(fail)?;
+    let later = &gradient[gradient.len() / 2..];
+    if later.is_empty() {
+        return Err(error(path, None, "no flow series to take u* from: give --theta"));
+    }
+    let g = (scene.gravity.0.powi(2) + scene.gravity.1.powi(2) + scene.gravity.2.powi(2)).sqrt();
+    let u_star = (later.iter().sum::<f64>() / later.len() as f64 * scene.domain.lz).sqrt();
+    Ok(crate::dimensionless::shields(u_star, fluid.density, grains.density, g, grains.diameter))
+}
+
+/// `analyze sweep` over run files, with θ given or read from each.
+pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, plots: Option<&Path>) -> Result<SweepReport, AnalyzeError> {
+    if let Some(t) = thetas {
+        if t.len() != files.len() {
+            return Err(AnalyzeError {
+                path: "--theta".into(),
+                line: None,
+                message: format!("{} values for {} files", t.len(), files.len()),
+            });
+        }
+    }
+    let mut runs = Vec::new();
+    for (k, file) in files.iter().enumerate() {
+        let opened = hdf5::File::open(file).ok();
+        let stored = opened.as_ref().and_then(|f| f.attr("theta").ok()).and_then(|a| a.read_scalar::<f64>().ok());
+        let coupled = opened.as_ref().is_some_and(|f| f.link_exists("statistics"));
+        let theta = match (thetas.map(|t| t[k]), stored) {
+            (Some(t), _) | (None, Some(t)) => t,
+            (None, None) if coupled => laden_shields(file)?,
+            (None, None) => return Err(error(file, None, "no `theta` attribute in the file: give --theta, one value per file")),
+        };
+        // (activity fit, flux, skewness of u and w, P(w ≥ 0)/P(w < 0)): a coupled run's from the
+        // statistics it recorded as it ran (all samples, as for the others), others' from snapshots.
+        let (activity, flux, skewness_u, skewness_w, w_up_down_ratio) = if coupled {
+            let r = online(file, None)?;
+            let finite = |x: f64| Some(x).filter(|x| x.is_finite());
+            (r.activity_fit, r.flux, finite(r.all.skewness[0]), finite(r.all.skewness[2]), finite(r.all.up_down_ratio))
+        } else {
+            let r = run(file, v_cr, None, None)?;
+            let t = r.trajectories;
+            (r.activity_fit, r.flux, t.skewness.u, t.skewness.w, t.w_up_down_ratio)
+        };
+        runs.push(SweepRow {
+            file: file.display().to_string(),
+            theta,
+            k: activity.as_ref().map(|a| a.gamma.k),
+            beta: activity.as_ref().map(|a| a.gamma.beta),
+            d0: flux.as_ref().map(|f| f.boxes.d0),
+            skewness_u,
+            skewness_w,
+            w_up_down_ratio,
+        });
+    }
+    runs.sort_by(|a, b| a.theta.total_cmp(&b.theta));
+    let k_points: Vec<(f64, f64)> = runs.iter().filter_map(|r| Some((r.theta, r.k?))).collect();
+    let report = SweepReport { theta_k_equals_1: crate::analysis::stats::crossings_of(&k_points, 1.0), runs };
+    if let Some(dir) = plots {
+        plot_sweep(&report, dir).map_err(|m| error(dir, None, m))?;
+    }
+    Ok(report)
+}
+
+/// One height of `analyze flow`, in wall units (distance from the nearer wall).
+#[derive(Clone, Debug, Serialize)]
+pub struct WallRow {
+    /// z+ from the nearer wall.
+    pub z_plus: f64,
+    /// ⟨u⟩+.
+    pub u_plus: f64,
+    /// Spalding's law at z+.
+    pub spalding_u_plus: f64,
+    /// rms of u', v' (spanwise) and w' (wall-normal), over u*.
+    pub u_rms: f64,
+    /// v'_rms/u*.
+    pub v_rms: f64,
+    /// w'_rms/u*.
+    pub w_rms: f64,
+    /// −⟨u'w'⟩/u*² (sign taken towards the nearer wall).
+    pub shear_stress: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+/// `analyze flow`: the averaged profiles of a flow run in wall units.
+pub struct FlowReport {
+    /// Profile samples averaged.
+    pub samples: f64,
+    /// First sample time (s).
+    pub from: f64,
+    /// Last sample time (s).
+    pub to: f64,
+    /// u* from the wall stress averaged over the profiles' window (m/s).
+    pub friction_velocity: f64,
+    /// Re_τ = u* h/ν.
+    pub re_tau: f64,
+    /// U_b/u*.
+    pub bulk_velocity_plus: f64,
+    /// One row per cell height.
+    pub rows: Vec<WallRow>,
+}
+
+/// The averaged profiles of a flow run in wall units against Spalding's law (κ = 0.41,
+/// B = 5.0), from `/flow/profiles` and `/flow/series` of a run file.
+pub fn flow(path: &Path, plots: Option<&Path>) -> Result<FlowReport, AnalyzeError> {
+    use crate::analysis::wall::spalding_u_plus;
+    let fail = |e: hdf5::Error| error(path, None, e.to_string());
+    let file = hdf5::File::open(path).map_err(fail)?;
+    let flow = file.group("flow").map_err(|_| error(path, None, "no /flow group: not a flow run file"))?;
+    let attr = |name: &str| flow.attr(name).and_then(|a| a.read_scalar::<f64>()).map_err(fail);
+    let (height, nu) = (attr("height")?, attr("viscosity")?);
+    let top: hdf5::types::VarLenUnicode = flow.attr("top").and_then(|a| a.read_scalar()).map_err(fail)?;
+    let closed = top.as_str() == "no-slip";
+    let profiles = flow.group("profiles").map_err(fail)?;
+    let read =
+        |g: &hdf5::Group, name: &str| -> Result<Vec<f64>, AnalyzeError> { g.dataset(name).and_then(|d| d.read_raw::<f64>()).map_err(fail) };
+    let profile_attr = |name: &str| profiles.attr(name).and_then(|a| a.read_scalar::<f64>()).map_err(fail);
+    let (samples, from, to) = (profile_attr("samples")?, profile_attr("from")?, profile_attr("to")?);
+    if samples < 1.0 {
+        return Err(error(path, None, "the run averaged no profiles (statistics_from after its end?)"));
+    }
+    let series = flow.group("series").map_err(fail)?;
+    let (time, shear, bulk) = (read(&series, "time")?, read(&series, "wall_shear")?, read(&series, "bulk_velocity")?);
+    let window: Vec<usize> = (0..time.len()).filter(|&k| time[k] >= from && time[k] <= to).collect();
+    if window.is_empty() {
+        return Err(error(path, None, format!("no series rows within the profiles' window {from}..{to} s")));
+    }
+    let mean = |v: &[f64]| window.iter().map(|&k| v[k]).sum::<f64>() / window.len() as f64;
+    let u_star = mean(&shear).max(0.0).sqrt();
+    let delta = if closed { 0.5 * height } else { height };
+    let z = read(&profiles, "z")?;
+    let columns: Vec<Vec<f64>> =
+        ["u_mean", "u_rms", "v_rms", "w_rms", "uw"].iter().map(|n| read(&profiles, n)).collect::<Result<_, _>>()?;
+    let n = z.len();
+    let half = if closed { n / 2 } else { n };
+    let rows = (0..half)
+        .map(|c| {
+            // A closed channel's two halves are averaged (u'w' changes sign with the wall).
+            let (m, sign) = if closed { (n - 1 - c, -1.0) } else { (c, 1.0) };
+            let avg = |k: usize, s: f64| 0.5 * (columns[k][c] + s * columns[k][m]);
+            let rms = |k: usize| (0.5 * (columns[k][c].powi(2) + columns[k][m].powi(2))).sqrt() / u_star;
+            let z_plus = z[c] * u_star / nu;
+            WallRow {
+                z_plus,
+                u_plus: avg(0, 1.0) / u_star,
+                spalding_u_plus: spalding_u_plus(z_plus, 0.41, 5.0),
+                u_rms: rms(1),
+                v_rms: rms(2),
+                w_rms: rms(3),
+                shear_stress: -avg(4, sign) / (u_star * u_star),
+            }
+        })
+        .collect();
+    let report = FlowReport {
+        samples,
+        from,
+        to,
+        friction_velocity: u_star,
+        re_tau: u_star * delta / nu,
+        bulk_velocity_plus: mean(&bulk) / u_star,
+        rows,
+    };
+    if let Some(dir) = plots {
+        plot_flow(&report, dir).map_err(|e| error(dir, None, e))?;
+    }
+    Ok(report)
+}
+
+/// The flow report as text.
+pub fn flow_text(r: &FlowReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "profiles averaged over {} samples, t = {:.4} … {:.4} s", r.samples, r.from, r.to);
+    let _ = writeln!(s, "u* = {:.5e} m/s, Re_τ = {:.1}, U_b+ = {:.3}", r.friction_velocity, r.re_tau, r.bulk_velocity_plus);
+    let _ = writeln!(s, "{:>9} {:>8} {:>9} {:>7} {:>7} {:>7} {:>7} {:>8}", "z+", "U+", "Spalding", "diff", "u'+", "v'+", "w'+", "-u'w'+");
+    for w in &r.rows {
+        let _ = writeln!(
+            s,
+            "{:9.2} {:8.3} {:9.3} {:+6.1}% {:7.3} {:7.3} {:7.3} {:8.3}",
+            w.z_plus,
+            w.u_plus,
+            w.spalding_u_plus,
+            100.0 * (w.u_plus / w.spalding_u_plus - 1.0),
+            w.u_rms,
+            w.v_rms,
+            w.w_rms,
+            w.shear_stress
+        );
+    }
+    s
+}
+
+/// One population's velocity statistics from a run's online record.
+#[derive(Clone, Debug, Serialize)]
+pub struct OnlinePopulation {
+    /// Samples.
+    pub samples: f64,
+    /// Mean and population skewness of u, v, w.
+    pub mean: [f64; 3],
+    /// Skewness of u, v, w.
+    pub skewness: [f64; 3],
+    /// #{w ≥ 0}/#{w < 0} (infinite when no w < 0).
+    pub up_down_ratio: f64,
+}
+
+/// `analyze online`: the transport statistics a coupled run recorded as it ran.
+#[derive(Serialize)]
+pub struct OnlineReport {
+    /// v_cr (m/s).
+    pub critical_velocity: f64,
+    /// Flow steps sampled.
+    pub output_steps: usize,
+    /// Mean moving grains.
+    pub mean_activity: f64,
+    /// The activity fits.
+    pub activity_fit: Option<ActivityReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    /// Why there are none.
+    pub activity_fit_reason: Option<String>,
+    /// Downstream crossings of the control plane.
+    pub crossings: u64,
+    /// The flux statistics of the crossings.
+    pub flux: Option<FluxReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    /// Why there are none.
+    pub flux_reason: Option<String>,
+    /// All samples.
+    pub all: OnlinePopulation,
+    /// Moving samples (|v| ≥ v_cr).
+    pub moving: OnlinePopulation,
+    /// Complete jumps and their mean λ (diameters); censored episodes by reason.
+    pub jumps: usize,
+    /// Mean complete jump length (d).
+    pub mean_jump_length: Option<f64>,
+    /// Episodes under way at the start.
+    pub censored_left: usize,
+    /// Episodes under way at the end.
+    pub censored_right: usize,
+    /// Episodes of one sample.
+    pub single_sample: usize,
+}
+
+/// The activity fits of a series, or why there are none.
+pub(super) fn fit_activity(activity: &[f64]) -> (Option<ActivityReport>, Option<String>) {
+    match activity_of(activity) {
+        Ok(r) => (Some(r), None),
+        Err(why) => (None, Some(why)),
+    }
+}
+
+/// The flux statistics of a crossing series with the default scales and q grid, or why there
+/// are none; `unit` names its entries in the message.
+pub(super) fn flux_with_defaults(crossings: &[f64], unit: &str) -> (Option<FluxReport>, Option<String>) {
+    if crossings.len() < 32 {
+        return (None, Some(format!("{} {unit}: at least 32 are needed for the scales", crossings.len())));
+    }
+    let options = FluxOptions { scales: None, q_min: -5.0, q_max: 5.0, q_step: 0.25, partition: Partition::Box };
+    match flux_of(crossings, &options) {
+        Ok(r) => (Some(r), None),
+        Err(why) => (None, Some(why)),
+    }
+}
+
+/// Read `/statistics` and `/flow/control_plane` of a coupled run file.
+pub fn online(path: &Path, plots: Option<&Path>) -> Result<OnlineReport, AnalyzeError> {
+    let fail = |e: hdf5::Error| error(path, None, e.to_string());
+    let file = hdf5::File::open(path).map_err(fail)?;
+    let stats = file.group("statistics").map_err(|_| error(path, None, "no /statistics: not a coupled run file"))?;
+    let critical_velocity: f64 = stats.attr("critical_velocity").and_then(|a| a.read_scalar()).map_err(fail)?;
+    let activity: Vec<f64> =
+        stats.dataset("activity").and_then(|d| d.read_raw::<u64>()).map_err(fail)?.into_iter().map(|a| a as f64).collect();
+    let crossings: Vec<f64> = file
+        .dataset("flow/control_plane/crossings")
+        .and_then(|d| d.read_raw::<u64>())
+        .map_err(fail)?
+        .into_iter()
+        .map(|c| c as f64)
+        .collect();
+    let population = |name: &str| -> Result<OnlinePopulation, AnalyzeError> {
+        let g = stats.group(name).map_err(fail)?;
+        let attr = |c: &str, a: &str| g.group(c).and_then(|c| c.attr(a)).and_then(|a| a.read_scalar::<f64>()).map_err(fail);
+        let counts: Vec<u64> = g.dataset("w_up_down").and_then(|d| d.read_raw()).map_err(fail)?;
+        Ok(OnlinePopulation {
+            samples: attr("u", "samples")?,
+            mean: [attr("u", "mean")?, attr("v", "mean")?, attr("w", "mean")?],
+            skewness: [attr("u", "skewness")?, attr("v", "skewness")?, attr("w", "skewness")?],
+            up_down_ratio: if counts[1] == 0 { f64::INFINITY } else { counts[0] as f64 / counts[1] as f64 },
+        })
+    };
+    let jumps = stats.group("jumps").map_err(fail)?;
+    let lambda: Vec<f64> = jumps.dataset("lambda_d").and_then(|d| d.read_raw()).map_err(fail)?;
+    let censored: Vec<u64> = jumps.dataset("censored").and_then(|d| d.read_raw()).map_err(fail)?;
+    let complete: Vec<f64> = lambda.iter().zip(&censored).filter(|(_, &c)| c == 0).map(|(&l, _)| l).collect();
+    let count = |k: u64| censored.iter().filter(|&&c| c == k).count();
+    let ((activity_fit, activity_fit_reason), (flux, flux_reason)) =
+        (fit_activity(&activity), flux_with_defaults(&crossings, "flow steps"));
+    if let Some(dir) = plots {
+        if let Some(a) = &activity_fit {
+            plot_activity(a, &dir.join("activity")).map_err(|m| error(dir, None, m))?;
+        }
+        if let Some(f) = &flux {
+            plot_flux(f, &crossings, &dir.join("flux")).map_err(|m| error(dir, None, m))?;
+        }
+        // The recorded velocity pdfs, normalised to unit area over their range.
+        let recorded = |population: &str, component: &str| -> Result<Histogram, AnalyzeError> {
+            let g = stats.group(&format!("{population}/{component}")).map_err(fail)?;
+            let edges: Vec<f64> = g.dataset("edges").and_then(|d| d.read_raw()).map_err(fail)?;
+            let counts: Vec<u64> = g.dataset("counts").and_then(|d| d.read_raw()).map_err(fail)?;
+            let total = counts.iter().sum::<u64>().max(1) as f64;
+            let density = counts.iter().zip(edges.windows(2)).map(|(&c, e)| c as f64 / (total * (e[1] - e[0]))).collect();
+            Ok(Histogram { edges, counts, density })
+        };
+        let mut panels = Vec::new();
+        for (component, title) in [("u", "streamwise u_p"), ("v", "spanwise v_p"), ("w", "vertical w_p")] {
+            let (all, moving) = (recorded("all", component)?, recorded("moving", component)?);
+            panels.push(Chart {
+                title: title.into(),
+                x_label: "velocity (m/s)".into(),
+                y_label: "pdf (s/m)".into(),
+                log_y: true,
+                curves: vec![Curve::new("all samples", centres(&all), Style::Line), Curve::new("moving", centres(&moving), Style::Line)],
+                markers: vec![(-critical_velocity, "-v_cr".to_string()), (critical_velocity, "+v_cr".to_string())],
+                ..Default::default()
+            });
+        }
+        std::fs::create_dir_all(dir).map_err(|e| error(dir, None, e.to_string()))?;
+        render(&panels, &dir.join("velocity_pdfs")).map_err(|m| error(dir, None, m))?;
+    }
+    Ok(OnlineReport {
+        critical_velocity,
+        output_steps: activity.len(),
+        mean_activity: activity.iter().sum::<f64>() / activity.len().max(1) as f64,
+        activity_fit,
+        activity_fit_reason,
+        crossings: crossings.iter().sum::<f64>() as u64,
+        flux,
+        flux_reason,
+        all: population("all")?,
+        moving: population("moving")?,
+        jumps: complete.len(),
+        mean_jump_length: (!complete.is_empty()).then(|| complete.iter().sum::<f64>() / complete.len() as f64),
+        censored_left: count(1),
+        censored_right: count(2),
+        single_sample: count(3),
+    })
+}
+
+/// The online report as text.
+pub fn online_text(r: &OnlineReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{} flow steps, v_cr = {} m/s; mean activity {:.3}; {} crossings of the control plane",
+        r.output_steps, r.critical_velocity, r.mean_activity, r.crossings
+    );
+    match (&r.activity_fit, &r.activity_fit_reason) {
+        (Some(a), _) => {
+            let _ = writeln!(s, "activity: Gamma k = {:.4} ± {:.4}, β = {:.4}", a.gamma.k, a.gamma.k_stderr, a.gamma.beta);
+        }
+        (None, Some(why)) => {
+            let _ = writeln!(s, "activity: no fit ({why})");
+        }
+        _ => {}
+    }
+    match (&r.flux, &r.flux_reason) {
+        (Some(f), _) => {
+            let _ = writeln!(s, "flux: D0 = {:.4}", f.boxes.d0);
+        }
+        (None, Some(why)) => {
+            let _ = writeln!(s, "flux: none ({why})");
+        }
+        _ => {}
+    }
+    for (name, p) in [("all", &r.all), ("moving", &r.moving)] {
+        let _ = writeln!(
+            s,
+            "{name:>6}: {:.0} samples; mean u, v, w = {:.4e}, {:.4e}, {:.4e} m/s; skewness {:.3}, {:.3}, {:.3}; P(w≥0)/P(w<0) = {:.3}",
+            p.samples, p.mean[0], p.mean[1], p.mean[2], p.skewness[0], p.skewness[1], p.skewness[2], p.up_down_ratio
+        );
+    }
+    let _ = writeln!(
+        s,
+        "jumps: {} complete{}; censored: {} left, {} right, {} single-sample",
+        r.jumps,
+        r.mean_jump_length.map(|l| format!(", mean λ = {l:.2} d")).unwrap_or_default(),
+        r.censored_left,
+        r.censored_right,
+        r.single_sample
+    );
+    s
+}
