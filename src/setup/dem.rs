@@ -101,7 +101,7 @@ impl Derived {
             DemStep::Auto(fraction) => fraction * contact_time,
         };
         if dem_step > stable_step {
-            return Err(invalid(
+            return Err(SceneError::invalid(
                 scene_path,
                 text,
                 "time.dem_step",
@@ -170,10 +170,6 @@ pub fn material_properties(scene: &Scene) -> MaterialProperties {
     }
 }
 
-fn invalid(scene_path: &Path, text: &str, field: &str, value: String, allowed: String) -> SceneError {
-    SceneError::invalid(scene_path, text, field, value, allowed)
-}
-
 /// An error in a file that the scene names, with the scene's field that named it.
 fn referenced(scene_path: &Path, text: &str, field: &str, source: SceneError) -> SceneError {
     SceneError::InFile {
@@ -214,7 +210,7 @@ pub fn build_bed(scene: &Scene, scene_path: &Path, text: &str) -> Result<BedGeom
     };
     for (k, c) in centres.iter().enumerate() {
         if !(c.x >= 0.0 && c.x < lx && c.y >= 0.0 && c.y < ly && c.z.abs() <= r) {
-            return Err(invalid(
+            return Err(SceneError::invalid(
                 scene_path,
                 text,
                 "bed.layout",
@@ -294,7 +290,7 @@ pub fn place_grains(scene: &Scene, scene_path: &Path, text: &str, bed: &BedGeome
         Placement::Run { path } => {
             let file = Scene::resolve(scene_path, path);
             let (x, v, w) = crate::output::read_last_snapshot(&file)
-                .map_err(|e| invalid(scene_path, text, "grains.placement", format!("Run(path: {path:?})"), e))?;
+                .map_err(|e| SceneError::invalid(scene_path, text, "grains.placement", format!("Run(path: {path:?})"), e))?;
             (grains.positions, grains.velocities, grains.angular_velocities) = (x, v, w);
         }
         Placement::Random { count, z_min, z_max } => {
@@ -305,7 +301,7 @@ pub fn place_grains(scene: &Scene, scene_path: &Path, text: &str, bed: &BedGeome
     let d = &scene.domain;
     for (i, p) in grains.positions.iter().enumerate() {
         if !(p.x >= 0.0 && p.x < d.lx && p.y >= 0.0 && p.y < d.ly && p.z >= 0.0 && p.z <= d.lz - r) {
-            return Err(invalid(
+            return Err(SceneError::invalid(
                 scene_path,
                 text,
                 "grains.placement",
@@ -338,7 +334,7 @@ fn random_layer(
     let layer = lx * ly * (z_max - z_min + d);
     if count as f64 * grain_volume > fraction_limit * layer {
         let needed = count as f64 * grain_volume / (fraction_limit * lx * ly) - d + z_min;
-        return Err(invalid(scene_path, text, "grains.placement", format!("{count} grains in z ∈ [{z_min:e}, {z_max:e}]"), format!("cannot fit at a random solid fraction ≤ {fraction_limit}: raise z_max to at least {needed:.4e} m (≤ z_L − d/2) or place at most {} grains", (fraction_limit * layer / grain_volume) as usize)));
+        return Err(SceneError::invalid(scene_path, text, "grains.placement", format!("{count} grains in z ∈ [{z_min:e}, {z_max:e}]"), format!("cannot fit at a random solid fraction ≤ {fraction_limit}: raise z_max to at least {needed:.4e} m (≤ z_L − d/2) or place at most {} grains", (fraction_limit * layer / grain_volume) as usize)));
     }
     let periodic = PeriodicBox { lx, ly, lz: scene.domain.lz };
     let cell = d;
@@ -358,7 +354,7 @@ fn random_layer(
     while grains.positions.len() < count {
         attempts += 1;
         if attempts > max_attempts {
-            return Err(invalid(
+            return Err(SceneError::invalid(
                 scene_path,
                 text,
                 "grains.placement",
