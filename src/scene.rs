@@ -98,6 +98,7 @@ pub struct Grains {
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 /// Where the grains start.
 pub enum Placement {
     /// `count` grains at random, non-overlapping, centres in z_min ≤ z ≤ z_max, at rest.
@@ -150,6 +151,7 @@ pub struct Bed {
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 /// Where the bed's hemispheres are.
 pub enum BedLayout {
     /// Touching hemispheres in a close-packed triangular pattern; rows are fitted to the
@@ -309,6 +311,7 @@ pub enum FlowForcing {
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 /// How the flow step is chosen.
 pub enum FlowStep {
     /// Δt (s), refused if the initial field would exceed the RK3 limit CFL √3.
@@ -323,6 +326,7 @@ pub enum FlowStep {
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 /// The initial field of the flow.
 pub enum FlowInitial {
     /// The laminar profile of the forcing plus seeded divergence-free perturbations of rms
@@ -524,7 +528,8 @@ impl Scene {
 
     /// Read and parse a scene file; its text comes back too (it is stored in run files).
     pub fn from_file(path: &Path) -> Result<(Scene, String), SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
+        let bytes = std::fs::read(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
+        let text = utf8_text(&bytes, path)?;
         Ok((Scene::from_str(&text, path)?, text))
     }
 
@@ -552,6 +557,26 @@ impl Scene {
             p.to_path_buf()
         } else {
             scene_path.parent().unwrap_or(Path::new(".")).join(p)
+        }
+    }
+}
+
+/// A scene file's text: UTF-8, with a byte-order mark (as some editors write) dropped; a file
+/// that is not UTF-8 is refused with the line and column of the first bad byte.
+pub fn utf8_text(bytes: &[u8], path: &Path) -> Result<String, SceneError> {
+    let bytes = bytes.strip_prefix("\u{feff}".as_bytes()).unwrap_or(bytes);
+    match std::str::from_utf8(bytes) {
+        Ok(text) => Ok(text.to_string()),
+        Err(e) => {
+            let good = &bytes[..e.valid_up_to()];
+            let line = 1 + good.iter().filter(|&&b| b == b'\n').count();
+            let column = 1 + good.iter().rev().take_while(|&&b| b != b'\n').count();
+            Err(SceneError::Syntax {
+                path: path.to_path_buf(),
+                line,
+                column,
+                message: format!("byte 0x{:02x} is not UTF-8: save the scene as UTF-8 (plain ASCII is fine)", bytes[e.valid_up_to()]),
+            })
         }
     }
 }

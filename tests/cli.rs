@@ -173,3 +173,51 @@ fn check_accepts_a_scene_whose_input_run_is_not_written_yet() {
     let (code, _, err) = bedload(&["check", scene.to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
 }
+
+/// Input that used to be accepted and should not be (issue 11): non-finite grain velocities,
+/// overlapping hemispheres, a CSV whose first row has a typo, unknown fields inside nested
+/// options, a negative grain density (blamed on the fluid before), and files that are not
+/// UTF-8. A byte-order mark is accepted.
+#[test]
+fn more_bad_input_is_refused_with_where_and_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let one = |velocity: &str| {
+        GOOD.replace(
+            "Random(count: 20, z_min: 0.001, z_max: 0.005)",
+            &format!("List([GrainInit(position: (0.005, 0.005, 0.002), velocity: {velocity})])"),
+        )
+    };
+    refused(d, "nan.ron", &one("(NaN, 0, 0)"), &["grains.placement", "grain 0: velocity (NaN, 0, 0)", "finite"]);
+    refused(d, "inf.ron", &one("(0, inf, 0)"), &["grains.placement", "grain 0: velocity (0, inf, 0)"]);
+    let bed = |layout: &str| GOOD.replace("time:", &format!("bed: Bed(radius: 4e-4, layout: {layout}),\n    time:"));
+    refused(
+        d,
+        "dense_bed.ron",
+        &bed("Grid(nx: 20, ny: 20)"),
+        &["bed.layout", "hemispheres 0 and 1 are 5.0000e-4 m apart", "must not overlap"],
+    );
+    std::fs::write(d.join("bed.csv"), "x,y,z\n0.001,0.001,0\n0.0015,0.001,0\n").unwrap();
+    refused(d, "csv_bed.ron", &bed("Csv(path: \"bed.csv\")"), &["bed.layout", "hemispheres 0 and 1", "must not overlap"]);
+    std::fs::write(d.join("typo.csv"), "0.OO24,0.005,0.002\n0.003,0.005,0.002\n").unwrap();
+    let typo = GOOD.replace("Random(count: 20, z_min: 0.001, z_max: 0.005)", "Csv(path: \"typo.csv\")");
+    refused(d, "typo.ron", &typo, &["typo.csv:1", "cell 1 `0.OO24` is not a number"]);
+    let nested = GOOD.replace("z_max: 0.005)", "z_max: 0.005, seed: 7)");
+    refused(d, "nested.ron", &nested, &[":5:", "seed"]);
+    let negative = GOOD
+        .replace("material:", "fluid: Fluid(density: 1000, kinematic_viscosity: 1e-6),\n    material:")
+        .replace("density: 1161", "density: -1161");
+    refused(d, "negative.ron", &negative, &["field `grains.density` = -1.161e3", "> 0"]);
+    let mut bytes = GOOD.replace("Scene(", "Scene( // caf\u{e9}").into_bytes();
+    let at = bytes.iter().position(|&b| b == 0xc3).unwrap();
+    bytes[at] = 0xff;
+    let latin1 = d.join("latin1.ron");
+    std::fs::write(&latin1, &bytes).unwrap();
+    let (code, _, err) = bedload(&["check", latin1.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("latin1.ron:1:14") && err.contains("byte 0xff is not UTF-8"), "{err}");
+    let bom = d.join("bom.ron");
+    std::fs::write(&bom, format!("\u{feff}{GOOD}")).unwrap();
+    let (code, _, err) = bedload(&["check", bom.to_str().unwrap()]);
+    assert_eq!(code, 0, "a byte-order mark is accepted: {err}");
+}

@@ -17,6 +17,11 @@ impl Scene {
         positive("domain.lx", self.domain.lx)?;
         positive("domain.ly", self.domain.ly)?;
         positive("domain.lz", self.domain.lz)?;
+        if let Some(grains) = &self.grains {
+            // Before the fluid's checks, which compare the two densities.
+            positive("grains.diameter", grains.diameter)?;
+            positive("grains.density", grains.density)?;
+        }
         if let Some(f) = &self.fluid {
             positive("fluid.density", f.density)?;
             positive("fluid.kinematic_viscosity", f.kinematic_viscosity)?;
@@ -65,9 +70,20 @@ impl Scene {
             }
         }
         if let Some(grains) = &self.grains {
-            positive("grains.diameter", grains.diameter)?;
-            positive("grains.density", grains.density)?;
             let d = grains.diameter;
+            if let Placement::List(list) = &grains.placement {
+                for (k, g) in list.iter().enumerate() {
+                    for (what, v) in [("position", g.position), ("velocity", g.velocity), ("angular_velocity", g.angular_velocity)] {
+                        if !(v.0.is_finite() && v.1.is_finite() && v.2.is_finite()) {
+                            return Err(fail(
+                                "grains.placement",
+                                format!("grain {k}: {what} ({}, {}, {})", v.0, v.1, v.2),
+                                "every component must be a finite number",
+                            ));
+                        }
+                    }
+                }
+            }
             if let Placement::Random { count, z_min, z_max } = grains.placement {
                 if count == 0 {
                     return Err(fail("grains.placement.count", "0".into(), "must be ≥ 1 (leave `grains` out for a flow-only scene)"));

@@ -219,8 +219,60 @@ pub fn build_bed(scene: &Scene, scene_path: &Path, text: &str) -> Result<BedGeom
             ));
         }
     }
+    if let Some((a, b, distance)) = closest_overlapping_pair(&centres, 2.0 * r, lx, ly) {
+        return Err(SceneError::invalid(
+            scene_path,
+            text,
+            "bed.layout",
+            format!("hemispheres {a} and {b} are {distance:.4e} m apart"),
+            format!("hemispheres of radius {r:e} m must not overlap: centres at least the diameter {:e} m apart", 2.0 * r),
+        ));
+    }
     let n = centres.len();
     Ok(BedGeometry { centres, radii: vec![r; n], max_radius: r })
+}
+
+/// Two centres closer than `diameter` in the x–y periodic box (the first such pair in index
+/// order), through cells of at least `diameter` so that only neighbouring cells are compared.
+fn closest_overlapping_pair(centres: &[DVec3], diameter: f64, lx: f64, ly: f64) -> Option<(usize, usize, f64)> {
+    // Touching hemispheres (a hexagonal bed) sit at the diameter up to round-off.
+    let limit = diameter * (1.0 - 1e-9);
+    let distance = |a: DVec3, b: DVec3| {
+        let mut d = a - b;
+        d.x -= lx * (d.x / lx).round();
+        d.y -= ly * (d.y / ly).round();
+        d.length()
+    };
+    let (nx, ny) = (((lx / diameter).floor() as usize).max(1), ((ly / diameter).floor() as usize).max(1));
+    let cell_of = |c: DVec3| (((c.x / lx * nx as f64) as usize).min(nx - 1), ((c.y / ly * ny as f64) as usize).min(ny - 1));
+    let mut cells = vec![Vec::new(); nx * ny];
+    for (k, &c) in centres.iter().enumerate() {
+        let (i, j) = cell_of(c);
+        cells[j * nx + i].push(k);
+    }
+    let mut found: Option<(usize, usize, f64)> = None;
+    for (a, &c) in centres.iter().enumerate() {
+        let (i, j) = cell_of(c);
+        let near = |n: usize, k: usize| -> Vec<usize> {
+            let mut v: Vec<usize> = [k + n - 1, k, k + 1].iter().map(|&m| m % n).collect();
+            v.sort_unstable();
+            v.dedup();
+            v
+        };
+        for &jj in &near(ny, j) {
+            for &ii in &near(nx, i) {
+                for &b in &cells[jj * nx + ii] {
+                    if b > a {
+                        let d = distance(c, centres[b]);
+                        if d < limit && found.is_none_or(|f| (a, b) < (f.0, f.1)) {
+                            found = Some((a, b, d));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    found
 }
 
 /// Centres of an nx × ny staggered (close-packed when the box fits it) pattern.
@@ -236,30 +288,36 @@ fn hexagonal(nx: usize, ny: usize, lx: f64, ly: f64) -> Vec<DVec3> {
 pub fn read_csv_rows(path: &Path, min_columns: usize) -> Result<Vec<Vec<f64>>, SceneError> {
     let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
     let mut rows = Vec::new();
+    let mut header_seen = false;
     for (k, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let parsed: Result<Vec<f64>, _> = line.split(',').map(|s| s.trim().parse::<f64>()).collect();
-        match parsed {
-            Ok(v) if v.len() >= min_columns && v.iter().all(|x| x.is_finite()) => rows.push(v),
-            Ok(v) => {
-                return Err(SceneError::DataFile {
-                    path: path.to_path_buf(),
-                    line: k + 1,
-                    message: format!("{} finite numbers found, {min_columns} or more expected", v.iter().filter(|x| x.is_finite()).count()),
-                })
-            }
-            Err(_) if rows.is_empty() && k == 0 => continue,
-            Err(e) => {
-                return Err(SceneError::DataFile {
-                    path: path.to_path_buf(),
-                    line: k + 1,
-                    message: format!("`{line}` is not a row of numbers ({e})"),
-                })
-            }
+        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        // A header names columns: no cell of it is a number. A first row with one bad number
+        // (`0.OO24`) is a data row with a typo, not a header.
+        if rows.is_empty() && !header_seen && cells.iter().all(|c| c.parse::<f64>().is_err()) {
+            header_seen = true;
+            continue;
         }
+        if let Some((column, cell)) = cells.iter().enumerate().find(|(_, c)| c.parse::<f64>().is_err()) {
+            return Err(SceneError::DataFile {
+                path: path.to_path_buf(),
+                line: k + 1,
+                message: format!("cell {} `{cell}` is not a number (in `{line}`)", column + 1),
+            });
+        }
+        // Every cell parses (checked above).
+        let v: Vec<f64> = cells.iter().map(|c| c.parse::<f64>().unwrap_or(f64::NAN)).collect();
+        if v.len() < min_columns || !v.iter().all(|x| x.is_finite()) {
+            return Err(SceneError::DataFile {
+                path: path.to_path_buf(),
+                line: k + 1,
+                message: format!("{} finite numbers found, {min_columns} or more expected", v.iter().filter(|x| x.is_finite()).count()),
+            });
+        }
+        rows.push(v);
     }
     if rows.is_empty() {
         return Err(SceneError::DataFile { path: path.to_path_buf(), line: 1, message: "no data rows".into() });
