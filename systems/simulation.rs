@@ -220,6 +220,7 @@ impl Simulation {
 
     /// A run of a parsed scene; `text` is its source, for locating fields in messages.
     pub fn new(scene: Scene, text: String, path: &Path) -> Result<Simulation, SetupError> {
+        crate::setup::checks::fits_in_memory(&scene, path, &text)?;
         let pool = thread_pool(None)?;
         let mut a = Assembly {
             world: World::new(),

@@ -208,6 +208,9 @@ fn more_bad_input_is_refused_with_where_and_why() {
         .replace("material:", "fluid: Fluid(density: 1000, kinematic_viscosity: 1e-6),\n    material:")
         .replace("density: 1161", "density: -1161");
     refused(d, "negative.ron", &negative, &["field `grains.density` = -1.161e3", "> 0"]);
+    // A domain in millimetres would allocate terabytes: refused at `check` with the numbers.
+    let millimetres = bed("Hexagonal").replace("Domain(lx: 0.01, ly: 0.01, lz: 0.01)", "Domain(lx: 60, ly: 60, lz: 10)");
+    refused(d, "millimetres.ron", &millimetres, &["field `domain`", "would need about", "bed hemispheres", "lengths are in metres"]);
     let mut bytes = GOOD.replace("Scene(", "Scene( // caf\u{e9}").into_bytes();
     let at = bytes.iter().position(|&b| b == 0xc3).unwrap();
     bytes[at] = 0xff;

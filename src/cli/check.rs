@@ -2,7 +2,7 @@
 
 use bedload::dimensionless::{froude, particle_reynolds, reynolds, shields, stokes};
 use bedload::scene::Scene;
-use bedload::setup::checks::{missing_inputs, needs_lines, without_missing_inputs};
+use bedload::setup::checks::{available_memory, missing_inputs, needs_lines, without_missing_inputs, MemoryEstimate};
 use bedload::setup::slab_solid_fraction;
 use bedload::systems::simulation::Simulation;
 use std::fmt::Write as _;
@@ -131,6 +131,7 @@ pub fn check(scene_path: &Path) -> ExitCode {
             NOMINAL_THROUGHPUT
         );
     }
+    let _ = writeln!(out, "{}", memory_line(&scene));
     out += &needs;
     // A closed pipe (`bedload check scene | head`) is not an error worth a panic.
     let _ = std::io::Write::write_all(&mut std::io::stdout(), out.as_bytes());
@@ -180,7 +181,17 @@ fn check_flow(sim: &Simulation, scene_path: &Path, needs: &str) -> ExitCode {
         );
     }
     let _ = writeln!(out, "duration         {} s", sim.scene.time.duration);
+    let _ = writeln!(out, "{}", memory_line(&sim.scene));
     out += needs;
     let _ = std::io::Write::write_all(&mut std::io::stdout(), out.as_bytes());
     ExitCode::SUCCESS
+}
+
+/// The run's estimated memory against what the machine has available.
+fn memory_line(scene: &Scene) -> String {
+    let needed = MemoryEstimate::of(scene).bytes() / 1e6;
+    match available_memory() {
+        Some(available) => format!("memory           about {needed:.0} MB estimated ({:.1} GB available)", available / 1e9),
+        None => format!("memory           about {needed:.0} MB estimated"),
+    }
 }

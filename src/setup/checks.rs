@@ -2,9 +2,9 @@
 //! scene is parsed, `Scene::validate`): the box against the contact reach, the initial
 //! overlaps, and the run files a scene starts from.
 
-use super::dem::{largest_initial_overlap, Derived, InitialGrains};
+use super::dem::{hexagonal_counts, largest_initial_overlap, Derived, InitialGrains};
 use crate::neighbours::BedGeometry;
-use crate::scene::{FlowInitial, Placement, Scene, SceneError};
+use crate::scene::{BedLayout, FlowInitial, Placement, Scene, SceneError};
 use std::path::{Path, PathBuf};
 
 /// Periodic images are unique only when the box exceeds twice the contact reach 2(d + skin).
@@ -128,4 +128,100 @@ pub fn without_missing_inputs(scene: &Scene, missing: &[(&str, PathBuf)]) -> Sce
         }
     }
     scene
+}
+
+/// What a scene's run will hold in memory, roughly, from its counts (measured per item with
+/// `/usr/bin/time` on the paper bed, the 4,998-grain bed and a 64³ flow, with room to spare).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MemoryEstimate {
+    /// Grains placed by count (a CSV or run file's grains are not counted).
+    pub grains: u64,
+    /// Bed hemispheres of a Grid or Hexagonal layout.
+    pub hemispheres: u64,
+    /// Cells of the neighbour search.
+    pub cells: u64,
+    /// Flow grid points.
+    pub flow_points: u64,
+}
+
+/// Bytes per grain, hemisphere, neighbour cell and flow grid point.
+const BYTES_PER_GRAIN: f64 = 1500.0;
+const BYTES_PER_HEMISPHERE: f64 = 600.0;
+const BYTES_PER_CELL: f64 = 16.0;
+const BYTES_PER_FLOW_POINT: f64 = 400.0;
+
+impl MemoryEstimate {
+    /// The counts of a scene.
+    pub fn of(scene: &Scene) -> MemoryEstimate {
+        let (lx, ly, lz) = (scene.domain.lx, scene.domain.ly, scene.domain.lz);
+        let mut estimate = MemoryEstimate::default();
+        if let Some(g) = &scene.grains {
+            let (count, z_span) = match &g.placement {
+                Placement::Random { count, z_min, z_max } => (*count as u64, z_max - z_min),
+                Placement::List(list) => (list.len() as u64, lz),
+                Placement::Csv { .. } | Placement::Run { .. } => (0, lz),
+            };
+            estimate.grains = count;
+            let cutoff = g.diameter * (1.0 + scene.contact.skin_fraction);
+            let layers = 1.0 + (z_span / cutoff).max(0.0);
+            estimate.cells = ((lx / cutoff).max(1.0) * (ly / cutoff).max(1.0) * layers).min(u64::MAX as f64) as u64;
+        }
+        if let Some(bed) = &scene.bed {
+            estimate.hemispheres = match &bed.layout {
+                BedLayout::Grid { nx, ny } => (*nx as u64).saturating_mul(*ny as u64),
+                BedLayout::Hexagonal => {
+                    let (nx, ny) = hexagonal_counts(lx, ly, bed.radius);
+                    (nx as u64).saturating_mul(ny as u64)
+                }
+                BedLayout::Csv { .. } => 0,
+            };
+        }
+        if let Some(f) = &scene.flow {
+            estimate.flow_points = (f.grid.nx as u64).saturating_mul(f.grid.ny as u64).saturating_mul(f.grid.nz as u64);
+        }
+        estimate
+    }
+
+    /// Bytes, roughly.
+    pub fn bytes(&self) -> f64 {
+        self.grains as f64 * BYTES_PER_GRAIN
+            + self.hemispheres as f64 * BYTES_PER_HEMISPHERE
+            + self.cells as f64 * BYTES_PER_CELL
+            + self.flow_points as f64 * BYTES_PER_FLOW_POINT
+    }
+}
+
+/// Memory this machine has available now (bytes), from /proc/meminfo.
+pub fn available_memory() -> Option<f64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024.0)
+}
+
+/// A scene whose grains, bed, cells or grid would not fit in memory is refused before anything
+/// is allocated, with the numbers (a domain given in millimetres is the usual cause).
+pub fn fits_in_memory(scene: &Scene, path: &Path, text: &str) -> Result<(), SceneError> {
+    let estimate = MemoryEstimate::of(scene);
+    let Some(available) = available_memory() else { return Ok(()) };
+    let needed = estimate.bytes();
+    if needed > available {
+        let gb = |b: f64| b / 1e9;
+        return Err(SceneError::invalid(
+            path,
+            text,
+            "domain",
+            format!("lx = {:e}, ly = {:e}, lz = {:e} m", scene.domain.lx, scene.domain.ly, scene.domain.lz),
+            format!(
+                "the run would need about {:.1} GB ({} grains, {} bed hemispheres, {} neighbour cells, {} flow points) and {:.1} GB are available; lengths are in metres",
+                gb(needed),
+                estimate.grains,
+                estimate.hemispheres,
+                estimate.cells,
+                estimate.flow_points,
+                gb(available)
+            ),
+        ));
+    }
+    Ok(())
 }

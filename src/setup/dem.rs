@@ -193,10 +193,7 @@ pub fn build_bed(scene: &Scene, scene_path: &Path, text: &str) -> Result<BedGeom
             (0..*ny).flat_map(|j| (0..*nx).map(move |i| DVec3::new((i as f64 + 0.5) * ax, (j as f64 + 0.5) * ay, 0.0))).collect()
         }
         BedLayout::Hexagonal => {
-            // Whole rows and columns that fit, so that no two hemispheres overlap; an even
-            // number of rows keeps the staggered pattern periodic in y.
-            let nx = (lx / (2.0 * r)).floor().max(1.0) as usize;
-            let ny = ((ly / (3f64.sqrt() * r)).floor() as usize / 2 * 2).max(2);
+            let (nx, ny) = hexagonal_counts(lx, ly, r);
             hexagonal(nx, ny, lx, ly)
         }
         BedLayout::Csv { path } => {
@@ -273,6 +270,14 @@ fn closest_overlapping_pair(centres: &[DVec3], diameter: f64, lx: f64, ly: f64) 
         }
     }
     found
+}
+
+/// Columns and rows of a hexagonal bed of radius `r`: whole ones that fit, so that no two
+/// hemispheres overlap; an even number of rows keeps the staggered pattern periodic in y.
+pub fn hexagonal_counts(lx: f64, ly: f64, r: f64) -> (usize, usize) {
+    let nx = (lx / (2.0 * r)).floor().max(1.0) as usize;
+    let ny = ((ly / (3f64.sqrt() * r)).floor() as usize / 2 * 2).max(2);
+    (nx, ny)
 }
 
 /// Centres of an nx × ny staggered (close-packed when the box fits it) pattern.
