@@ -4,7 +4,12 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(name = "bedload", version, about = "DEM (and, as it grows, DNS-coupled) simulation of bedload transport")]
+#[command(
+    name = "bedload",
+    version,
+    about = "Bedload transport: a DEM of grains on a rough bed, two-way coupled with a DNS of the open channel, and the statistics of intermittent transport",
+    after_help = "Units are SI throughout (m, s, kg). Scenes are RON files (see the README's \"Scene format\")."
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -14,6 +19,7 @@ pub struct Cli {
 pub enum Command {
     /// Run a scene and write its HDF5 file (and an XDMF sidecar for ParaView).
     Run {
+        /// The scene file (RON).
         scene: PathBuf,
         /// Output file; default: the scene's output.path, else <scene name>.h5.
         #[arg(long)]
@@ -29,29 +35,38 @@ pub enum Command {
     },
     /// Run several scenes one after another (e.g. the Shields series), one file each in DIR.
     Sweep {
+        /// The scene files (RON), run in this order.
         scenes: Vec<PathBuf>,
         /// Folder for the run files, named <scene name>.h5.
         #[arg(long)]
         out: PathBuf,
+        /// Worker threads per run (default: all cores). Results are identical for any count.
         #[arg(long)]
         threads: Option<usize>,
     },
-    /// Validate a scene and print the numbers derived from it.
-    Check { scene: PathBuf },
-    /// Transport statistics of a flux series, an activity series or particle trajectories.
+    /// Validate a scene and print the numbers derived from it (dimensionless groups, steps,
+    /// cost, memory); exit 2 with the field, line and value when it is wrong.
+    Check {
+        /// The scene file (RON).
+        scene: PathBuf,
+    },
+    /// Transport statistics: of a flux or activity series, trajectories, a run file's
+    /// snapshots, a run's online record, a flow run's profiles, or a sweep of runs.
     Analyze {
         #[command(subcommand)]
         what: Analyze,
     },
-    /// DEM throughput on a settled bed, and restitution error against Δt_p.
+    /// Speed: DEM throughput on a settled bed (grain-steps/s, split by phase) and restitution
+    /// error against Δt_p; or the flow step's cost with `--flow`.
     Bench {
-        /// Scene of the bed to time.
+        /// Scene of the bed to time (found beside the binary's sources when not in the working
+        /// folder).
         #[arg(long, default_value = "scenes/bench_bed_4998.ron")]
         scene: PathBuf,
-        /// DEM steps timed per thread count.
+        /// DEM steps (or flow steps with `--flow`) timed per thread count.
         #[arg(long, default_value_t = 2000)]
         steps: u64,
-        /// Thread counts to time.
+        /// Thread counts to time, comma-separated.
         #[arg(long, value_delimiter = ',', default_value = "1,2")]
         threads: Vec<usize>,
         /// Time the flow solver's RK3 step and its FFT floor on an NXxNYxNZ grid instead
@@ -66,19 +81,24 @@ pub enum Analyze {
     /// One non-negative integer per line (grains crossing the plane per step): D0 and the
     /// multifractal spectrum of the staircase.
     Flux {
+        /// Text file: one count per line.
         file: PathBuf,
         /// Scales r in steps (default: powers of 2 up to T/16).
         #[arg(long, value_delimiter = ',')]
         scales: Option<Vec<u64>>,
+        /// Smallest moment order q of the spectrum.
         #[arg(long, default_value_t = -5.0, allow_hyphen_values = true)]
         q_min: f64,
+        /// Largest moment order q.
         #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
         q_max: f64,
+        /// Step in q.
         #[arg(long, default_value_t = 0.25)]
         q_step: f64,
         /// box (default) or event (the paper's Eq. 11).
         #[arg(long, default_value = "box")]
         partition: String,
+        /// Print the report as JSON (keys in the README) instead of text.
         #[arg(long)]
         json: bool,
         /// Write PNG and SVG figures and report.md into this folder.
@@ -87,42 +107,55 @@ pub enum Analyze {
     },
     /// One value per line (active grains per step): Gamma and negative-binomial fits.
     Activity {
+        /// Text file: one activity (moving grains) per line.
         file: PathBuf,
+        /// Print the report as JSON (keys in the README) instead of text.
         #[arg(long)]
         json: bool,
+        /// Write PNG and SVG figures and report.md into this folder.
         #[arg(long)]
         plots: Option<PathBuf>,
     },
     /// A run's HDF5 file: its snapshots as trajectories, their activity fits and flux statistics.
     Run {
+        /// A run file (HDF5) with snapshots.
         file: PathBuf,
+        /// Critical velocity v_cr (m/s): a grain at |v| ≥ v_cr is moving.
         #[arg(long, default_value_t = 0.0125)]
         vcr: f64,
         /// Control plane x (m); default L/2.
         #[arg(long)]
         plane: Option<f64>,
+        /// Print the report as JSON (keys in the README) instead of text.
         #[arg(long)]
         json: bool,
+        /// Write PNG and SVG figures and report.md into this folder.
         #[arg(long)]
         plots: Option<PathBuf>,
     },
     /// Several runs: k(θ), β(θ), D0(θ), skewness(θ), P(w≥0)/P(w<0) against θ, and where k = 1.
     Sweep {
+        /// Run files (HDF5), one per θ.
         files: Vec<PathBuf>,
         /// θ of each file, in order (default: each file's `theta` attribute).
         #[arg(long, value_delimiter = ',')]
         theta: Option<Vec<f64>>,
+        /// Critical velocity v_cr (m/s): a grain at |v| ≥ v_cr is moving.
         #[arg(long, default_value_t = 0.0125)]
         vcr: f64,
+        /// Print the report as JSON (keys in the README) instead of text.
         #[arg(long)]
         json: bool,
+        /// Write PNG and SVG figures and report.md into this folder.
         #[arg(long)]
         plots: Option<PathBuf>,
     },
     /// A coupled run's HDF5 file: the statistics it recorded as it ran (activity and its fits,
     /// the control plane's flux, velocity pdfs and skewness, jumps).
     Online {
+        /// A coupled run's file (HDF5).
         file: PathBuf,
+        /// Print the report as JSON (keys in the README) instead of text.
         #[arg(long)]
         json: bool,
         /// Write the activity and flux figures into this folder.
@@ -131,7 +164,9 @@ pub enum Analyze {
     },
     /// A flow run's HDF5 file: its averaged profiles in wall units against Spalding's law.
     Flow {
+        /// A flow run's file (HDF5).
         file: PathBuf,
+        /// Print the report as JSON (keys in the README) instead of text.
         #[arg(long)]
         json: bool,
         /// Write flow_profiles.png and .svg into this folder.
@@ -140,6 +175,7 @@ pub enum Analyze {
     },
     /// CSV `particle_id,t,x,y,z,u,v,w` (SI): jumps, activity, crossings, velocity statistics.
     Trajectories {
+        /// CSV file with the header `particle_id,t,x,y,z,u,v,w`.
         file: PathBuf,
         /// Periodic streamwise length (m).
         #[arg(long)]
@@ -147,7 +183,7 @@ pub enum Analyze {
         /// Grain diameter (m), the unit of jump lengths.
         #[arg(long)]
         diameter: f64,
-        /// Critical velocity (m/s).
+        /// Critical velocity v_cr (m/s): a grain at |v| ≥ v_cr is moving.
         #[arg(long, default_value_t = 0.0125)]
         vcr: f64,
         /// Control plane x (m); default L/2.
@@ -156,8 +192,10 @@ pub enum Analyze {
         /// Output step (s); default: the median gap between distinct times.
         #[arg(long)]
         dt: Option<f64>,
+        /// Print the report as JSON (keys in the README) instead of text.
         #[arg(long)]
         json: bool,
+        /// Write PNG and SVG figures and report.md into this folder.
         #[arg(long)]
         plots: Option<PathBuf>,
     },

@@ -9,6 +9,17 @@ use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
 
+/// A bench scene named relative to the working folder, else to the sources the binary was
+/// built from (so that `bedload bench` finds its default scene from any folder).
+pub fn locate(scene: &Path) -> std::path::PathBuf {
+    let beside_sources = Path::new(env!("CARGO_MANIFEST_DIR")).join(scene);
+    if scene.exists() || scene.is_absolute() || !beside_sources.exists() {
+        scene.to_path_buf()
+    } else {
+        beside_sources
+    }
+}
+
 pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
     let mut per_step_one_thread = None;
     let mut grains = 0usize;

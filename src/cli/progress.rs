@@ -9,6 +9,8 @@ pub struct Progress {
     terminal: bool,
     started: Instant,
     last_log: Instant,
+    /// The fraction done when this process started (a resumed run starts part-way).
+    first_fraction: Option<f64>,
 }
 
 impl Progress {
@@ -16,27 +18,71 @@ impl Progress {
         let terminal = std::io::stderr().is_terminal();
         let bar = indicatif::ProgressBar::new(1000);
         if terminal {
-            bar.set_style(indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% {msg} ETA {eta}").expect("valid template"));
+            bar.set_style(indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% {msg}").expect("valid template"));
         } else {
             bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
         }
-        Progress { bar, terminal, started: Instant::now(), last_log: Instant::now() }
+        Progress { bar, terminal, started: Instant::now(), last_log: Instant::now(), first_fraction: None }
     }
 
     pub fn elapsed(&self) -> f64 {
         self.started.elapsed().as_secs_f64()
     }
 
+    fn eta(&self, fraction: f64) -> Option<f64> {
+        seconds_left(self.elapsed(), self.first_fraction.unwrap_or(0.0), fraction)
+    }
+
     /// `fraction` of the run done, with a message.
     pub fn update(&mut self, fraction: f64, msg: String) {
         let fraction = fraction.clamp(0.0, 1.0);
+        let first = *self.first_fraction.get_or_insert(fraction);
+        let eta = match self.eta(fraction) {
+            Some(s) => format!("ETA {}", human_seconds(s)),
+            None => "ETA -".to_string(),
+        };
         if self.terminal {
             self.bar.set_position((1000.0 * fraction) as u64);
-            self.bar.set_message(msg);
-        } else if self.last_log.elapsed().as_secs_f64() > 10.0 {
+            self.bar.set_message(format!("{msg} {eta}"));
+        } else if self.last_log.elapsed().as_secs_f64() > 10.0 && fraction > first {
             self.last_log = Instant::now();
-            let eta = self.elapsed() * (1.0 - fraction) / fraction.max(1e-9);
-            eprintln!("{:5.1}% {msg}, ETA {eta:.0} s", 100.0 * fraction);
+            eprintln!("{:5.1}% {msg}, {eta}", 100.0 * fraction);
         }
+    }
+}
+
+/// Seconds left at the average rate of this process so far: the work done before a
+/// `--resume` (`first`, the fraction it started at) is not this process's.
+fn seconds_left(elapsed: f64, first: f64, fraction: f64) -> Option<f64> {
+    let done_here = fraction - first;
+    (done_here > 0.0).then(|| elapsed * (1.0 - fraction) / done_here)
+}
+
+/// 42 s, 7 min 5 s, 3 h 20 min, 2 d 4 h.
+fn human_seconds(s: f64) -> String {
+    let s = s.max(0.0).round() as u64;
+    match s {
+        0..60 => format!("{s} s"),
+        60..3600 => format!("{} min {} s", s / 60, s % 60),
+        3600..86400 => format!("{} h {} min", s / 3600, s % 3600 / 60),
+        _ => format!("{} d {} h", s / 86400, s % 86400 / 3600),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A run resumed at half-way that did a tenth more in 10 s has 40 s left (not the 6.7 s
+    /// that counting the first half as this process's work gives).
+    #[test]
+    fn the_eta_of_a_resumed_run_counts_only_its_own_work() {
+        assert_eq!(seconds_left(10.0, 0.5, 0.6).map(|s| s.round()), Some(40.0));
+        assert_eq!(seconds_left(10.0, 0.0, 0.25), Some(30.0));
+        assert_eq!(seconds_left(10.0, 0.5, 0.5), None);
+        assert_eq!(human_seconds(42.4), "42 s");
+        assert_eq!(human_seconds(425.0), "7 min 5 s");
+        assert_eq!(human_seconds(12_000.0), "3 h 20 min");
+        assert_eq!(human_seconds(187_200.0), "2 d 4 h");
     }
 }
