@@ -77,6 +77,12 @@ pub struct RunHeader<'a> {
     pub radii: &'a [f64],
     /// Per grain, in scene order (kg).
     pub masses: &'a [f64],
+    /// The box x_L, y_L, z_L (m).
+    pub domain: [f64; 3],
+    /// d (m).
+    pub grain_diameter: f64,
+    /// ρ_s (kg/m³).
+    pub grain_density: f64,
 }
 
 impl RunFile {
@@ -128,6 +134,17 @@ impl RunFile {
         self.string_attr("status", "running")?;
         self.file.new_attr::<f64>().create("dem_step")?.write_scalar(&h.dem_step)?;
         self.file.new_attr::<u64>().create("seed")?.write_scalar(&h.seed)?;
+        // The numbers a reader needs without the scene text; lengths in m, densities in kg/m³.
+        for (name, value) in [
+            ("lx", h.domain[0]),
+            ("ly", h.domain[1]),
+            ("lz", h.domain[2]),
+            ("grain_diameter", h.grain_diameter),
+            ("grain_density", h.grain_density),
+        ] {
+            self.file.new_attr::<f64>().create(name)?.write_scalar(&value)?;
+        }
+        self.string_attr("units", UNITS_NOTE)?;
         let bed = self.file.create_group("bed")?;
         write_vectors(&bed, "centres", h.bed_centres)?;
         bed.new_dataset_builder().with_data(h.bed_radii).create("radii")?;
@@ -136,7 +153,7 @@ impl RunFile {
         grains.new_dataset_builder().with_data(h.masses).create("mass")?;
         self.file.create_group("snapshots")?;
         self.file.create_group("series")?;
-        Ok(())
+        label_units(&self.file)
     }
 
     fn string_attr(&self, name: &str, value: &str) -> hdf5::Result<()> {
@@ -175,6 +192,7 @@ impl RunFile {
             write_vectors(&group, "position", positions)?;
             write_vectors(&group, "velocity", velocities)?;
             write_vectors(&group, "angular_velocity", angular)?;
+            label_units(&group)?;
             self.file.flush()
         })();
         result.map_err(|source| OutputError { path: self.path.clone(), source })?;
@@ -198,6 +216,7 @@ impl RunFile {
             replace(&series, "step", rows.iter().map(|r| r.step))?;
             replace(&series, "contacts", rows.iter().map(|r| r.contacts))?;
             replace(&series, "neighbour_builds", rows.iter().map(|r| r.neighbour_builds))?;
+            label_units(&series)?;
             self.string_attr("status", status)?;
             self.file.flush()
         })();
@@ -215,6 +234,57 @@ impl RunFile {
 /// The name a new run file is written under until it is set up.
 pub fn partial_path(path: &Path) -> PathBuf {
     PathBuf::from(format!("{}.partial", path.display()))
+}
+
+/// The root attribute `units` of every run file.
+pub const UNITS_NOTE: &str = "SI (m, s, kg); each dataset's `units` attribute gives its own; `1` is a count or a ratio";
+
+/// The unit of a dataset from its path in a run file (numbered groups such as `000012` skipped).
+pub fn units_of(path: &str) -> Option<&'static str> {
+    let parts: Vec<&str> = path.split('/').filter(|p| !p.is_empty() && !p.bytes().all(|b| b.is_ascii_digit())).collect();
+    let name = *parts.last()?;
+    let parent = parts.len().checked_sub(2).map(|k| parts[k]).unwrap_or("");
+    let top = parts.first().copied().unwrap_or("");
+    Some(match (top, parent, name) {
+        (_, _, "time" | "t_start" | "t_end" | "wall_seconds" | "dt") => "s",
+        (
+            _,
+            _,
+            "step" | "contacts" | "neighbour_builds" | "grain" | "crossings" | "activity" | "counts" | "w_up_down" | "cfl" | "re_tau"
+            | "max_overlap_ratio",
+        ) => "1",
+        ("bed", _, "centres" | "radii") | ("grains", _, "radius") | ("trajectories", _, "position") | ("snapshots", _, "position") => "m",
+        ("flow", "grid", _) | ("flow", "profiles", "z") => "m",
+        ("grains", _, "mass") => "kg",
+        ("snapshots" | "trajectories", _, "velocity") => "m/s",
+        ("snapshots", _, "angular_velocity") => "rad/s",
+        ("series", _, "kinetic_energy") => "J",
+        ("flow", "fields", _) | ("flow", "profiles", "u_mean" | "u_rms" | "v_rms" | "w_rms") => "m/s",
+        ("flow", "profiles", "uw") | ("flow", "series", "kinetic_energy" | "fluctuation_energy" | "wall_shear") => "m2/s2",
+        ("flow", "series", "bulk_velocity" | "friction_velocity") => "m/s",
+        ("flow", "series", "pressure_gradient") => "m/s2",
+        ("flow", "series", "max_divergence") => "1/s",
+        ("statistics", "u" | "v" | "w", "edges") => "m/s",
+        ("statistics", "jumps", "lambda_d") => "d (grain diameters)",
+        ("statistics", "jumps", "censored") => "1 (0 complete, 1 left-censored, 2 right-censored, 3 one sample)",
+        _ => return None,
+    })
+}
+
+/// Give every dataset under `group` that has none its `units` attribute (see `units_of`).
+pub(crate) fn label_units(group: &hdf5::Group) -> hdf5::Result<()> {
+    for name in group.member_names()? {
+        if let Ok(sub) = group.group(&name) {
+            label_units(&sub)?;
+        } else if let Ok(dataset) = group.dataset(&name) {
+            if dataset.attr("units").is_err() {
+                if let Some(units) = units_of(&dataset.name()) {
+                    set_text_attr(&dataset, "units", units)?;
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Bytes free to an unprivileged writer on the file system that holds `path` (or its folder).

@@ -379,6 +379,9 @@ impl Simulation {
             bed_radii: &state.bed.radii,
             radii: &radii,
             masses: &masses,
+            domain: [self.scene.domain.lx, self.scene.domain.ly, self.scene.domain.lz],
+            grain_diameter: self.scene.grains_spec().diameter,
+            grain_density: self.scene.grains_spec().density,
         };
         let file = RunFile::create(path, &header)?;
         if self.world.contains_resource::<FlowRecord>() {

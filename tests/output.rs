@@ -44,3 +44,50 @@ fn run_file_layout() {
         assert!(file.dataset(path).is_ok(), "sidecar names {path}, which is not in the file");
     }
 }
+
+/// Every dataset of a run file carries its `units`, and the root the box and the grain (issue
+/// 11: a file explains itself without the README). The coupled run has every record switched
+/// on (snapshots, fields, trajectories, statistics, control plane); the flow-only one too.
+#[test]
+fn every_dataset_says_its_units() {
+    fn visit(group: &hdf5::Group, missing: &mut Vec<String>, count: &mut usize) {
+        for name in group.member_names().unwrap() {
+            if let Ok(g) = group.group(&name) {
+                visit(&g, missing, count);
+            } else {
+                let d = group.dataset(&name).unwrap();
+                *count += 1;
+                let units = d.attr("units").and_then(|a| a.read_scalar::<hdf5::types::VarLenUnicode>()).map(|u| u.to_string());
+                if units.map_or(true, |u| u.is_empty()) {
+                    missing.push(d.name());
+                }
+            }
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let coupled = std::fs::read_to_string("scenes/coupled_tiny.ron")
+        .unwrap()
+        .replace("field_interval: 0.01,", "field_interval: 0.005,\n        trajectories: Trajectories(grains: [0, 7], every: 1),")
+        .replace("output: Output(series_interval: 0.001)", "output: Output(series_interval: 0.001, snapshot_interval: 0.005)");
+    for (name, text) in [("coupled", coupled), ("flow", std::fs::read_to_string("scenes/laminar_open_channel.ron").unwrap())] {
+        let out = dir.path().join(format!("{name}.h5"));
+        let mut sim = Simulation::from_scene_text(&text, &dir.path().join(format!("{name}.ron"))).unwrap();
+        sim.open_output(&out).unwrap();
+        sim.run(u64::MAX, |_| {}).unwrap();
+        sim.finish("complete").unwrap();
+        drop(sim);
+        let file = hdf5::File::open(&out).unwrap();
+        let (mut missing, mut count) = (Vec::new(), 0);
+        visit(&file, &mut missing, &mut count);
+        assert!(count > 20, "{name}: {count} datasets");
+        assert!(missing.is_empty(), "{name}: no units on {missing:?}");
+        assert!(file.attr("units").is_ok(), "{name}: root units note");
+        if name == "coupled" {
+            for attr in ["lx", "ly", "lz", "grain_diameter", "grain_density"] {
+                assert!(file.attr(attr).is_ok(), "{name}: root attribute {attr}");
+            }
+            let d: f64 = file.attr("grain_diameter").unwrap().read_scalar().unwrap();
+            assert_eq!(d, 8e-4);
+        }
+    }
+}

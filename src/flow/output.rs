@@ -111,6 +111,7 @@ impl FlowFile {
             string_attr(&file, "scene_name", h.scene_name)?;
             string_attr(&file, "bedload_version", env!("CARGO_PKG_VERSION"))?;
             string_attr(&file, "status", "running")?;
+            string_attr(&file, "units", crate::output::UNITS_NOTE)?;
             file.new_attr::<u64>().create("seed")?.write_scalar(&h.seed)
         })()
         .map_err(wrap)?;
@@ -160,6 +161,7 @@ impl FlowFile {
             replace(&grid, "y", &y)?;
             replace(&grid, "z_centres", h.z_centres)?;
             replace(&grid, "z_faces", h.z_faces)?;
+            crate::output::label_units(&grid)?;
             flow.create_group("series")?;
             flow.create_group("profiles")?;
             flow.create_group("fields")?;
@@ -187,6 +189,7 @@ impl FlowFile {
                 group.unlink("crossings")?;
             }
             group.new_dataset_builder().with_data(&crossings[..]).create("crossings")?;
+            crate::output::label_units(&group)?;
             self.file.flush()
         })()
         .map_err(|source| OutputError { path: self.path.clone(), source })
@@ -234,6 +237,7 @@ impl FlowFile {
             centred("w_centre", &w_centre)?;
             let faces = ndarray::ArrayView3::from_shape((nz + 1, ny, nx), w).expect("(nz + 1) × ny × nx");
             group.new_dataset_builder().with_data(faces).create("w")?;
+            crate::output::label_units(&group)?;
             self.file.flush()
         })()
         .map_err(|source| OutputError { path: self.path.clone(), source })?;
@@ -261,6 +265,7 @@ impl FlowFile {
                 let view = ndarray::ArrayView3::from_shape((n_t, n_g, 3), &data).expect("n_t × n_grains × 3");
                 group.new_dataset_builder().with_data(view).create(name)?;
             }
+            crate::output::label_units(&group)?;
             self.file.flush()
         })()
         .map_err(|source| OutputError { path: self.path.clone(), source })
@@ -322,6 +327,7 @@ impl FlowFile {
                 })
                 .collect();
             j.new_dataset_builder().with_data(&censored[..]).create("censored")?;
+            crate::output::label_units(&group)?;
             self.file.flush()
         })()
         .map_err(|source| OutputError { path: self.path.clone(), source })
@@ -373,6 +379,8 @@ impl FlowFile {
                 }
                 group.new_attr::<f64>().create(name)?.write_scalar(&value)?;
             }
+            crate::output::label_units(&group)?;
+            crate::output::label_units(&series)?;
             string_attr(&self.file, "status", status)?;
             self.file.flush()
         })()
