@@ -149,9 +149,13 @@ fn plots_and_report_are_written() {
     for (mut args, name, figures) in runs {
         let out = dir.path().join(name);
         args.extend(["--plots", out.to_str().unwrap()]);
-        let (code, _, err) = bedload(&args);
+        let (code, text, err) = bedload(&args);
         assert_eq!(code, 0, "{args:?}: {err}");
         let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+        // Numbers for people, not Rust's debug text (issue 11).
+        for shown in [&report, &text] {
+            assert!(!shown.contains("Some(") && !shown.contains("None") && !shown.contains("[]"), "{args:?}: debug text in:\n{shown}");
+        }
         for figure in figures.iter() {
             let png = std::fs::read(out.join(format!("{figure}.png"))).unwrap();
             assert_eq!(&png[..4], b"\x89PNG", "{figure}.png");
@@ -244,7 +248,25 @@ fn sweep_over_runs() {
         assert!(crossing.is_empty());
     }
     assert!(plots.join("sweep_gamma.png").exists() && plots.join("sweep_statistics.svg").exists() && plots.join("report.md").exists());
+    let (code, text, err) = bedload(&["analyze", "sweep", &files[0], &files[1], "--theta", "0.09,0.04"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(text.contains("k crosses 1 at theta = ") && !text.contains("Some(") && !text.contains('['), "{text}");
     let (code, _, err) = bedload(&["analyze", "sweep", &files[0], &files[1], "--theta", "0.09"]);
     assert_eq!(code, 2);
     assert!(err.contains("1 values for 2 files"), "{err}");
+}
+
+/// A D0 from a single crossing comes with a warning (issue 11).
+#[test]
+fn a_flux_of_one_crossing_is_flagged() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("one.txt");
+    std::fs::write(&path, (0..1024).map(|n| if n == 500 { "1" } else { "0" }).collect::<Vec<_>>().join("\n")).unwrap();
+    let (code, out, err) = bedload(&["analyze", "flux", path.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let warnings: Vec<&str> = v["warnings"].as_array().unwrap().iter().map(|w| w.as_str().unwrap()).collect();
+    assert!(warnings.iter().any(|w| w.contains("crossings in only 1 step")), "{warnings:?}");
+    let (_, text, _) = bedload(&["analyze", "flux", path.to_str().unwrap()]);
+    assert!(text.contains("warning: crossings in only 1 step"), "{text}");
 }

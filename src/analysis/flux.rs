@@ -30,6 +30,15 @@ pub enum Partition {
     Event,
 }
 
+impl std::fmt::Display for Partition {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Partition::Box => "box",
+            Partition::Event => "event",
+        })
+    }
+}
+
 /// ζ(q) with its R², and α, f(α) by the Legendre transform and by Chhabra–Jensen.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Spectrum {

@@ -2,6 +2,7 @@
 
 use super::reports::*;
 use super::run_reports::*;
+use super::{shown, shown_list};
 use crate::analysis::special::ln_gamma;
 use crate::analysis::stats::Histogram;
 use crate::plots::{render, Chart, Curve, Style};
@@ -73,7 +74,7 @@ pub fn plot_flux(report: &FluxReport, s: &[f64], dir: &Path) -> Result<(), Strin
     )?;
     render(
         &[Chart {
-            title: format!("Moment exponents ({:?} partition)", r.partition).to_lowercase(),
+            title: format!("Moment exponents ({} partition)", r.partition),
             x_label: "q".into(),
             y_label: "zeta(q)".into(),
             curves: vec![
@@ -98,11 +99,13 @@ pub fn plot_flux(report: &FluxReport, s: &[f64], dir: &Path) -> Result<(), Strin
         }],
         &dir.join("spectrum"),
     )?;
-    let mut md = format!("# Flux analysis\n\n{} steps, {} crossings; partition: {:?}.\n\n", report.steps, report.total_flux, r.partition);
+    let mut md = format!("# Flux analysis\n\n{} steps, {} crossings; partition: {}.\n\n", report.steps, report.total_flux, r.partition);
     let _ = writeln!(
         md,
-        "![staircase](staircase.png)\n\n![box counting](box_counting.png)\n\n**D0 = {:.4}** (R² = {:.4}) over scales {:?}.\n",
-        b.d0, b.r2, b.scales
+        "![staircase](staircase.png)\n\n![box counting](box_counting.png)\n\n**D0 = {:.4}** (R² = {:.4}) over scales {}.\n",
+        b.d0,
+        b.r2,
+        shown_list(&b.scales)
     );
     let _ = writeln!(md, "| r | N(r) | local slope |\n|---|---|---|");
     for (k, (&sc, &n)) in b.scales.iter().zip(&b.cover_counts).enumerate() {
@@ -202,8 +205,8 @@ pub fn plot_trajectories(r: &TrajectoryReport, options: &TrajectoryOptions, dir:
     write_report(
         dir,
         &format!(
-            "# Trajectories\n\n{} particles × {} output times (Δt = {:.4e} s), v_cr = {} m/s.\n\n![velocity pdfs](velocity_pdfs.png)\n\nSkewness (all samples): u {:?}, v {:?}, w {:?}; P(w ≥ 0)/P(w < 0) = {:?}. Moving samples: {} (skewness u {:?}).\n\n![jump lengths](jump_lengths.png)\n\n{} jumps, mean λ = {:.3} d; {} episodes excluded (censored or single-sample). Crossings of x = {} m: {} in {} intervals.\n",
-            r.particles, r.output_times, r.dt, r.v_cr, r.skewness.u, r.skewness.v, r.skewness.w, r.w_up_down_ratio, r.moving_velocities.samples, r.moving_velocities.skewness.u,
+            "# Trajectories\n\n{} particles × {} output times (Δt = {:.4e} s), v_cr = {} m/s.\n\n![velocity pdfs](velocity_pdfs.png)\n\nSkewness (all samples): u {}, v {}, w {}; P(w ≥ 0)/P(w < 0) = {}. Moving samples: {} (skewness u {}).\n\n![jump lengths](jump_lengths.png)\n\n{} jumps, mean λ = {:.3} d; {} episodes excluded (censored or single-sample). Crossings of x = {} m: {} in {} intervals.\n",
+            r.particles, r.output_times, r.dt, r.v_cr, shown(r.skewness.u), shown(r.skewness.v), shown(r.skewness.w), shown(r.w_up_down_ratio), r.moving_velocities.samples, shown(r.moving_velocities.skewness.u),
             r.jumps.len(), mean, r.excluded.len(), r.plane, r.crossings.iter().sum::<u64>(), r.crossings.len()
         ),
     )
@@ -247,7 +250,7 @@ pub(super) fn plot_sweep(r: &SweepReport, dir: &Path) -> Result<(), String> {
             row.file
         );
     }
-    let _ = writeln!(md, "\nk crosses 1 at θ = {:?}.", r.theta_k_equals_1);
+    let _ = writeln!(md, "\nk crosses 1 at θ = {}.", shown_list(&r.theta_k_equals_1));
     write_report(dir, &md)
 }
 

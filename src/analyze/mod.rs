@@ -13,3 +13,16 @@ pub use figures::{plot_activity, plot_flux, plot_trajectories};
 pub use inputs::AnalyzeError;
 pub use reports::*;
 pub use run_reports::*;
+
+/// A value for people: four decimals, or "none" where there is none (never Rust's `Some(..)`).
+pub fn shown(value: Option<f64>) -> String {
+    value.map_or_else(|| "none".to_string(), |v| format!("{v:.4}"))
+}
+
+/// Values for people: "a, b, c", or "none" for an empty list.
+pub fn shown_list<T: std::fmt::Display>(values: &[T]) -> String {
+    if values.is_empty() {
+        return "none".to_string();
+    }
+    values.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(", ")
+}

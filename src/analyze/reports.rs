@@ -66,6 +66,12 @@ pub fn flux_of(s: &[f64], options: &FluxOptions) -> Result<FluxReport, String> {
             warnings.push(format!("no plateau is longer than the largest scale {r_max}"));
         }
     }
+    let crossing_steps = s.iter().filter(|&&x| x > 0.0).count();
+    if crossing_steps < 10 {
+        warnings.push(format!(
+            "crossings in only {crossing_steps} step(s): D0 and the spectrum of so few events describe the events' count, not the transport's intermittency"
+        ));
+    }
     if !(options.q_step > 0.0 && options.q_max >= options.q_min) {
         return Err(format!(
             "the q grid {}..{} step {} is empty: need q-max ≥ q-min and q-step > 0",

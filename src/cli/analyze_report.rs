@@ -21,7 +21,7 @@ pub fn analyze(what: Analyze) -> ExitCode {
                     to_json(&r)
                 } else {
                     let (b, sp) = (&r.boxes, &r.spectrum);
-                    let mut out = format!("{} steps, {} crossings; D0 = {:.4} (R² = {:.4}) over scales {:?}\n", r.steps, r.total_flux, b.d0, b.r2, b.scales);
+                    let mut out = format!("{} steps, {} crossings; D0 = {:.4} (R² = {:.4}) over scales {}\n", r.steps, r.total_flux, b.d0, b.r2, a::shown_list(&b.scales));
                     let _ = writeln!(out, "{:>7} {:>10} {:>8} {:>8} {:>8}", "q", "zeta", "R2", "alpha", "f");
                     for k in 0..sp.q.len() {
                         let _ = writeln!(out, "{:>7.2} {:>10.5} {:>8.4} {:>8.4} {:>8.4}", sp.q[k], sp.zeta[k], sp.zeta_r2[k], sp.alpha[k], sp.f[k]);
@@ -79,7 +79,7 @@ pub fn analyze(what: Analyze) -> ExitCode {
                 for row in &r.runs {
                     let _ = writeln!(out, "{:>8.4} {:>8} {:>10} {:>7} {:>8}  {}", row.theta, cell(row.k), cell(row.beta), cell(row.d0), cell(row.skewness_u), row.file);
                 }
-                let _ = writeln!(out, "k crosses 1 at theta = {:?}", r.theta_k_equals_1);
+                let _ = writeln!(out, "k crosses 1 at theta = {}", a::shown_list(&r.theta_k_equals_1));
                 out
             }
         }),
@@ -89,7 +89,7 @@ pub fn analyze(what: Analyze) -> ExitCode {
             } else {
                 let mean_jump = if r.jumps.is_empty() { f64::NAN } else { r.jumps.iter().map(|j| j.lambda_d).sum::<f64>() / r.jumps.len() as f64 };
                 format!(
-                    "{} particles × {} output times (Δt = {:.4e} s)\n{} jumps (mean λ = {:.3} d), {} excluded episodes\ncrossings of x = {}: {} in {} intervals\nskewness u {:?}, v {:?}, w {:?}; P(w≥0)/P(w<0) = {:?}\n",
+                    "{} particles × {} output times (Δt = {:.4e} s)\n{} jumps (mean λ = {:.3} d), {} excluded episodes\ncrossings of x = {}: {} in {} intervals\nskewness u {}, v {}, w {}; P(w≥0)/P(w<0) = {}\n",
                     r.particles,
                     r.output_times,
                     r.dt,
@@ -99,10 +99,10 @@ pub fn analyze(what: Analyze) -> ExitCode {
                     r.plane,
                     r.crossings.iter().sum::<u64>(),
                     r.crossings.len(),
-                    r.skewness.u,
-                    r.skewness.v,
-                    r.skewness.w,
-                    r.w_up_down_ratio
+                    a::shown(r.skewness.u),
+                    a::shown(r.skewness.v),
+                    a::shown(r.skewness.w),
+                    a::shown(r.w_up_down_ratio)
                 )
             }
         }),
