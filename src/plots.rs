@@ -117,6 +117,23 @@ fn nice(v: f64) -> String {
     }
 }
 
+/// The label of a tick at `v` on an axis spanning `span` (in log10 units when `log`): a log
+/// axis over a decade or more is labelled at the powers of ten only (not at 3162.2777); ticks
+/// within 1e-9 of the span from zero are zero (not 1.7e-18).
+fn tick_label(v: f64, log: bool, span: f64) -> String {
+    if log {
+        if span < 1.0 {
+            return nice(10f64.powf(v));
+        }
+        return if (v - v.round()).abs() < 1e-6 { nice(10f64.powf(v.round())) } else { String::new() };
+    }
+    if v.abs() < 1e-9 * span {
+        "0".into()
+    } else {
+        nice(v)
+    }
+}
+
 fn transform(v: f64, log: bool) -> Option<f64> {
     if log {
         (v > 0.0).then(|| v.log10())
@@ -164,19 +181,8 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Res
         .y_label_area_size(70)
         .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py))
         .map_err(|e| e.to_string())?;
-    // Ticks within 1e-9 of the span from zero are zero (not 1.7e-18).
     let (x_span, y_span) = (x1 - x0 + 2.0 * px, y1 - y0 + 2.0 * py);
-    let tick = |log: bool, span: f64| {
-        move |v: &f64| {
-            if log {
-                nice(10f64.powf(*v))
-            } else if v.abs() < 1e-9 * span {
-                "0".into()
-            } else {
-                nice(*v)
-            }
-        }
-    };
+    let tick = |log: bool, span: f64| move |v: &f64| tick_label(*v, log, span);
     ctx.configure_mesh()
         .x_desc(&chart.x_label)
         .y_desc(&chart.y_label)
@@ -218,4 +224,19 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Res
             .map_err(|e| e.to_string())?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_axes_are_labelled_at_powers_of_ten() {
+        assert_eq!(tick_label(3.0, true, 4.0), "1000");
+        assert_eq!(tick_label(3.5, true, 4.0), "");
+        assert_eq!(tick_label(-2.0, true, 4.0), "0.01");
+        assert_eq!(tick_label(0.5, true, 0.8), "3.1623");
+        assert_eq!(tick_label(1.7e-18, false, 2.0), "0");
+        assert_eq!(tick_label(0.25, false, 2.0), "0.25");
+    }
 }

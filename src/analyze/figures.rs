@@ -92,8 +92,8 @@ pub fn plot_flux(report: &FluxReport, s: &[f64], dir: &Path) -> Result<(), Strin
     render(
         &[Chart {
             title: "Multifractal spectrum".into(),
-            x_label: "Hoelder exponent alpha".into(),
-            y_label: "f(alpha)".into(),
+            x_label: "Hölder exponent α".into(),
+            y_label: "f(α)".into(),
             curves: spectra,
             ..Default::default()
         }],
@@ -155,7 +155,7 @@ pub fn plot_activity(r: &ActivityReport, dir: &Path) -> Result<(), String> {
             y_label: "pdf".into(),
             curves: vec![
                 Curve::new("data", steps(&r.histogram), Style::Steps),
-                Curve::new(format!("Gamma k = {:.3}, beta = {:.3}", g.k, g.beta), pdf, Style::Line),
+                Curve::new(format!("Gamma k = {:.3}, β = {:.3}", g.k, g.beta), pdf, Style::Line),
             ],
             ..Default::default()
         }],
@@ -194,7 +194,7 @@ pub fn plot_trajectories(r: &TrajectoryReport, options: &TrajectoryOptions, dir:
     let h = crate::analysis::stats::histogram_of(&lambdas, 30);
     let jump = |log_y: bool| Chart {
         title: if log_y { "jump lengths (semi-log)" } else { "jump lengths" }.into(),
-        x_label: "lambda / d".into(),
+        x_label: "λ/d".into(),
         y_label: "pdf".into(),
         log_y,
         curves: vec![Curve::new("", centres(&h), if log_y { Style::Points } else { Style::Steps })],
@@ -218,14 +218,14 @@ pub(super) fn plot_sweep(r: &SweepReport, dir: &Path) -> Result<(), String> {
         |pick: &dyn Fn(&SweepRow) -> Option<f64>| r.runs.iter().filter_map(|row| Some((row.theta, pick(row)?))).collect::<Vec<_>>();
     let panel = |title: &str, y: &str, points: Vec<(f64, f64)>| Chart {
         title: title.into(),
-        x_label: "Shields number theta".into(),
+        x_label: "Shields number θ".into(),
         y_label: y.into(),
         curves: vec![Curve::new("", points, Style::Line)],
         ..Default::default()
     };
     let mut k = panel("Gamma shape k", "k", series(&|row| row.k));
     k.curves.push(Curve::new("k = 1", r.runs.iter().map(|row| (row.theta, 1.0)).collect(), Style::Line));
-    render(&[k, panel("Gamma scale beta", "beta (grains)", series(&|row| row.beta))], &dir.join("sweep_gamma"))?;
+    render(&[k, panel("Gamma scale β", "β (grains)", series(&|row| row.beta))], &dir.join("sweep_gamma"))?;
     render(
         &[
             panel("box-counting dimension", "D0", series(&|row| row.d0)),
