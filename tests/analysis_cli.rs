@@ -162,6 +162,9 @@ fn plots_and_report_are_written() {
             let svg = std::fs::read_to_string(out.join(format!("{figure}.svg"))).unwrap();
             assert!(svg.starts_with("<svg") && svg.contains("</svg>") && svg.contains("<text"), "{figure}.svg");
             assert!(report.contains(&format!("({figure}.png)")), "report.md does not show {figure}");
+            if *figure == "activity_pdf" {
+                assert!(svg.contains("negative binomial") && svg.contains("Gamma"), "both fits drawn");
+            }
         }
     }
 }

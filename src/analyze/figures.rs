@@ -148,19 +148,30 @@ pub fn plot_activity(r: &ActivityReport, dir: &Path) -> Result<(), String> {
         .filter(|&x| x > 0.0)
         .map(|x| (x, (1.0 - g.zero_fraction) * ((g.k - 1.0) * x.ln() - x / g.beta - g.k * g.beta.ln() - ln_gamma(g.k)).exp()))
         .collect();
-    render(
-        &[Chart {
-            title: "Activity".into(),
-            x_label: "active grains A".into(),
-            y_label: "pdf".into(),
-            curves: vec![
-                Curve::new("data", steps(&r.histogram), Style::Steps),
-                Curve::new(format!("Gamma k = {:.3}, β = {:.3}", g.k, g.beta), pdf, Style::Line),
-            ],
-            ..Default::default()
-        }],
-        &dir.join("activity_pdf"),
-    )?;
+    let mut curves = vec![
+        Curve::new("data", steps(&r.histogram), Style::Steps),
+        Curve::new(format!("Gamma k = {:.3}, β = {:.3}", g.k, g.beta), pdf, Style::Line),
+    ];
+    if let Some(nb) = &r.negative_binomial {
+        // P(A) = Γ(A + r)/(Γ(r) A!) p^r (1 − p)^A at whole A (at most 400 of them).
+        let stride = ((hi / 400.0).ceil() as usize).max(1);
+        let pmf = (0..=hi.ceil() as usize)
+            .step_by(stride)
+            .map(|a| a as f64)
+            .map(|a| (a, (ln_gamma(a + nb.r) - ln_gamma(nb.r) - ln_gamma(a + 1.0) + nb.r * nb.p.ln() + a * (1.0 - nb.p).ln()).exp()))
+            .collect();
+        curves.push(Curve::new(format!("negative binomial r = {:.3}, p = {:.3}", nb.r, nb.p), pmf, Style::Points));
+    }
+    // A log axis shows the tail, where the fits differ.
+    let chart = Chart {
+        title: "Activity".into(),
+        x_label: "active grains A".into(),
+        y_label: "pdf".into(),
+        log_y: true,
+        curves,
+        ..Default::default()
+    };
+    render(&[chart], &dir.join("activity_pdf"))?;
     let nb = match (&r.negative_binomial, &r.negative_binomial_reason) {
         (Some(nb), _) => format!("Negative binomial: r = {:.4}, p = {:.4}.", nb.r, nb.p),
         (None, Some(why)) => format!("Negative binomial: none ({why})."),
