@@ -482,21 +482,17 @@ impl Simulation {
                 if let Some(what) = world.get_resource_mut::<Output>().and_then(|mut o| o.error.take()) {
                     return Err(failure_of(world, "output", what));
                 }
-                if take_records_due(world) {
-                    write_records(world, "running").map_err(|e| failure_of(world, "output", e.to_string()))?;
-                }
+                // A snapshot or field written in this step takes the records with it; so does a
+                // checkpoint, so that the run file can be read up to it while the run goes on.
+                let records_due = take_records_due(world);
                 let (step, time) = finest_clock(world);
-                if let Some(plan) = checkpoints.as_mut() {
-                    if plan.due(step, time) {
-                        // The run file's records are brought up to the checkpoint too, so that
-                        // they can be read while the run goes on.
-                        let output = output_path_of(world).map(|p| p.display().to_string()).unwrap_or_default();
-                        checkpoint_of(world, saved, scene_text, &output)
-                            .write(&plan.path)
-                            .map_err(|e| e.to_string())
-                            .and_then(|_| write_records(world, "running").map_err(|e| e.to_string()))
-                            .map_err(|what| failure_of(world, "output", what))?;
-                    }
+                let checkpoint = checkpoints.as_mut().and_then(|p| p.due(step, time).then(|| p.path.clone()));
+                if let Some(path) = &checkpoint {
+                    let output = output_path_of(world).map(|p| p.display().to_string()).unwrap_or_default();
+                    checkpoint_of(world, saved, scene_text, &output).write(path).map_err(|e| failure_of(world, "output", e.to_string()))?;
+                }
+                if records_due || checkpoint.is_some() {
+                    write_records(world, "running").map_err(|e| failure_of(world, "output", e.to_string()))?;
                 }
                 if step % every.max(1) == 0 {
                     progress(world);

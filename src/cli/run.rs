@@ -36,7 +36,7 @@ pub fn sweep(scenes: &[PathBuf], dir: &Path, threads: Option<usize>) -> ExitCode
     }
     let mut failed = Vec::new();
     for (k, scene) in scenes.iter().enumerate() {
-        let name = match bedload::scene::Scene::from_file(scene) {
+        let name = match Scene::from_file(scene) {
             Ok((s, _)) => s.name,
             Err(e) => {
                 eprintln!("error: {e}");

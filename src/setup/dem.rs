@@ -247,29 +247,33 @@ fn closest_overlapping_pair(centres: &[DVec3], diameter: f64, lx: f64, ly: f64) 
         let (i, j) = cell_of(c);
         cells[j * nx + i].push(k);
     }
-    let mut found: Option<(usize, usize, f64)> = None;
+    // The cells k − 1, k, k + 1 of n, periodic, each once (n may be 1 or 2).
+    let near = |n: usize, k: usize| {
+        let mut v = vec![(k + n - 1) % n, k, (k + 1) % n];
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
     for (a, &c) in centres.iter().enumerate() {
         let (i, j) = cell_of(c);
-        let near = |n: usize, k: usize| -> Vec<usize> {
-            let mut v: Vec<usize> = [k + n - 1, k, k + 1].iter().map(|&m| m % n).collect();
-            v.sort_unstable();
-            v.dedup();
-            v
-        };
-        for &jj in &near(ny, j) {
-            for &ii in &near(nx, i) {
+        let mut partner: Option<(usize, f64)> = None;
+        for jj in near(ny, j) {
+            for ii in near(nx, i) {
                 for &b in &cells[jj * nx + ii] {
-                    if b > a {
+                    if b > a && partner.is_none_or(|p| b < p.0) {
                         let d = distance(c, centres[b]);
-                        if d < limit && found.is_none_or(|f| (a, b) < (f.0, f.1)) {
-                            found = Some((a, b, d));
+                        if d < limit {
+                            partner = Some((b, d));
                         }
                     }
                 }
             }
         }
+        if let Some((b, d)) = partner {
+            return Some((a, b, d));
+        }
     }
-    found
+    None
 }
 
 /// Columns and rows of a hexagonal bed of radius `r`: whole ones that fit, so that no two
