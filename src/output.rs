@@ -6,6 +6,7 @@
 //! /                      attrs: scene (RON text), scene_name, bedload_version, dem_step, seed, status
 //! /bed/centres           (n_bed, 3) f64, m          /bed/radii  (n_bed,) f64, m
 //! /grains/radius         (n,) f64, m                /grains/mass (n,) f64, kg
+//! /bed/vertices, /grains/vertices  0 … n−1, i32: point indices for the XDMF sidecar
 //! /snapshots/NNNNNN/     attrs: time (s), step; datasets position, velocity,
 //!                        angular_velocity, each (n, 3) f64 (m, m/s, rad/s)
 //! /series/<name>         (rows,) f64 or u64: step, time, kinetic_energy, contacts,
@@ -112,6 +113,7 @@ impl RunFile {
         let (grain_count, bed_count, snapshots) = (|| -> hdf5::Result<_> {
             let grains = file.dataset("grains/radius")?.size();
             let bed = file.dataset("bed/radii")?.size();
+            write_vertices(&file)?;
             Ok((grains, bed, keep_groups_up_to(&file.group("snapshots")?, step)?))
         })()
         .map_err(wrap)?;
@@ -151,6 +153,7 @@ impl RunFile {
         let grains = self.file.create_group("grains")?;
         grains.new_dataset_builder().with_data(h.radii).create("radius")?;
         grains.new_dataset_builder().with_data(h.masses).create("mass")?;
+        write_vertices(&self.file)?;
         self.file.create_group("snapshots")?;
         self.file.create_group("series")?;
         label_units(&self.file)
@@ -253,6 +256,7 @@ pub fn units_of(path: &str) -> Option<&'static str> {
             "step" | "contacts" | "neighbour_builds" | "grain" | "crossings" | "activity" | "counts" | "w_up_down" | "cfl" | "re_tau"
             | "max_overlap_ratio",
         ) => "1",
+        (_, _, "vertices") => "1 (point index: the XDMF polyvertex connectivity)",
         ("bed", _, "centres" | "radii") | ("grains", _, "radius") | ("trajectories", _, "position") | ("snapshots", _, "position") => "m",
         ("flow", "grid", _) | ("flow", "profiles", "z") => "m",
         ("grains", _, "mass") => "kg",
@@ -378,6 +382,21 @@ pub(crate) fn set_text_attr(location: &hdf5::Location, name: &str, value: &str) 
     }
 }
 
+/// `/bed/vertices` and `/grains/vertices`, 0 … n−1: the polyvertex connectivity of the XDMF
+/// point sets (a file from an earlier version gains them when it is resumed).
+fn write_vertices(file: &hdf5::File) -> hdf5::Result<()> {
+    for (group, count) in [("bed", "bed/radii"), ("grains", "grains/radius")] {
+        let group = file.group(group)?;
+        if !group.link_exists("vertices") {
+            let n = file.dataset(count)?.size() as i32;
+            let vertices: Vec<i32> = (0..n).collect();
+            group.new_dataset_builder().with_data(&vertices[..]).create("vertices")?;
+            label_units(&group)?;
+        }
+    }
+    Ok(())
+}
+
 fn write_vectors(group: &hdf5::Group, name: &str, v: &[DVec3]) -> hdf5::Result<()> {
     let data = flat(v);
     let view = ndarray::ArrayView2::from_shape((v.len(), 3), &data).expect("n × 3");
@@ -412,29 +431,40 @@ pub fn read_last_snapshot(path: &Path) -> Result<SnapshotState, String> {
     Ok((read("position")?, read("velocity")?, read("angular_velocity")?))
 }
 
-/// XDMF 3 text: the bed as one static point set, the grains as a temporal collection.
+/// An XDMF data item that points into the run file `h5`.
+pub(crate) fn xdmf_item(h5: &str, dims: &str, number_type: &str, precision: u8, path: &str) -> String {
+    format!("<DataItem Dimensions=\"{dims}\" NumberType=\"{number_type}\" Precision=\"{precision}\" Format=\"HDF\">{h5}:{path}</DataItem>")
+}
+
+/// XDMF 3 text in the shape ParaView's default (XDMF3) reader draws: a temporal collection
+/// with, per snapshot, one spatial collection of the bed and the grains, each a point set
+/// with explicit polyvertex connectivity (without it the reader builds no cells).
 pub fn xdmf_text(h5: &str, grains: usize, bed: usize, snapshots: &[(u64, f64)]) -> String {
-    let item = |dims: &str, path: &str| {
-        format!("<DataItem Dimensions=\"{dims}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{h5}:{path}</DataItem>")
-    };
-    let mut s = String::from("<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n<Domain>\n");
-    if bed > 0 {
-        s += &format!(
-            "<Grid Name=\"bed\" GridType=\"Uniform\">\n<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{bed}\"/>\n<Geometry GeometryType=\"XYZ\">{}</Geometry>\n<Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">{}</Attribute>\n</Grid>\n",
-            item(&format!("{bed} 3"), "/bed/centres"),
-            item(&bed.to_string(), "/bed/radii")
+    let real = |dims: &str, path: &str| xdmf_item(h5, dims, "Float", 8, path);
+    let points = |name: &str, n: usize, group: &str, position: &str, vectors: &[(&str, String)], radius: &str| {
+        let mut s = format!(
+            "<Grid Name=\"{name}\" GridType=\"Uniform\">\n<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{n}\" NodesPerElement=\"1\">{}</Topology>\n<Geometry GeometryType=\"XYZ\">{}</Geometry>\n",
+            xdmf_item(h5, &n.to_string(), "Int", 4, &format!("/{group}/vertices")),
+            real(&format!("{n} 3"), position),
         );
-    }
-    s += "<Grid Name=\"grains\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+        for (attribute, path) in vectors {
+            s += &format!("<Attribute Name=\"{attribute}\" AttributeType=\"Vector\" Center=\"Node\">{}</Attribute>\n", real(&format!("{n} 3"), path));
+        }
+        s += &format!("<Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">{}</Attribute>\n</Grid>\n", real(&n.to_string(), radius));
+        s
+    };
+    let bed_grid = if bed > 0 { points("bed", bed, "bed", "/bed/centres", &[], "/bed/radii") } else { String::new() };
+    let mut s = String::from("<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n<Domain>\n");
+    s += "<Grid Name=\"run\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
     for (k, (_, time)) in snapshots.iter().enumerate() {
         let g = format!("/snapshots/{k:06}");
-        s += &format!(
-            "<Grid Name=\"grains_{k:06}\" GridType=\"Uniform\">\n<Time Value=\"{time:.9e}\"/>\n<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{grains}\"/>\n<Geometry GeometryType=\"XYZ\">{}</Geometry>\n<Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">{}</Attribute>\n<Attribute Name=\"angular_velocity\" AttributeType=\"Vector\" Center=\"Node\">{}</Attribute>\n<Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">{}</Attribute>\n</Grid>\n",
-            item(&format!("{grains} 3"), &format!("{g}/position")),
-            item(&format!("{grains} 3"), &format!("{g}/velocity")),
-            item(&format!("{grains} 3"), &format!("{g}/angular_velocity")),
-            item(&grains.to_string(), "/grains/radius"),
-        );
+        s += &format!("<Grid Name=\"snapshot_{k:06}\" GridType=\"Collection\" CollectionType=\"Spatial\">\n<Time Value=\"{time:.9e}\"/>\n");
+        s += &bed_grid;
+        if grains > 0 {
+            let vectors = [("velocity", format!("{g}/velocity")), ("angular_velocity", format!("{g}/angular_velocity"))];
+            s += &points("grains", grains, "grains", &format!("{g}/position"), &vectors, "/grains/radius");
+        }
+        s += "</Grid>\n";
     }
     s += "</Grid>\n</Domain>\n</Xdmf>\n";
     s

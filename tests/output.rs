@@ -38,7 +38,7 @@ fn run_file_layout() {
     }
     assert!(n >= 50);
     let xmf = std::fs::read_to_string(out.with_extension("xmf")).unwrap();
-    assert_eq!(xmf.matches("<Grid Name=\"grains_").count(), snapshots_expected);
+    assert_eq!(xmf.matches("<Grid Name=\"grains\"").count(), snapshots_expected);
     for reference in xmf.split("bounce.h5:").skip(1) {
         let path = &reference[..reference.find('<').unwrap()];
         assert!(file.dataset(path).is_ok(), "sidecar names {path}, which is not in the file");

@@ -9,8 +9,10 @@
 //!                     wall_shear, friction_velocity, re_tau, kinetic_energy,
 //!                     fluctuation_energy, max_divergence, wall_seconds
 //! /flow/profiles/     z, u_mean, u_rms, v_rms, w_rms, uw (nz,), attrs samples, from, to
-//! /flow/fields/NNNNNN attrs time, step; u, v, w_centre (nz, ny, nx) at the cell centres and
-//!                     w (nz+1, ny, nx) on the faces (the exact state, for restarts)
+//! /flow/grid/x_view (nx+1), y_view (ny+1), z_view (nz+2): the viewer's nodes (seam, wall, lid)
+//! /flow/fields/NNNNNN attrs time, step; u, v (nz, ny, nx) at the cell centres and
+//!                     w (nz+1, ny, nx) on the faces (the exact state, for restarts);
+//!                     velocity (nz+2, ny+1, nx+1, 3) on the viewer's nodes
 //! /flow/control_plane coupled runs: time, crossings (per flow step), attr x
 //! ```
 
@@ -89,6 +91,8 @@ pub struct FlowFile {
     /// grain sidecar.
     xdmf: PathBuf,
     dims: (usize, usize, usize),
+    /// The lid is a wall (closed channel): the viewer's velocity is zero there too.
+    no_slip_top: bool,
 }
 
 fn string_attr(location: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
@@ -124,10 +128,12 @@ impl FlowFile {
     /// `step`: later fields are removed (the resumed run writes them again).
     pub fn reopen(file: hdf5::File, path: &Path, step: u64, coupled: bool) -> Result<FlowFile, OutputError> {
         let wrap = |source| OutputError { path: path.to_path_buf(), source };
-        let (dims, fields) = (|| -> hdf5::Result<_> {
+        let (dims, fields, no_slip_top) = (|| -> hdf5::Result<_> {
             let flow = file.group("flow")?;
             let n = |name: &str| -> hdf5::Result<usize> { Ok(flow.attr(name)?.read_scalar::<u64>()? as usize) };
-            Ok(((n("nx")?, n("ny")?, n("nz")?), crate::output::keep_groups_up_to(&flow.group("fields")?, step)?))
+            let top: hdf5::types::VarLenUnicode = flow.attr("top")?.read_scalar()?;
+            write_view_grid(&flow)?;
+            Ok(((n("nx")?, n("ny")?, n("nz")?), crate::output::keep_groups_up_to(&flow.group("fields")?, step)?, top.as_str() == "no-slip"))
         })()
         .map_err(wrap)?;
         let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
@@ -135,7 +141,7 @@ impl FlowFile {
         if !coupled {
             string_attr(&file, "status", "running").map_err(wrap)?;
         }
-        Ok(FlowFile { path: path.to_path_buf(), file, fields, dims, xdmf })
+        Ok(FlowFile { path: path.to_path_buf(), file, fields, dims, xdmf, no_slip_top })
     }
 
     /// The `/flow` part inside a file that already exists (a coupled run's file).
@@ -144,7 +150,8 @@ impl FlowFile {
         let nz = h.z_centres.len();
         let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let xdmf = path.with_file_name(format!("{stem}_flow.xmf"));
-        let out = FlowFile { path: path.to_path_buf(), file, fields: Vec::new(), dims: (h.nx, h.ny, nz), xdmf };
+        let no_slip_top = h.top == "no-slip";
+        let out = FlowFile { path: path.to_path_buf(), file, fields: Vec::new(), dims: (h.nx, h.ny, nz), xdmf, no_slip_top };
         (|| -> hdf5::Result<()> {
             let flow = out.file.create_group("flow")?;
             for (name, value) in [("nx", h.nx as u64), ("ny", h.ny as u64), ("nz", nz as u64)] {
@@ -161,7 +168,7 @@ impl FlowFile {
             replace(&grid, "y", &y)?;
             replace(&grid, "z_centres", h.z_centres)?;
             replace(&grid, "z_faces", h.z_faces)?;
-            crate::output::label_units(&grid)?;
+            write_view_grid(&flow)?;
             flow.create_group("series")?;
             flow.create_group("profiles")?;
             flow.create_group("fields")?;
@@ -220,9 +227,8 @@ impl FlowFile {
     /// One velocity field: u, v at the centres and w on the faces, each [z][y][x].
     pub fn write_field(&mut self, step: u64, time: f64, u: &[f64], v: &[f64], w: &[f64]) -> Result<(), OutputError> {
         let (nx, ny, nz) = self.dims;
-        let plane = nx * ny;
-        let w_centre: Vec<f64> = (0..nz * plane).map(|i| 0.5 * (w[i] + w[i + plane])).collect();
-        crate::output::ensure_space(&self.path, 8 * (u.len() + v.len() + w_centre.len() + w.len()) as u64)?;
+        let view = viewer_velocity((nx, ny, nz), u, v, w, self.no_slip_top);
+        crate::output::ensure_space(&self.path, 8 * (u.len() + v.len() + view.len() + w.len()) as u64)?;
         (|| -> hdf5::Result<()> {
             let group = self.file.group("flow/fields")?.create_group(&format!("{:06}", self.fields.len()))?;
             group.new_attr::<f64>().create("time")?.write_scalar(&time)?;
@@ -234,7 +240,8 @@ impl FlowFile {
             };
             centred("u", u)?;
             centred("v", v)?;
-            centred("w_centre", &w_centre)?;
+            let viewer = ndarray::ArrayView4::from_shape((nz + 2, ny + 1, nx + 1, 3), &view).expect("viewer grid × 3");
+            group.new_dataset_builder().with_data(viewer).create("velocity")?;
             let faces = ndarray::ArrayView3::from_shape((nz + 1, ny, nx), w).expect("(nz + 1) × ny × nx");
             group.new_dataset_builder().with_data(faces).create("w")?;
             crate::output::label_units(&group)?;
@@ -417,34 +424,80 @@ pub fn read_last_field(path: &Path) -> Result<StoredField, String> {
     Ok((nx, ny, nz, u.into_raw_vec_and_offset().0, v.into_raw_vec_and_offset().0, w.into_raw_vec_and_offset().0))
 }
 
-/// XDMF 3: the fields as a temporal collection on a rectilinear grid (x, y, z_centres).
+/// `/flow/grid/{x,y,z}_view`, the nodes of the viewer's grid: x and y with the periodic
+/// seam (x = l_x, y = l_y) added, z the cell centres with the wall (z = 0) and the lid (z = h)
+/// added, so that a slice in ParaView reaches the bed and spans the whole box.
+fn write_view_grid(flow: &hdf5::Group) -> hdf5::Result<()> {
+    let grid = flow.group("grid")?;
+    if !grid.link_exists("z_view") {
+        let n = |name: &str| -> hdf5::Result<usize> { Ok(flow.attr(name)?.read_scalar::<u64>()? as usize) };
+        let length = |name: &str| -> hdf5::Result<f64> { flow.attr(name)?.read_scalar::<f64>() };
+        let (nx, ny, lx, ly, h) = (n("nx")?, n("ny")?, length("lx")?, length("ly")?, length("height")?);
+        let centres: Vec<f64> = grid.dataset("z_centres")?.read_raw()?;
+        let x: Vec<f64> = (0..=nx).map(|i| i as f64 * lx / nx as f64).collect();
+        let y: Vec<f64> = (0..=ny).map(|j| j as f64 * ly / ny as f64).collect();
+        let z: Vec<f64> = std::iter::once(0.0).chain(centres).chain(std::iter::once(h)).collect();
+        replace(&grid, "x_view", &x)?;
+        replace(&grid, "y_view", &y)?;
+        replace(&grid, "z_view", &z)?;
+    }
+    crate::output::label_units(&grid)
+}
+
+/// The velocity on the viewer's grid (`write_view_grid`), [z][y][x][component] with
+/// (n_z + 2) × (n_y + 1) × (n_x + 1) nodes: u, v at the cell centres and w averaged from the
+/// two faces of each cell; zero at the wall; at the lid w = 0 with u, v of the top cell (the
+/// free-slip condition ∂u/∂z = ∂v/∂z = 0) or zero (a no-slip lid); the seam repeats x = 0 and
+/// y = 0. `w` is on the n_z + 1 faces.
+pub fn viewer_velocity((nx, ny, nz): (usize, usize, usize), u: &[f64], v: &[f64], w: &[f64], no_slip_top: bool) -> Vec<f64> {
+    let (vx, vy) = (nx + 1, ny + 1);
+    let mut out = vec![0.0; (nz + 2) * vy * vx * 3];
+    let plane = nx * ny;
+    for k in 1..=nz {
+        let c = k - 1;
+        for j in 0..vy {
+            for i in 0..vx {
+                let at = c * plane + (j % ny) * nx + i % nx;
+                let node = ((k * vy + j) * vx + i) * 3;
+                out[node] = u[at];
+                out[node + 1] = v[at];
+                out[node + 2] = 0.5 * (w[at] + w[at + plane]);
+            }
+        }
+    }
+    if !no_slip_top {
+        let (lid, top_cell) = ((nz + 1) * vy * vx * 3, nz * vy * vx * 3);
+        for n in 0..vy * vx {
+            out[lid + 3 * n] = out[top_cell + 3 * n];
+            out[lid + 3 * n + 1] = out[top_cell + 3 * n + 1];
+        }
+    }
+    out
+}
+
+/// XDMF 3: the fields as a temporal collection on the viewer's rectilinear grid (wall, cell
+/// centres and lid in z; the periodic seam in x and y), the velocity as one 3-component
+/// dataset (ParaView's default reader skips a JOIN of three scalars; it shows the components
+/// and the magnitude of a vector itself).
 pub fn xdmf_text(h5: &str, (nx, ny, nz): (usize, usize, usize), fields: &[(u64, f64)]) -> String {
-    let item = |dims: &str, path: &str| {
-        format!("<DataItem Dimensions=\"{dims}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{h5}:{path}</DataItem>")
-    };
-    let dims = format!("{nz} {ny} {nx}");
+    let real = |dims: &str, path: &str| crate::output::xdmf_item(h5, dims, "Float", 8, path);
+    let (vx, vy, vz) = (nx + 1, ny + 1, nz + 2);
+    let dims = format!("{vz} {vy} {vx}");
     let mut s = String::from("<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n<Domain>\n");
     s += "<Grid Name=\"flow\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
     for (k, (_, time)) in fields.iter().enumerate() {
         let g = format!("/flow/fields/{k:06}");
         s += &format!(
             "<Grid Name=\"flow_{k:06}\" GridType=\"Uniform\">\n<Time Value=\"{time:.9e}\"/>\n<Topology TopologyType=\"3DRectMesh\" Dimensions=\"{dims}\"/>\n<Geometry GeometryType=\"VXVYVZ\">{}{}{}</Geometry>\n",
-            item(&nx.to_string(), "/flow/grid/x"),
-            item(&ny.to_string(), "/flow/grid/y"),
-            item(&nz.to_string(), "/flow/grid/z_centres"),
+            real(&vx.to_string(), "/flow/grid/x_view"),
+            real(&vy.to_string(), "/flow/grid/y_view"),
+            real(&vz.to_string(), "/flow/grid/z_view"),
         );
-        for name in ["u", "v", "w_centre"] {
-            s += &format!(
-                "<Attribute Name=\"{name}\" AttributeType=\"Scalar\" Center=\"Node\">{}</Attribute>\n",
-                item(&dims, &format!("{g}/{name}"))
-            );
-        }
         s += &format!(
-            "<Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\"><DataItem ItemType=\"Function\" Function=\"JOIN($0, $1, $2)\" Dimensions=\"{dims} 3\">{}{}{}</DataItem></Attribute>\n</Grid>\n",
-            item(&dims, &format!("{g}/u")),
-            item(&dims, &format!("{g}/v")),
-            item(&dims, &format!("{g}/w_centre")),
+            "<Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">{}</Attribute>\n",
+            real(&format!("{dims} 3"), &format!("{g}/velocity"))
         );
+        s += "</Grid>\n";
     }
     s += "</Grid>\n</Domain>\n</Xdmf>\n";
     s
