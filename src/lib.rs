@@ -13,7 +13,8 @@
 //! * Flow: [`flow`] (pseudospectral channel solver, grid, RK3, output).
 //! * Coupling: [`coupling`] (interpolation, drag, lift, added mass, feedback).
 //! * Statistics: [`analysis`] (fits, flux, trajectories, online statistics, wall units).
-//! * Files: [`output`] (run files and XDMF), [`checkpoint`] (restart files), [`plots`].
+//! * Files: [`output`] (run files and XDMF), [`checkpoint`] (restart files), [`lammps`]
+//!   (LAMMPS dump and data files in and out), [`plots`].
 //! * Drivers: [`analyze`] (the reports of `bedload analyze`).
 //!
 //! Glue: [`systems`]: components, resources, one system per file, the plugins that assemble a
@@ -31,6 +32,7 @@ pub mod dimensionless;
 pub mod flow;
 pub mod impact;
 pub mod integrate;
+pub mod lammps;
 pub mod neighbours;
 pub mod output;
 pub mod plots;

@@ -21,6 +21,7 @@ fn main() -> ExitCode {
         },
         Command::Sweep { scenes, out, threads } => cli::run::sweep(&scenes, &out, threads),
         Command::Check { scene } => cli::check::check(&scene),
+        Command::Export { run, format, snapshot, out } => cli::export::export(&run, &format, snapshot, &out),
         Command::Bench { flow: Some(size), steps, threads, .. } => cli::bench::flow_step(&size, steps, &threads),
         Command::Bench { scene, steps, threads, flow: None } => cli::bench::run(&cli::bench::locate(&scene), steps, &threads),
         Command::Analyze { what } => cli::analyze_report::analyze(what),

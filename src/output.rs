@@ -422,13 +422,75 @@ pub type SnapshotState = (Vec<DVec3>, Vec<DVec3>, Vec<DVec3>);
 
 /// The last snapshot of a run file.
 pub fn read_last_snapshot(path: &Path) -> Result<SnapshotState, String> {
-    let group = last_group(path, "snapshots", "a bedload run file")?;
+    let s = read_snapshot(path, None)?;
+    Ok((s.positions, s.velocities, s.angular_velocities))
+}
+
+/// One snapshot of a run file with what a reader needs beside it (the grains' radii, the bed,
+/// the box), as `bedload export` writes it out.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StoredSnapshot {
+    /// The snapshot's index under `/snapshots`.
+    pub index: usize,
+    /// DEM step of the snapshot.
+    pub step: u64,
+    /// Simulated time (s).
+    pub time: f64,
+    /// Grain centres (m), scene order.
+    pub positions: Vec<DVec3>,
+    /// Velocities (m/s).
+    pub velocities: Vec<DVec3>,
+    /// Angular velocities (rad/s).
+    pub angular_velocities: Vec<DVec3>,
+    /// Grain radii (m).
+    pub radii: Vec<f64>,
+    /// Bed centres (m).
+    pub bed_centres: Vec<DVec3>,
+    /// Bed radii (m).
+    pub bed_radii: Vec<f64>,
+    /// The box l_x, l_y, l_z (m): x and y periodic from 0, z from the wall.
+    pub domain: [f64; 3],
+    /// ρ_s (kg/m³).
+    pub density: f64,
+}
+
+/// Snapshot `index` (default: the last) of the run file `path`.
+pub fn read_snapshot(path: &Path, index: Option<usize>) -> Result<StoredSnapshot, String> {
+    if !path.exists() {
+        return Err(format!("{} does not exist: run the scene that writes it first (its scene file says which)", path.display()));
+    }
     let fail = |e: hdf5::Error| format!("{}: {e}", path.display());
-    let read = |name: &str| -> Result<Vec<DVec3>, String> {
-        let a = group.dataset(name).and_then(|d| d.read_2d::<f64>()).map_err(fail)?;
-        Ok(a.rows().into_iter().map(|r| DVec3::new(r[0], r[1], r[2])).collect())
+    let file = hdf5::File::open(path).map_err(fail)?;
+    let snapshots = file.group("snapshots").map_err(|_| format!("{}: no /snapshots (not a run file with grains)", path.display()))?;
+    let count = snapshots.member_names().map_err(fail)?.len();
+    let index = match index {
+        Some(k) if k < count => k,
+        Some(k) => return Err(format!("{}: snapshot {k} asked for; the file has {count} (0 … {})", path.display(), count.saturating_sub(1))),
+        None => count.checked_sub(1).ok_or_else(|| format!("{}: /snapshots is empty", path.display()))?,
     };
-    Ok((read("position")?, read("velocity")?, read("angular_velocity")?))
+    (|| -> hdf5::Result<StoredSnapshot> {
+        let group = snapshots.group(&format!("{index:06}"))?;
+        let vectors = |g: &hdf5::Group, name: &str| -> hdf5::Result<Vec<DVec3>> {
+            let a = g.dataset(name)?.read_2d::<f64>()?;
+            Ok(a.rows().into_iter().map(|r| DVec3::new(r[0], r[1], r[2])).collect())
+        };
+        let bed = file.group("bed")?;
+        let scalar = |name: &str| file.attr(name).and_then(|a| a.read_scalar::<f64>());
+        Ok(StoredSnapshot {
+            index,
+            step: group.attr("step")?.read_scalar()?,
+            time: group.attr("time")?.read_scalar()?,
+            positions: vectors(&group, "position")?,
+            velocities: vectors(&group, "velocity")?,
+            angular_velocities: vectors(&group, "angular_velocity")?,
+            radii: file.dataset("grains/radius")?.read_raw()?,
+            bed_centres: if bed.dataset("radii")?.size() > 0 { vectors(&bed, "centres")? } else { Vec::new() },
+            bed_radii: bed.dataset("radii")?.read_raw()?,
+            domain: [scalar("lx")?, scalar("ly")?, scalar("lz")?],
+            density: scalar("grain_density")?,
+        })
+    })()
+    .map_err(fail)
 }
 
 /// An XDMF data item that points into the run file `h5`.

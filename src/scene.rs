@@ -124,6 +124,34 @@ pub enum Placement {
         /// The run file.
         path: String,
     },
+    /// The atoms of `types` (default `[1]`) in the last frame of a LAMMPS or LIGGGHTS
+    /// `dump custom` file (columns from its `ITEM: ATOMS` line: id, type, x y z and optionally
+    /// vx vy vz, omegax omegay omegaz, radius), in id order; units si, relative to the scene
+    /// file's folder. The dump's box must have the domain's x and y lengths.
+    LammpsDump {
+        /// The dump file.
+        path: String,
+        /// The atom types that are grains.
+        #[serde(default = "grain_atom_types")]
+        types: Vec<u32>,
+    },
+    /// The atoms of `types` (default `[1]`) of a LAMMPS data file (atom_style sphere, with
+    /// its Velocities section when present), in id order; units si.
+    LammpsData {
+        /// The data file.
+        path: String,
+        /// The atom types that are grains.
+        #[serde(default = "grain_atom_types")]
+        types: Vec<u32>,
+    },
+}
+
+fn grain_atom_types() -> Vec<u32> {
+    vec![1]
+}
+
+fn bed_atom_types() -> Vec<u32> {
+    vec![2]
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
@@ -168,6 +196,23 @@ pub enum BedLayout {
     Csv {
         /// The file.
         path: String,
+    },
+    /// The atoms of `types` (default `[2]`, as `bedload export` writes the bed) in the last
+    /// frame of a LAMMPS `dump custom` file; see `Placement::LammpsDump`.
+    LammpsDump {
+        /// The dump file.
+        path: String,
+        /// The atom types that are the bed.
+        #[serde(default = "bed_atom_types")]
+        types: Vec<u32>,
+    },
+    /// The atoms of `types` (default `[2]`) of a LAMMPS data file (atom_style sphere).
+    LammpsData {
+        /// The data file.
+        path: String,
+        /// The atom types that are the bed.
+        #[serde(default = "bed_atom_types")]
+        types: Vec<u32>,
     },
 }
 

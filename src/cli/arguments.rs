@@ -56,6 +56,22 @@ pub enum Command {
         #[command(subcommand)]
         what: Analyze,
     },
+    /// One snapshot of a run file as a LAMMPS data file (`read_data`, atom_style sphere), a
+    /// LAMMPS `dump custom` frame (`read_dump`), or CSV (`x,y,z,u,v,w` grains, or `x,y,z` bed):
+    /// grains are atom type 1 with ids 1 … n in scene order, the bed type 2; units si.
+    Export {
+        /// A run file (HDF5) with snapshots.
+        run: PathBuf,
+        /// lammps-data, lammps-dump, csv (the grains) or bed-csv (the bed).
+        #[arg(long)]
+        format: String,
+        /// Snapshot index under /snapshots (0 is the first); default: the last.
+        #[arg(long)]
+        snapshot: Option<usize>,
+        /// The file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Speed: DEM throughput on a settled bed (grain-steps/s, split by phase) and restitution
     /// error against Δt_p; or the flow step's cost with `--flow`.
     Bench {

@@ -4,5 +4,6 @@ pub mod analyze_report;
 pub mod arguments;
 pub mod bench;
 pub mod check;
+pub mod export;
 pub mod progress;
 pub mod run;

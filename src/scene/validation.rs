@@ -196,7 +196,7 @@ impl Scene {
             let count = match &grains.placement {
                 Placement::Random { count, .. } => Some(*count),
                 Placement::List(list) => Some(list.len()),
-                Placement::Csv { .. } | Placement::Run { .. } => None,
+                Placement::Csv { .. } | Placement::Run { .. } | Placement::LammpsDump { .. } | Placement::LammpsData { .. } => None,
             };
             if let Some(bad) = t.grains.iter().find(|&&g| count.is_some_and(|c| g as usize >= c)) {
                 return Err(fail(

@@ -159,7 +159,7 @@ impl MemoryEstimate {
             let (count, z_span) = match &g.placement {
                 Placement::Random { count, z_min, z_max } => (*count as u64, z_max - z_min),
                 Placement::List(list) => (list.len() as u64, lz),
-                Placement::Csv { .. } | Placement::Run { .. } => (0, lz),
+                Placement::Csv { .. } | Placement::Run { .. } | Placement::LammpsDump { .. } | Placement::LammpsData { .. } => (0, lz),
             };
             estimate.grains = count;
             let cutoff = g.diameter * (1.0 + scene.contact.skin_fraction);
@@ -173,7 +173,7 @@ impl MemoryEstimate {
                     let (nx, ny) = hexagonal_counts(lx, ly, bed.radius);
                     (nx as u64).saturating_mul(ny as u64)
                 }
-                BedLayout::Csv { .. } => 0,
+                BedLayout::Csv { .. } | BedLayout::LammpsDump { .. } | BedLayout::LammpsData { .. } => 0,
             };
         }
         if let Some(f) = &scene.flow {

@@ -180,6 +180,24 @@ fn referenced(scene_path: &Path, text: &str, field: &str, source: SceneError) ->
     }
 }
 
+/// The atoms of `types` of a LAMMPS dump (`dump`) or data file named by the scene field
+/// `field`, checked against the box and the radius (`lammps::select`).
+#[allow(clippy::too_many_arguments)]
+fn lammps_atoms(
+    scene_path: &Path,
+    text: &str,
+    field: &str,
+    path: &str,
+    dump: bool,
+    types: &[u32],
+    box_xy: (f64, f64),
+    radius: f64,
+) -> Result<crate::lammps::Atoms, SceneError> {
+    let file = Scene::resolve(scene_path, path);
+    let atoms = if dump { crate::lammps::read_dump(&file) } else { crate::lammps::read_data(&file) };
+    atoms.and_then(|a| crate::lammps::select(&a, &file, types, box_xy, radius)).map_err(|e| referenced(scene_path, text, field, e))
+}
+
 /// The fixed hemispheres, all of the scene's bed radius.
 pub fn build_bed(scene: &Scene, scene_path: &Path, text: &str) -> Result<BedGeometry, SceneError> {
     let Some(bed) = &scene.bed else {
@@ -203,6 +221,10 @@ pub fn build_bed(scene: &Scene, scene_path: &Path, text: &str) -> Result<BedGeom
                 .into_iter()
                 .map(|row| DVec3::new(row[0], row[1], row[2]))
                 .collect()
+        }
+        BedLayout::LammpsDump { path, types } | BedLayout::LammpsData { path, types } => {
+            let dump = matches!(bed.layout, BedLayout::LammpsDump { .. });
+            lammps_atoms(scene_path, text, "bed.layout.path", path, dump, types, (lx, ly), r)?.positions
         }
     };
     for (k, c) in centres.iter().enumerate() {
@@ -362,6 +384,12 @@ pub fn place_grains(scene: &Scene, scene_path: &Path, text: &str, bed: &BedGeome
         }
         Placement::Random { count, z_min, z_max } => {
             random_layer(scene, scene_path, text, bed, *count, *z_min, *z_max, &mut grains)?;
+        }
+        Placement::LammpsDump { path, types } | Placement::LammpsData { path, types } => {
+            let dump = matches!(scene.grains_spec().placement, Placement::LammpsDump { .. });
+            let radius = 0.5 * scene.grains_spec().diameter;
+            let atoms = lammps_atoms(scene_path, text, "grains.placement.path", path, dump, types, (scene.domain.lx, scene.domain.ly), radius)?;
+            (grains.positions, grains.velocities, grains.angular_velocities) = (atoms.positions, atoms.velocities, atoms.angular_velocities);
         }
     }
     let r = 0.5 * scene.grains_spec().diameter;
