@@ -1,5 +1,5 @@
-//! Writes three inputs with known answers for `bedload analyze`, into the folder given
-//! (default `synthetic/`):
+//! Writes the inputs with known answers for `bedload analyze` that are shipped in
+//! `examples/inputs/` (the default folder; give another to write elsewhere):
 //!
 //! * `cantor_flux.txt`: a Cantor staircase of 3^9 steps, D0 = ln 2/ln 3 = 0.6309;
 //! * `cascade_flux.txt`: a binomial cascade (p = 0.3) of 2^14 steps in integer counts
@@ -7,17 +7,18 @@
 //!   rounding does not matter (q ≥ 0);
 //! * `activity.txt`: 20,000 counts from a negative binomial with r = 0.7, p = 0.05 (a
 //!   Gamma–Poisson mixture with k = 0.7, β = 19);
-//! * `trajectories.csv`: 40 grains over 4 s at 100 Hz in a 0.1 m periodic channel, resting
+//! * `trajectories.csv`: 12 grains over 4 s at 100 Hz in a 0.1 m periodic channel, resting
 //!   and hopping in turn.
 //!
-//! Run: `cargo run --release --example synthetic_inputs -- synthetic/` (under a second).
+//! Run: `cargo run --release --example synthetic_inputs` (under a second; the same bits each
+//! time). `examples/analyze_all.sh` runs every `analyze` mode on them.
 
 use bedload::rng::SplitMix64;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
 fn main() -> std::io::Result<()> {
-    let dir = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "synthetic".into()));
+    let dir = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "examples/inputs".into()));
     std::fs::create_dir_all(&dir)?;
     let cantor: Vec<String> = (0..3u64.pow(9))
         .map(|mut n| {
@@ -51,7 +52,7 @@ fn main() -> std::io::Result<()> {
 
     let (lx, dt) = (0.1, 0.01);
     let mut csv = String::from("particle_id,t,x,y,z,u,v,w\n");
-    for p in 0..40u64 {
+    for p in 0..12u64 {
         let (mut x, mut hopping, mut u) = (rng.uniform() * lx, false, 0.0);
         for n in 0..400 {
             // Switch between rest and a hop now and then; hops run at ~5 cm/s.

@@ -3,6 +3,7 @@
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
 use std::sync::Once;
 
@@ -10,6 +11,9 @@ use std::sync::Once;
 /// run on may have no system fonts.
 static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
+
+mod png;
+use png::Png;
 
 fn register_font() {
     REGISTER.call_once(|| {
@@ -84,7 +88,7 @@ pub fn render(panels: &[Chart], stem: &Path) -> Result<(), String> {
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
     {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        let root = Png(BitMapBackend::new(&png, size)).into_drawing_area();
         draw_all(&root, panels).map_err(|e| format!("{}: {e}", png.display()))?;
         root.present().map_err(|e| format!("{}: {e}", png.display()))?;
     }
@@ -123,9 +127,16 @@ fn nice(v: f64) -> String {
 fn tick_label(v: f64, log: bool, span: f64) -> String {
     if log {
         if span < 1.0 {
-            return nice(10f64.powf(v));
+            // Less than a decade: three significant digits tell the ticks apart.
+            let value = 10f64.powf(v);
+            let digits = (2 - value.abs().log10().floor() as i32).max(0) as usize;
+            return nice(format!("{value:.digits$}").parse().unwrap_or(value));
         }
-        return if (v - v.round()).abs() < 1e-6 { nice(10f64.powf(v.round())) } else { String::new() };
+        if (v - v.round()).abs() >= 1e-6 {
+            return String::new();
+        }
+        let exponent = v.round() as i32;
+        return if (-3..=4).contains(&exponent) { nice(10f64.powi(exponent)) } else { power_of_ten(exponent) };
     }
     if v.abs() < 1e-9 * span {
         "0".into()
@@ -133,6 +144,17 @@ fn tick_label(v: f64, log: bool, span: f64) -> String {
         nice(v)
     }
 }
+
+/// 10ⁿ with a superscript exponent.
+fn power_of_ten(exponent: i32) -> String {
+    const DIGITS: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+    let digits: String = exponent.unsigned_abs().to_string().chars().map(|c| DIGITS[c as usize - '0' as usize]).collect();
+    format!("10{}{digits}", if exponent < 0 { "⁻" } else { "" })
+}
+
+/// Decades shown below the largest value on a log y axis: a density that dives towards zero
+/// (a Gamma pdf with k > 1 at A → 0) would otherwise squash the data into the top.
+const LOG_DECADES_SHOWN: f64 = 6.0;
 
 fn transform(v: f64, log: bool) -> Option<f64> {
     if log {
@@ -142,7 +164,74 @@ fn transform(v: f64, log: bool) -> Option<f64> {
     }
 }
 
+/// One entry of a legend: its text, colour and whether it is drawn as marks.
+struct LegendEntry {
+    label: String,
+    colour: RGBAColor,
+    marks: bool,
+}
+
+const LEGEND_FONT: u32 = 13;
+const LEGEND_ROW: u32 = 20;
+
+fn legend_font() -> TextStyle<'static> {
+    TextStyle::from(("sans-serif", LEGEND_FONT).into_font())
+}
+
+/// The legend's entries in the order of the curves, then the markers.
+fn legend_entries(chart: &Chart) -> Vec<LegendEntry> {
+    let curves = chart.curves.iter().enumerate().filter(|(_, c)| !c.label.is_empty()).map(|(k, c)| LegendEntry {
+        label: c.label.clone(),
+        colour: COLOURS[k % COLOURS.len()].to_rgba(),
+        marks: c.style == Style::Points,
+    });
+    let markers = chart.markers.iter().map(|(_, label)| LegendEntry { label: label.clone(), colour: BLACK.mix(0.5), marks: false });
+    curves.chain(markers).collect()
+}
+
+/// The width of a legend column: the widest label and its sample.
+fn legend_column(widths: &[u32]) -> u32 {
+    widths.iter().max().copied().unwrap_or(0) + 40
+}
+
+/// Entries per row and rows when entries of `widths` pixels share a strip `width` wide.
+fn legend_layout(widths: &[u32], width: u32) -> (usize, usize) {
+    let per_row = ((width.saturating_sub(20)) / legend_column(widths)).max(1) as usize;
+    (per_row, widths.len().div_ceil(per_row))
+}
+
+/// The legend in a strip below the axes, so that it never hides data: a sample of each
+/// curve's line or mark and its label, in columns.
+fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, entries: &[LegendEntry], widths: &[u32], per_row: usize) -> Result<(), String> {
+    let style = legend_font().pos(Pos::new(HPos::Left, VPos::Center));
+    let column = legend_column(widths) as i32;
+    let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    for (k, entry) in entries.iter().enumerate() {
+        let (x, y) = (20 + (k % per_row) as i32 * column, 4 + (k / per_row) as i32 * LEGEND_ROW as i32 + LEGEND_ROW as i32 / 2);
+        if entry.marks {
+            area.draw(&Circle::new((x + 9, y), 3, entry.colour.filled())).map_err(fail)?;
+        } else {
+            area.draw(&PathElement::new(vec![(x, y), (x + 18, y)], entry.colour.stroke_width(2))).map_err(fail)?;
+        }
+        area.draw(&Text::new(entry.label.clone(), (x + 24, y), style.clone())).map_err(fail)?;
+    }
+    Ok(())
+}
+
 fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Result<(), String> {
+    let entries = legend_entries(chart);
+    let area = if entries.is_empty() {
+        area.clone()
+    } else {
+        let font = legend_font();
+        let widths: Vec<u32> = entries.iter().map(|e| area.estimate_text_size(&e.label, &font).map(|s| s.0).unwrap_or(0)).collect();
+        let (per_row, rows) = legend_layout(&widths, area.dim_in_pixel().0);
+        let height = area.dim_in_pixel().1;
+        let (plot, legend) = area.split_vertically(height.saturating_sub(rows as u32 * LEGEND_ROW + 8));
+        draw_legend(&legend, &entries, &widths, per_row)?;
+        plot
+    };
+    let area = &area;
     let points: Vec<Vec<(f64, f64)>> = chart
         .curves
         .iter()
@@ -161,6 +250,11 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Res
     if !x0.is_finite() {
         (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
     }
+    if chart.log_y {
+        y0 = y0.max(y1 - LOG_DECADES_SHOWN);
+    }
+    // Values below the axis are drawn on it rather than past the frame.
+    let points: Vec<Vec<(f64, f64)>> = points.into_iter().map(|c| c.into_iter().map(|(x, y)| (x, y.max(y0))).collect()).collect();
     // A span below 1e-6 of the values is round-off (a monofractal's single f(α) point):
     // show a window of ±5 % around it instead.
     let pad = |a: f64, b: f64| {
@@ -194,7 +288,7 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Res
         .map_err(|e| e.to_string())?;
     for (k, (curve, pts)) in chart.curves.iter().zip(&points).enumerate() {
         let colour = COLOURS[k % COLOURS.len()];
-        let series = match curve.style {
+        match curve.style {
             Style::Line => ctx.draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2))),
             Style::Points => ctx.draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled()))),
             Style::Steps => {
@@ -203,25 +297,11 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Res
             }
         }
         .map_err(|e| e.to_string())?;
-        if !curve.label.is_empty() {
-            series.label(curve.label.clone()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
-        }
     }
-    for (x, label) in &chart.markers {
+    for (x, _) in &chart.markers {
         if let Some(x) = transform(*x, chart.log_x) {
-            ctx.draw_series(LineSeries::new(vec![(x, y0 - py), (x, y1 + py)], BLACK.mix(0.5).stroke_width(1)))
-                .map_err(|e| e.to_string())?
-                .label(label.clone())
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.mix(0.5)));
+            ctx.draw_series(LineSeries::new(vec![(x, y0 - py), (x, y1 + py)], BLACK.mix(0.5).stroke_width(1))).map_err(|e| e.to_string())?;
         }
-    }
-    if chart.curves.iter().any(|c| !c.label.is_empty()) || !chart.markers.is_empty() {
-        ctx.configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK.mix(0.3))
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(|e| e.to_string())?;
     }
     Ok(())
 }
@@ -230,12 +310,70 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Res
 mod tests {
     use super::*;
 
+    /// The ink of "0.0" set at `font_size` by our PNG backend (`own`) or plotters' own: the
+    /// runs of inked columns (first, last) and the lowest inked row of each run.
+    fn ink_of_text(own: bool, font_size: u32) -> Vec<(u32, u32, u32)> {
+        register_font();
+        let (width, height) = (80u32, 40u32);
+        let mut buffer = vec![255u8; (width * height * 3) as usize];
+        {
+            let backend = BitMapBackend::with_buffer(&mut buffer, (width, height));
+            let text = Text::new("0.0", (5, 5), TextStyle::from(("sans-serif", font_size).into_font()));
+            if own {
+                Png(backend).into_drawing_area().draw(&text).unwrap();
+            } else {
+                backend.into_drawing_area().draw(&text).unwrap();
+            }
+        }
+        let inked = |x: u32, y: u32| buffer[((y * width + x) * 3) as usize] < 160;
+        let mut runs: Vec<(u32, u32, u32)> = Vec::new();
+        for x in 0..width {
+            if let Some(bottom) = (0..height).filter(|&y| inked(x, y)).max() {
+                match runs.last_mut() {
+                    Some(run) if run.1 + 1 == x => *run = (run.0, x, run.2.max(bottom)),
+                    _ => runs.push((x, x, bottom)),
+                }
+            }
+        }
+        runs
+    }
+
+    #[test]
+    fn the_decimal_point_sits_on_the_baseline_midway_between_the_digits() {
+        for size in [11, 13, 15, 20, 26] {
+            let ours = ink_of_text(true, size);
+            assert_eq!(ours.len(), 3, "size {size}: three glyphs apart, {ours:?}");
+            let (zero, point, next) = (ours[0], ours[1], ours[2]);
+            // A round glyph overshoots the baseline by up to a pixel; the point must not rise.
+            assert!(point.2 + 1 >= zero.2 && zero.2 == next.2, "size {size}: bottoms {ours:?}");
+            let (before, after) = (point.0 - zero.1, next.0 - point.1);
+            assert!(before.abs_diff(after) <= 1, "size {size}: gaps {before} and {after} around the point");
+        }
+        // plotters 0.3.7 drops each glyph's left side bearing, which pulls the point onto the
+        // digit before it; if that is ever fixed upstream, `Png` can go.
+        let theirs = ink_of_text(false, 26);
+        assert!(theirs.len() < 3 || (theirs[1].0 - theirs[0].1) + 1 < theirs[2].0 - theirs[1].1, "{theirs:?}");
+    }
+
+    #[test]
+    fn legends_wrap_into_rows_below_the_axes() {
+        assert_eq!(legend_layout(&[100, 100, 100], 640), (4, 1));
+        assert_eq!(legend_layout(&[300, 100, 100], 640), (1, 3));
+        assert_eq!(legend_layout(&[250, 100, 100, 80], 640), (2, 2));
+        let chart = Chart { curves: vec![Curve::new("a", vec![], Style::Line), Curve::new("", vec![], Style::Points)], markers: vec![(1.0, "m".into())], ..Default::default() };
+        let labels: Vec<String> = legend_entries(&chart).into_iter().map(|e| e.label).collect();
+        assert_eq!(labels, ["a", "m"]);
+    }
+
     #[test]
     fn log_axes_are_labelled_at_powers_of_ten() {
         assert_eq!(tick_label(3.0, true, 4.0), "1000");
         assert_eq!(tick_label(3.5, true, 4.0), "");
         assert_eq!(tick_label(-2.0, true, 4.0), "0.01");
-        assert_eq!(tick_label(0.5, true, 0.8), "3.1623");
+        assert_eq!(tick_label(-5.0, true, 8.0), "10⁻⁵");
+        assert_eq!(tick_label(12.0, true, 8.0), "10¹²");
+        assert_eq!(tick_label(0.5, true, 0.8), "3.16");
+        assert_eq!(tick_label(2.8, true, 0.3), "631");
         assert_eq!(tick_label(1.7e-18, false, 2.0), "0");
         assert_eq!(tick_label(0.25, false, 2.0), "0.25");
     }

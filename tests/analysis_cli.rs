@@ -273,3 +273,28 @@ fn a_flux_of_one_crossing_is_flagged() {
     let (_, text, _) = bedload(&["analyze", "flux", path.to_str().unwrap()]);
     assert!(text.contains("warning: crossings in only 1 step"), "{text}");
 }
+
+/// The small inputs shipped in `examples/inputs/` (README: "Every mode on a small input") give
+/// their known answers: the Cantor staircase's D0 = ln 2/ln 3, the binomial cascade's
+/// ζ(2) = −log2(0.3² + 0.7²), the negative binomial's r = 0.7 and p = 0.05, and hops in the
+/// trajectories.
+#[test]
+fn the_shipped_inputs_give_their_known_answers() {
+    let json = |args: &[&str]| -> serde_json::Value {
+        let (code, out, err) = bedload(args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        serde_json::from_str(&out).unwrap()
+    };
+    let cantor = json(&["analyze", "flux", "examples/inputs/cantor_flux.txt", "--scales", "1,3,9,27,81,243", "--json"]);
+    assert!((cantor["d0"].as_f64().unwrap() - 2f64.ln() / 3f64.ln()).abs() < 1e-3, "{}", cantor["d0"]);
+    let cascade = json(&["analyze", "flux", "examples/inputs/cascade_flux.txt", "--json"]);
+    let q: Vec<f64> = cascade["q"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let two = q.iter().position(|&q| q == 2.0).unwrap();
+    let zeta2 = cascade["zeta"][two].as_f64().unwrap();
+    assert!((zeta2 + (0.09f64 + 0.49).log2()).abs() < 0.02, "ζ(2) = {zeta2}");
+    let activity = json(&["analyze", "activity", "examples/inputs/activity.txt", "--json"]);
+    let nb = &activity["negative_binomial"];
+    assert!((nb["r"].as_f64().unwrap() - 0.7).abs() < 0.05 && (nb["p"].as_f64().unwrap() - 0.05).abs() < 0.005, "{nb}");
+    let trajectories = json(&["analyze", "trajectories", "examples/inputs/trajectories.csv", "--lx", "0.1", "--diameter", "0.0008", "--json"]);
+    assert!(trajectories["jumps"].as_array().unwrap().len() > 20, "{}", trajectories["jumps"]);
+}

@@ -76,10 +76,10 @@ pub fn plot_flux(report: &FluxReport, s: &[f64], dir: &Path) -> Result<(), Strin
         &[Chart {
             title: format!("Moment exponents ({} partition)", r.partition),
             x_label: "q".into(),
-            y_label: "zeta(q)".into(),
+            y_label: "ζ(q)".into(),
             curves: vec![
-                Curve::new("zeta(q)", r.q.iter().cloned().zip(r.zeta.iter().cloned()).collect(), Style::Line),
-                Curve::new("q - 1 (monofractal, D0 = 1)", r.q.iter().map(|&q| (q, q - 1.0)).collect(), Style::Line),
+                Curve::new("ζ(q)", r.q.iter().cloned().zip(r.zeta.iter().cloned()).collect(), Style::Line),
+                Curve::new("q − 1 (monofractal, D0 = 1)", r.q.iter().map(|&q| (q, q - 1.0)).collect(), Style::Line),
             ],
             ..Default::default()
         }],
@@ -186,21 +186,35 @@ pub fn plot_activity(r: &ActivityReport, dir: &Path) -> Result<(), String> {
     )
 }
 
+/// The pdfs of u_p, v_p and w_p on semi-log axes, of all samples and of the moving ones (each
+/// normalised to unit area), with ±v_cr marked.
+pub(super) fn velocity_pdf_panels(all: [&Histogram; 3], moving: [&Histogram; 3], v_cr: f64) -> Vec<Chart> {
+    let titles = ["streamwise", "spanwise", "vertical"];
+    (0..3)
+        .map(|k| {
+            let component = ["u_p", "v_p", "w_p"][k];
+            Chart {
+                title: format!("{} velocity {component}", titles[k]),
+                x_label: format!("{component} (m/s)"),
+                y_label: format!("pdf of {component} (s/m)"),
+                log_y: true,
+                curves: vec![
+                    Curve::new("all samples", centres(all[k]), Style::Line),
+                    Curve::new(format!("moving samples (|v| ≥ v_cr = {v_cr} m/s)"), centres(moving[k]), Style::Line),
+                ],
+                markers: vec![(-v_cr, "−v_cr".to_string()), (v_cr, "+v_cr".to_string())],
+                ..Default::default()
+            }
+        })
+        .collect()
+}
+
 /// Velocity pdfs on semi-log axes with ±v_cr, jump-length pdfs (linear and semi-log); report.md.
 pub fn plot_trajectories(r: &TrajectoryReport, options: &TrajectoryOptions, dir: &Path) -> Result<(), String> {
     prepare(dir)?;
     let v = &r.velocities;
-    let markers = vec![(-options.v_cr, "-v_cr".to_string()), (options.v_cr, "+v_cr".to_string())];
-    let pdf = |title: &str, h: &Histogram| Chart {
-        title: title.into(),
-        x_label: "velocity (m/s)".into(),
-        y_label: "pdf (s/m)".into(),
-        log_y: true,
-        curves: vec![Curve::new("all samples", centres(h), Style::Line)],
-        markers: markers.clone(),
-        ..Default::default()
-    };
-    render(&[pdf("streamwise u_p", &v.u), pdf("spanwise v_p", &v.v), pdf("vertical w_p", &v.w)], &dir.join("velocity_pdfs"))?;
+    let m = &r.moving_velocities;
+    render(&velocity_pdf_panels([&v.u, &v.v, &v.w], [&m.u, &m.v, &m.w], options.v_cr), &dir.join("velocity_pdfs"))?;
     let lambdas: Vec<f64> = r.jumps.iter().map(|j| j.lambda_d).collect();
     let h = crate::analysis::stats::histogram_of(&lambdas, 30);
     let jump = |log_y: bool| Chart {
@@ -270,9 +284,9 @@ pub(super) fn plot_flow(r: &FlowReport, dir: &Path) -> Result<(), String> {
     let series = |f: fn(&WallRow) -> f64| r.rows.iter().filter(|w| w.z_plus > 0.0).map(|w| (w.z_plus, f(w))).collect::<Vec<_>>();
     let panels = [
         Chart {
-            title: format!("Mean velocity, Re_tau {:.0}", r.re_tau),
-            x_label: "z+".into(),
-            y_label: "U+".into(),
+            title: format!("Mean velocity, Re_τ = {:.0}", r.re_tau),
+            x_label: "z⁺ = z u*/ν".into(),
+            y_label: "U⁺ = ⟨u⟩/u*".into(),
             log_x: true,
             curves: vec![
                 Curve::new("bedload", series(|w| w.u_plus), Style::Points),
@@ -282,13 +296,13 @@ pub(super) fn plot_flow(r: &FlowReport, dir: &Path) -> Result<(), String> {
         },
         Chart {
             title: "rms velocity and shear stress".into(),
-            x_label: "z+".into(),
-            y_label: "/ u*".into(),
+            x_label: "z⁺ = z u*/ν".into(),
+            y_label: "u'/u*, v'/u*, w'/u*, −⟨u'w'⟩/u*²".into(),
             curves: vec![
-                Curve::new("u'", series(|w| w.u_rms), Style::Line),
-                Curve::new("v' (spanwise)", series(|w| w.v_rms), Style::Line),
-                Curve::new("w' (normal)", series(|w| w.w_rms), Style::Line),
-                Curve::new("-u'w'", series(|w| w.shear_stress), Style::Line),
+                Curve::new("u'/u* (streamwise rms)", series(|w| w.u_rms), Style::Line),
+                Curve::new("v'/u* (spanwise rms)", series(|w| w.v_rms), Style::Line),
+                Curve::new("w'/u* (normal rms)", series(|w| w.w_rms), Style::Line),
+                Curve::new("−⟨u'w'⟩/u*²", series(|w| w.shear_stress), Style::Line),
             ],
             ..Default::default()
         },

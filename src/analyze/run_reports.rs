@@ -7,7 +7,7 @@ use super::reports::*;
 use crate::analysis::flux::Partition;
 use crate::analysis::stats::Histogram;
 use crate::analysis::trajectories::Trajectories;
-use crate::plots::{render, Chart, Curve, Style};
+use crate::plots::render;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -456,19 +456,11 @@ pub fn online(path: &Path, plots: Option<&Path>) -> Result<OnlineReport, Analyze
             let density = counts.iter().zip(edges.windows(2)).map(|(&c, e)| c as f64 / (total * (e[1] - e[0]))).collect();
             Ok(Histogram { edges, counts, density })
         };
-        let mut panels = Vec::new();
-        for (component, title) in [("u", "streamwise u_p"), ("v", "spanwise v_p"), ("w", "vertical w_p")] {
-            let (all, moving) = (recorded("all", component)?, recorded("moving", component)?);
-            panels.push(Chart {
-                title: title.into(),
-                x_label: "velocity (m/s)".into(),
-                y_label: "pdf (s/m)".into(),
-                log_y: true,
-                curves: vec![Curve::new("all samples", centres(&all), Style::Line), Curve::new("moving", centres(&moving), Style::Line)],
-                markers: vec![(-critical_velocity, "-v_cr".to_string()), (critical_velocity, "+v_cr".to_string())],
-                ..Default::default()
-            });
-        }
+        let (all, moving) = (
+            [recorded("all", "u")?, recorded("all", "v")?, recorded("all", "w")?],
+            [recorded("moving", "u")?, recorded("moving", "v")?, recorded("moving", "w")?],
+        );
+        let panels = velocity_pdf_panels([&all[0], &all[1], &all[2]], [&moving[0], &moving[1], &moving[2]], critical_velocity);
         std::fs::create_dir_all(dir).map_err(|e| error(dir, None, e.to_string()))?;
         render(&panels, &dir.join("velocity_pdfs")).map_err(|m| error(dir, None, m))?;
     }

@@ -31,7 +31,7 @@ pub fn check(scene_path: &Path) -> ExitCode {
     };
     let needs = needs_lines(&missing, scene_path);
     let Some(d) = sim.derived.clone() else {
-        return check_flow(&sim, scene_path, &needs);
+        return check_flow(&mut sim, scene_path, &needs);
     };
     let scene = sim.scene.clone();
     let state = sim.contact_state();
@@ -122,13 +122,18 @@ pub fn check(scene_path: &Path) -> ExitCode {
         );
     }
     let work = n as f64 * d.steps as f64;
-    if !grains_missing {
+    let flow = flow_cost(&mut sim);
+    if grains_missing {
+        let _ = writeln!(out, "run time         unknown until the grains' input exists (see needs:)");
+    } else {
+        let grains = work / NOMINAL_THROUGHPUT;
+        let (flow_seconds, flow_text) = flow.map(|(s, t)| (s, format!(" + flow {t}"))).unwrap_or_default();
         let _ = writeln!(
             out,
-            "estimated cost   {:.3e} particle-steps ≈ {:.0} s on one core at {:.0e} particle-steps/s (see `bedload bench`)",
+            "run time         about {} on one core: grains {:.3e} grain-steps at {:.0e}/s{flow_text} (rates from `bedload bench`; 2 threads take about 0.55 of it)",
+            duration_text(grains + flow_seconds),
             work,
-            work / NOMINAL_THROUGHPUT,
-            NOMINAL_THROUGHPUT
+            NOMINAL_THROUGHPUT,
         );
     }
     let _ = writeln!(out, "{}", memory_line(&scene));
@@ -138,10 +143,43 @@ pub fn check(scene_path: &Path) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-/// A round figure from `bedload bench` on the 4,998-grain bed, for cost estimates only.
+/// Grain-steps per second on one core, a round figure from `bedload bench` on the settled
+/// beds (6.6e6 on the paper's bed, less while grains are being poured), for estimates only.
 const NOMINAL_THROUGHPUT: f64 = 5e6;
 
-fn check_flow(sim: &Simulation, scene_path: &Path, needs: &str) -> ExitCode {
+/// Seconds per grid point and flow step on one core (`bedload bench --flow 128x256x128`:
+/// 785 ms per RK3 step), for estimates only.
+const FLOW_POINT_STEP_SECONDS: f64 = 1.9e-7;
+
+/// The flow's share of a run: (seconds, how it was reckoned), at the step the initial field
+/// allows (a developing turbulent flow takes smaller steps, so this is a lower bound).
+fn flow_cost(sim: &mut Simulation) -> Option<(f64, String)> {
+    let spec = sim.scene.flow.clone()?;
+    let duration = sim.scene.time.duration;
+    let rate = sim.world.get_resource_mut::<bedload::systems::resources::FlowField>()?.solver.advection_rate_now();
+    let dt = match spec.step {
+        bedload::scene::FlowStep::Fixed(dt) => dt,
+        bedload::scene::FlowStep::Cfl { cfl, max } => if rate > 0.0 { (cfl / rate).min(max) } else { max },
+    };
+    let steps = (duration / dt).ceil();
+    let points = (spec.grid.nx * spec.grid.ny * spec.grid.nz) as f64;
+    let seconds = steps * points * FLOW_POINT_STEP_SECONDS;
+    Some((seconds, format!("{steps:.0} steps of {dt:.3e} s on {points:.0} points at {FLOW_POINT_STEP_SECONDS:.1e} s per point-step")))
+}
+
+/// Seconds as a person reads them: 40 s, 12 min, 3.5 h, 27 days.
+fn duration_text(seconds: f64) -> String {
+    match seconds {
+        s if s < 1.0 => "under 1 s".into(),
+        s if s < 90.0 => format!("{s:.0} s"),
+        s if s < 5400.0 => format!("{:.0} min", s / 60.0),
+        s if s < 172_800.0 => format!("{:.1} h", s / 3600.0),
+        s => format!("{:.0} days", s / 86_400.0),
+    }
+}
+
+fn check_flow(sim: &mut Simulation, scene_path: &Path, needs: &str) -> ExitCode {
+    let flow = flow_cost(sim);
     let solver = sim.solver();
     let g = solver.geometry;
     let grid = solver.grid();
@@ -181,6 +219,9 @@ fn check_flow(sim: &Simulation, scene_path: &Path, needs: &str) -> ExitCode {
         );
     }
     let _ = writeln!(out, "duration         {} s", sim.scene.time.duration);
+    if let Some((seconds, how)) = flow {
+        let _ = writeln!(out, "run time         about {} on one core: {how} (`bedload bench --flow`; 2 threads take about 0.55 of it)", duration_text(seconds));
+    }
     let _ = writeln!(out, "{}", memory_line(&sim.scene));
     out += needs;
     let _ = std::io::Write::write_all(&mut std::io::stdout(), out.as_bytes());
