@@ -81,10 +81,14 @@ fn check_prints_the_derived_numbers() {
         "Rayleigh time",
         "DEM step         5.0000e-7 s",
         "stability limit",
-        "estimated cost",
+        "run time         about 2 s on one core: grains 9.996e6 grain-steps at 6.5e6/s",
     ] {
         assert!(out.contains(key), "missing `{key}` in:\n{out}");
     }
+    // A flow scene: the steps its fixed Δt gives on its grid.
+    let (code, out, err) = bedload(&["check", "scenes/laminar_open_channel.ron"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("run time         under 1 s on one core: 100 steps of 5.000e-2 s on 2048 points"), "{out}");
 }
 
 #[test]

@@ -4,6 +4,7 @@
 
 use bedload::contact::{MaterialProperties, PairConstants};
 use bedload::impact::head_on_impact;
+use bedload::setup::dem::FEW_STEPS_PER_CONTACT;
 use bedload::systems::simulation::Simulation;
 use std::path::Path;
 use std::process::ExitCode;
@@ -74,41 +75,65 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
             }
             Err(f) => eprintln!("    (no split: {f})"),
         }
-        scene = Some(sim.scene.clone());
+        scene = Some((sim.scene.clone(), sim.derived.as_ref().map(|d| d.contact_time).unwrap_or(f64::INFINITY)));
     }
-    let (Some(per_step), Some(scene)) = (per_step_one_thread, scene) else {
+    let (Some(per_step), Some((scene, contact_time))) = (per_step_one_thread, scene) else {
         return ExitCode::SUCCESS;
     };
 
     println!("\nSpeed against error: head-on impact on the wall at 0.1 m/s (the paper's grain and material)");
     println!("  cost = wall seconds per simulated second of this bed on {} thread(s), at the measured step cost", threads[0]);
-    println!("  predicted: contact.predict_velocity = true (damping sees v_(n+1) estimated from the last force)");
-    println!(
-        "  {:>10} {:>12} {:>10} {:>12} {:>10} {:>12} {:>10} {:>12} {:>10} {:>14}",
-        "dt_p (s)", "e=0.01", "err", "predicted", "err", "e=0.5", "err", "e=0.9", "err", "cost (s/s)"
-    );
-    let radius = 0.5 * scene.grains_spec().diameter;
-    let mass = scene.grains_spec().density * std::f64::consts::PI / 6.0 * scene.grains_spec().diameter.powi(3);
-    for dt in [5e-8, 1e-7, 2e-7, 5e-7, 1e-6, 2e-6, 4e-6] {
-        let mut cells = Vec::new();
-        for (e, predict) in [(0.01, false), (0.01, true), (0.5, false), (0.9, false)] {
-            let m = MaterialProperties {
-                youngs_modulus: scene.material_spec().youngs_modulus,
-                poisson_ratio: scene.material_spec().poisson_ratio,
-                restitution: e,
-                friction: scene.material_spec().friction,
-            };
-            let c = PairConstants::between(&m, &m, scene.contact.clip_attractive_normal);
-            let r = head_on_impact(&c, radius, mass, 0.1, dt, predict);
-            cells.push(format!("{:>12.5} {:>9.2}%", r.restitution, 100.0 * (r.restitution - e) / e));
+    println!("  plain: the paper's setting; predicted: contact.predict_velocity = true (damping sees v_(n+1) estimated from the last force)");
+    let restitution_error = |e: f64, dt: f64, predict: bool| {
+        let m = MaterialProperties {
+            youngs_modulus: scene.material_spec().youngs_modulus,
+            poisson_ratio: scene.material_spec().poisson_ratio,
+            restitution: e,
+            friction: scene.material_spec().friction,
+        };
+        let c = PairConstants::between(&m, &m, scene.contact.clip_attractive_normal);
+        let radius = 0.5 * scene.grains_spec().diameter;
+        let mass = scene.grains_spec().density * std::f64::consts::PI / 6.0 * scene.grains_spec().diameter.powi(3);
+        (head_on_impact(&c, radius, mass, 0.1, dt, predict).restitution - e) / e
+    };
+    let mut header = format!("  {:>10}", "dt_p (s)");
+    for e in RESTITUTIONS {
+        header += &format!(" {:>16} {:>16}", format!("e={e} plain"), "predicted");
+    }
+    println!("{header} {:>14}", "cost (s/s)");
+    for dt in [5e-8, 1e-7, 2e-7, 5e-7, 1e-6, 1.5e-6, 2e-6, 3e-6, 4e-6] {
+        let mut row = format!("  {dt:>10.1e}");
+        for e in RESTITUTIONS {
+            row += &format!(" {:>15.3}% {:>15.3}%", 100.0 * restitution_error(e, dt, false), 100.0 * restitution_error(e, dt, true));
         }
         // The bed's cost scales with the number of steps per simulated second.
-        let cost = per_step / dt;
-        println!("  {dt:>10.1e} {} {:>14.1}", cells.join(" "), cost);
+        println!("{row} {:>14.1}", per_step / dt);
+    }
+    // The largest predicted step whose restitution error, for every e, stays inside the paper's
+    // own error band (its worst |error|, plain at Δt_p = 5e-7 s: e = 0.01), and which resolves a
+    // contact at the scene's impact velocity by at least FEW_STEPS_PER_CONTACT steps.
+    let band = RESTITUTIONS.iter().map(|&e| restitution_error(e, PAPER_STEP, false).abs()).fold(0.0, f64::max);
+    let within = |dt: f64| {
+        contact_time / dt >= FEW_STEPS_PER_CONTACT && RESTITUTIONS.iter().all(|&e| restitution_error(e, dt, true).abs() <= band)
+    };
+    let candidates: Vec<f64> = (0..=60).map(|k| PAPER_STEP * (1.0 + 0.1 * k as f64)).collect();
+    match candidates.iter().take_while(|&&dt| within(dt)).last() {
+        Some(dt) => println!(
+            "  largest predicted step with every |error| ≤ the paper's worst ({:.2}%) and ≥ {FEW_STEPS_PER_CONTACT} steps per contact ({contact_time:.3e} s): {dt:.2e} s, {:.1}× fewer steps",
+            100.0 * band,
+            dt / PAPER_STEP
+        ),
+        None => println!("  no predicted step from {PAPER_STEP:e} s up keeps every error within the paper's band"),
     }
     println!("\nThe LAMMPS peer on the same bed: bash ../shared/bench/lammps/run.sh {grains} {steps} 5e-7");
     ExitCode::SUCCESS
 }
+
+/// The restitutions the error table covers: the paper's grain and two livelier ones.
+const RESTITUTIONS: [f64; 3] = [0.01, 0.5, 0.9];
+
+/// The paper's Δt_p (PAPER.md Table 1).
+const PAPER_STEP: f64 = 5e-7;
 
 /// Cost of the flow solver's RK3 step on an NXxNYxNZ closed channel with turbulent-like
 /// perturbations, for each thread count, next to its FFT floor: the 27 horizontal transforms

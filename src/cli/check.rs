@@ -130,7 +130,7 @@ pub fn check(scene_path: &Path) -> ExitCode {
         let (flow_seconds, flow_text) = flow.map(|(s, t)| (s, format!(" + flow {t}"))).unwrap_or_default();
         let _ = writeln!(
             out,
-            "run time         about {} on one core: grains {:.3e} grain-steps at {:.0e}/s{flow_text} (rates from `bedload bench`; 2 threads take about 0.55 of it)",
+            "run time         {} on one core: grains {:.3e} grain-steps at {:.1e}/s{flow_text} (rates from `bedload bench`; 2 threads take about 0.55 of it)",
             duration_text(grains + flow_seconds),
             work,
             NOMINAL_THROUGHPUT,
@@ -144,15 +144,16 @@ pub fn check(scene_path: &Path) -> ExitCode {
 }
 
 /// Grain-steps per second on one core, a round figure from `bedload bench` on the settled
-/// beds (6.6e6 on the paper's bed, less while grains are being poured), for estimates only.
-const NOMINAL_THROUGHPUT: f64 = 5e6;
+/// beds and pours (6.6e6 on the paper's bed, 6.2e6 pouring pile_settle), for estimates only.
+const NOMINAL_THROUGHPUT: f64 = 6.5e6;
 
 /// Seconds per grid point and flow step on one core (`bedload bench --flow 128x256x128`:
 /// 785 ms per RK3 step), for estimates only.
 const FLOW_POINT_STEP_SECONDS: f64 = 1.9e-7;
 
 /// The flow's share of a run: (seconds, how it was reckoned), at the step the initial field
-/// allows (a developing turbulent flow takes smaller steps, so this is a lower bound).
+/// allows; a flow that develops changes its rate (a laminar start, with its faster lid, needs
+/// smaller steps than the turbulence it becomes: paper_reduced_flow took 9,017 steps, not 14,766).
 fn flow_cost(sim: &mut Simulation) -> Option<(f64, String)> {
     let spec = sim.scene.flow.clone()?;
     let duration = sim.scene.time.duration;
@@ -167,14 +168,14 @@ fn flow_cost(sim: &mut Simulation) -> Option<(f64, String)> {
     Some((seconds, format!("{steps:.0} steps of {dt:.3e} s on {points:.0} points at {FLOW_POINT_STEP_SECONDS:.1e} s per point-step")))
 }
 
-/// Seconds as a person reads them: 40 s, 12 min, 3.5 h, 27 days.
+/// Seconds as a person reads them: about 40 s, 12 min, 3.5 h, 27 days.
 fn duration_text(seconds: f64) -> String {
     match seconds {
         s if s < 1.0 => "under 1 s".into(),
-        s if s < 90.0 => format!("{s:.0} s"),
-        s if s < 5400.0 => format!("{:.0} min", s / 60.0),
-        s if s < 172_800.0 => format!("{:.1} h", s / 3600.0),
-        s => format!("{:.0} days", s / 86_400.0),
+        s if s < 90.0 => format!("about {s:.0} s"),
+        s if s < 5400.0 => format!("about {:.0} min", s / 60.0),
+        s if s < 172_800.0 => format!("about {:.1} h", s / 3600.0),
+        s => format!("about {:.0} days", s / 86_400.0),
     }
 }
 
@@ -220,7 +221,7 @@ fn check_flow(sim: &mut Simulation, scene_path: &Path, needs: &str) -> ExitCode 
     }
     let _ = writeln!(out, "duration         {} s", sim.scene.time.duration);
     if let Some((seconds, how)) = flow {
-        let _ = writeln!(out, "run time         about {} on one core: {how} (`bedload bench --flow`; 2 threads take about 0.55 of it)", duration_text(seconds));
+        let _ = writeln!(out, "run time         {} on one core: {how} (`bedload bench --flow`; 2 threads take about 0.55 of it)", duration_text(seconds));
     }
     let _ = writeln!(out, "{}", memory_line(&sim.scene));
     out += needs;
