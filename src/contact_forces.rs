@@ -24,6 +24,22 @@ pub struct GrainArrays<'a> {
     pub radii: &'a [f64],
 }
 
+/// Quiescent grains for the contact pass (README, "Quiescent grains"): a pair of sleeping
+/// grains is not evaluated, and its force is the one left in its slot when it last was; a
+/// sleeping grain's contacts with the bed, the wall and the lid are its `fixed_forces` and
+/// `fixed_torques` as last evaluated. With `full`, every contact is evaluated (after a list
+/// rebuild, whose slots hold no kept forces).
+pub struct Sleepers<'a> {
+    /// Asleep, by grain.
+    pub asleep: &'a [bool],
+    /// Fixed-contact force of each grain (N), written where evaluated, read where asleep.
+    pub fixed_forces: &'a mut [DVec3],
+    /// Fixed-contact torque of each grain (N m), likewise.
+    pub fixed_torques: &'a mut [DVec3],
+    /// Evaluate every contact this time.
+    pub full: bool,
+}
+
 /// The coefficients of the three kinds of contact.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactKinds {
@@ -92,10 +108,15 @@ pub fn contact_forces(
     terms: &mut SlotTerms,
     forces: &mut [DVec3],
     torques: &mut [DVec3],
+    sleepers: Option<Sleepers>,
 ) -> ContactStats {
     let pairs = lists.grains.index.len();
     terms.pairs.resize(pairs, SlotTerm::default());
-    let setting = Setting { grains, bed, periodic, kinds, history_dt };
+    let (asleep, full, fixed_forces, fixed_torques): (&[bool], bool, &mut [DVec3], &mut [DVec3]) = match sleepers {
+        Some(s) => (s.asleep, s.full, s.fixed_forces, s.fixed_torques),
+        None => (&[], true, &mut [], &mut []),
+    };
+    let setting = Setting { grains, bed, periodic, kinds, history_dt, asleep };
     let rows = &mut lists.grains;
     let bed_rows = &mut lists.bed;
     let block = Block {
@@ -109,10 +130,17 @@ pub fn contact_forces(
         bed_history: &mut bed_rows.history,
         wall_history: &mut lists.wall_history,
         lid_history: &mut lists.lid_history,
+        fixed_forces,
+        fixed_torques,
         forces: &mut *forces,
         torques: &mut *torques,
     };
-    let stats = own_contacts(&setting, block);
+    // Without sleepers the pass is today's, instruction for instruction.
+    let stats = match (setting.asleep.is_empty(), full) {
+        (true, _) => own_contacts::<false, false>(&setting, block),
+        (false, true) => own_contacts::<true, false>(&setting, block),
+        (false, false) => own_contacts::<true, true>(&setting, block),
+    };
 
     // Pass 2: the reactions of the pairs where a grain is the second one, in slot order.
     let (terms, rows) = (&*terms, &lists.grains);
@@ -136,6 +164,8 @@ struct Setting<'a> {
     periodic: &'a PeriodicBox,
     kinds: &'a ContactKinds,
     history_dt: f64,
+    /// Asleep, by grain (empty without quiescence).
+    asleep: &'a [bool],
 }
 
 /// The grains first..first + forces.len() with their pair slots and bed slots.
@@ -150,8 +180,20 @@ struct Block<'a> {
     bed_history: &'a mut [DVec3],
     wall_history: &'a mut [DVec3],
     lid_history: &'a mut [DVec3],
+    /// Fixed-contact force and torque by grain (empty without quiescence).
+    fixed_forces: &'a mut [DVec3],
+    fixed_torques: &'a mut [DVec3],
     forces: &'a mut [DVec3],
     torques: &'a mut [DVec3],
+}
+
+/// Split `v` at `at`, or two empty slices if it is empty (an optional per-grain array).
+fn split_optional(v: &mut [DVec3], at: usize) -> (&mut [DVec3], &mut [DVec3]) {
+    if v.is_empty() {
+        (&mut [], &mut [])
+    } else {
+        v.split_at_mut(at)
+    }
 }
 
 impl<'a> Block<'a> {
@@ -165,10 +207,12 @@ impl<'a> Block<'a> {
         let (bh0, bh1) = self.bed_history.split_at_mut(bed_at);
         let (w0, w1) = self.wall_history.split_at_mut(at);
         let (l0, l1) = self.lid_history.split_at_mut(at);
+        let (ff0, ff1) = split_optional(self.fixed_forces, at);
+        let (ft0, ft1) = split_optional(self.fixed_torques, at);
         let (f0, f1) = self.forces.split_at_mut(at);
         let (t0, t1) = self.torques.split_at_mut(at);
         let shared = |first| (first, self.pair_start, self.pair_index, self.bed_start, self.bed_index);
-        let make = |(first, pair_start, pair_index, bed_start, bed_index), ph, pt, bh, w, l, f, t| Block {
+        let make = |(first, pair_start, pair_index, bed_start, bed_index), ph, pt, bh, w, l, (ff, ft), f, t| Block {
             first,
             pair_start,
             pair_index,
@@ -179,20 +223,24 @@ impl<'a> Block<'a> {
             bed_history: bh,
             wall_history: w,
             lid_history: l,
+            fixed_forces: ff,
+            fixed_torques: ft,
             forces: f,
             torques: t,
         };
-        (make(shared(self.first), ph0, pt0, bh0, w0, l0, f0, t0), make(shared(mid), ph1, pt1, bh1, w1, l1, f1, t1))
+        (make(shared(self.first), ph0, pt0, bh0, w0, l0, (ff0, ft0), f0, t0), make(shared(mid), ph1, pt1, bh1, w1, l1, (ff1, ft1), f1, t1))
     }
 }
 
 /// Pass 1 over a block: halve it until it is small, then evaluate its grains in order.
-fn own_contacts(setting: &Setting, block: Block) -> ContactStats {
+/// `QUIET`: the scene has quiescence (keep the fixed-contact sums); `SKIP`: leave sleeping
+/// contacts unevaluated.
+fn own_contacts<const QUIET: bool, const SKIP: bool>(setting: &Setting, block: Block) -> ContactStats {
     const LEAF: usize = 256;
     let n = block.forces.len();
     if n > LEAF {
         let (left, right) = block.split(n / 2);
-        let (a, b) = rayon::join(|| own_contacts(setting, left), || own_contacts(setting, right));
+        let (a, b) = rayon::join(|| own_contacts::<QUIET, SKIP>(setting, left), || own_contacts::<QUIET, SKIP>(setting, right));
         return ContactStats::merge(a, b);
     }
     let mut stats = ContactStats { worst_grain: block.first, ..Default::default() };
@@ -201,7 +249,8 @@ fn own_contacts(setting: &Setting, block: Block) -> ContactStats {
         let i = block.first + k;
         let pairs = block.pair_start[i] as usize..block.pair_start[i + 1] as usize;
         let beds = block.bed_start[i] as usize..block.bed_start[i + 1] as usize;
-        let grain = one_grain(
+        let fixed = if QUIET { Some((&mut block.fixed_forces[k], &mut block.fixed_torques[k])) } else { None };
+        let grain = one_grain::<SKIP>(
             setting,
             i,
             &block.pair_index[pairs.clone()],
@@ -211,6 +260,7 @@ fn own_contacts(setting: &Setting, block: Block) -> ContactStats {
             &mut block.bed_history[beds.start - bed_base..beds.end - bed_base],
             &mut block.wall_history[k],
             &mut block.lid_history[k],
+            fixed,
         );
         block.forces[k] = grain.0;
         block.torques[k] = grain.1;
@@ -219,10 +269,12 @@ fn own_contacts(setting: &Setting, block: Block) -> ContactStats {
     stats
 }
 
-/// Grain i against its own row of grains, its hemispheres, the wall and the lid.
+/// Grain i against its own row of grains, its hemispheres, the wall and the lid. With `fixed`,
+/// the sum of its fixed contacts is also kept there (evaluated) or taken from there (`SKIP` and
+/// asleep).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn one_grain(
+fn one_grain<const SKIP: bool>(
     setting: &Setting,
     i: usize,
     pair_index: &[u32],
@@ -232,8 +284,10 @@ fn one_grain(
     bed_history: &mut [DVec3],
     wall_history: &mut DVec3,
     lid_history: &mut DVec3,
+    fixed_sum: Option<(&mut DVec3, &mut DVec3)>,
 ) -> (DVec3, DVec3, ContactStats) {
-    let Setting { grains, bed, periodic, kinds, history_dt } = *setting;
+    let Setting { grains, bed, periodic, kinds, history_dt, asleep } = *setting;
+    let sleeping = SKIP && asleep[i];
     let (xi, vi, wi, ri) = (grains.positions[i], grains.velocities[i], grains.angular_velocities[i], grains.radii[i]);
     let (mut f, mut t) = (DVec3::ZERO, DVec3::ZERO);
     let mut stats = ContactStats { worst_grain: i, ..Default::default() };
@@ -244,6 +298,16 @@ fn one_grain(
     for k in 0..pair_index.len() {
         let j = pair_index[k] as usize;
         let rj = grains.radii[j];
+        if sleeping && asleep[j] {
+            // Neither grain moves: the pair's force is the one its slot kept.
+            let term = &pair_terms[k];
+            f += term.force;
+            t -= (ri - term.half_overlap) * term.arm;
+            if term.half_overlap > 0.0 {
+                note(2.0 * term.half_overlap, ri.min(rj));
+            }
+            continue;
+        }
         let d = periodic.minimum_image(xi - grains.positions[j]);
         let Some((n, overlap)) = touching(d, ri + rj) else {
             pair_history[k] = DVec3::ZERO;
@@ -272,7 +336,17 @@ fn one_grain(
         pair_terms[k] = SlotTerm { force: total, arm, half_overlap: 0.5 * overlap };
         note(overlap, ri.min(rj));
     }
-    // Fixed bodies: infinite mass (m* = m_i), at rest.
+    if sleeping {
+        // A sleeping grain's bed, wall and lid contacts are as when it was last evaluated.
+        let (kept_force, kept_torque) = fixed_sum.expect("sleepers keep their fixed sums");
+        return (f + *kept_force, t + *kept_torque, stats);
+    }
+    // Fixed bodies: infinite mass (m* = m_i), at rest. With quiescence their sum is kept apart
+    // (and added at the end); without, they add into f and t in turn, as they always have.
+    let (pairs_force, pairs_torque) = (f, t);
+    if fixed_sum.is_some() {
+        (f, t) = (DVec3::ZERO, DVec3::ZERO);
+    }
     let mut fixed = |n: DVec3, overlap: f64, lever: f64, pair: &PairCoefficients, history: &mut DVec3| {
         let geometry = ContactGeometry {
             normal: n,
@@ -308,6 +382,10 @@ fn one_grain(
         note(lid_overlap, ri);
     } else {
         *lid_history = DVec3::ZERO;
+    }
+    if let Some((kept_force, kept_torque)) = fixed_sum {
+        (*kept_force, *kept_torque) = (f, t);
+        return (pairs_force + f, pairs_torque + t, stats);
     }
     (f, t, stats)
 }

@@ -9,7 +9,8 @@
 //!   checked initial state (grains and bed, flow, checks); [`dimensionless`]: Re, Fr, St, θ, Re_p*.
 //! * DEM: [`contact`] (Hertz–Mindlin law), [`contact_forces`] (the pass over neighbour
 //!   lists), [`neighbours`] (cell and Verlet lists), [`integrate`] (velocity Verlet),
-//!   [`impact`] (a head-on impact for the step's error), [`rng`].
+//!   [`quiescence`] (when a grain sleeps and wakes), [`impact`] (a head-on impact for the
+//!   step's error), [`rng`].
 //! * Flow: [`flow`] (pseudospectral channel solver, grid, RK3, output).
 //! * Coupling: [`coupling`] (interpolation, drag, lift, added mass, feedback).
 //! * Statistics: [`analysis`] (fits, flux, trajectories, online statistics, wall units).
@@ -36,6 +37,7 @@ pub mod lammps;
 pub mod neighbours;
 pub mod output;
 pub mod plots;
+pub mod quiescence;
 pub mod rng;
 pub mod scene;
 pub mod setup;

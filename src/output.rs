@@ -10,7 +10,7 @@
 //! /snapshots/NNNNNN/     attrs: time (s), step; datasets position, velocity,
 //!                        angular_velocity, each (n, 3) f64 (m, m/s, rad/s)
 //! /series/<name>         (rows,) f64 or u64: step, time, kinetic_energy, contacts,
-//!                        max_overlap_ratio, wall_seconds, neighbour_builds
+//!                        max_overlap_ratio, wall_seconds, neighbour_builds, quiescent
 //! ```
 
 use glam::DVec3;
@@ -34,6 +34,8 @@ pub struct SeriesRow {
     pub wall_seconds: f64,
     /// Neighbour-list builds so far.
     pub neighbour_builds: u64,
+    /// Grains asleep (scenes with `contact.quiescence`; 0 otherwise).
+    pub quiescent: u64,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -208,7 +210,7 @@ impl RunFile {
     pub fn write_series(&mut self, rows: &[SeriesRow], status: &str) -> Result<(), OutputError> {
         // The status alone (a closing write) goes through whatever the space.
         if status == "running" {
-            ensure_space(&self.path, 7 * 8 * rows.len() as u64)?;
+            ensure_space(&self.path, 8 * 8 * rows.len() as u64)?;
         }
         let result = (|| -> hdf5::Result<()> {
             let series = self.file.group("series")?;
@@ -219,6 +221,7 @@ impl RunFile {
             replace(&series, "step", rows.iter().map(|r| r.step))?;
             replace(&series, "contacts", rows.iter().map(|r| r.contacts))?;
             replace(&series, "neighbour_builds", rows.iter().map(|r| r.neighbour_builds))?;
+            replace(&series, "quiescent", rows.iter().map(|r| r.quiescent))?;
             label_units(&series)?;
             self.string_attr("status", status)?;
             self.file.flush()
@@ -253,7 +256,7 @@ pub fn units_of(path: &str) -> Option<&'static str> {
         (
             _,
             _,
-            "step" | "contacts" | "neighbour_builds" | "grain" | "crossings" | "activity" | "counts" | "w_up_down" | "cfl" | "re_tau"
+            "step" | "contacts" | "neighbour_builds" | "quiescent" | "grain" | "crossings" | "activity" | "counts" | "w_up_down" | "cfl" | "re_tau"
             | "max_overlap_ratio",
         ) => "1",
         (_, _, "vertices") => "1 (point index: the XDMF polyvertex connectivity)",

@@ -436,6 +436,10 @@ pub struct ContactSettings {
     /// Refuse a start whose overlaps exceed this fraction of the smaller diameter. Default
     /// 0.01: settled beds rest with overlaps far below it.
     pub initial_overlap_fraction: f64,
+    /// Quiescent grains: a grain at rest in the bed stops moving and its contacts with other
+    /// quiescent grains stop being evaluated, until the forces on it leave balance (README,
+    /// "Quiescent grains"). Default `None`: every grain is integrated every step.
+    pub quiescence: Option<Quiescence>,
 }
 
 impl Default for ContactSettings {
@@ -446,7 +450,31 @@ impl Default for ContactSettings {
             predict_velocity: false,
             max_overlap_fraction: 0.25,
             initial_overlap_fraction: 0.01,
+            quiescence: None,
         }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default, rename = "Quiescence")]
+/// When a grain falls asleep and when it wakes (README, "Quiescent grains").
+pub struct Quiescence {
+    /// A grain is still while |v| and |ω| R both stay below this (m/s). Default 1e-5 m/s: a
+    /// grain at it moves 0.0125 d in a second, slower than most of the creep of a sheared bed
+    /// (README, "Quiescent grains").
+    pub speed: f64,
+    /// A grain still for this long, with the net force and torque on it inside the band,
+    /// falls asleep (s). Default 1e-3 s (2,000 steps at the paper's Δt_p).
+    pub still_time: f64,
+    /// The band, as a fraction of the grain's buoyant weight m g' (and of m g' R for the
+    /// torque): a sleeping grain wakes when the net force on it (contacts, gravity, fluid)
+    /// or the net torque leaves it. Default 0.1.
+    pub force_band: f64,
+}
+
+impl Default for Quiescence {
+    fn default() -> Self {
+        Quiescence { speed: 1e-5, still_time: 1e-3, force_band: 0.1 }
     }
 }
 

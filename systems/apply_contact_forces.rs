@@ -2,8 +2,8 @@
 //! each grain's force and torque; flags overlaps beyond the scene's limit.
 
 use super::components::*;
-use super::resources::{Clock, ContactState, DemParameters, Health, RunFailure};
-use crate::contact_forces::{contact_forces as kernel, GrainArrays};
+use super::resources::{Clock, ContactState, DemParameters, Health, QuiescenceState, RunFailure};
+use crate::contact_forces::{contact_forces as kernel, GrainArrays, Sleepers};
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
@@ -13,9 +13,17 @@ pub fn apply_contact_forces(
     parameters: Res<DemParameters>,
     clock: Res<Clock>,
     mut health: ResMut<Health>,
+    mut quiescence: Option<ResMut<QuiescenceState>>,
     mut grains: Query<(Entity, &GrainIndex, &mut Force, &mut Torque)>,
 ) {
     let state = &mut *state;
+    // After a rebuild of the lists the kept terms of sleeping pairs are gone: evaluate all.
+    let builds = state.lists.builds;
+    let sleepers = quiescence.as_deref_mut().map(|q| {
+        let full = !state.primed || q.evaluated_build != Some(builds);
+        q.evaluated_build = Some(builds);
+        Sleepers { asleep: &q.asleep, fixed_forces: &mut q.fixed_forces, fixed_torques: &mut q.fixed_torques, full }
+    });
     let history_dt = if state.primed { clock.dem_step } else { 0.0 };
     // The step in progress: the clock advances at the end of the step.
     let step = if state.primed { clock.step + 1 } else { 0 };
@@ -35,6 +43,7 @@ pub fn apply_contact_forces(
         &mut state.terms,
         &mut state.forces,
         &mut state.torques,
+        sleepers,
     );
     state.primed = true;
     let worst = state.stats.worst_grain as u32;

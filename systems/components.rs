@@ -82,3 +82,14 @@ pub struct FluidDerivativesAtParticle {
     /// Where they were computed (m).
     pub at: DVec3,
 }
+
+/// Whether a grain is quiescent (scene `contact.quiescence`, README "Quiescent grains") and
+/// how many steps in a row it has been still. Present on grains only when the scene asks for
+/// quiescence.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Quiescent {
+    /// Asleep: held still, its contacts with other sleeping grains not evaluated.
+    pub asleep: bool,
+    /// Consecutive steps with |v| and |ω| R below the rule's speed.
+    pub still_steps: u64,
+}

@@ -2,7 +2,7 @@
 //! contacts, the largest overlap and the wall-clock cost.
 
 use super::components::*;
-use super::resources::{Clock, ContactState, Series};
+use super::resources::{Clock, ContactState, QuiescenceState, Series};
 use crate::output::SeriesRow;
 use bevy_ecs::prelude::*;
 
@@ -11,21 +11,24 @@ pub fn measure_series(
     clock: Res<Clock>,
     state: Res<ContactState>,
     mut series: ResMut<Series>,
+    quiescence: Option<Res<QuiescenceState>>,
     grains: Query<(&GrainIndex, &Velocity, &AngularVelocity, &Mass)>,
 ) {
     if !clock.step.is_multiple_of(series.every_steps) {
         return;
     }
-    let row = series_row(&clock, &state, &mut series, &grains);
+    let row = series_row(&clock, &state, &mut series, &grains, quiescence.map_or(0, |q| q.count));
     series.rows.push(row);
 }
 
-/// The row for the current state; also used for the initial and the final row.
+/// The row for the current state; also used for the initial and the final row. `quiescent`:
+/// the grains asleep at the step's start.
 pub fn series_row(
     clock: &Clock,
     state: &ContactState,
     series: &mut Series,
     grains: &Query<(&GrainIndex, &Velocity, &AngularVelocity, &Mass)>,
+    quiescent: u64,
 ) -> SeriesRow {
     // Sum in grain-index order so the total does not depend on query order.
     for (index, v, w, m) in grains {
@@ -39,5 +42,6 @@ pub fn series_row(
         max_overlap_ratio: 0.5 * state.stats.max_overlap_ratio,
         wall_seconds: series.started.elapsed().as_secs_f64(),
         neighbour_builds: state.lists.builds,
+        quiescent,
     }
 }

@@ -18,6 +18,8 @@ pub mod flow_solve;
 pub mod flow_statistics;
 pub mod freeze_flow;
 pub mod gather_grains;
+pub mod gather_sleepers;
+pub mod hold_sleepers;
 pub mod integrate_first_half;
 pub mod integrate_second_half;
 pub mod interpolate_fluid;

@@ -67,6 +67,30 @@ pub struct ContactState {
     pub primed: bool,
 }
 
+/// The rule of quiescence and, by slot, which grains sleep and the force and torque of their
+/// fixed contacts (bed, wall, lid) when last evaluated, which stand for those contacts while a
+/// grain sleeps (scene `contact.quiescence`).
+#[derive(Resource, Clone, Debug)]
+pub struct QuiescenceState {
+    /// Still below this speed, |v| and |ω| R (m/s).
+    pub speed: f64,
+    /// Still steps before a grain may fall asleep.
+    pub still_steps: u64,
+    /// The band of the net force as a fraction of m g' (and of the torque, of m g' R).
+    pub force_band: f64,
+    /// Asleep, by slot (gathered from `Quiescent` each step).
+    pub asleep: Vec<bool>,
+    /// Fixed-contact force of each grain when last evaluated (N), by slot.
+    pub fixed_forces: Vec<DVec3>,
+    /// Fixed-contact torque of each grain when last evaluated (N m), by slot.
+    pub fixed_torques: Vec<DVec3>,
+    /// The neighbour-list build whose pair terms are all current: after a rebuild every
+    /// contact is evaluated once, since the kept terms of sleeping pairs belong to the old lists.
+    pub evaluated_build: Option<u64>,
+    /// Grains asleep now.
+    pub count: u64,
+}
+
 /// The largest displacement of any grain in the current step (m), from the drift; the
 /// neighbour update adds it to the lists' drift bound.
 #[derive(Resource, Clone, Copy, Debug, Default)]

@@ -197,6 +197,7 @@ impl Checkpointed for Series {
         let rows = &self.rows;
         c.put_integers(&format!("{prefix}.every_steps"), [self.every_steps]);
         c.put_integers(&format!("{prefix}.step_contacts_builds"), rows.iter().flat_map(|r| [r.step, r.contacts, r.neighbour_builds]));
+        c.put_integers(&format!("{prefix}.quiescent"), rows.iter().map(|r| r.quiescent));
         c.put_floats(
             &format!("{prefix}.time_energy_overlap_wall"),
             rows.iter().flat_map(|r| [r.time, r.kinetic_energy, r.max_overlap_ratio, r.wall_seconds]),
@@ -206,10 +207,13 @@ impl Checkpointed for Series {
         self.every_steps = c.integer(&format!("{prefix}.every_steps"))?;
         let ints = c.integers(&format!("{prefix}.step_contacts_builds"))?;
         let floats = c.floats_of(&format!("{prefix}.time_energy_overlap_wall"), ints.len() / 3 * 4)?;
+        // Checkpoints from before quiescence have no counts: none slept.
+        let quiescent = c.integers(&format!("{prefix}.quiescent")).unwrap_or(&[]);
         self.rows = ints
             .chunks_exact(3)
             .zip(floats.chunks_exact(4))
-            .map(|(i, f)| SeriesRow {
+            .enumerate()
+            .map(|(k, (i, f))| SeriesRow {
                 step: i[0],
                 contacts: i[1],
                 neighbour_builds: i[2],
@@ -217,6 +221,7 @@ impl Checkpointed for Series {
                 kinetic_energy: f[1],
                 max_overlap_ratio: f[2],
                 wall_seconds: f[3],
+                quiescent: quiescent.get(k).copied().unwrap_or(0),
             })
             .collect();
         self.started = started_before(self.rows.last().map_or(0.0, |r| r.wall_seconds));

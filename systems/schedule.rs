@@ -10,6 +10,7 @@
 //!               ParticleForces        reset, then each scene force in its own slot
 //!               Contact               Hertz–Mindlin contact forces and torques
 //!               SolvedForces          forces that need all the others (added mass)
+//!               Quiescence            grains fall asleep, sleep on (held still) or wake
 //!               IntegrateSecondHalf   kick by ½Δt_p with the new forces; the clock
 //!               Record                the grains' series row and snapshot when due
 //! FlowStepEnd   Deposit               the grains' reaction onto the flow grid (Eq. 3)
@@ -43,6 +44,8 @@ pub enum Phase {
     Contact,
     /// Forces that need all the others.
     SolvedForces,
+    /// Quiescent grains fall asleep, sleep on or wake (scenes with `contact.quiescence`).
+    Quiescence,
     /// Kick by ½Δt_p; the clock.
     IntegrateSecondHalf,
     /// The grains' series row and snapshot, when due.
@@ -59,13 +62,14 @@ impl Phase {
     /// Once per flow step, before its substeps.
     pub const FLOW_STEP: [Phase; 1] = [Phase::FlowSolve];
     /// One DEM step in the frozen field.
-    pub const SUBSTEP: [Phase; 8] = [
+    pub const SUBSTEP: [Phase; 9] = [
         Phase::IntegrateFirstHalf,
         Phase::Neighbours,
         Phase::Interpolate,
         Phase::ParticleForces,
         Phase::Contact,
         Phase::SolvedForces,
+        Phase::Quiescence,
         Phase::IntegrateSecondHalf,
         Phase::Record,
     ];

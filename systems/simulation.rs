@@ -402,9 +402,10 @@ impl Simulation {
     }
 
     fn push_series_row(&mut self) {
+        let quiescent = self.world.get_resource::<QuiescenceState>().map_or(0, |q| q.count);
         let mut state: SystemState<SeriesParams> = SystemState::new(&mut self.world);
         let (clock, contact, mut series, grains) = state.get_mut(&mut self.world).expect("resources are inserted at setup");
-        let row = series_row(&clock, &contact, &mut series, &grains);
+        let row = series_row(&clock, &contact, &mut series, &grains, quiescent);
         if series.rows.last().map(|r| r.step) != Some(row.step) {
             series.rows.push(row);
         }

@@ -125,6 +125,11 @@ impl Scene {
         if !(c.initial_overlap_fraction >= 0.0 && c.initial_overlap_fraction < 0.5) {
             return Err(fail("contact.initial_overlap_fraction", format!("{}", c.initial_overlap_fraction), "must lie in [0, 0.5)"));
         }
+        if let Some(q) = &c.quiescence {
+            positive("contact.quiescence.speed", q.speed)?;
+            positive("contact.quiescence.still_time", q.still_time)?;
+            positive("contact.quiescence.force_band", q.force_band)?;
+        }
         if let Some(dt) = self.output.checkpoint_interval {
             positive("output.checkpoint_interval", dt)?;
         }

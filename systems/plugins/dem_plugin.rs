@@ -10,6 +10,7 @@ use crate::systems::schedule::{ForceSlot, Phase, SolvedSlot};
 use crate::systems::simulation::SetupError;
 use crate::systems::{
     advance_clock::advance_clock, apply_contact_forces::apply_contact_forces, gather_grains::gather_grains,
+    gather_sleepers::gather_sleepers, hold_sleepers::hold_sleepers,
     integrate_first_half::integrate_first_half, integrate_second_half::integrate_second_half, measure_series::measure_series,
     reset_forces::reset_forces, update_neighbours::update_neighbours,
 };
@@ -33,7 +34,7 @@ impl Plugin for DemPlugin {
         let n = initial.positions.len();
         let world = &mut a.world;
         for (i, ((&x, &v), &w)) in initial.positions.iter().zip(&initial.velocities).zip(&initial.angular_velocities).enumerate() {
-            world.spawn((
+            let mut grain = world.spawn((
                 GrainIndex(i as u32),
                 GrainId(ids[i]),
                 Position(x),
@@ -44,6 +45,9 @@ impl Plugin for DemPlugin {
                 Force::default(),
                 Torque::default(),
             ));
+            if scene.contact.quiescence.is_some() {
+                grain.insert(Quiescent::default());
+            }
         }
         for (k, (&c, &r)) in bed.centres.iter().zip(&bed.radii).enumerate() {
             world.spawn((Position(c), Radius(r), Roughness(k as u32)));
@@ -72,6 +76,18 @@ impl Plugin for DemPlugin {
             stats: Default::default(),
             primed: false,
         });
+        if let Some(q) = scene.contact.quiescence {
+            world.insert_resource(QuiescenceState {
+                speed: q.speed,
+                still_steps: (q.still_time / derived.dem_step).ceil().max(1.0) as u64,
+                force_band: q.force_band,
+                asleep: vec![false; n],
+                fixed_forces: vec![DVec3::ZERO; n],
+                fixed_torques: vec![DVec3::ZERO; n],
+                evaluated_build: None,
+                count: 0,
+            });
+        }
         world.insert_resource(Health::default());
         world.insert_resource(StepDisplacement::default());
         let series_every =
@@ -117,6 +133,14 @@ impl Plugin for DemPlugin {
                 schedule.add_systems((force.system)().in_set(SolvedSlot(k)));
             }
         });
+        if scene.contact.quiescence.is_some() {
+            s.add(Phase::Neighbours, |schedule| {
+                schedule.add_systems(gather_sleepers.in_set(Phase::Neighbours));
+            });
+            s.add(Phase::Quiescence, |schedule| {
+                schedule.add_systems(hold_sleepers.in_set(Phase::Quiescence));
+            });
+        }
         s.add(Phase::IntegrateSecondHalf, |schedule| {
             schedule.add_systems((integrate_second_half, advance_clock).chain().in_set(Phase::IntegrateSecondHalf));
         });
@@ -134,7 +158,56 @@ impl Plugin for DemPlugin {
         saved.resource::<ContactState>("contact");
         saved.resource::<StepDisplacement>("contact.step_displacement");
         saved.resource::<Series>("series");
+        if scene.contact.quiescence.is_some() {
+            save_sleepers(saved);
+        }
         a.derived = Some(derived);
         Ok(())
     }
+}
+
+/// What a restart with sleeping grains needs to give the same bits: each grain's `Quiescent`,
+/// the kept fixed-contact sums, and the kept pair terms (a sleeping pair's force is its term).
+fn save_sleepers(saved: &mut crate::systems::saved_state::SavedState) {
+    saved.custom(
+        |world, c| {
+            let n = world.resource::<ContactState>().positions.len();
+            let (mut asleep, mut still) = (vec![0u64; n], vec![0u64; n]);
+            for (slot, q) in world.query::<(&GrainIndex, &Quiescent)>().iter(world) {
+                (asleep[slot.0 as usize], still[slot.0 as usize]) = (q.asleep as u64, q.still_steps);
+            }
+            c.put_integers("quiescence.asleep", asleep);
+            c.put_integers("quiescence.still_steps", still);
+            let q = world.resource::<QuiescenceState>();
+            c.put_vectors("quiescence.fixed_forces", &q.fixed_forces);
+            c.put_vectors("quiescence.fixed_torques", &q.fixed_torques);
+            c.put_integers("quiescence.evaluated_build", q.evaluated_build.map(|b| b + 1).into_iter());
+            let terms = &world.resource::<ContactState>().terms.pairs;
+            let (force, arm): (Vec<DVec3>, Vec<DVec3>) = terms.iter().map(|t| (t.force, t.arm)).unzip();
+            c.put_vectors("quiescence.term_force", &force);
+            c.put_vectors("quiescence.term_arm", &arm);
+            c.put_floats("quiescence.term_half_overlap", terms.iter().map(|t| t.half_overlap));
+        },
+        |world, c| {
+            let n = world.resource::<ContactState>().positions.len();
+            let asleep = c.integers("quiescence.asleep")?.to_vec();
+            let still = c.integers("quiescence.still_steps")?.to_vec();
+            if asleep.len() != n || still.len() != n {
+                return Err(crate::checkpoint::CheckpointError::Entry { name: "quiescence".into(), message: format!("{} grains, the scene has {n}", asleep.len()) });
+            }
+            for (slot, mut q) in world.query::<(&GrainIndex, &mut Quiescent)>().iter_mut(world) {
+                (q.asleep, q.still_steps) = (asleep[slot.0 as usize] == 1, still[slot.0 as usize]);
+            }
+            let mut q = world.resource_mut::<QuiescenceState>();
+            c.vectors_into("quiescence.fixed_forces", &mut q.fixed_forces)?;
+            c.vectors_into("quiescence.fixed_torques", &mut q.fixed_torques)?;
+            q.evaluated_build = c.integers("quiescence.evaluated_build")?.first().map(|b| b - 1);
+            let force = c.vectors("quiescence.term_force", None)?;
+            let arm = c.vectors("quiescence.term_arm", Some(force.len()))?;
+            let half = c.floats_of("quiescence.term_half_overlap", force.len())?.to_vec();
+            let terms = &mut world.resource_mut::<ContactState>().terms.pairs;
+            *terms = force.iter().zip(&arm).zip(&half).map(|((&force, &arm), &half_overlap)| crate::contact_forces::SlotTerm { force, arm, half_overlap }).collect();
+            Ok(())
+        },
+    );
 }

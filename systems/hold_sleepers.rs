@@ -1,0 +1,39 @@
+//! Quiescent grains, after every force of the step is known and before the second half-kick:
+//! each grain falls asleep, sleeps on or wakes by `quiescence::next_sleep`; a sleeping grain is
+//! held still (v = ω = 0 and its force and torque not applied, so neither half-kick moves it).
+//! A grain that wakes keeps this step's force and moves from now on.
+
+use super::components::*;
+use super::resources::{DemParameters, QuiescenceState};
+use crate::quiescence::{next_sleep, Sleep, SleepRule};
+use bevy_ecs::prelude::*;
+use glam::DVec3;
+use rayon::prelude::*;
+
+#[allow(clippy::type_complexity)]
+/// `Quiescence`: the sleep rule for every grain; sleepers held.
+pub fn hold_sleepers(
+    parameters: Res<DemParameters>,
+    state: Res<QuiescenceState>,
+    mut grains: Query<(&mut Quiescent, &mut Velocity, &mut AngularVelocity, &mut Force, &mut Torque, &Mass, &Radius)>,
+) {
+    let rule = SleepRule { speed: state.speed, still_steps: state.still_steps, force_band: state.force_band };
+    let g = parameters.buoyant_gravity.length();
+    for (mut q, mut v, mut w, mut f, mut t, m, r) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
+        let (q, v, w, f, t) =
+            (q.bypass_change_detection(), v.bypass_change_detection(), w.bypass_change_detection(), f.bypass_change_detection(), t.bypass_change_detection());
+        q.par_iter_mut()
+            .zip(v.par_iter_mut().zip(w.par_iter_mut()))
+            .zip(f.par_iter_mut().zip(t.par_iter_mut()))
+            .zip(m.par_iter().zip(r.par_iter()))
+            .with_min_len(1024)
+            .for_each(|(((q, (v, w)), (f, t)), (m, r))| {
+                let now = Sleep { asleep: q.asleep, still_steps: q.still_steps };
+                let next = next_sleep(&rule, now, v.0, w.0, r.0, f.0, t.0, m.mass * g);
+                (q.asleep, q.still_steps) = (next.asleep, next.still_steps);
+                if next.asleep {
+                    (v.0, w.0, f.0, t.0) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+                }
+            });
+    }
+}

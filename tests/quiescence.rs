@@ -1,0 +1,157 @@
+//! Quiescent grains (issue 12, part 1; README "Quiescent grains"): a settling pile falls asleep
+//! and comes to rest where the same pile without quiescence does; a grain thrown onto the
+//! sleeping pile wakes the grains it hits, and they sleep again; the bits do not depend on the
+//! thread count; a checkpoint taken while grains sleep and wake resumes to the same bits.
+//! (`contact.quiescence: None`, the default, is today's behaviour bit for bit:
+//! `tests/bit_identity.rs` hashes the final states of five scenes without it.)
+
+use bedload::systems::components::{GrainId, Quiescent, Velocity};
+use bedload::systems::resources::QuiescenceState;
+use bedload::systems::simulation::Simulation;
+use glam::DVec3;
+use std::path::Path;
+
+fn pile(quiescence: &str) -> String {
+    format!(
+        r#"Scene(
+    name: "sleeping_pile",
+    domain: Domain(lx: 0.006, ly: 0.006, lz: 0.012),
+    material: Material(youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: 0.01, friction: 0.6),
+    grains: Grains(diameter: 8e-4, density: 1161, placement: Random(count: 120, z_min: 0.0012, z_max: 0.005)),
+    bed: Bed(radius: 4e-4, layout: Hexagonal),
+    time: TimeStepping(dem_step: Auto(0.02), duration: 1.0, impact_velocity: 0.3),
+    contact: Contact(quiescence: {quiescence}),
+    seed: 11,
+)"#
+    )
+}
+
+const QUIET: &str = "Some(Quiescence(still_time: 2e-4))";
+
+fn build(text: &str, threads: usize) -> Simulation {
+    let mut sim = Simulation::from_scene_text(text, Path::new("test.ron")).unwrap_or_else(|e| panic!("{e}"));
+    sim.set_threads(threads).unwrap();
+    sim
+}
+
+fn asleep(sim: &Simulation) -> u64 {
+    sim.world.resource::<QuiescenceState>().asleep.iter().filter(|&&a| a).count() as u64
+}
+
+/// Positions, velocities, spins and sleep states, as bits.
+fn fingerprint(sim: &mut Simulation) -> Vec<u64> {
+    let g = sim.grains();
+    let mut bits: Vec<u64> =
+        g.positions.iter().chain(&g.velocities).chain(&g.angular_velocities).flat_map(|v| v.to_array()).map(f64::to_bits).collect();
+    let mut states: Vec<(u32, Quiescent)> = sim.world.query::<(&GrainId, &Quiescent)>().iter(&sim.world).map(|(i, q)| (i.0, *q)).collect();
+    states.sort_by_key(|s| s.0);
+    bits.extend(states.iter().flat_map(|(_, q)| [q.asleep as u64, q.still_steps]));
+    bits
+}
+
+/// Throw the highest grain down onto the pile at 5 cm/s.
+fn throw_the_top_grain(sim: &mut Simulation) -> u32 {
+    let top = sim.grains().positions.iter().enumerate().max_by(|a, b| a.1.z.total_cmp(&b.1.z)).unwrap().0 as u32;
+    let mut q = sim.world.query::<(&GrainId, &mut Quiescent, &mut Velocity)>();
+    for (id, mut quiescent, mut v) in q.iter_mut(&mut sim.world) {
+        if id.0 == top {
+            *quiescent = Quiescent::default();
+            v.0 = DVec3::new(0.0, 0.0, -0.05);
+        }
+    }
+    top
+}
+
+#[test]
+fn a_sleeping_pile_rests_where_an_awake_one_does() {
+    let settle = 0.15;
+    let mut awake = build(&pile("None"), 2);
+    awake.run_until(settle).unwrap();
+    let mut sleeping = build(&pile(QUIET), 2);
+    sleeping.run_until(settle).unwrap();
+    let n = 120;
+    let count = asleep(&sleeping);
+    assert!(count >= 110, "{count} of {n} asleep after {settle} s");
+    let heights = |sim: &mut Simulation| {
+        let mut z: Vec<f64> = sim.grains().positions.iter().map(|p| p.z).collect();
+        z.sort_by(f64::total_cmp);
+        (z.iter().sum::<f64>() / z.len() as f64, z[z.len() - 10..].iter().sum::<f64>() / 10.0)
+    };
+    let ((mean_a, top_a), (mean_s, top_s)) = (heights(&mut awake), heights(&mut sleeping));
+    let d = 8e-4;
+    assert!((mean_a - mean_s).abs() < 0.02 * d, "mean height {mean_a:e} awake, {mean_s:e} with sleepers");
+    assert!((top_a - top_s).abs() < 0.05 * d, "top {top_a:e} awake, {top_s:e} with sleepers");
+    assert!(sleeping.contact_state().stats.max_overlap_ratio < 0.02, "{:?}", sleeping.contact_state().stats);
+    // The series counts them.
+    assert_eq!(sleeping.series().rows.last().map(|r| r.quiescent), Some(count));
+}
+
+#[test]
+fn a_grain_thrown_onto_sleepers_wakes_them_and_the_bits_do_not_depend_on_threads() {
+    let run = |threads: usize, throw: bool| {
+        let mut sim = build(&pile(QUIET), threads);
+        sim.run_until(0.15).unwrap();
+        let before = asleep(&sim);
+        if throw {
+            throw_the_top_grain(&mut sim);
+        }
+        let mut fewest = before;
+        for _ in 0..40 {
+            sim.run_steps(100).unwrap();
+            fewest = fewest.min(asleep(&sim));
+        }
+        sim.run_until(0.3).unwrap();
+        (before, fewest, asleep(&sim), fingerprint(&mut sim))
+    };
+    let (before, fewest, after, bits) = run(1, true);
+    eprintln!("asleep: {before} before the throw, {fewest} at the fewest, {after} at the end");
+    // The impact's stress wave reaches the whole of this small pile (a 5 cm/s impact pushes
+    // about a hundred weights): all wake, then sleep again.
+    assert!(fewest + 100 <= before, "the impact woke {} grains ({before} asleep before, {fewest} at the fewest)", before - fewest);
+    assert!(after + 5 >= before, "they sleep again: {after} asleep at the end, {before} before");
+    assert!(run(2, true).3 == bits, "1 and 2 threads differ");
+    // Left alone, the sleeping pile sleeps on: nothing wakes without a cause.
+    let (before, fewest, after, _) = run(1, false);
+    assert_eq!((fewest, after), (before, before), "asleep: {before} at 0.15 s, {fewest} at the fewest, {after} at 0.3 s");
+}
+
+#[test]
+fn a_checkpoint_among_sleepers_resumes_to_the_same_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("pile.ron");
+    std::fs::write(&scene, pile(QUIET)).unwrap();
+    let steps_after = 3000;
+    let mut first = Simulation::from_scene_file(&scene).unwrap();
+    first.run_until(0.15).unwrap();
+    throw_the_top_grain(&mut first);
+    // Stop while the pile falls asleep again, some grains asleep and some awake.
+    let mut count = asleep(&first);
+    for _ in 0..400 {
+        first.run_steps(250).unwrap();
+        count = asleep(&first);
+        if count > 20 && count < 100 {
+            break;
+        }
+    }
+    assert!(count > 20 && count < 100, "{count} asleep: the checkpoint should catch grains asleep and awake");
+    let checkpoint = dir.path().join("pile.checkpoint.h5");
+    first.write_checkpoint(&checkpoint).unwrap();
+    first.run_steps(steps_after).unwrap();
+    let mut resumed = Simulation::resume(&scene, &checkpoint).unwrap();
+    resumed.set_threads(1).unwrap();
+    resumed.run_steps(steps_after).unwrap();
+    let (a, b) = (fingerprint(&mut first), fingerprint(&mut resumed));
+    assert!(a == b, "differs at word {:?} of {}", a.iter().zip(&b).position(|(x, y)| x != y), a.len());
+}
+
+#[test]
+fn bad_quiescence_settings_are_refused() {
+    for (setting, field) in [("speed: -1e-5", "contact.quiescence.speed"), ("still_time: 0", "contact.quiescence.still_time"), ("force_band: -0.1", "contact.quiescence.force_band")] {
+        let text = pile(&format!("Some(Quiescence({setting}))"));
+        let message = Simulation::from_scene_text(&text, Path::new("test.ron")).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(message.contains(field), "{setting}: {message}");
+    }
+    let text = pile("Some(Quiescence(sped: 1e-5))");
+    let message = Simulation::from_scene_text(&text, Path::new("test.ron")).err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(message.contains("sped"), "{message}");
+}
