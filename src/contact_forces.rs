@@ -32,6 +32,10 @@ pub struct GrainArrays<'a> {
 pub struct Sleepers<'a> {
     /// Asleep, by grain.
     pub asleep: &'a [bool],
+    /// Asleep with an awake grain among its neighbours, by grain (`mark_disturbed`). A sleeper
+    /// with none is skipped whole: nothing around it moved, so its force and torque are the
+    /// ones `forces` and `torques` already hold.
+    pub disturbed: &'a [bool],
     /// Fixed-contact force of each grain (N), written where evaluated, read where asleep.
     pub fixed_forces: &'a mut [DVec3],
     /// Fixed-contact torque of each grain (N m), likewise.
@@ -112,11 +116,11 @@ pub fn contact_forces(
 ) -> ContactStats {
     let pairs = lists.grains.index.len();
     terms.pairs.resize(pairs, SlotTerm::default());
-    let (asleep, full, fixed_forces, fixed_torques): (&[bool], bool, &mut [DVec3], &mut [DVec3]) = match sleepers {
-        Some(s) => (s.asleep, s.full, s.fixed_forces, s.fixed_torques),
-        None => (&[], true, &mut [], &mut []),
+    let (asleep, disturbed, full, fixed_forces, fixed_torques): (&[bool], &[bool], bool, &mut [DVec3], &mut [DVec3]) = match sleepers {
+        Some(s) => (s.asleep, s.disturbed, s.full, s.fixed_forces, s.fixed_torques),
+        None => (&[], &[], true, &mut [], &mut []),
     };
-    let setting = Setting { grains, bed, periodic, kinds, history_dt, asleep };
+    let setting = Setting { grains, bed, periodic, kinds, history_dt, asleep, disturbed };
     let rows = &mut lists.grains;
     let bed_rows = &mut lists.bed;
     let block = Block {
@@ -144,7 +148,11 @@ pub fn contact_forces(
 
     // Pass 2: the reactions of the pairs where a grain is the second one, in slot order.
     let (terms, rows) = (&*terms, &lists.grains);
+    let skipped = |j: usize| !full && asleep[j] && !disturbed[j];
     forces.par_iter_mut().zip(torques.par_iter_mut()).enumerate().with_min_len(512).for_each(|(j, (force, torque))| {
+        if !asleep.is_empty() && skipped(j) {
+            return;
+        }
         let rj = grains.radii[j];
         for &s in rows.reverse(j) {
             let s = s as usize;
@@ -166,6 +174,8 @@ struct Setting<'a> {
     history_dt: f64,
     /// Asleep, by grain (empty without quiescence).
     asleep: &'a [bool],
+    /// Asleep next to an awake grain, by grain (empty without quiescence).
+    disturbed: &'a [bool],
 }
 
 /// The grains first..first + forces.len() with their pair slots and bed slots.
@@ -249,6 +259,10 @@ fn own_contacts<const QUIET: bool, const SKIP: bool>(setting: &Setting, block: B
         let i = block.first + k;
         let pairs = block.pair_start[i] as usize..block.pair_start[i + 1] as usize;
         let beds = block.bed_start[i] as usize..block.bed_start[i + 1] as usize;
+        if SKIP && setting.asleep[i] && !setting.disturbed[i] {
+            // Nothing around it moved: its force and torque stand as they are.
+            continue;
+        }
         let fixed = if QUIET { Some((&mut block.fixed_forces[k], &mut block.fixed_torques[k])) } else { None };
         let grain = one_grain::<SKIP>(
             setting,
@@ -286,7 +300,7 @@ fn one_grain<const SKIP: bool>(
     lid_history: &mut DVec3,
     fixed_sum: Option<(&mut DVec3, &mut DVec3)>,
 ) -> (DVec3, DVec3, ContactStats) {
-    let Setting { grains, bed, periodic, kinds, history_dt, asleep } = *setting;
+    let Setting { grains, bed, periodic, kinds, history_dt, asleep, .. } = *setting;
     let sleeping = SKIP && asleep[i];
     let (xi, vi, wi, ri) = (grains.positions[i], grains.velocities[i], grains.angular_velocities[i], grains.radii[i]);
     let (mut f, mut t) = (DVec3::ZERO, DVec3::ZERO);
@@ -400,4 +414,20 @@ fn touching(d: DVec3, reach: f64) -> Option<(DVec3, f64)> {
     }
     let distance = distance_sq.sqrt();
     Some((d * (1.0 / distance), reach - distance))
+}
+
+/// Mark every sleeping grain that has an awake grain among its neighbours (either side of the
+/// half list) as disturbed; the others are skipped by the contact pass. Serial: it visits only
+/// the awake grains' rows and the sleepers' reverse slots that point at them.
+pub fn mark_disturbed(lists: &NeighbourLists, asleep: &[bool], disturbed: &mut [bool]) {
+    disturbed.fill(false);
+    let rows = &lists.grains;
+    for a in (0..asleep.len()).filter(|&a| !asleep[a]) {
+        for &j in &rows.index[rows.start[a] as usize..rows.start[a + 1] as usize] {
+            disturbed[j as usize] = true;
+        }
+        for &s in rows.reverse(a) {
+            disturbed[rows.row_of[s as usize] as usize] = true;
+        }
+    }
 }

@@ -3,7 +3,7 @@
 
 use super::components::*;
 use super::resources::{Clock, ContactState, DemParameters, Health, QuiescenceState, RunFailure};
-use crate::contact_forces::{contact_forces as kernel, GrainArrays, Sleepers};
+use crate::contact_forces::{contact_forces as kernel, mark_disturbed, GrainArrays, Sleepers};
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
@@ -22,7 +22,8 @@ pub fn apply_contact_forces(
     let sleepers = quiescence.as_deref_mut().map(|q| {
         let full = !state.primed || q.evaluated_build != Some(builds);
         q.evaluated_build = Some(builds);
-        Sleepers { asleep: &q.asleep, fixed_forces: &mut q.fixed_forces, fixed_torques: &mut q.fixed_torques, full }
+        mark_disturbed(&state.lists, &q.asleep, &mut q.disturbed);
+        Sleepers { asleep: &q.asleep, disturbed: &q.disturbed, fixed_forces: &mut q.fixed_forces, fixed_torques: &mut q.fixed_torques, full }
     });
     let history_dt = if state.primed { clock.dem_step } else { 0.0 };
     // The step in progress: the clock advances at the end of the step.

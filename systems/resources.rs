@@ -80,6 +80,8 @@ pub struct QuiescenceState {
     pub force_band: f64,
     /// Asleep, by slot (gathered from `Quiescent` each step).
     pub asleep: Vec<bool>,
+    /// Asleep next to an awake grain, by slot (`contact_forces::mark_disturbed`).
+    pub disturbed: Vec<bool>,
     /// Fixed-contact force of each grain when last evaluated (N), by slot.
     pub fixed_forces: Vec<DVec3>,
     /// Fixed-contact torque of each grain when last evaluated (N m), by slot.

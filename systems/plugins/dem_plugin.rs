@@ -82,6 +82,7 @@ impl Plugin for DemPlugin {
                 still_steps: (q.still_time / derived.dem_step).ceil().max(1.0) as u64,
                 force_band: q.force_band,
                 asleep: vec![false; n],
+                disturbed: vec![false; n],
                 fixed_forces: vec![DVec3::ZERO; n],
                 fixed_torques: vec![DVec3::ZERO; n],
                 evaluated_build: None,
@@ -181,6 +182,10 @@ fn save_sleepers(saved: &mut crate::systems::saved_state::SavedState) {
             let q = world.resource::<QuiescenceState>();
             c.put_vectors("quiescence.fixed_forces", &q.fixed_forces);
             c.put_vectors("quiescence.fixed_torques", &q.fixed_torques);
+            // A sleeper with no awake neighbour keeps last step's contact force and torque.
+            let contact = world.resource::<ContactState>();
+            c.put_vectors("quiescence.contact_forces", &contact.forces);
+            c.put_vectors("quiescence.contact_torques", &contact.torques);
             c.put_integers("quiescence.evaluated_build", q.evaluated_build.map(|b| b + 1).into_iter());
             let terms = &world.resource::<ContactState>().terms.pairs;
             let (force, arm): (Vec<DVec3>, Vec<DVec3>) = terms.iter().map(|t| (t.force, t.arm)).unzip();
@@ -205,7 +210,10 @@ fn save_sleepers(saved: &mut crate::systems::saved_state::SavedState) {
             let force = c.vectors("quiescence.term_force", None)?;
             let arm = c.vectors("quiescence.term_arm", Some(force.len()))?;
             let half = c.floats_of("quiescence.term_half_overlap", force.len())?.to_vec();
-            let terms = &mut world.resource_mut::<ContactState>().terms.pairs;
+            let mut contact = world.resource_mut::<ContactState>();
+            c.vectors_into("quiescence.contact_forces", &mut contact.forces)?;
+            c.vectors_into("quiescence.contact_torques", &mut contact.torques)?;
+            let terms = &mut contact.terms.pairs;
             *terms = force.iter().zip(&arm).zip(&half).map(|((&force, &arm), &half_overlap)| crate::contact_forces::SlotTerm { force, arm, half_overlap }).collect();
             Ok(())
         },
