@@ -5,7 +5,8 @@
 //! needs. Pass 2 lets every grain add the reactions of the pairs where it is the second
 //! grain, through the reverse index, in slot order. No grain writes another's force, so the
 //! sums have the same bits for any number of threads. One grain species per scene: every
-//! pair of a kind shares its coefficients.
+//! pair of a kind shares its coefficients. With quiescent grains (`Sleepers`) the contacts
+//! among sleepers keep their last forces and a sleeper with no awake neighbour is skipped.
 
 use crate::contact::{contact_point_velocity, hertz_mindlin, ContactGeometry, PairCoefficients};
 use crate::neighbours::{BedGeometry, NeighbourLists, PeriodicBox};

@@ -20,9 +20,12 @@ pub fn apply_contact_forces(
     // After a rebuild of the lists the kept terms of sleeping pairs are gone: evaluate all.
     let builds = state.lists.builds;
     let sleepers = quiescence.as_deref_mut().map(|q| {
-        let full = !state.primed || q.evaluated_build != Some(builds);
+        // With no sleeper there is nothing to skip (nor to mark).
+        let full = !state.primed || q.evaluated_build != Some(builds) || q.count == 0;
         q.evaluated_build = Some(builds);
-        mark_disturbed(&state.lists, &q.asleep, &mut q.disturbed);
+        if !full {
+            mark_disturbed(&state.lists, &q.asleep, &mut q.disturbed);
+        }
         Sleepers { asleep: &q.asleep, disturbed: &q.disturbed, fixed_forces: &mut q.fixed_forces, fixed_torques: &mut q.fixed_torques, full }
     });
     let history_dt = if state.primed { clock.dem_step } else { 0.0 };

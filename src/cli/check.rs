@@ -126,14 +126,15 @@ pub fn check(scene_path: &Path) -> ExitCode {
     if grains_missing {
         let _ = writeln!(out, "run time         unknown until the grains' input exists (see needs:)");
     } else {
-        let grains = work / NOMINAL_THROUGHPUT;
+        let rate = if flow.is_some() { COUPLED_THROUGHPUT } else { NOMINAL_THROUGHPUT };
+        let grains = work / rate;
         let (flow_seconds, flow_text) = flow.map(|(s, t)| (s, format!(" + flow {t}"))).unwrap_or_default();
         let _ = writeln!(
             out,
             "run time         {} on one core: grains {:.3e} grain-steps at {:.1e}/s{flow_text} (rates from `bedload bench`; 2 threads take about 0.55 of it)",
             duration_text(grains + flow_seconds),
             work,
-            NOMINAL_THROUGHPUT,
+            rate,
         );
     }
     let _ = writeln!(out, "{}", memory_line(&scene));
@@ -146,6 +147,10 @@ pub fn check(scene_path: &Path) -> ExitCode {
 /// Grain-steps per second on one core, a round figure from `bedload bench` on the settled
 /// beds and pours (6.6e6 on the paper's bed, 6.2e6 pouring pile_settle), for estimates only.
 const NOMINAL_THROUGHPUT: f64 = 6.5e6;
+
+/// The same in a coupled run, where each substep also interpolates the field and computes the
+/// drag (reduced case 1 at the fast step: 2.9e8 grain-steps and 75 flow steps in 67.8 s).
+const COUPLED_THROUGHPUT: f64 = 4.3e6;
 
 /// Seconds per grid point and flow step on one core (`bedload bench --flow 128x256x128`:
 /// 785 ms per RK3 step), for estimates only.
