@@ -464,17 +464,19 @@ pub struct Quiescence {
     /// (README, "Quiescent grains").
     pub speed: f64,
     /// A grain still for this long, with the net force and torque on it inside the band,
-    /// falls asleep (s). Default 1e-3 s (2,000 steps at the paper's Δt_p).
+    /// falls asleep (s). Default 2e-4 s (400 steps at the paper's Δt_p, 110 at the fast step).
     pub still_time: f64,
     /// The band, as a fraction of the grain's buoyant weight m g' (and of m g' R for the
     /// torque): a sleeping grain wakes when the net force on it (contacts, gravity, fluid)
-    /// or the net torque leaves it. Default 0.1.
+    /// or the net torque leaves it. Default 0.3: the turbulent drag on bed grains (one to two
+    /// weights each in the coupled cases) moves by more than 0.1 within a few flow steps, and
+    /// with 0.1 they wake as fast as they sleep (README, "Quiescent grains").
     pub force_band: f64,
 }
 
 impl Default for Quiescence {
     fn default() -> Self {
-        Quiescence { speed: 1e-5, still_time: 1e-3, force_band: 0.1 }
+        Quiescence { speed: 1e-5, still_time: 2e-4, force_band: 0.3 }
     }
 }
 

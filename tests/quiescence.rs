@@ -26,7 +26,7 @@ fn pile(quiescence: &str) -> String {
     )
 }
 
-const QUIET: &str = "Some(Quiescence(still_time: 2e-4))";
+const QUIET: &str = "Some(Quiescence())";
 
 fn build(text: &str, threads: usize) -> Simulation {
     let mut sim = Simulation::from_scene_text(text, Path::new("test.ron")).unwrap_or_else(|e| panic!("{e}"));
