@@ -244,12 +244,11 @@ fn sweep_over_runs() {
     assert!(runs[0]["file"].as_str().unwrap().ends_with("dull.h5"));
     let k: Vec<f64> = runs.iter().map(|r| r["k"].as_f64().expect("a Gamma fit per run")).collect();
     let crossing = v["theta_k_equals_1"].as_array().unwrap();
-    if (k[0] - 1.0) * (k[1] - 1.0) < 0.0 {
-        let expected = 0.04 + 0.05 * (k[0] - 1.0) / (k[0] - k[1]);
-        assert!((crossing[0].as_f64().unwrap() - expected).abs() < 1e-12);
-    } else {
-        assert!(crossing.is_empty());
-    }
+    // Both runs keep a grain moving at every snapshot, so k > 1 in both and there is no k = 1
+    // crossing to report (the runs are deterministic, so this is what they give); the
+    // interpolation of a crossing is tested on known points in `analysis::stats`.
+    assert!(k.iter().all(|&k| k > 1.0), "k = {k:?}");
+    assert!(crossing.is_empty(), "{crossing:?}");
     assert!(plots.join("sweep_gamma.png").exists() && plots.join("sweep_statistics.svg").exists() && plots.join("report.md").exists());
     let (code, text, err) = bedload(&["analyze", "sweep", &files[0], &files[1], "--theta", "0.09,0.04"]);
     assert_eq!(code, 0, "{err}");

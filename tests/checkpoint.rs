@@ -35,8 +35,13 @@ fn datasets(path: &Path) -> std::collections::BTreeMap<String, Vec<u64>> {
                 visit(&g, &full, out);
             } else if !name.contains("wall_seconds") {
                 let d = group.dataset(&name).unwrap();
-                let values: Vec<f64> = d.read_raw().unwrap_or_default();
-                out.insert(full, values.iter().map(|x| x.to_bits()).collect());
+                // Every dataset must read, as floats or as counts: one that fails must not
+                // compare equal as empty.
+                let values: Vec<u64> = match d.read_raw::<f64>() {
+                    Ok(v) => v.iter().map(|x| x.to_bits()).collect(),
+                    Err(_) => d.read_raw::<u64>().unwrap_or_else(|e| panic!("{full} cannot be read: {e}")),
+                };
+                out.insert(full, values);
             }
         }
     }

@@ -68,4 +68,14 @@ mod tests {
         let stokes = (rho_s - rho) * g * d * d / (18.0 * rho * nu);
         assert!(w < stokes && w > 0.3 * stokes, "w_s {w}, Stokes {stokes}");
     }
+
+    /// Values computed outside the code (Python, float64, issue 14): C_D(10) from Eq. 5 with
+    /// 0.697, and the paper's grain's settling speed from a bisection of ½ρ C_D A w² = Δρ ∀ g
+    /// written independently (200 halvings of [1e-9, 1] m/s).
+    #[test]
+    fn drag_constants_match_values_computed_outside_the_code() {
+        assert!((drag_coefficient(10.0) - 4.191853505924169).abs() < 1e-12, "{}", drag_coefficient(10.0));
+        let w = terminal_velocity(8e-4, 1161.0, 1000.0, 1.003e-6, 9.81);
+        assert!((w - 0.025259502561757134).abs() < 1e-12, "w_s = {w}");
+    }
 }
