@@ -86,9 +86,13 @@ fn a_reader_polls_a_running_file() {
         if status == "running" && snapshots > 2 && !series.is_empty() {
             seen.push((snapshots, series.last().copied().unwrap_or(0.0)));
             if !analyzed {
+                // `analyze` too can meet a flush in progress (HDF5 then reports the file truncated
+                // or unreadable, README "Readable while it runs"): it is tried again at the next
+                // poll, and must succeed before the run ends. Any other failure is a failure.
                 let (code, _, err) = bedload(&["analyze", "run", out.to_str().unwrap(), "--json"]);
-                assert_eq!(code, 0, "analyze on a live file: {err}");
-                analyzed = true;
+                let mid_flush = err.contains("cannot open as HDF5") || err.contains("unable to");
+                assert!(code == 0 || mid_flush, "analyze on a live file: {err}");
+                analyzed = code == 0;
             }
         }
     }
