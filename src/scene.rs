@@ -468,9 +468,9 @@ pub struct Quiescence {
     pub still_time: f64,
     /// The band, as a fraction of the grain's buoyant weight m g' (and of m g' R for the
     /// torque): a sleeping grain wakes when the net force on it (contacts, gravity, fluid)
-    /// or the net torque leaves it. Default 0.3: the turbulent drag on bed grains (one to two
-    /// weights each in the coupled cases) moves by more than 0.1 within a few flow steps, and
-    /// with 0.1 they wake as fast as they sleep (README, "Quiescent grains").
+    /// or the net torque leaves it. Default 0.3: the turbulent drag on bed grains (about two
+    /// weights each in the coupled cases, by estimate) moves by more than 0.1 within a few
+    /// flow steps, and with 0.1 they wake as fast as they sleep (README, "Quiescent grains").
     pub force_band: f64,
 }
 
