@@ -113,7 +113,8 @@ pub fn read_dump(path: &Path) -> Result<Atoms, SceneError> {
             let velocity = triple(["vx", "vy", "vz"]);
             let omega = triple(["omegax", "omegay", "omegaz"]);
             let (radius, diameter) = (column(&["radius"]), column(&["diameter"]));
-            let mut atoms = Atoms { box_lo: lo, box_hi: hi, radii: (radius.is_some() || diameter.is_some()).then(Vec::new), ..Default::default() };
+            let mut atoms =
+                Atoms { box_lo: lo, box_hi: hi, radii: (radius.is_some() || diameter.is_some()).then(Vec::new), ..Default::default() };
             if lines.len() < k + 1 + n {
                 break; // a frame cut short (a dump being written): the previous one stands
             }
@@ -179,7 +180,11 @@ pub fn read_data(path: &Path) -> Result<Atoms, SceneError> {
             if section == "Atoms" {
                 if let Some(style) = raw.split('#').nth(1).map(str::trim).filter(|s| !s.is_empty()) {
                     if style != "sphere" {
-                        return Err(data_error(path, at, format!("Atoms # {style}: only atom_style sphere (id type diameter density x y z) can be read")));
+                        return Err(data_error(
+                            path,
+                            at,
+                            format!("Atoms # {style}: only atom_style sphere (id type diameter density x y z) can be read"),
+                        ));
                     }
                 }
             }
@@ -206,7 +211,11 @@ pub fn read_data(path: &Path) -> Result<Atoms, SceneError> {
             }
             "Atoms" => {
                 if cells.len() != 7 && cells.len() != 10 {
-                    return Err(data_error(path, at, format!("{} values: atom_style sphere has 7 (id type diameter density x y z) or 10 (and ix iy iz)", cells.len())));
+                    return Err(data_error(
+                        path,
+                        at,
+                        format!("{} values: atom_style sphere has 7 (id type diameter density x y z) or 10 (and ix iy iz)", cells.len()),
+                    ));
                 }
                 let value = |c: usize, what: &str| number::<f64>(path, at, cells[c], what);
                 atoms.ids.push(number(path, at, cells[0], "id")?);
@@ -217,7 +226,11 @@ pub fn read_data(path: &Path) -> Result<Atoms, SceneError> {
             }
             "Velocities" => {
                 if cells.len() != 7 {
-                    return Err(data_error(path, at, format!("{} values: atom_style sphere velocities have 7 (id vx vy vz wx wy wz)", cells.len())));
+                    return Err(data_error(
+                        path,
+                        at,
+                        format!("{} values: atom_style sphere velocities have 7 (id vx vy vz wx wy wz)", cells.len()),
+                    ));
                 }
                 let value = |c: usize| number::<f64>(path, at, cells[c], "velocity");
                 let v = DVec3::new(value(1)?, value(2)?, value(3)?);
@@ -239,7 +252,8 @@ pub fn read_data(path: &Path) -> Result<Atoms, SceneError> {
         ..atoms
     });
     for (id, v, w, at) in velocities {
-        let k = atoms.ids.binary_search(&id).map_err(|_| data_error(path, at, format!("a velocity for atom {id}, which is not in Atoms")))?;
+        let k =
+            atoms.ids.binary_search(&id).map_err(|_| data_error(path, at, format!("a velocity for atom {id}, which is not in Atoms")))?;
         atoms.velocities[k] = v;
         atoms.angular_velocities[k] = w;
     }
@@ -263,7 +277,11 @@ pub fn select(atoms: &Atoms, path: &Path, types: &[u32], (lx, ly): (f64, f64), r
     let mut out = Atoms { box_lo: atoms.box_lo, box_hi: atoms.box_hi, ..Default::default() };
     for k in (0..atoms.ids.len()).filter(|&k| types.contains(&atoms.types[k])) {
         if let Some(r) = atoms.radii.as_ref().map(|r| r[k]).filter(|r| (r - radius).abs() > 1e-6 * radius) {
-            return Err(data_error(path, atoms.lines[k], format!("atom {} has radius {r:e} m; the scene's is {radius:e} m (one grain size per scene)", atoms.ids[k])));
+            return Err(data_error(
+                path,
+                atoms.lines[k],
+                format!("atom {} has radius {r:e} m; the scene's is {radius:e} m (one grain size per scene)", atoms.ids[k]),
+            ));
         }
         let p = atoms.positions[k] - DVec3::new(atoms.box_lo.x, atoms.box_lo.y, 0.0);
         let wrapped = DVec3::new(p.x.rem_euclid(lx), p.y.rem_euclid(ly), p.z);
@@ -293,9 +311,11 @@ impl StoredSnapshot {
 
     /// (id, type, centre, velocity, spin, radius) of every atom: grains, then the bed.
     fn atoms(&self) -> impl Iterator<Item = (usize, u32, DVec3, DVec3, DVec3, f64)> + '_ {
-        let grains = (0..self.positions.len()).map(|k| (k + 1, 1, self.positions[k], self.velocities[k], self.angular_velocities[k], self.radii[k]));
+        let grains =
+            (0..self.positions.len()).map(|k| (k + 1, 1, self.positions[k], self.velocities[k], self.angular_velocities[k], self.radii[k]));
         let n = self.positions.len();
-        let bed = (0..self.bed_centres.len()).map(move |k| (n + k + 1, 2, self.bed_centres[k], DVec3::ZERO, DVec3::ZERO, self.bed_radii[k]));
+        let bed =
+            (0..self.bed_centres.len()).map(move |k| (n + k + 1, 2, self.bed_centres[k], DVec3::ZERO, DVec3::ZERO, self.bed_radii[k]));
         grains.chain(bed)
     }
 }
@@ -308,7 +328,14 @@ pub fn data_text(s: &StoredSnapshot, title: &str) -> String {
     let n = s.positions.len() + s.bed_centres.len();
     let types = if s.bed_centres.is_empty() { 1 } else { 2 };
     let mut t = format!("{title}\n\n{n} atoms\n{types} atom types\n\n");
-    let _ = write!(t, "0 {:e} xlo xhi\n0 {:e} ylo yhi\n{:e} {:e} zlo zhi\n\nAtoms # sphere\n\n", s.domain[0], s.domain[1], s.z_low(), s.domain[2]);
+    let _ = write!(
+        t,
+        "0 {:e} xlo xhi\n0 {:e} ylo yhi\n{:e} {:e} zlo zhi\n\nAtoms # sphere\n\n",
+        s.domain[0],
+        s.domain[1],
+        s.z_low(),
+        s.domain[2]
+    );
     for (id, kind, p, _, _, r) in s.atoms() {
         let _ = writeln!(t, "{id} {kind} {:e} {:e} {:e} {:e} {:e}", 2.0 * r, s.density, p.x, p.y, p.z);
     }
@@ -323,9 +350,17 @@ pub fn data_text(s: &StoredSnapshot, title: &str) -> String {
 pub fn dump_text(s: &StoredSnapshot) -> String {
     let n = s.positions.len() + s.bed_centres.len();
     let mut t = format!("ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS pp pp ff\n", s.step);
-    let _ = write!(t, "0 {:e}\n0 {:e}\n{:e} {:e}\nITEM: ATOMS id type x y z vx vy vz omegax omegay omegaz radius\n", s.domain[0], s.domain[1], s.z_low(), s.domain[2]);
+    let _ = write!(
+        t,
+        "0 {:e}\n0 {:e}\n{:e} {:e}\nITEM: ATOMS id type x y z vx vy vz omegax omegay omegaz radius\n",
+        s.domain[0],
+        s.domain[1],
+        s.z_low(),
+        s.domain[2]
+    );
     for (id, kind, p, v, w, r) in s.atoms() {
-        let _ = writeln!(t, "{id} {kind} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e}", p.x, p.y, p.z, v.x, v.y, v.z, w.x, w.y, w.z, r);
+        let _ =
+            writeln!(t, "{id} {kind} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e}", p.x, p.y, p.z, v.x, v.y, v.z, w.x, w.y, w.z, r);
     }
     t
 }

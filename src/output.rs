@@ -256,8 +256,8 @@ pub fn units_of(path: &str) -> Option<&'static str> {
         (
             _,
             _,
-            "step" | "contacts" | "neighbour_builds" | "quiescent" | "grain" | "crossings" | "activity" | "counts" | "w_up_down" | "cfl" | "re_tau"
-            | "max_overlap_ratio",
+            "step" | "contacts" | "neighbour_builds" | "quiescent" | "grain" | "crossings" | "activity" | "counts" | "w_up_down" | "cfl"
+            | "re_tau" | "max_overlap_ratio",
         ) => "1",
         (_, _, "vertices") => "1 (point index: the XDMF polyvertex connectivity)",
         ("bed", _, "centres" | "radii") | ("grains", _, "radius") | ("trajectories", _, "position") | ("snapshots", _, "position") => "m",
@@ -468,7 +468,9 @@ pub fn read_snapshot(path: &Path, index: Option<usize>) -> Result<StoredSnapshot
     let count = snapshots.member_names().map_err(fail)?.len();
     let index = match index {
         Some(k) if k < count => k,
-        Some(k) => return Err(format!("{}: snapshot {k} asked for; the file has {count} (0 … {})", path.display(), count.saturating_sub(1))),
+        Some(k) => {
+            return Err(format!("{}: snapshot {k} asked for; the file has {count} (0 … {})", path.display(), count.saturating_sub(1)))
+        }
         None => count.checked_sub(1).ok_or_else(|| format!("{}: /snapshots is empty", path.display()))?,
     };
     (|| -> hdf5::Result<StoredSnapshot> {
@@ -513,9 +515,15 @@ pub fn xdmf_text(h5: &str, grains: usize, bed: usize, snapshots: &[(u64, f64)]) 
             real(&format!("{n} 3"), position),
         );
         for (attribute, path) in vectors {
-            s += &format!("<Attribute Name=\"{attribute}\" AttributeType=\"Vector\" Center=\"Node\">{}</Attribute>\n", real(&format!("{n} 3"), path));
+            s += &format!(
+                "<Attribute Name=\"{attribute}\" AttributeType=\"Vector\" Center=\"Node\">{}</Attribute>\n",
+                real(&format!("{n} 3"), path)
+            );
         }
-        s += &format!("<Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">{}</Attribute>\n</Grid>\n", real(&n.to_string(), radius));
+        s += &format!(
+            "<Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">{}</Attribute>\n</Grid>\n",
+            real(&n.to_string(), radius)
+        );
         s
     };
     let bed_grid = if bed > 0 { points("bed", bed, "bed", "/bed/centres", &[], "/bed/radii") } else { String::new() };

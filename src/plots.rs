@@ -202,7 +202,12 @@ fn legend_layout(widths: &[u32], width: u32) -> (usize, usize) {
 
 /// The legend in a strip below the axes, so that it never hides data: a sample of each
 /// curve's line or mark and its label, in columns.
-fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, entries: &[LegendEntry], widths: &[u32], per_row: usize) -> Result<(), String> {
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[LegendEntry],
+    widths: &[u32],
+    per_row: usize,
+) -> Result<(), String> {
     let style = legend_font().pos(Pos::new(HPos::Left, VPos::Center));
     let column = legend_column(widths) as i32;
     let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
@@ -300,7 +305,8 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Res
     }
     for (x, _) in &chart.markers {
         if let Some(x) = transform(*x, chart.log_x) {
-            ctx.draw_series(LineSeries::new(vec![(x, y0 - py), (x, y1 + py)], BLACK.mix(0.5).stroke_width(1))).map_err(|e| e.to_string())?;
+            ctx.draw_series(LineSeries::new(vec![(x, y0 - py), (x, y1 + py)], BLACK.mix(0.5).stroke_width(1)))
+                .map_err(|e| e.to_string())?;
         }
     }
     Ok(())
@@ -360,7 +366,11 @@ mod tests {
         assert_eq!(legend_layout(&[100, 100, 100], 640), (4, 1));
         assert_eq!(legend_layout(&[300, 100, 100], 640), (1, 3));
         assert_eq!(legend_layout(&[250, 100, 100, 80], 640), (2, 2));
-        let chart = Chart { curves: vec![Curve::new("a", vec![], Style::Line), Curve::new("", vec![], Style::Points)], markers: vec![(1.0, "m".into())], ..Default::default() };
+        let chart = Chart {
+            curves: vec![Curve::new("a", vec![], Style::Line), Curve::new("", vec![], Style::Points)],
+            markers: vec![(1.0, "m".into())],
+            ..Default::default()
+        };
         let labels: Vec<String> = legend_entries(&chart).into_iter().map(|e| e.label).collect();
         assert_eq!(labels, ["a", "m"]);
     }

@@ -65,11 +65,21 @@ mod tests {
         assert_eq!(run(3, slow, DVec3::new(0.0, 0.0, 0.09), Sleep::default()), Sleep { asleep: true, still_steps: 3 });
         // Moving, spinning or out of balance: awake.
         assert!(!run(10, DVec3::new(1.1e-5, 0.0, 0.0), DVec3::ZERO, Sleep::default()).asleep);
-        let spinning = (0..10).fold(Sleep::default(), |s, _| next_sleep(&RULE, s, DVec3::ZERO, DVec3::new(0.0, 0.03, 0.0), R, DVec3::ZERO, DVec3::ZERO, 1.0));
+        let spinning = (0..10)
+            .fold(Sleep::default(), |s, _| next_sleep(&RULE, s, DVec3::ZERO, DVec3::new(0.0, 0.03, 0.0), R, DVec3::ZERO, DVec3::ZERO, 1.0));
         assert!(!spinning.asleep && spinning.still_steps == 0, "|ω| R = 1.2e-5 m/s is not still");
         let pushed = run(10, slow, DVec3::new(0.11, 0.0, 0.0), Sleep::default());
         assert!(!pushed.asleep && pushed.still_steps == 10, "still but out of balance");
-        let twisted = next_sleep(&RULE, Sleep { asleep: false, still_steps: 5 }, slow, DVec3::ZERO, R, DVec3::ZERO, DVec3::new(0.0, 0.11 * R, 0.0), 1.0);
+        let twisted = next_sleep(
+            &RULE,
+            Sleep { asleep: false, still_steps: 5 },
+            slow,
+            DVec3::ZERO,
+            R,
+            DVec3::ZERO,
+            DVec3::new(0.0, 0.11 * R, 0.0),
+            1.0,
+        );
         assert!(!twisted.asleep);
     }
 

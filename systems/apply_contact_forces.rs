@@ -26,7 +26,13 @@ pub fn apply_contact_forces(
         if !full {
             mark_disturbed(&state.lists, &q.asleep, &mut q.disturbed);
         }
-        Sleepers { asleep: &q.asleep, disturbed: &q.disturbed, fixed_forces: &mut q.fixed_forces, fixed_torques: &mut q.fixed_torques, full }
+        Sleepers {
+            asleep: &q.asleep,
+            disturbed: &q.disturbed,
+            fixed_forces: &mut q.fixed_forces,
+            fixed_torques: &mut q.fixed_torques,
+            full,
+        }
     });
     let history_dt = if state.primed { clock.dem_step } else { 0.0 };
     // The step in progress: the clock advances at the end of the step.

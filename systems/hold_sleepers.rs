@@ -20,8 +20,13 @@ pub fn hold_sleepers(
     let rule = SleepRule { speed: state.speed, still_steps: state.still_steps, force_band: state.force_band };
     let g = parameters.buoyant_gravity.length();
     for (mut q, mut v, mut w, mut f, mut t, m, r) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
-        let (q, v, w, f, t) =
-            (q.bypass_change_detection(), v.bypass_change_detection(), w.bypass_change_detection(), f.bypass_change_detection(), t.bypass_change_detection());
+        let (q, v, w, f, t) = (
+            q.bypass_change_detection(),
+            v.bypass_change_detection(),
+            w.bypass_change_detection(),
+            f.bypass_change_detection(),
+            t.bypass_change_detection(),
+        );
         q.par_iter_mut()
             .zip(v.par_iter_mut().zip(w.par_iter_mut()))
             .zip(f.par_iter_mut().zip(t.par_iter_mut()))

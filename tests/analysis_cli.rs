@@ -294,6 +294,7 @@ fn the_shipped_inputs_give_their_known_answers() {
     let activity = json(&["analyze", "activity", "examples/inputs/activity.txt", "--json"]);
     let nb = &activity["negative_binomial"];
     assert!((nb["r"].as_f64().unwrap() - 0.7).abs() < 0.05 && (nb["p"].as_f64().unwrap() - 0.05).abs() < 0.005, "{nb}");
-    let trajectories = json(&["analyze", "trajectories", "examples/inputs/trajectories.csv", "--lx", "0.1", "--diameter", "0.0008", "--json"]);
+    let trajectories =
+        json(&["analyze", "trajectories", "examples/inputs/trajectories.csv", "--lx", "0.1", "--diameter", "0.0008", "--json"]);
     assert!(trajectories["jumps"].as_array().unwrap().len() > 20, "{}", trajectories["jumps"]);
 }

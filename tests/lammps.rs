@@ -40,7 +40,8 @@ fn initial(text: &str) -> (Vec<u64>, Vec<u64>, Vec<u64>, Vec<u64>) {
 }
 
 fn export(run: &Path, format: &str, out: &Path) {
-    let o = Command::new(env!("CARGO_BIN_EXE_bedload")).arg("export").arg(run).args(["--format", format, "--out"]).arg(out).output().unwrap();
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_bedload")).arg("export").arg(run).args(["--format", format, "--out"]).arg(out).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
@@ -74,7 +75,8 @@ fn exported_beds_read_back_to_the_same_bits() {
     let (grains, bed) = (dir.path().join("grains.csv"), dir.path().join("bed.csv"));
     export(&run, "csv", &grains);
     export(&run, "bed-csv", &bed);
-    let back = initial(&scene(&format!("Csv(path: {:?})", grains.display().to_string()), &format!("Csv(path: {:?})", bed.display().to_string())));
+    let back =
+        initial(&scene(&format!("Csv(path: {:?})", grains.display().to_string()), &format!("Csv(path: {:?})", bed.display().to_string())));
     assert!((&back.0, &back.1, &back.3) == (&state.0, &state.1, &state.3), "csv: positions, velocities or bed changed");
 }
 
@@ -102,7 +104,10 @@ fn lammps_reads_what_we_write_and_we_read_what_it_writes() {
     let lmp = lmp.unwrap_or_else(|e| panic!("cannot run `lmp` ({e}): install Debian's lammps (README: set-up)"));
     let log = std::fs::read_to_string(dir.path().join("log.read")).unwrap_or_default();
     assert!(lmp.status.success(), "lmp failed:\n{log}");
-    assert!(log.contains("  5510 atoms\n") && log.contains("5510 atoms after read"), "read_data and read_dump each read 4998 grains and 512 hemispheres:\n{log}");
+    assert!(
+        log.contains("  5510 atoms\n") && log.contains("5510 atoms after read"),
+        "read_data and read_dump each read 4998 grains and 512 hemispheres:\n{log}"
+    );
     assert!(log.contains("Loop time of") && log.contains("20 steps with 5510 atoms"), "LAMMPS ran the exported bed:\n{log}");
     let from_data = format!("{:?}", dir.path().join("from_data.dump").display().to_string());
     let back = initial(&scene(&format!("LammpsDump(path: {from_data})"), &format!("LammpsDump(path: {from_data})")));

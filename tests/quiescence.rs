@@ -146,7 +146,11 @@ fn a_checkpoint_among_sleepers_resumes_to_the_same_bits() {
 
 #[test]
 fn bad_quiescence_settings_are_refused() {
-    for (setting, field) in [("speed: -1e-5", "contact.quiescence.speed"), ("still_time: 0", "contact.quiescence.still_time"), ("force_band: -0.1", "contact.quiescence.force_band")] {
+    for (setting, field) in [
+        ("speed: -1e-5", "contact.quiescence.speed"),
+        ("still_time: 0", "contact.quiescence.still_time"),
+        ("force_band: -0.1", "contact.quiescence.force_band"),
+    ] {
         let text = pile(&format!("Some(Quiescence({setting}))"));
         let message = Simulation::from_scene_text(&text, Path::new("test.ron")).err().map(|e| e.to_string()).unwrap_or_default();
         assert!(message.contains(field), "{setting}: {message}");

@@ -32,7 +32,8 @@ fn point_set(grid: roxmltree::Node, file: &hdf5::File, h5: &str) -> Vec<String> 
     assert_eq!(topology.attribute("TopologyType"), Some("Polyvertex"));
     assert_eq!(topology.attribute("NodesPerElement"), Some("1"));
     let n: usize = topology.attribute("NumberOfElements").unwrap().parse().unwrap();
-    let connectivity = topology.children().find(|c| c.has_tag_name("DataItem")).expect("polyvertex connectivity (without it the reader builds no cells)");
+    let connectivity =
+        topology.children().find(|c| c.has_tag_name("DataItem")).expect("polyvertex connectivity (without it the reader builds no cells)");
     let path = connectivity.text().unwrap().trim().split(':').nth(1).unwrap();
     let vertices: Vec<i32> = file.dataset(path).unwrap().read_raw().unwrap();
     assert_eq!(vertices, (0..n as i32).collect::<Vec<_>>());

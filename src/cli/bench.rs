@@ -83,7 +83,9 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
 
     println!("\nSpeed against error: head-on impact on the wall at 0.1 m/s (the paper's grain and material)");
     println!("  cost = wall seconds per simulated second of this bed on {} thread(s), at the measured step cost", threads[0]);
-    println!("  plain: the paper's setting; predicted: contact.predict_velocity = true (damping sees v_(n+1) estimated from the last force)");
+    println!(
+        "  plain: the paper's setting; predicted: contact.predict_velocity = true (damping sees v_(n+1) estimated from the last force)"
+    );
     let restitution_error = |e: f64, dt: f64, predict: bool| {
         let m = MaterialProperties {
             youngs_modulus: scene.material_spec().youngs_modulus,
@@ -113,9 +115,8 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
     // own error band (its worst |error|, plain at Δt_p = 5e-7 s: e = 0.01), and which resolves a
     // contact at the scene's impact velocity by at least FEW_STEPS_PER_CONTACT steps.
     let band = RESTITUTIONS.iter().map(|&e| restitution_error(e, PAPER_STEP, false).abs()).fold(0.0, f64::max);
-    let within = |dt: f64| {
-        contact_time / dt >= FEW_STEPS_PER_CONTACT && RESTITUTIONS.iter().all(|&e| restitution_error(e, dt, true).abs() <= band)
-    };
+    let within =
+        |dt: f64| contact_time / dt >= FEW_STEPS_PER_CONTACT && RESTITUTIONS.iter().all(|&e| restitution_error(e, dt, true).abs() <= band);
     let candidates: Vec<f64> = (0..=60).map(|k| PAPER_STEP * (1.0 + 0.1 * k as f64)).collect();
     match candidates.iter().take_while(|&&dt| within(dt)).last() {
         Some(dt) => println!(

@@ -165,7 +165,13 @@ fn flow_cost(sim: &mut Simulation) -> Option<(f64, String)> {
     let rate = sim.world.get_resource_mut::<bedload::systems::resources::FlowField>()?.solver.advection_rate_now();
     let dt = match spec.step {
         bedload::scene::FlowStep::Fixed(dt) => dt,
-        bedload::scene::FlowStep::Cfl { cfl, max } => if rate > 0.0 { (cfl / rate).min(max) } else { max },
+        bedload::scene::FlowStep::Cfl { cfl, max } => {
+            if rate > 0.0 {
+                (cfl / rate).min(max)
+            } else {
+                max
+            }
+        }
     };
     let steps = (duration / dt).ceil();
     let points = (spec.grid.nx * spec.grid.ny * spec.grid.nz) as f64;
@@ -226,7 +232,11 @@ fn check_flow(sim: &mut Simulation, scene_path: &Path, needs: &str) -> ExitCode 
     }
     let _ = writeln!(out, "duration         {} s", sim.scene.time.duration);
     if let Some((seconds, how)) = flow {
-        let _ = writeln!(out, "run time         {} on one core: {how} (`bedload bench --flow`; 2 threads take about 0.55 of it)", duration_text(seconds));
+        let _ = writeln!(
+            out,
+            "run time         {} on one core: {how} (`bedload bench --flow`; 2 threads take about 0.55 of it)",
+            duration_text(seconds)
+        );
     }
     let _ = writeln!(out, "{}", memory_line(&sim.scene));
     out += needs;

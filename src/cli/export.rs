@@ -22,7 +22,13 @@ pub fn export(run: &Path, format: &str, snapshot: Option<usize>, out: &Path) -> 
             return ExitCode::from(2);
         }
     };
-    let title = format!("bedload export of {} (snapshot {}, t = {:.6e} s, step {}); units si, atom_style sphere", run.display(), state.index, state.time, state.step);
+    let title = format!(
+        "bedload export of {} (snapshot {}, t = {:.6e} s, step {}); units si, atom_style sphere",
+        run.display(),
+        state.index,
+        state.time,
+        state.step
+    );
     let text = match format {
         "lammps-data" => data_text(&state, &title),
         "lammps-dump" => dump_text(&state),
@@ -33,7 +39,8 @@ pub fn export(run: &Path, format: &str, snapshot: Option<usize>, out: &Path) -> 
         eprintln!("error: {}: {e}", out.display());
         return ExitCode::from(1);
     }
-    let (grains, bed) = (format!("{} grains (type 1)", state.positions.len()), format!("{} bed hemispheres (type 2)", state.bed_centres.len()));
+    let (grains, bed) =
+        (format!("{} grains (type 1)", state.positions.len()), format!("{} bed hemispheres (type 2)", state.bed_centres.len()));
     let held = match format {
         "csv" => grains,
         "bed-csv" => bed,

@@ -91,4 +91,3 @@ impl<'a> DrawingBackend for Png<'a> {
         Ok(())
     }
 }
-

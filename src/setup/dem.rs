@@ -388,8 +388,10 @@ pub fn place_grains(scene: &Scene, scene_path: &Path, text: &str, bed: &BedGeome
         Placement::LammpsDump { path, types } | Placement::LammpsData { path, types } => {
             let dump = matches!(scene.grains_spec().placement, Placement::LammpsDump { .. });
             let radius = 0.5 * scene.grains_spec().diameter;
-            let atoms = lammps_atoms(scene_path, text, "grains.placement.path", path, dump, types, (scene.domain.lx, scene.domain.ly), radius)?;
-            (grains.positions, grains.velocities, grains.angular_velocities) = (atoms.positions, atoms.velocities, atoms.angular_velocities);
+            let atoms =
+                lammps_atoms(scene_path, text, "grains.placement.path", path, dump, types, (scene.domain.lx, scene.domain.ly), radius)?;
+            (grains.positions, grains.velocities, grains.angular_velocities) =
+                (atoms.positions, atoms.velocities, atoms.angular_velocities);
         }
     }
     let r = 0.5 * scene.grains_spec().diameter;

@@ -10,9 +10,9 @@ use crate::systems::schedule::{ForceSlot, Phase, SolvedSlot};
 use crate::systems::simulation::SetupError;
 use crate::systems::{
     advance_clock::advance_clock, apply_contact_forces::apply_contact_forces, gather_grains::gather_grains,
-    gather_sleepers::gather_sleepers, hold_sleepers::hold_sleepers,
-    integrate_first_half::integrate_first_half, integrate_second_half::integrate_second_half, measure_series::measure_series,
-    reset_forces::reset_forces, update_neighbours::update_neighbours,
+    gather_sleepers::gather_sleepers, hold_sleepers::hold_sleepers, integrate_first_half::integrate_first_half,
+    integrate_second_half::integrate_second_half, measure_series::measure_series, reset_forces::reset_forces,
+    update_neighbours::update_neighbours,
 };
 use bevy_ecs::prelude::*;
 use glam::DVec3;
@@ -198,7 +198,10 @@ fn save_sleepers(saved: &mut crate::systems::saved_state::SavedState) {
             let asleep = c.integers("quiescence.asleep")?.to_vec();
             let still = c.integers("quiescence.still_steps")?.to_vec();
             if asleep.len() != n || still.len() != n {
-                return Err(crate::checkpoint::CheckpointError::Entry { name: "quiescence".into(), message: format!("{} grains, the scene has {n}", asleep.len()) });
+                return Err(crate::checkpoint::CheckpointError::Entry {
+                    name: "quiescence".into(),
+                    message: format!("{} grains, the scene has {n}", asleep.len()),
+                });
             }
             for (slot, mut q) in world.query::<(&GrainIndex, &mut Quiescent)>().iter_mut(world) {
                 (q.asleep, q.still_steps) = (asleep[slot.0 as usize] == 1, still[slot.0 as usize]);
@@ -214,7 +217,12 @@ fn save_sleepers(saved: &mut crate::systems::saved_state::SavedState) {
             c.vectors_into("quiescence.contact_forces", &mut contact.forces)?;
             c.vectors_into("quiescence.contact_torques", &mut contact.torques)?;
             let terms = &mut contact.terms.pairs;
-            *terms = force.iter().zip(&arm).zip(&half).map(|((&force, &arm), &half_overlap)| crate::contact_forces::SlotTerm { force, arm, half_overlap }).collect();
+            *terms = force
+                .iter()
+                .zip(&arm)
+                .zip(&half)
+                .map(|((&force, &arm), &half_overlap)| crate::contact_forces::SlotTerm { force, arm, half_overlap })
+                .collect();
             Ok(())
         },
     );
