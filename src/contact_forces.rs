@@ -149,9 +149,10 @@ pub fn contact_forces(
 
     // Pass 2: the reactions of the pairs where a grain is the second one, in slot order.
     let (terms, rows) = (&*terms, &lists.grains);
+    // Without sleepers `full` holds, so the slices are never indexed.
     let skipped = |j: usize| !full && asleep[j] && !disturbed[j];
     forces.par_iter_mut().zip(torques.par_iter_mut()).enumerate().with_min_len(512).for_each(|(j, (force, torque))| {
-        if !asleep.is_empty() && skipped(j) {
+        if skipped(j) {
             return;
         }
         let rj = grains.radii[j];

@@ -284,8 +284,9 @@ pub fn select(atoms: &Atoms, path: &Path, types: &[u32], (lx, ly): (f64, f64), r
             ));
         }
         let p = atoms.positions[k] - DVec3::new(atoms.box_lo.x, atoms.box_lo.y, 0.0);
+        // Unwrapped coordinates (xu) may lie many boxes away, beyond the single shift of
+        // `PeriodicBox::wrap`; rem_euclid can round up to the length itself.
         let wrapped = DVec3::new(p.x.rem_euclid(lx), p.y.rem_euclid(ly), p.z);
-        // rem_euclid can round up to the length itself.
         let wrapped = DVec3::new(if wrapped.x >= lx { 0.0 } else { wrapped.x }, if wrapped.y >= ly { 0.0 } else { wrapped.y }, wrapped.z);
         out.ids.push(atoms.ids[k]);
         out.types.push(atoms.types[k]);

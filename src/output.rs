@@ -423,10 +423,18 @@ pub(crate) fn last_group(path: &Path, under: &str, kind: &str) -> Result<hdf5::G
 /// Positions, velocities and angular velocities in scene order.
 pub type SnapshotState = (Vec<DVec3>, Vec<DVec3>, Vec<DVec3>);
 
-/// The last snapshot of a run file.
+/// An (n, 3) dataset of `group` as vectors.
+fn read_vectors(group: &hdf5::Group, name: &str) -> hdf5::Result<Vec<DVec3>> {
+    let a = group.dataset(name)?.read_2d::<f64>()?;
+    Ok(a.rows().into_iter().map(|r| DVec3::new(r[0], r[1], r[2])).collect())
+}
+
+/// The last snapshot of a run file: only its three datasets are read, so any run file with
+/// snapshots will do (a `Run` placement).
 pub fn read_last_snapshot(path: &Path) -> Result<SnapshotState, String> {
-    let s = read_snapshot(path, None)?;
-    Ok((s.positions, s.velocities, s.angular_velocities))
+    let group = last_group(path, "snapshots", "a bedload run file")?;
+    let read = |name: &str| read_vectors(&group, name).map_err(|e| format!("{}: {e}", path.display()));
+    Ok((read("position")?, read("velocity")?, read("angular_velocity")?))
 }
 
 /// One snapshot of a run file with what a reader needs beside it (the grains' radii, the bed,
@@ -475,21 +483,17 @@ pub fn read_snapshot(path: &Path, index: Option<usize>) -> Result<StoredSnapshot
     };
     (|| -> hdf5::Result<StoredSnapshot> {
         let group = snapshots.group(&format!("{index:06}"))?;
-        let vectors = |g: &hdf5::Group, name: &str| -> hdf5::Result<Vec<DVec3>> {
-            let a = g.dataset(name)?.read_2d::<f64>()?;
-            Ok(a.rows().into_iter().map(|r| DVec3::new(r[0], r[1], r[2])).collect())
-        };
         let bed = file.group("bed")?;
         let scalar = |name: &str| file.attr(name).and_then(|a| a.read_scalar::<f64>());
         Ok(StoredSnapshot {
             index,
             step: group.attr("step")?.read_scalar()?,
             time: group.attr("time")?.read_scalar()?,
-            positions: vectors(&group, "position")?,
-            velocities: vectors(&group, "velocity")?,
-            angular_velocities: vectors(&group, "angular_velocity")?,
+            positions: read_vectors(&group, "position")?,
+            velocities: read_vectors(&group, "velocity")?,
+            angular_velocities: read_vectors(&group, "angular_velocity")?,
             radii: file.dataset("grains/radius")?.read_raw()?,
-            bed_centres: if bed.dataset("radii")?.size() > 0 { vectors(&bed, "centres")? } else { Vec::new() },
+            bed_centres: if bed.dataset("radii")?.size() > 0 { read_vectors(&bed, "centres")? } else { Vec::new() },
             bed_radii: bed.dataset("radii")?.read_raw()?,
             domain: [scalar("lx")?, scalar("ly")?, scalar("lz")?],
             density: scalar("grain_density")?,

@@ -186,7 +186,7 @@ fn save_sleepers(saved: &mut crate::systems::saved_state::SavedState) {
             let contact = world.resource::<ContactState>();
             c.put_vectors("quiescence.contact_forces", &contact.forces);
             c.put_vectors("quiescence.contact_torques", &contact.torques);
-            c.put_integers("quiescence.evaluated_build", q.evaluated_build.map(|b| b + 1).into_iter());
+            c.put_integers("quiescence.evaluated_build", q.evaluated_build);
             let terms = &world.resource::<ContactState>().terms.pairs;
             let (force, arm): (Vec<DVec3>, Vec<DVec3>) = terms.iter().map(|t| (t.force, t.arm)).unzip();
             c.put_vectors("quiescence.term_force", &force);
@@ -209,7 +209,7 @@ fn save_sleepers(saved: &mut crate::systems::saved_state::SavedState) {
             let mut q = world.resource_mut::<QuiescenceState>();
             c.vectors_into("quiescence.fixed_forces", &mut q.fixed_forces)?;
             c.vectors_into("quiescence.fixed_torques", &mut q.fixed_torques)?;
-            q.evaluated_build = c.integers("quiescence.evaluated_build")?.first().map(|b| b - 1);
+            q.evaluated_build = c.integers("quiescence.evaluated_build")?.first().copied();
             let force = c.vectors("quiescence.term_force", None)?;
             let arm = c.vectors("quiescence.term_arm", Some(force.len()))?;
             let half = c.floats_of("quiescence.term_half_overlap", force.len())?.to_vec();
