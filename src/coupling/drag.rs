@@ -18,7 +18,11 @@ pub fn drag_coefficient(reynolds: f64) -> f64 {
 /// Written as 3πμd (1 + 0.15 Re_p^0.697)(u_f − v_p), which equals Eq. 4's term and stays finite
 /// at zero slip.
 pub fn drag_force(diameter: f64, fluid_density: f64, viscosity: f64, u_f: DVec3, v_p: DVec3) -> DVec3 {
-    let slip = u_f - v_p;
+    drag_of_slip(diameter, fluid_density, viscosity, u_f - v_p)
+}
+
+/// The drag force (N) at slip velocity u_f − v_p: a function of the slip alone.
+pub fn drag_of_slip(diameter: f64, fluid_density: f64, viscosity: f64, slip: DVec3) -> DVec3 {
     let reynolds = diameter * slip.length() / viscosity;
     3.0 * std::f64::consts::PI * fluid_density * viscosity * diameter * (1.0 + 0.15 * reynolds.powf(DRAG_EXPONENT)) * slip
 }
