@@ -5,6 +5,7 @@
 use bedload::contact::{MaterialProperties, PairConstants};
 use bedload::impact::head_on_impact;
 use bedload::setup::dem::FEW_STEPS_PER_CONTACT;
+use bedload::systems::resources::QuiescenceState;
 use bedload::systems::simulation::Simulation;
 use std::path::Path;
 use std::process::ExitCode;
@@ -35,9 +36,18 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
             }
         };
         grains = sim.contact_state().positions.len();
+        // Timed in twenty pieces, to sample how many grains sleep (scenes with quiescence).
+        let mut asleep_sum = 0u64;
         let result = sim.run_steps(50).and_then(|_| {
             let started = Instant::now();
-            sim.run_steps(steps)?;
+            let piece = steps.div_ceil(20).max(1);
+            let mut done = 0;
+            while done < steps {
+                let n = piece.min(steps - done);
+                sim.run_steps(n)?;
+                asleep_sum += n * sim.world.get_resource::<QuiescenceState>().map_or(0, |q| q.count);
+                done += n;
+            }
             Ok(started.elapsed().as_secs_f64())
         });
         let seconds = match result {
@@ -56,6 +66,15 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
             2.0 * contacts as f64 / grains as f64,
             sim.contact_state().lists.builds
         );
+        if sim.world.contains_resource::<QuiescenceState>() {
+            let asleep = asleep_sum as f64 / (steps as f64 * grains as f64);
+            println!(
+                "    quiescent grains: {:.1} % asleep on average; {:.1} ns per grain-step over all grains, {:.1} ns per awake grain-step",
+                100.0 * asleep,
+                1e9 * seconds / (grains as f64 * steps as f64),
+                1e9 * seconds / ((1.0 - asleep) * grains as f64 * steps as f64)
+            );
+        }
         let per_simulated_second = seconds / steps as f64 / sim.clock().dem_step;
         println!(
             "    wall time per simulated second: {per_simulated_second:.0} s ({:.2} h for the scene's {} s)",
