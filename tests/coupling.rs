@@ -348,3 +348,60 @@ fn transport_statistics_start_at_statistics_from() {
     assert_eq!(stats.all.moments[0].count as usize, 30 * stats.activity.len());
     assert!(flow_times.iter().any(|&t| t < 0.003), "the flow record itself starts at 0");
 }
+
+/// The driving gradient that holds a laminar bulk velocity is G = 3νU/h² (the free-slip
+/// channel's u = G z(2h − z)/(2ν)). The reported one (`flow/series/pressure_gradient`), once
+/// the discrete profile is steady, meets it on the paper's stretched grid (γ = 2) with an error
+/// that falls at second order, and the same for any Δt. ν = 1e-4 m²/s makes the viscous time h²/ν 1 s, so 4 s is steady.
+/// (The analytic parabola itself, as a start, gives G with the first-order error of the wall
+/// cell's one-sided gradient, Δz₀/(4h); it relaxes away on that time.)
+#[test]
+fn laminar_driving_gradient_is_three_nu_u_over_h_squared() {
+    let (nu, u, h): (f64, f64, f64) = (1e-4, 0.05, 0.01);
+    let laminar = 3.0 * nu * u / (h * h);
+    let steady = |nz: usize, dt: f64| {
+        let text = format!(
+            r#"Scene(
+    name: "laminar_bulk",
+    domain: Domain(lx: 0.02, ly: 0.02, lz: {h}),
+    fluid: Fluid(density: 1000, kinematic_viscosity: {nu:e}),
+    flow: Flow(grid: FlowGrid(nx: 4, ny: 4, nz: {nz}), stretching: 2.0, forcing: BulkVelocity({u}), step: Fixed({dt}), initial: Laminar(perturbation: 0.0)),
+    time: TimeStepping(duration: 4.0),
+)"#
+        );
+        let mut sim = build(&text);
+        sim.run_until(4.0).unwrap();
+        let g = sim.world.resource::<bedload::systems::resources::FlowField>().solver.pressure_gradient;
+        eprintln!("nz = {nz}, Δt = {dt}: G = {g:.10e}, 3νU/h² = {laminar:.10e}, relative error {:.3e}", g / laminar - 1.0);
+        g
+    };
+    let errors: Vec<f64> = [16, 32, 64].iter().map(|&nz| (steady(nz, 0.01) / laminar - 1.0).abs()).collect();
+    assert!(errors[0] < 1e-2, "{errors:?}");
+    assert!(errors[1] < errors[0] / 3.5 && errors[2] < errors[1] / 3.5, "second order: {errors:?}");
+    // The steady state is the grid's, not the step's (a forcing outside the implicit step
+    // would move it by 1 % here).
+    let (coarse, fine) = (steady(32, 0.01), steady(32, 0.002));
+    assert!((coarse / fine - 1.0).abs() < 1e-9, "G = {coarse} at Δt = 0.01 s, {fine} at 0.002 s");
+}
+
+/// θ of a laminar, one-way coupled run (`analyze sweep`'s rule: Eq. 6 with u*² = ⟨G⟩ h) against
+/// the hand value at G = 3νU/h²: 1000 × 1.5045e-3 × 0.01 / (161 × 9.81 × 8e-4) = 0.0119071.
+/// On 64 cells the start's G is within 4e-4 of 3νU/h² (the wall cell's Δz₀/(4h)).
+#[test]
+fn laminar_theta_is_the_hand_value() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("scenes/coupled_tiny.ron")
+        .unwrap()
+        .replace(
+            "grid: FlowGrid(nx: 8, ny: 8, nz: 16),",
+            "grid: FlowGrid(nx: 8, ny: 8, nz: 64), stretching: 2.0, initial: Laminar(perturbation: 0.0), coupling: OneWay,",
+        )
+        .replace("duration: 0.02,", "duration: 0.004,");
+    let path = dir.path().join("laminar.h5");
+    let mut sim = build(&text);
+    sim.open_output(&path).unwrap();
+    sim.run_until(0.004).unwrap();
+    sim.finish("complete").unwrap();
+    let theta = bedload::analyze::laden_shields(&path).unwrap();
+    assert!((theta / 0.0119071 - 1.0).abs() < 6e-4, "θ = {theta}");
+}

@@ -209,6 +209,38 @@ impl Banded<'_> {
     }
 }
 
+/// Buffers for `mean_gradient_response`, one per solver (no allocation in a step).
+#[derive(Clone, Debug)]
+pub struct MeanGradientResponse {
+    pivot: Vec<f64>,
+    upper: Vec<f64>,
+    /// r_z, the mean u that a unit mean gradient adds in the substep (m/s per m/s²), by cell.
+    pub response: Vec<Complex64>,
+}
+
+impl MeanGradientResponse {
+    /// Buffers for `nz` cells.
+    pub fn new(nz: usize) -> Self {
+        MeanGradientResponse { pivot: vec![0.0; nz], upper: vec![0.0; nz], response: vec![Complex64::new(0.0, 0.0); nz] }
+    }
+
+    /// The mean streamwise velocity that a mean pressure gradient G = 1 adds over substep `k`
+    /// of a step `dt`: the k = 0 mode's implicit system (I − αL) r = Δt (γ_k + ζ_k), with the
+    /// walls' conditions in L, as `advance_group` solves it for a constant gradient. The
+    /// response is linear, so the gradient that holds a bulk velocity is found after the
+    /// substep and added as G r: the forcing acts inside the implicit step, the wall keeps its
+    /// condition and the steady state does not depend on Δt.
+    pub fn solve(&mut self, ops: &Operators, k: usize, dt: f64) -> &[Complex64] {
+        let alpha = ALPHA[k] * dt * ops.viscosity;
+        let (a, b, c) = &ops.d2_centre;
+        let helmholtz = Banded { a, b, c, sigma: -alpha, delta: 1.0, kappa: alpha };
+        helmholtz.factor(&[0.0], &mut self.pivot, &mut self.upper);
+        self.response.fill(Complex64::new(dt * (GAMMA[k] + ZETA[k]), 0.0));
+        helmholtz.substitute(&self.pivot, &self.upper, &mut self.response, 1);
+        &self.response
+    }
+}
+
 fn poisson(ops: &Operators) -> Banded<'_> {
     let (a, b, c) = &ops.poisson;
     Banded { a, b, c, sigma: 1.0, delta: 0.0, kappa: -1.0 }

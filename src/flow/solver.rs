@@ -15,8 +15,10 @@
 //! products forward.
 
 use super::grid::{Top, VerticalGrid};
-use super::modes::{advance_group, product_offsets, project, split_fields, state_offsets, GroupScratch, Operators, Substep, Wavenumbers};
-use super::rk3::{GAMMA, ZETA};
+use super::modes::{
+    advance_group, product_offsets, project, split_fields, state_offsets, GroupScratch, MeanGradientResponse, Operators, Substep,
+    Wavenumbers,
+};
 use super::spectral::{FieldSlot, HorizontalTransform, ModeSet, GROUP};
 use super::startup::MeanFlow;
 use rayon::prelude::*;
@@ -142,6 +144,7 @@ pub struct ChannelFlow {
     plane_stats: Vec<PlaneStats>,
     staging: Vec<Complex64>,
     bulk_weights: Vec<f64>,
+    mean_response: MeanGradientResponse,
     /// The mean pressure gradient of the last substep (m/s²).
     pub pressure_gradient: f64,
     /// max(|u| k_x,max + |v| k_y,max + |w|/Δz) of the state at the start of the last step (1/s).
@@ -213,6 +216,7 @@ impl ChannelFlow {
             plane_stats: vec![PlaneStats::default(); nz],
             staging: vec![zero(); nz * transform.plane_len()],
             bulk_weights,
+            mean_response: MeanGradientResponse::new(nz),
             operators,
             block,
             modes,
@@ -579,19 +583,23 @@ impl ChannelFlow {
             });
     }
 
-    /// Under `BulkVelocity(U)`, shift the mean streamwise velocity uniformly so that the bulk
-    /// is U again: the impulse of a uniform pressure gradient over the substep.
+    /// Under `BulkVelocity(U)`, the mean pressure gradient G of the substep that makes the bulk
+    /// U again, added through the implicit step's response to it (`MeanGradientResponse`), so
+    /// that the wall keeps its no-slip condition. (A uniform shift, the impulse G Δt added after
+    /// the implicit step, slips the wall by that much every substep: its steady laminar G missed
+    /// 3νU/h² by 1.8 % at ν Δt/Δz₀² ≈ 10³, by 0.7 % at a fifth of that Δt.)
     fn hold_bulk_velocity(&mut self, k: usize, dt: f64) {
         let Forcing::BulkVelocity(target) = self.forcing else { return };
         let norm = self.norm();
-        let weight_sum: f64 = self.bulk_weights.iter().sum();
-        let shift = (target - self.bulk_velocity()) / weight_sum;
+        let response = self.mean_response.solve(&self.operators, k, dt);
+        let per_gradient: f64 = self.bulk_weights.iter().zip(response).map(|(w, r)| w * r.re).sum();
+        let gradient = (target - self.bulk_velocity()) / per_gradient;
         let q = self.waves[0].mean.expect("group 0 holds the mean mode");
         for z in 0..self.geometry.nz {
             let i = self.at(U, 0, z, q);
-            self.state[i].re += shift * norm;
+            self.state[i].re += gradient * self.mean_response.response[z].re * norm;
         }
-        self.pressure_gradient = shift / (dt * (GAMMA[k] + ZETA[k]));
+        self.pressure_gradient = gradient;
     }
 
     /// ∫∫∫ (u, v) dV of the fluid (m⁴/s; times ρ_f, its momentum): the mean modes summed

@@ -88,6 +88,7 @@ mod tests {
         let negative_zero = DVec3::new(0.03, -0.001, -0.0);
         assert_eq!(memo.drag(negative_zero, of).z.to_bits(), (-0.0f64).to_bits());
         assert_eq!(calls.get(), 2);
-        assert!(DragMemo::EMPTY.drag(DVec3::NAN, |s| s).is_nan());
+        let mut empty = DragMemo::EMPTY;
+        assert!(empty.drag(DVec3::NAN, |s| s).is_nan());
     }
 }
