@@ -156,6 +156,28 @@ fn pressure_coupled_mode_decays_at_its_exact_rate() {
     }
 }
 
+/// Start-up from rest through the production solver (the `flow_kernels::startup_*` tests check
+/// the mean-flow kernel `MeanFlow`): h = ν = G = 1 on a 4 × 4 × n_z open channel stretched at
+/// γ = 1.5, U_b(0.1) against the series solution, error falling at second order in Δz.
+#[test]
+fn production_solver_starts_up_at_second_order() {
+    let errors: Vec<f64> = [16, 32, 64]
+        .iter()
+        .map(|&nz| {
+            let mut flow = ChannelFlow::new(geometry(4, 4, nz, 1.0, 1.0, 1.0, 1.5, Top::FreeSlip), 1.0, Forcing::PressureGradient(1.0));
+            for _ in 0..4000 {
+                flow.step(StepRule::Fixed(0.1 / 4000.0)).unwrap();
+            }
+            (flow.bulk_velocity() - bedload::flow::startup::startup_bulk_velocity(1.0, 1.0, 1.0, 0.1)).abs()
+        })
+        .collect();
+    eprintln!("start-up errors {errors:?}");
+    for e in errors.windows(2) {
+        let order = (e[0] / e[1]).log2();
+        assert!((1.8..2.2).contains(&order), "order {order}: {errors:?}");
+    }
+}
+
 /// The Orr–Sommerfeld reference ω_i at Re = 7500, α = 1.
 fn orszag_growth_rate() -> f64 {
     let text =
@@ -194,15 +216,24 @@ fn full_solver_growth_rate(nz: usize) -> f64 {
     (flow.kinetic_energy_parts().1 / start).ln() / (2.0 * 100.0)
 }
 
-/// Test 5 on the full solver: second-order convergence to the Orr–Sommerfeld rate.
+/// Test 5 on the full solver: second-order convergence to the Orr–Sommerfeld rate, an error
+/// bound on the finest grid and the Richardson extrapolation of the two finest at the rate.
+/// Measured (Δt = 0.04; 0.02 and 0.01 change the rate on 128 cells by 2e-5 of it): 1.113e-3,
+/// 1.941e-3, 2.160e-3 against 2.235e-3 on 64, 128, 256 cells (−50 %, −13.2 %, −3.4 %; orders
+/// 1.93, 1.97); extrapolated 2.2327e-3 (−0.10 %). On 32 cells the wave still decays.
 #[test]
 fn full_solver_grows_the_tollmien_schlichting_wave() {
     let exact = orszag_growth_rate();
-    let rates: Vec<f64> = [32, 64].iter().map(|&n| full_solver_growth_rate(n)).collect();
+    let rates: Vec<f64> = [64, 128, 256].iter().map(|&n| full_solver_growth_rate(n)).collect();
     let errors: Vec<f64> = rates.iter().map(|r| (r - exact).abs()).collect();
     eprintln!("rates {rates:?} exact {exact} errors {errors:?}");
-    let order = (errors[0] / errors[1]).log2();
-    assert!((1.7..2.3).contains(&order), "order {order}; rates {rates:?}, exact {exact}");
+    for e in errors.windows(2) {
+        let order = (e[0] / e[1]).log2();
+        assert!((1.8..2.2).contains(&order), "order {order}; rates {rates:?}, exact {exact}");
+    }
+    assert!(errors[2] < 0.04 * exact, "256 cells: {} against {exact}", rates[2]);
+    let extrapolated = (4.0 * rates[2] - rates[1]) / 3.0;
+    assert!((extrapolated / exact - 1.0).abs() < 3e-3, "extrapolated {extrapolated} against {exact}");
 }
 
 /// A small perturbed closed channel at bulk Reynolds number U (2h)/ν = 3000, driven at U.
