@@ -138,5 +138,15 @@ fn contact_and_history_survive_the_periodic_boundary() {
         assert!((edge.velocities[i] - middle.velocities[i]).length() < 1e-9);
         assert!((edge.angular_velocities[i] - middle.angular_velocities[i]).length() < 1e-6);
     }
-    assert!(edge.velocities[0].y.abs() < 0.02, "friction should have slowed the sliding");
+    // Friction: the tangential impulse opposes the slip, conserves momentum and stays inside
+    // Coulomb's cone, |Δv_y| ≤ μ |Δv_x| (the normal is along x; a sticking contact takes
+    // less than the bound, a sliding one the bound itself).
+    let (dvx, dvy) = (edge.velocities[0].x - 2.01, edge.velocities[0].y - 0.02);
+    eprintln!("grain 0: Δv_x = {dvx:e}, Δv_y = {dvy:e}, ratio {}", dvy.abs() / dvx.abs());
+    assert!((edge.velocities[0].y + edge.velocities[1].y).abs() < 1e-15, "y momentum: {:?}", edge.velocities);
+    assert!(dvy < 0.0 && dvy.abs() <= 0.6 * dvx.abs() * (1.0 + 1e-6), "Δv = ({dvx:e}, {dvy:e})");
+    // Inside the cone the contact sticks: two equal spheres whose contact slips at 0.04 m/s
+    // stop the slip with an impulse m (0.04)/7 each (m* = m/2, 1 + 2 m* R²/I = 7/2), the
+    // tangential spring's recoil adding a little (measured 6.02e-3 against 5.71e-3).
+    assert!((dvy.abs() / (0.04 / 7.0) - 1.0).abs() < 0.15, "Δv_y = {dvy:e} against the sticking {:e}", 0.04 / 7.0);
 }

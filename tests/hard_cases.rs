@@ -80,10 +80,23 @@ fn grain_dropped_onto_a_dense_bed() {
     );
     let mut sim = build(&text);
     let n = rows.len();
-    sim.run_until(0.001).expect("the bed must take the impact");
+    let start = sim.grains().positions[n].z;
+    // Watched at every step: the grain never climbs back above where it started (e = 0.01),
+    // no bed grain is thrown up by more than a quarter radius, and none goes through the wall.
+    let (mut dropped_highest, mut bed_highest, mut lowest) = (f64::NEG_INFINITY, f64::NEG_INFINITY, f64::INFINITY);
+    for _ in 0..2000 {
+        sim.step().expect("the bed must take the impact");
+        let g = sim.grains();
+        dropped_highest = dropped_highest.max(g.positions[n].z);
+        bed_highest = g.positions[..n].iter().map(|p| p.z).fold(bed_highest, f64::max);
+        lowest = g.positions.iter().map(|p| p.z).fold(lowest, f64::min);
+    }
+    assert!((sim.clock().time - 0.001).abs() < 1e-12);
     let g = sim.grains();
     assert!(g.velocities[n].z > -0.01 && g.velocities[n].length() < 0.05, "dropped grain still moving: {:?}", g.velocities[n]);
-    assert!(g.positions.iter().all(|p| p.z > 0.0 && p.z < 0.005), "a grain left the bed");
+    assert!(dropped_highest <= start, "the dropped grain rose to {dropped_highest} from {start}");
+    assert!(bed_highest < top[2] + 0.25 * RADIUS, "a bed grain rose to {bed_highest}, the top was {}", top[2]);
+    assert!(lowest > RADIUS * 0.5, "a grain went down to z = {lowest}");
 }
 
 fn failing_run(placement: &str, velocity_nan: bool, warm_up: u64) -> (bedload::systems::resources::RunFailure, tempfile::TempDir) {
