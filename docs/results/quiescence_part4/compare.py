@@ -6,7 +6,9 @@ difference is compatible with zero.
     python3 docs/results/quiescence_part4/compare.py BASE.h5 SAVING.h5 [--from T0] [--block S] [--out DIR]
 
 Statistics (ANALYSIS.md's definitions, from what a run file records):
-* mean activity (moving grains per flow step, /statistics/activity) and its pdf (integers);
+* mean activity (moving grains per flow step, /statistics/activity) and its pdf (integers),
+  summarised by its Gamma shape k = mean²/variance (moments) and the fraction of flow steps with
+  nothing moving; the pdfs themselves go to summary.json;
 * crossing rate at the control plane (grains per second, /flow/control_plane/crossings);
 * mean and skewness of the streamwise velocity of the moving samples (|v| >= v_cr) of the
   snapshots (/snapshots/*/velocity);
@@ -78,6 +80,10 @@ def statistics(run, blocks):
     a_s, c_s, v_s, l_s = pick(ta, a, blocks), pick(tc, c, blocks), pick(st, sv, blocks), pick(tj, lj, blocks)
     return {
         "mean_activity": float(a_s.mean()) if len(a_s) else float("nan"),
+        # The activity pdf by two numbers: its Gamma shape by moments (mean²/variance; k < 1:
+        # often nothing moves) and how often nothing moves.
+        "activity_gamma_k": float(a_s.mean() ** 2 / a_s.var()) if len(a_s) and a_s.var() > 0 else float("nan"),
+        "activity_zero_fraction": float((a_s == 0).mean()) if len(a_s) else float("nan"),
         "crossing_rate": float(c_s.sum() / (len(c_s) * dt)) if len(c_s) else float("nan"),
         "moving_u_mean": float(v_s.mean()) if len(v_s) else float("nan"),
         "moving_u_skewness": skewness(v_s),
