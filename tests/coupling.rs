@@ -82,13 +82,17 @@ fn a_grain_relaxes_to_the_stream_at_the_drag_rate() {
 
 /// Test 4: with the fluid forces acting back on the flow, the fluid's momentum plus the grain's
 /// plus the impulse deposited and not yet handed to the flow stays what it was (x and y; no
-/// external force: gravity off, no pressure gradient, the wall eight cells away). The grain's
+/// external force: gravity off, no pressure gradient, the wall eight cells away), on a grid
+/// stretched at γ = 2. The grain's
 /// momentum is velocity Verlet's m v_{n+½} = m v_n + ½Δt F_n, whose changes are the Δt F_n
 /// that the deposit hands over. With drag alone (the paper), and with lift and added mass too.
 #[test]
 fn two_way_coupling_conserves_momentum() {
     for forces in ["[Drag]", "[Drag, Lift, AddedMass]"] {
-        let text = scene_with("(0, 0, 0)", "PressureGradient(0.0)", (0.006, 0.006, 0.01), "TwoWay", forces);
+        // On the paper scenes' stretched grid (γ = 2), whose cells differ in height.
+        let text = scene_with("(0, 0, 0)", "PressureGradient(0.0)", (0.006, 0.006, 0.01), "TwoWay", forces)
+            .replace("stretching: 0.0,", "stretching: 2.0,");
+        assert!(text.contains("stretching: 2.0,"));
         let mut sim = build(&text);
         let v0 = DVec3::new(0.02, -0.01, 0.0);
         for mut v in sim.world.query::<&mut bedload::systems::components::Velocity>().iter_mut(&mut sim.world) {
@@ -114,8 +118,10 @@ fn two_way_coupling_conserves_momentum() {
         let grain_now = sim.grains().velocities[0];
         // The grain has given most of its momentum to the water.
         assert!(grain_now.x < 0.5 * v0.x, "{forces}: {grain_now}");
+        // Round-off: measured 2.1e-12 of the grain's momentum here (sums over cells of unequal
+        // heights); a wrong node volume would be off by its relative error, 1e-2 or more.
         for i in 0..2 {
-            assert!((after[i] - before[i]).abs() < 1e-12 * (mass * v0.length()), "{forces}, component {i}: {} vs {}", after[i], before[i]);
+            assert!((after[i] - before[i]).abs() < 1e-11 * (mass * v0.length()), "{forces}, component {i}: {} vs {}", after[i], before[i]);
         }
     }
 }

@@ -130,5 +130,15 @@ mod tests {
         let node = 4 * 48 + 8 + 2;
         assert!((gx[node] + 1.0 / (0.0015 * 0.0015 * (faces[5] - faces[4]))).abs() < 1e-6 * gx[node].abs());
         assert_eq!(gx.iter().filter(|v| v.abs() > 1e-9 * gx[node].abs()).count(), 1);
+        // A w node (face 4 of the stretched grid) stands for the volume between the centres
+        // around it, Δx Δy (z_c4 − z_c3), the control volume of the solver's w equation.
+        let (mut hx, mut hy, mut hz) = (vec![0.0; 10 * 48], vec![0.0; 10 * 48], vec![0.0; 11 * 48]);
+        grid.deposit([0.0015 * 2.0, 0.0015, faces[4]], [0.0, 0.0, 1.0], 1.0, &mut hx, &mut hy, &mut hz);
+        let face = 4 * 48 + 8 + 2;
+        let volume = 0.0015 * 0.0015 * (centres[4] - centres[3]);
+        assert!((hz[face] + 1.0 / volume).abs() < 1e-9 * hz[face].abs(), "{} vs {}", hz[face], -1.0 / volume);
+        let (below, above, dual) = (faces[4] - faces[3], faces[5] - faces[4], centres[4] - centres[3]);
+        assert!((dual / below - 1.0).abs() > 0.05 && (dual / above - 1.0).abs() > 0.05, "the check needs a stretched grid");
+        assert_eq!(hz.iter().filter(|v| v.abs() > 1e-9 * hz[face].abs()).count(), 1);
     }
 }
