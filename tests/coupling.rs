@@ -305,8 +305,9 @@ fn check_prints_the_dimensionless_numbers() {
     }
 }
 
-/// `analyze sweep` over coupled runs: the recorded statistics, and θ (Eq. 6) from the total
-/// stress u*² = ⟨G⟩ h of the second half of each run, computed here from the file.
+/// `analyze sweep` over coupled runs: the recorded statistics, and θ (Eq. 6) from the stress at
+/// the bed surface, u*² = ⟨G⟩ (h − z_b), over the second half of each run, ⟨G⟩ computed here
+/// from the file; the wall's θ beside it.
 #[test]
 fn analyze_sweep_reads_coupled_runs() {
     let dir = tempfile::tempdir().unwrap();
@@ -327,8 +328,11 @@ fn analyze_sweep_reads_coupled_runs() {
         let g: Vec<f64> = file.dataset("flow/series/pressure_gradient").unwrap().read_raw().unwrap();
         let later = &g[g.len() / 2..];
         let density = if row.file.contains("1347") { 1347.0 } else { 1161.0 };
-        let theta = 1000.0 * later.iter().sum::<f64>() / later.len() as f64 * 0.01 / ((density - 1000.0) * 9.81 * 8e-4);
+        let friction = row.friction.expect("a coupled run's u* both ways");
+        let h_above = 0.01 - friction.bed_surface;
+        let theta = 1000.0 * later.iter().sum::<f64>() / later.len() as f64 * h_above / ((density - 1000.0) * 9.81 * 8e-4);
         assert!((row.theta - theta).abs() < 1e-12 * theta, "{} vs {theta}", row.theta);
+        assert!((friction.theta_wall / theta - 0.01 / h_above).abs() < 1e-12, "{friction:?}");
         assert!(row.skewness_u.is_some() || row.skewness_w.is_some(), "statistics read");
     }
     // Sorted by θ: the heavier grain has the smaller one.
@@ -390,7 +394,7 @@ fn laminar_driving_gradient_is_three_nu_u_over_h_squared() {
     assert!((coarse / fine - 1.0).abs() < 1e-9, "G = {coarse} at Δt = 0.01 s, {fine} at 0.002 s");
 }
 
-/// θ of a laminar, one-way coupled run (`analyze sweep`'s rule: Eq. 6 with u*² = ⟨G⟩ h) against
+/// θ of a laminar, one-way coupled run from the wall's total stress (Eq. 6 with u*² = ⟨G⟩ h) against
 /// the hand value at G = 3νU/h²: 1000 × 1.5045e-3 × 0.01 / (161 × 9.81 × 8e-4) = 0.0119071.
 /// On 64 cells the start's G is within 4e-4 of 3νU/h² (the wall cell's Δz₀/(4h)).
 #[test]
@@ -408,6 +412,10 @@ fn laminar_theta_is_the_hand_value() {
     sim.open_output(&path).unwrap();
     sim.run_until(0.004).unwrap();
     sim.finish("complete").unwrap();
-    let theta = bedload::analyze::laden_shields(&path).unwrap();
-    assert!((theta / 0.0119071 - 1.0).abs() < 6e-4, "θ = {theta}");
+    let f = bedload::analyze::laden_friction(&path).unwrap();
+    assert!((f.theta_wall / 0.0119071 - 1.0).abs() < 6e-4, "θ at the wall = {}", f.theta_wall);
+    // At the bed surface the column above it, h − z_b, drives: θ scales by (h − z_b)/h (z_b is
+    // tested in `analysis::bed`; here the 30 grains are still falling from where they were put).
+    assert!(f.bed_surface > 0.0 && f.bed_surface < 0.005, "z_b = {}", f.bed_surface);
+    assert!((f.theta_bed / (f.theta_wall * (0.01 - f.bed_surface) / 0.01) - 1.0).abs() < 1e-12, "{f:?}");
 }

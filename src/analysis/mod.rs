@@ -1,6 +1,7 @@
 //! Transport statistics of `../shared/ANALYSIS.md`: plain functions on slices, no ECS, usable
 //! on our runs and on data that experimentalists bring.
 
+pub mod bed;
 pub mod fits;
 pub mod flux;
 pub mod online;

@@ -122,6 +122,9 @@ pub struct SweepRow {
     pub skewness_w: Option<f64>,
     /// #{w ≥ 0}/#{w < 0} (moving samples).
     pub w_up_down_ratio: Option<f64>,
+    /// A coupled run's bed shear stress both ways (u* at the wall and at the bed surface, z_b,
+    /// θ of each); `theta` is `theta_bed` unless given or stored.
+    pub friction: Option<LadenFriction>,
 }
 
 #[derive(Serialize)]
@@ -134,12 +137,33 @@ pub struct SweepReport {
     pub theta_k_equals_1: Vec<f64>,
 }
 
-/// `analyze sweep`: θ from each file's `theta` attribute, or from `thetas` in file order.
-/// The Shields number of a coupled run (PAPER.md Eq. 6) with the total stress the flow carried:
-/// u*² = ⟨G⟩ h, ⟨G⟩ the mean driving pressure gradient over the second half of the run (it
-/// balances the wall's and the grains' resistance together), h the depth; ρ_s, ρ_f, d and g
-/// from the scene stored in the file.
-pub fn laden_shields(path: &Path) -> Result<f64, AnalyzeError> {
+/// The bed shear stress of a coupled run, taken two ways (issue 14, part 2), over the second
+/// half of the run: ⟨G⟩ is the mean driving pressure gradient of the flow series, z_b the mean
+/// bed surface of the snapshots (`analysis::bed::bed_surface`).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct LadenFriction {
+    /// u* from the total stress at the wall, u*² = ⟨G⟩ h (m/s): the whole column's load,
+    /// the part the grains hold inside the bed included.
+    pub u_star_wall: f64,
+    /// u* from the stress at the bed surface, u*² = ⟨G⟩ (h − z_b) (m/s): what the flow above
+    /// the bed puts on it. θ is taken from this one.
+    pub u_star_bed: f64,
+    /// z_b (m).
+    pub bed_surface: f64,
+    /// θ (Eq. 6) with `u_star_wall`.
+    pub theta_wall: f64,
+    /// θ (Eq. 6) with `u_star_bed`: the Shields number of the run.
+    pub theta_bed: f64,
+    /// Re_p* = u* d/ν with `u_star_bed`.
+    pub particle_reynolds: f64,
+}
+
+/// The Shields number of a coupled run (PAPER.md Eq. 6, τ₀ = ρ_f u*², "the averaged bed shear
+/// stress"): the flow's stress at the bed surface, u*² = ⟨G⟩ (h − z_b), which the fluid column
+/// above the bed balances with its driving gradient in the mean; the wall's total stress ⟨G⟩ h
+/// also counts the load that the grains carry down through the bed to the wall, which is not a
+/// stress on the bed. Both are returned; ρ_s, ρ_f, d, ν and g come from the scene in the file.
+pub fn laden_friction(path: &Path) -> Result<LadenFriction, AnalyzeError> {
     let fail = |e: hdf5::Error| error(path, None, e.to_string());
     let file = hdf5::File::open(path).map_err(fail)?;
     let text = file.attr("scene").and_then(|a| a.read_scalar::<hdf5::types::VarLenUnicode>()).map_err(fail)?.to_string();
@@ -148,13 +172,43 @@ pub fn laden_shields(path: &Path) -> Result<f64, AnalyzeError> {
         return Err(error(path, None, "its scene has no fluid or no grains: give --theta"));
     };
     let gradient: Vec<f64> = file.dataset("flow/series/pressure_gradient").and_then(|d| d.read_raw()).map_err(fail)?;
+    let times: Vec<f64> = file.dataset("flow/series/time").and_then(|d| d.read_raw()).map_err(fail)?;
     let later = &gradient[gradient.len() / 2..];
     if later.is_empty() {
         return Err(error(path, None, "no flow series to take u* from: give --theta"));
     }
+    let from = times[gradient.len() / 2];
+    let mean_gradient = later.iter().sum::<f64>() / later.len() as f64;
+    let radius = 0.5 * grains.diameter;
+    let area = scene.domain.lx * scene.domain.ly;
+    let snapshots = file.group("snapshots").map_err(fail)?;
+    let mut surfaces = Vec::new();
+    for name in snapshots.member_names().map_err(fail)? {
+        let g = snapshots.group(&name).map_err(fail)?;
+        let time: f64 = g.attr("time").and_then(|a| a.read_scalar()).map_err(fail)?;
+        if time < from {
+            continue;
+        }
+        let positions: Vec<f64> = g.dataset("position").and_then(|d| d.read_raw()).map_err(fail)?;
+        let heights: Vec<f64> = positions.chunks_exact(3).map(|p| p[2]).collect();
+        surfaces.extend(crate::analysis::bed::bed_surface(&heights, radius, area));
+    }
+    if surfaces.is_empty() {
+        return Err(error(path, None, "no snapshot in the second half of the run to find the bed surface from: give --theta"));
+    }
+    let bed_surface = surfaces.iter().sum::<f64>() / surfaces.len() as f64;
     let g = (scene.gravity.0.powi(2) + scene.gravity.1.powi(2) + scene.gravity.2.powi(2)).sqrt();
-    let u_star = (later.iter().sum::<f64>() / later.len() as f64 * scene.domain.lz).sqrt();
-    Ok(crate::dimensionless::shields(u_star, fluid.density, grains.density, g, grains.diameter))
+    let u_star_wall = (mean_gradient * scene.domain.lz).max(0.0).sqrt();
+    let u_star_bed = (mean_gradient * (scene.domain.lz - bed_surface)).max(0.0).sqrt();
+    let theta = |u: f64| crate::dimensionless::shields(u, fluid.density, grains.density, g, grains.diameter);
+    Ok(LadenFriction {
+        u_star_wall,
+        u_star_bed,
+        bed_surface,
+        theta_wall: theta(u_star_wall),
+        theta_bed: theta(u_star_bed),
+        particle_reynolds: crate::dimensionless::particle_reynolds(u_star_bed, grains.diameter, fluid.kinematic_viscosity),
+    })
 }
 
 /// `analyze sweep` over run files, with θ given or read from each.
@@ -173,10 +227,11 @@ pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, pl
         let opened = hdf5::File::open(file).ok();
         let stored = opened.as_ref().and_then(|f| f.attr("theta").ok()).and_then(|a| a.read_scalar::<f64>().ok());
         let coupled = opened.as_ref().is_some_and(|f| f.link_exists("statistics"));
-        let theta = match (thetas.map(|t| t[k]), stored) {
-            (Some(t), _) | (None, Some(t)) => t,
-            (None, None) if coupled => laden_shields(file)?,
-            (None, None) => return Err(error(file, None, "no `theta` attribute in the file: give --theta, one value per file")),
+        let friction = if coupled { Some(laden_friction(file)?) } else { None };
+        let theta = match (thetas.map(|t| t[k]), stored, friction) {
+            (Some(t), _, _) | (None, Some(t), _) => t,
+            (None, None, Some(f)) => f.theta_bed,
+            (None, None, None) => return Err(error(file, None, "no `theta` attribute in the file: give --theta, one value per file")),
         };
         // (activity fit, flux, skewness of u and w, P(w ≥ 0)/P(w < 0)): a coupled run's from the
         // statistics it recorded as it ran (all samples, as for the others), others' from snapshots.
@@ -198,6 +253,7 @@ pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, pl
             skewness_u,
             skewness_w,
             w_up_down_ratio,
+            friction,
         });
     }
     runs.sort_by(|a, b| a.theta.total_cmp(&b.theta));

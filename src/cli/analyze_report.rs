@@ -78,6 +78,13 @@ pub fn analyze(what: Analyze) -> ExitCode {
                 let cell = |v: Option<f64>| v.map(|x| format!("{x:.4}")).unwrap_or_else(|| "-".into());
                 for row in &r.runs {
                     let _ = writeln!(out, "{:>8.4} {:>8} {:>10} {:>7} {:>8}  {}", row.theta, cell(row.k), cell(row.beta), cell(row.d0), cell(row.skewness_u), row.file);
+                    if let Some(f) = row.friction {
+                        let _ = writeln!(
+                            out,
+                            "         u* = {:.4e} m/s at the bed surface z_b = {:.4e} m (θ = {:.4}, Re_p* = {:.2}); {:.4e} m/s from the wall's total stress (θ = {:.4})",
+                            f.u_star_bed, f.bed_surface, f.theta_bed, f.particle_reynolds, f.u_star_wall, f.theta_wall
+                        );
+                    }
                 }
                 let _ = writeln!(out, "k crosses 1 at theta = {}", a::shown_list(&r.theta_k_equals_1));
                 out
