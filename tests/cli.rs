@@ -228,3 +228,24 @@ fn more_bad_input_is_refused_with_where_and_why() {
     let (code, _, err) = bedload(&["check", bom.to_str().unwrap()]);
     assert_eq!(code, 0, "a byte-order mark is accepted: {err}");
 }
+
+/// `bedload run` on a coupled scene records what the run achieved (issue 14): `/achieved` holds
+/// θ at the bed surface and from the wall, u* both ways, z_b, Re_p*, ⟨U⟩, Re, Fr and St, each
+/// with units, equal to what `analyze sweep` computes from the file, and the run prints them.
+#[test]
+fn a_coupled_run_records_what_it_achieved() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("tiny.h5");
+    let (code, _, err) = bedload(&["run", "scenes/coupled_tiny.ron", "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("achieved (second half): θ = "), "{err}");
+    let expected = bedload::analyze::laden_friction(&out).unwrap();
+    let file = hdf5::File::open(&out).unwrap();
+    for (name, value, units) in expected.named() {
+        let d = file.dataset(&format!("achieved/{name}")).unwrap_or_else(|e| panic!("achieved/{name}: {e}"));
+        assert_eq!(d.read_scalar::<f64>().unwrap(), value, "{name}");
+        assert_eq!(d.attr("units").unwrap().read_scalar::<hdf5::types::VarLenUnicode>().unwrap().as_str(), units, "{name}");
+    }
+    // ⟨U⟩ is the scene's bulk velocity; θ at the bed surface is below the wall's.
+    assert!((expected.bulk_velocity / 0.05 - 1.0).abs() < 1e-12 && expected.theta_bed < expected.theta_wall, "{expected:?}");
+}

@@ -156,6 +156,62 @@ pub struct LadenFriction {
     pub theta_bed: f64,
     /// Re_p* = u* d/ν with `u_star_bed`.
     pub particle_reynolds: f64,
+    /// ⟨U⟩, the mean bulk velocity over the same half (m/s).
+    pub bulk_velocity: f64,
+    /// Re = ⟨U⟩ h/ν.
+    pub reynolds: f64,
+    /// Fr = ⟨U⟩/√(g h).
+    pub froude: f64,
+    /// St (Eq. 7) with ⟨U⟩.
+    pub stokes: f64,
+}
+
+impl LadenFriction {
+    /// (name, value, units) of each number, as `/achieved` stores them.
+    pub fn named(&self) -> [(&'static str, f64, &'static str); 10] {
+        [
+            ("theta_bed", self.theta_bed, "1"),
+            ("theta_wall", self.theta_wall, "1"),
+            ("u_star_bed", self.u_star_bed, "m/s"),
+            ("u_star_wall", self.u_star_wall, "m/s"),
+            ("bed_surface", self.bed_surface, "m"),
+            ("particle_reynolds", self.particle_reynolds, "1"),
+            ("bulk_velocity", self.bulk_velocity, "m/s"),
+            ("reynolds", self.reynolds, "1"),
+            ("froude", self.froude, "1"),
+            ("stokes", self.stokes, "1"),
+        ]
+    }
+}
+
+/// Write a coupled run's achieved numbers (`laden_friction`) into its file as `/achieved`, one
+/// scalar dataset each (replacing those of an earlier, shorter run of the same file).
+pub fn record_achieved(path: &Path) -> Result<LadenFriction, AnalyzeError> {
+    let friction = laden_friction(path)?;
+    let fail = |e: hdf5::Error| error(path, None, e.to_string());
+    let file = hdf5::File::append(path).map_err(fail)?;
+    if file.link_exists("achieved") {
+        file.unlink("achieved").map_err(fail)?;
+    }
+    let group = file.create_group("achieved").map_err(fail)?;
+    group
+        .new_attr::<hdf5::types::VarLenUnicode>()
+        .create("about")
+        .and_then(|a| {
+            a.write_scalar(
+                &"second half of the run: theta, u* at the bed surface and from the wall's total stress, z_b, Re_p*, <U>, Re, Fr, St (bedload analyze sweep)"
+                    .parse::<hdf5::types::VarLenUnicode>()
+                    .expect("ASCII text"),
+            )
+        })
+        .map_err(fail)?;
+    let text = |t: &str| t.parse::<hdf5::types::VarLenUnicode>().expect("ASCII text");
+    for (name, value, units) in friction.named() {
+        let d = group.new_dataset::<f64>().create(name).map_err(fail)?;
+        d.write_scalar(&value).map_err(fail)?;
+        d.new_attr::<hdf5::types::VarLenUnicode>().create("units").and_then(|a| a.write_scalar(&text(units))).map_err(fail)?;
+    }
+    Ok(friction)
 }
 
 /// The Shields number of a coupled run (PAPER.md Eq. 6, τ₀ = ρ_f u*², "the averaged bed shear
@@ -200,6 +256,10 @@ pub fn laden_friction(path: &Path) -> Result<LadenFriction, AnalyzeError> {
     let g = (scene.gravity.0.powi(2) + scene.gravity.1.powi(2) + scene.gravity.2.powi(2)).sqrt();
     let u_star_wall = (mean_gradient * scene.domain.lz).max(0.0).sqrt();
     let u_star_bed = (mean_gradient * (scene.domain.lz - bed_surface)).max(0.0).sqrt();
+    let bulk: Vec<f64> = file.dataset("flow/series/bulk_velocity").and_then(|d| d.read_raw()).map_err(fail)?;
+    let bulk_later = &bulk[bulk.len() / 2..];
+    let bulk_velocity = bulk_later.iter().sum::<f64>() / bulk_later.len().max(1) as f64;
+    let (h, nu) = (scene.domain.lz, fluid.kinematic_viscosity);
     let theta = |u: f64| crate::dimensionless::shields(u, fluid.density, grains.density, g, grains.diameter);
     Ok(LadenFriction {
         u_star_wall,
@@ -207,7 +267,11 @@ pub fn laden_friction(path: &Path) -> Result<LadenFriction, AnalyzeError> {
         bed_surface,
         theta_wall: theta(u_star_wall),
         theta_bed: theta(u_star_bed),
-        particle_reynolds: crate::dimensionless::particle_reynolds(u_star_bed, grains.diameter, fluid.kinematic_viscosity),
+        particle_reynolds: crate::dimensionless::particle_reynolds(u_star_bed, grains.diameter, nu),
+        bulk_velocity,
+        reynolds: crate::dimensionless::reynolds(bulk_velocity, h, nu),
+        froude: crate::dimensionless::froude(bulk_velocity, g, h),
+        stokes: crate::dimensionless::stokes(grains.density, grains.diameter, bulk_velocity, fluid.density, nu, h),
     })
 }
 

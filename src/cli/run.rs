@@ -86,6 +86,19 @@ fn close(mut sim: Simulation, result: Result<(), RunFailure>, done: String, out:
         eprintln!("error: {e}");
         return ExitCode::from(1);
     }
+    let coupled = sim.has_grains() && sim.world.contains_resource::<bedload::systems::resources::FlowField>();
+    drop(sim);
+    if coupled {
+        // The numbers the run achieved, beside what it was asked for (issue 14); a run too
+        // short to have them says why and loses nothing.
+        match bedload::analyze::record_achieved(out) {
+            Ok(f) => eprintln!(
+                "achieved (second half): θ = {:.4} at the bed surface z_b = {:.3e} m (u* = {:.4e} m/s; {:.4} from the wall's total stress), Re_p* = {:.2}, Re = {:.0}, Fr = {:.3}, St = {:.3}",
+                f.theta_bed, f.bed_surface, f.u_star_bed, f.theta_wall, f.particle_reynolds, f.reynolds, f.froude, f.stokes
+            ),
+            Err(e) => eprintln!("note: no achieved θ recorded: {e}"),
+        }
+    }
     match (result, signal) {
         (Ok(()), _) => {
             eprintln!("done: {done}; wrote {}", out.display());
