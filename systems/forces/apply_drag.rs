@@ -33,6 +33,7 @@ impl DragMemo {
     /// Matches no finite slip; a NaN slip gets a NaN drag from it, as from the formula.
     const EMPTY: DragMemo = DragMemo { slip: DVec3::NAN, drag: DVec3::NAN };
 
+    #[inline(always)]
     fn drag(&mut self, slip: DVec3, of: impl Fn(DVec3) -> DVec3) -> DVec3 {
         // Bits, not values: −0 and +0 compare equal but their drags differ in sign.
         let bits = |s: DVec3| s.to_array().map(f64::to_bits);
