@@ -194,18 +194,9 @@ pub fn record_achieved(path: &Path) -> Result<LadenFriction, AnalyzeError> {
         file.unlink("achieved").map_err(fail)?;
     }
     let group = file.create_group("achieved").map_err(fail)?;
-    group
-        .new_attr::<hdf5::types::VarLenUnicode>()
-        .create("about")
-        .and_then(|a| {
-            a.write_scalar(
-                &"second half of the run: theta, u* at the bed surface and from the wall's total stress, z_b, Re_p*, <U>, Re, Fr, St (bedload analyze sweep)"
-                    .parse::<hdf5::types::VarLenUnicode>()
-                    .expect("ASCII text"),
-            )
-        })
-        .map_err(fail)?;
     let text = |t: &str| t.parse::<hdf5::types::VarLenUnicode>().expect("ASCII text");
+    let about = "second half of the run: theta, u* at the bed surface and from the wall's total stress, z_b, Re_p*, <U>, Re, Fr, St (bedload analyze sweep)";
+    group.new_attr::<hdf5::types::VarLenUnicode>().create("about").and_then(|a| a.write_scalar(&text(about))).map_err(fail)?;
     for (name, value, units) in friction.named() {
         let d = group.new_dataset::<f64>().create(name).map_err(fail)?;
         d.write_scalar(&value).map_err(fail)?;
@@ -238,6 +229,8 @@ pub fn laden_friction(path: &Path) -> Result<LadenFriction, AnalyzeError> {
     let radius = 0.5 * grains.diameter;
     let area = scene.domain.lx * scene.domain.ly;
     let snapshots = file.group("snapshots").map_err(fail)?;
+    // (closing, z_b) of each snapshot in the window; a closing snapshot repeats the last state,
+    // so it counts only when it is all there is.
     let mut surfaces = Vec::new();
     for name in snapshots.member_names().map_err(fail)? {
         let g = snapshots.group(&name).map_err(fail)?;
@@ -247,8 +240,13 @@ pub fn laden_friction(path: &Path) -> Result<LadenFriction, AnalyzeError> {
         }
         let positions: Vec<f64> = g.dataset("position").and_then(|d| d.read_raw()).map_err(fail)?;
         let heights: Vec<f64> = positions.chunks_exact(3).map(|p| p[2]).collect();
-        surfaces.extend(crate::analysis::bed::bed_surface(&heights, radius, area));
+        let closing = g.attr("closing").is_ok();
+        surfaces.extend(crate::analysis::bed::bed_surface(&heights, radius, area).map(|z| (closing, z)));
     }
+    if surfaces.iter().any(|s| !s.0) {
+        surfaces.retain(|s| !s.0);
+    }
+    let surfaces: Vec<f64> = surfaces.into_iter().map(|s| s.1).collect();
     if surfaces.is_empty() {
         return Err(error(path, None, "no snapshot in the second half of the run to find the bed surface from: give --theta"));
     }

@@ -209,7 +209,8 @@ impl Banded<'_> {
     }
 }
 
-/// Buffers for `mean_gradient_response`, one per solver (no allocation in a step).
+/// The k = 0 mode's response to a unit mean gradient, with its buffers (one per solver, so a
+/// step allocates nothing).
 #[derive(Clone, Debug)]
 pub struct MeanGradientResponse {
     pivot: Vec<f64>,

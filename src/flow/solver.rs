@@ -587,7 +587,7 @@ impl ChannelFlow {
     /// U again, added through the implicit step's response to it (`MeanGradientResponse`), so
     /// that the wall keeps its no-slip condition. (A uniform shift, the impulse G Δt added after
     /// the implicit step, slips the wall by that much every substep: its steady laminar G missed
-    /// 3νU/h² by 1.8 % at ν Δt/Δz₀² ≈ 10³, by 0.7 % at a fifth of that Δt.)
+    /// 3νU/h² by 1.8 % at ν Δt/h² = 0.01 on 32 cells at γ = 2, by 0.7 % at a fifth of that Δt.)
     fn hold_bulk_velocity(&mut self, k: usize, dt: f64) {
         let Forcing::BulkVelocity(target) = self.forcing else { return };
         let norm = self.norm();
