@@ -51,6 +51,15 @@ fn laminar_open_channel_is_exact_and_steady() {
     let bulk = g * h * h / (3.0 * nu);
     assert!((flow.bulk_velocity() / bulk - 1.0).abs() < 1e-13, "{} vs {bulk}", flow.bulk_velocity());
     assert!(flow.kinetic_energy_parts().1 < 1e-30 * scale * scale);
+    // The drive is reported as it is, also for a state set from fields (a file) rather than
+    // `set_laminar`: θ and u* are taken from it.
+    assert_eq!(flow.pressure_gradient, g);
+    let mut from_fields = ChannelFlow::new(geometry(8, 8, 16, 0.12, 0.06, h, 0.0, Top::FreeSlip), nu, Forcing::PressureGradient(g));
+    let (u, v, w) = flow.velocity();
+    from_fields.set_velocity(&u, &v, &w);
+    assert_eq!(from_fields.pressure_gradient, g);
+    from_fields.step(StepRule::Fixed(2e-3)).unwrap();
+    assert_eq!(from_fields.pressure_gradient, g);
 }
 
 /// The eigenvalue of the discrete ∂²/∂z² nearest `guess` and its eigenvector, by inverse iteration.

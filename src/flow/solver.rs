@@ -221,7 +221,10 @@ impl ChannelFlow {
             block,
             modes,
             transform,
-            pressure_gradient: 0.0,
+            pressure_gradient: match forcing {
+                Forcing::PressureGradient(g) => g,
+                Forcing::BulkVelocity(_) => 0.0,
+            },
             advection_rate: 0.0,
             time: 0.0,
             step: 0,
@@ -425,6 +428,10 @@ impl ChannelFlow {
             }
             self.advance_modes(k, dt);
             self.hold_bulk_velocity(k, dt);
+        }
+        if let Forcing::PressureGradient(g) = self.forcing {
+            // Reported as it is, whatever the state came from (a file, an older checkpoint).
+            self.pressure_gradient = g;
         }
         self.time += dt;
         self.step += 1;
