@@ -85,6 +85,15 @@ fn check_prints_the_derived_numbers() {
     ] {
         assert!(out.contains(key), "missing `{key}` in:\n{out}");
     }
+    // The bed surface and the bulk solid fraction of the LAMMPS peer's poured bed (measured
+    // 4.18 d and 0.574; a random loose packing of frictional spheres lies near 0.55–0.60).
+    let line = out.lines().find(|l| l.starts_with("bed surface")).unwrap_or_else(|| panic!("no bed surface in:\n{out}"));
+    let number_after = |key: &str| -> f64 {
+        let rest = &line[line.find(key).unwrap_or_else(|| panic!("{key} in {line}")) + key.len()..];
+        rest.split_whitespace().next().unwrap().trim_end_matches(['d', ';']).parse().unwrap()
+    };
+    let (depth, fraction) = (number_after("m = "), number_after("solid fraction "));
+    assert!((4.0..4.4).contains(&depth) && (0.55..0.60).contains(&fraction), "{line}");
     // A flow scene: the steps its fixed Δt gives on its grid.
     let (code, out, err) = bedload(&["check", "scenes/laminar_open_channel.ron"]);
     assert_eq!(code, 0, "{err}");

@@ -67,6 +67,18 @@ pub fn check(scene_path: &Path) -> ExitCode {
             top
         );
     }
+    let heights: Vec<f64> = grains.positions.iter().map(|p| p.z).collect();
+    if let Some(surface) = bedload::analysis::bed::bed_surface(&heights, d.radius, area) {
+        // The bulk of the bed: from the hemispheres' top to a diameter below the surface.
+        let bulk = (surface - 2.0 * d.radius > bed_top)
+            .then(|| slab_solid_fraction(&grains.positions, d.radius, bed_top, surface - 2.0 * d.radius, area));
+        let _ = writeln!(
+            out,
+            "bed surface      z_b = {surface:.4e} m = {:.2} d (half the largest one-diameter solid fraction; analysis::bed){}",
+            surface / (2.0 * d.radius),
+            bulk.map(|f| format!("; solid fraction {f:.3} from the hemispheres' top to z_b − d")).unwrap_or_default()
+        );
+    }
     let _ = writeln!(out, "buoyant gravity  {:.6} m/s² (|g|(1 − ρ_f/ρ_s))", d.buoyant_gravity.length());
     let _ = writeln!(
         out,
