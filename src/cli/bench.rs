@@ -22,13 +22,31 @@ pub fn locate(scene: &Path) -> std::path::PathBuf {
     }
 }
 
+/// The scene's simulation, with a laminar start in place of an initial flow field that has not
+/// been made yet (said once): the cost of a step does not depend on the field (e.g. the full
+/// paper cases, whose field `scenes/paper_open_channel.ron` takes hours to make). Grains from a
+/// file not made yet are refused, as `run` refuses them: they are the work being timed.
+fn bench_simulation(scene_path: &Path) -> Result<Simulation, bedload::systems::simulation::SetupError> {
+    use bedload::setup::checks::{missing_inputs, without_missing_inputs};
+    let (scene, text) = bedload::scene::Scene::from_file(scene_path)?;
+    let missing = missing_inputs(&scene, scene_path);
+    if missing.iter().all(|(field, _)| *field == "flow.initial") && !missing.is_empty() {
+        static SAID: std::sync::Once = std::sync::Once::new();
+        SAID.call_once(|| {
+            eprintln!("note: {} is not made yet; timing from a laminar start instead (a step costs the same)", missing[0].1.display())
+        });
+        return Simulation::new(without_missing_inputs(&scene, &missing), text, scene_path);
+    }
+    Simulation::from_scene_file(scene_path)
+}
+
 pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
     let mut per_step_one_thread = None;
     let mut grains = 0usize;
     let mut scene = None;
     println!("DEM throughput: {} ({} timed steps after 50 warm-up steps)", scene_path.display(), steps);
     for &n in threads {
-        let mut sim = match Simulation::from_scene_file(scene_path).and_then(|mut s| s.set_threads(n).map(|_| s)) {
+        let mut sim = match bench_simulation(scene_path).and_then(|mut s| s.set_threads(n).map(|_| s)) {
             Ok(s) => s,
             Err(e) => {
                 eprintln!("error: {e}");
@@ -77,8 +95,8 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
         }
         let per_simulated_second = seconds / steps as f64 / sim.clock().dem_step;
         println!(
-            "    wall time per simulated second: {per_simulated_second:.0} s ({:.2} h for the scene's {} s)",
-            per_simulated_second * sim.scene.time.duration / 3600.0,
+            "    wall time per simulated second: {per_simulated_second:.0} s ({} for the scene's {} s)",
+            super::check::duration_text(per_simulated_second * sim.scene.time.duration),
             sim.scene.time.duration
         );
         if n == 1 || per_step_one_thread.is_none() {

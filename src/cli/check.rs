@@ -192,7 +192,7 @@ fn flow_cost(sim: &mut Simulation) -> Option<(f64, String)> {
 }
 
 /// Seconds as a person reads them: about 40 s, 12 min, 3.5 h, 27 days.
-fn duration_text(seconds: f64) -> String {
+pub fn duration_text(seconds: f64) -> String {
     match seconds {
         s if s < 1.0 => "under 1 s".into(),
         s if s < 90.0 => format!("about {s:.0} s"),
