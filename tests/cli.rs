@@ -258,3 +258,23 @@ fn a_coupled_run_records_what_it_achieved() {
     // ⟨U⟩ is the scene's bulk velocity; θ at the bed surface is below the wall's.
     assert!((expected.bulk_velocity / 0.05 - 1.0).abs() < 1e-12 && expected.theta_bed < expected.theta_wall, "{expected:?}");
 }
+
+/// `bedload bench` times a coupled scene whose initial field is not made yet from a laminar
+/// start, and says so (the full paper cases' field takes hours to make); grains from a file not
+/// made yet are refused, as `run` refuses them.
+#[test]
+fn bench_times_a_scene_whose_initial_field_is_not_made_yet() {
+    let dir = tempfile::tempdir().unwrap();
+    let tiny = std::fs::read_to_string("scenes/coupled_tiny.ron").unwrap();
+    let scene = dir.path().join("later.ron");
+    std::fs::write(&scene, tiny.replace("field_interval: 0.01,", "field_interval: 0.01, initial: File(path: \"later_flow.h5\"),")).unwrap();
+    let (code, out, err) = bedload(&["bench", "--scene", scene.to_str().unwrap(), "--steps", "20", "--threads", "1"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("later_flow.h5 is not made yet; timing from a laminar start"), "{err}");
+    assert!(out.contains("wall time per simulated second") && out.contains("split by system set"), "{out}");
+    let grains = dir.path().join("nograins.ron");
+    std::fs::write(&grains, tiny.replace("Random(count: 30, z_min: 0.0013, z_max: 0.004)", "Run(path: \"bed.h5\")")).unwrap();
+    let (code, _, err) = bedload(&["bench", "--scene", grains.to_str().unwrap(), "--steps", "20", "--threads", "1"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("bed.h5"), "{err}");
+}
