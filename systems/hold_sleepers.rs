@@ -5,7 +5,7 @@
 
 use super::components::*;
 use super::resources::{DemParameters, QuiescenceState};
-use crate::quiescence::{next_sleep, Sleep, SleepRule};
+use crate::quiescence::{next_sleep, Sleep};
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -17,7 +17,7 @@ pub fn hold_sleepers(
     state: Res<QuiescenceState>,
     mut grains: Query<(&mut Quiescent, &mut Velocity, &mut AngularVelocity, &mut Force, &mut Torque, &Mass, &Radius)>,
 ) {
-    let rule = SleepRule { speed: state.speed, still_steps: state.still_steps, force_band: state.force_band };
+    let rule = state.rule;
     let g = parameters.buoyant_gravity.length();
     for (mut q, mut v, mut w, mut f, mut t, m, r) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
         let (q, v, w, f, t) = (

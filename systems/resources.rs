@@ -72,12 +72,8 @@ pub struct ContactState {
 /// grain sleeps (scene `contact.quiescence`).
 #[derive(Resource, Clone, Debug)]
 pub struct QuiescenceState {
-    /// Still below this speed, |v| and |ω| R (m/s).
-    pub speed: f64,
-    /// Still steps before a grain may fall asleep.
-    pub still_steps: u64,
-    /// The band of the net force as a fraction of m g' (and of the torque, of m g' R).
-    pub force_band: f64,
+    /// When a grain falls asleep and wakes, in steps.
+    pub rule: crate::quiescence::SleepRule,
     /// Asleep, by slot (gathered from `Quiescent` each step).
     pub asleep: Vec<bool>,
     /// Asleep next to an awake grain, by slot (`contact_forces::mark_disturbed`).

@@ -229,9 +229,8 @@ pub fn laden_friction(path: &Path) -> Result<LadenFriction, AnalyzeError> {
     let radius = 0.5 * grains.diameter;
     let area = scene.domain.lx * scene.domain.ly;
     let snapshots = file.group("snapshots").map_err(fail)?;
-    // (closing, z_b) of each snapshot in the window; a closing snapshot repeats the last state,
-    // so it counts only when it is all there is.
-    let mut surfaces = Vec::new();
+    // A closing snapshot repeats the last state, so it counts only when it is all there is.
+    let (mut surfaces, mut closing) = (Vec::new(), Vec::new());
     for name in snapshots.member_names().map_err(fail)? {
         let g = snapshots.group(&name).map_err(fail)?;
         let time: f64 = g.attr("time").and_then(|a| a.read_scalar()).map_err(fail)?;
@@ -240,13 +239,12 @@ pub fn laden_friction(path: &Path) -> Result<LadenFriction, AnalyzeError> {
         }
         let positions: Vec<f64> = g.dataset("position").and_then(|d| d.read_raw()).map_err(fail)?;
         let heights: Vec<f64> = positions.chunks_exact(3).map(|p| p[2]).collect();
-        let closing = g.attr("closing").is_ok();
-        surfaces.extend(crate::analysis::bed::bed_surface(&heights, radius, area).map(|z| (closing, z)));
+        let into = if g.attr("closing").is_ok() { &mut closing } else { &mut surfaces };
+        into.extend(crate::analysis::bed::bed_surface(&heights, radius, area));
     }
-    if surfaces.iter().any(|s| !s.0) {
-        surfaces.retain(|s| !s.0);
+    if surfaces.is_empty() {
+        surfaces = closing;
     }
-    let surfaces: Vec<f64> = surfaces.into_iter().map(|s| s.1).collect();
     if surfaces.is_empty() {
         return Err(error(path, None, "no snapshot in the second half of the run to find the bed surface from: give --theta"));
     }
@@ -289,11 +287,16 @@ pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, pl
         let opened = hdf5::File::open(file).ok();
         let stored = opened.as_ref().and_then(|f| f.attr("theta").ok()).and_then(|a| a.read_scalar::<f64>().ok());
         let coupled = opened.as_ref().is_some_and(|f| f.link_exists("statistics"));
-        let friction = if coupled { Some(laden_friction(file)?) } else { None };
-        let theta = match (thetas.map(|t| t[k]), stored, friction) {
-            (Some(t), _, _) | (None, Some(t), _) => t,
-            (None, None, Some(f)) => f.theta_bed,
-            (None, None, None) => return Err(error(file, None, "no `theta` attribute in the file: give --theta, one value per file")),
+        // A run whose θ is given or stored is reported without its friction if that cannot be
+        // found (too short a run); otherwise θ comes from it and its failure is the answer.
+        let friction = if coupled { Some(laden_friction(file)) } else { None };
+        let (theta, friction) = match (thetas.map(|t| t[k]).or(stored), friction) {
+            (Some(t), f) => (t, f.and_then(Result::ok)),
+            (None, Some(f)) => {
+                let f = f?;
+                (f.theta_bed, Some(f))
+            }
+            (None, None) => return Err(error(file, None, "no `theta` attribute in the file: give --theta, one value per file")),
         };
         // (activity fit, flux, skewness of u and w, P(w ≥ 0)/P(w < 0)): a coupled run's from the
         // statistics it recorded as it ran (all samples, as for the others), others' from snapshots.

@@ -22,22 +22,19 @@ pub fn locate(scene: &Path) -> std::path::PathBuf {
     }
 }
 
-/// The scene's simulation, with a laminar start in place of an initial flow field that has not
-/// been made yet (said once): the cost of a step does not depend on the field (e.g. the full
+/// The scene to time, with a laminar start in place of an initial flow field that has not been
+/// made yet (said in a note): the cost of a step does not depend on the field (e.g. the full
 /// paper cases, whose field `scenes/paper_open_channel.ron` takes hours to make). Grains from a
-/// file not made yet are refused, as `run` refuses them: they are the work being timed.
-fn bench_simulation(scene_path: &Path) -> Result<Simulation, bedload::systems::simulation::SetupError> {
+/// file not made yet are refused when the simulation is built, as `run` refuses them: they are
+/// the work being timed.
+fn bench_scene(scene_path: &Path) -> Result<(bedload::scene::Scene, String), bedload::scene::SceneError> {
     use bedload::setup::checks::{missing_inputs, without_missing_inputs};
     let (scene, text) = bedload::scene::Scene::from_file(scene_path)?;
-    let missing = missing_inputs(&scene, scene_path);
-    if missing.iter().all(|(field, _)| *field == "flow.initial") && !missing.is_empty() {
-        static SAID: std::sync::Once = std::sync::Once::new();
-        SAID.call_once(|| {
-            eprintln!("note: {} is not made yet; timing from a laminar start instead (a step costs the same)", missing[0].1.display())
-        });
-        return Simulation::new(without_missing_inputs(&scene, &missing), text, scene_path);
+    let missing: Vec<_> = missing_inputs(&scene, scene_path).into_iter().filter(|(field, _)| *field == "flow.initial").collect();
+    if let Some((_, file)) = missing.first() {
+        eprintln!("note: {} is not made yet; timing from a laminar start instead (a step costs the same)", file.display());
     }
-    Simulation::from_scene_file(scene_path)
+    Ok((without_missing_inputs(&scene, &missing), text))
 }
 
 pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
@@ -45,8 +42,16 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
     let mut grains = 0usize;
     let mut scene = None;
     println!("DEM throughput: {} ({} timed steps after 50 warm-up steps)", scene_path.display(), steps);
+    let (timed, text) = match bench_scene(scene_path) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
     for &n in threads {
-        let mut sim = match bench_simulation(scene_path).and_then(|mut s| s.set_threads(n).map(|_| s)) {
+        let built = Simulation::new(timed.clone(), text.clone(), scene_path);
+        let mut sim = match built.and_then(|mut s| s.set_threads(n).map(|_| s)) {
             Ok(s) => s,
             Err(e) => {
                 eprintln!("error: {e}");

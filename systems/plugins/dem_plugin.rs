@@ -78,9 +78,11 @@ impl Plugin for DemPlugin {
         });
         if let Some(q) = scene.contact.quiescence {
             world.insert_resource(QuiescenceState {
-                speed: q.speed,
-                still_steps: (q.still_time / derived.dem_step).ceil().max(1.0) as u64,
-                force_band: q.force_band,
+                rule: crate::quiescence::SleepRule {
+                    speed: q.speed,
+                    still_steps: (q.still_time / derived.dem_step).ceil().max(1.0) as u64,
+                    force_band: q.force_band,
+                },
                 asleep: vec![false; n],
                 disturbed: vec![false; n],
                 fixed_forces: vec![DVec3::ZERO; n],
@@ -187,7 +189,7 @@ fn save_sleepers(saved: &mut crate::systems::saved_state::SavedState) {
             c.put_vectors("quiescence.contact_forces", &contact.forces);
             c.put_vectors("quiescence.contact_torques", &contact.torques);
             c.put_integers("quiescence.evaluated_build", q.evaluated_build);
-            let terms = &world.resource::<ContactState>().terms.pairs;
+            let terms = &contact.terms.pairs;
             let (force, arm): (Vec<DVec3>, Vec<DVec3>) = terms.iter().map(|t| (t.force, t.arm)).unzip();
             c.put_vectors("quiescence.term_force", &force);
             c.put_vectors("quiescence.term_arm", &arm);
