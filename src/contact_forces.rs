@@ -43,6 +43,9 @@ pub struct Sleepers<'a> {
     pub fixed_torques: &'a mut [DVec3],
     /// Evaluate every contact this time.
     pub full: bool,
+    /// When not `full`: the grains that are not skipped (awake, or asleep and disturbed),
+    /// ascending, if they are few enough to be visited one by one rather than in a full pass.
+    pub listed: Option<&'a [u32]>,
 }
 
 /// The coefficients of the three kinds of contact.
@@ -117,10 +120,11 @@ pub fn contact_forces(
 ) -> ContactStats {
     let pairs = lists.grains.index.len();
     terms.pairs.resize(pairs, SlotTerm::default());
-    let (asleep, disturbed, full, fixed_forces, fixed_torques): (&[bool], &[bool], bool, &mut [DVec3], &mut [DVec3]) = match sleepers {
-        Some(s) => (s.asleep, s.disturbed, s.full, s.fixed_forces, s.fixed_torques),
-        None => (&[], &[], true, &mut [], &mut []),
-    };
+    let (asleep, disturbed, full, fixed_forces, fixed_torques, listed): (&[bool], &[bool], bool, &mut [DVec3], &mut [DVec3], _) =
+        match sleepers {
+            Some(s) => (s.asleep, s.disturbed, s.full, s.fixed_forces, s.fixed_torques, s.listed.filter(|_| !s.full)),
+            None => (&[], &[], true, &mut [], &mut [], None),
+        };
     let setting = Setting { grains, bed, periodic, kinds, history_dt, asleep, disturbed };
     let rows = &mut lists.grains;
     let bed_rows = &mut lists.bed;
@@ -141,20 +145,16 @@ pub fn contact_forces(
         torques: &mut *torques,
     };
     // Without sleepers the pass is today's, instruction for instruction.
-    let stats = match (setting.asleep.is_empty(), full) {
-        (true, _) => own_contacts::<false, false>(&setting, block),
-        (false, true) => own_contacts::<true, false>(&setting, block),
-        (false, false) => own_contacts::<true, true>(&setting, block),
+    let stats = match (setting.asleep.is_empty(), full, listed) {
+        (true, _, _) => own_contacts::<false, false>(&setting, block),
+        (false, true, _) => own_contacts::<true, false>(&setting, block),
+        (false, false, Some(grains)) => listed_contacts(&setting, block, grains),
+        (false, false, None) => own_contacts::<true, true>(&setting, block),
     };
 
     // Pass 2: the reactions of the pairs where a grain is the second one, in slot order.
     let (terms, rows) = (&*terms, &lists.grains);
-    // Without sleepers `full` holds, so the slices are never indexed.
-    let skipped = |j: usize| !full && asleep[j] && !disturbed[j];
-    forces.par_iter_mut().zip(torques.par_iter_mut()).enumerate().with_min_len(512).for_each(|(j, (force, torque))| {
-        if skipped(j) {
-            return;
-        }
+    let reactions = |j: usize, force: &mut DVec3, torque: &mut DVec3| {
         let rj = grains.radii[j];
         for &s in rows.reverse(j) {
             let s = s as usize;
@@ -162,6 +162,20 @@ pub fn contact_forces(
             let term = &terms.pairs[s];
             *force -= term.force;
             *torque -= (rj - term.half_overlap) * term.arm;
+        }
+    };
+    if let Some(listed) = listed {
+        for &j in listed {
+            let j = j as usize;
+            reactions(j, &mut forces[j], &mut torques[j]);
+        }
+        return stats;
+    }
+    // Without sleepers `full` holds, so the slices are never indexed.
+    let skipped = |j: usize| !full && asleep[j] && !disturbed[j];
+    forces.par_iter_mut().zip(torques.par_iter_mut()).enumerate().with_min_len(512).for_each(|(j, (force, torque))| {
+        if !skipped(j) {
+            reactions(j, force, torque);
         }
     });
     stats
@@ -247,7 +261,7 @@ impl<'a> Block<'a> {
 /// Pass 1 over a block: halve it until it is small, then evaluate its grains in order.
 /// `QUIET`: the scene has quiescence (keep the fixed-contact sums); `SKIP`: leave sleeping
 /// contacts unevaluated.
-fn own_contacts<const QUIET: bool, const SKIP: bool>(setting: &Setting, block: Block) -> ContactStats {
+fn own_contacts<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block: Block) -> ContactStats {
     const LEAF: usize = 256;
     let n = block.forces.len();
     if n > LEAF {
@@ -256,33 +270,51 @@ fn own_contacts<const QUIET: bool, const SKIP: bool>(setting: &Setting, block: B
         return ContactStats::merge(a, b);
     }
     let mut stats = ContactStats { worst_grain: block.first, ..Default::default() };
-    let (pair_base, bed_base) = (block.pair_start[block.first] as usize, block.bed_start[block.first] as usize);
     for k in 0..n {
         let i = block.first + k;
-        let pairs = block.pair_start[i] as usize..block.pair_start[i + 1] as usize;
-        let beds = block.bed_start[i] as usize..block.bed_start[i + 1] as usize;
         if SKIP && setting.asleep[i] && !setting.disturbed[i] {
             // Nothing around it moved: its force and torque stand as they are.
             continue;
         }
-        let fixed = if QUIET { Some((&mut block.fixed_forces[k], &mut block.fixed_torques[k])) } else { None };
-        let grain = one_grain::<SKIP>(
-            setting,
-            i,
-            &block.pair_index[pairs.clone()],
-            &mut block.pair_history[pairs.start - pair_base..pairs.end - pair_base],
-            &mut block.pair_terms[pairs.start - pair_base..pairs.end - pair_base],
-            &block.bed_index[beds.clone()],
-            &mut block.bed_history[beds.start - bed_base..beds.end - bed_base],
-            &mut block.wall_history[k],
-            &mut block.lid_history[k],
-            fixed,
-        );
-        block.forces[k] = grain.0;
-        block.torques[k] = grain.1;
-        stats = ContactStats::merge(stats, grain.2);
+        stats = ContactStats::merge(stats, evaluate::<QUIET, SKIP>(setting, &mut block, k));
     }
     stats
+}
+
+/// Pass 1 over the listed grains alone, one by one (few grains awake or disturbed among
+/// sleepers); the same evaluations as `own_contacts::<true, true>`.
+fn listed_contacts(setting: &Setting, mut all: Block, listed: &[u32]) -> ContactStats {
+    debug_assert_eq!(all.first, 0);
+    let mut stats = ContactStats::default();
+    for &i in listed {
+        stats = ContactStats::merge(stats, evaluate::<true, true>(setting, &mut all, i as usize));
+    }
+    stats
+}
+
+/// Grain `block.first + k`: its contacts evaluated into the block's slots, its force and torque.
+#[inline(always)]
+fn evaluate<const QUIET: bool, const SKIP: bool>(setting: &Setting, block: &mut Block, k: usize) -> ContactStats {
+    let i = block.first + k;
+    let (pair_base, bed_base) = (block.pair_start[block.first] as usize, block.bed_start[block.first] as usize);
+    let pairs = block.pair_start[i] as usize..block.pair_start[i + 1] as usize;
+    let beds = block.bed_start[i] as usize..block.bed_start[i + 1] as usize;
+    let fixed = if QUIET { Some((&mut block.fixed_forces[k], &mut block.fixed_torques[k])) } else { None };
+    let grain = one_grain::<SKIP>(
+        setting,
+        i,
+        &block.pair_index[pairs.clone()],
+        &mut block.pair_history[pairs.start - pair_base..pairs.end - pair_base],
+        &mut block.pair_terms[pairs.start - pair_base..pairs.end - pair_base],
+        &block.bed_index[beds.clone()],
+        &mut block.bed_history[beds.start - bed_base..beds.end - bed_base],
+        &mut block.wall_history[k],
+        &mut block.lid_history[k],
+        fixed,
+    );
+    block.forces[k] = grain.0;
+    block.torques[k] = grain.1;
+    grain.2
 }
 
 /// Grain i against its own row of grains, its hemispheres, the wall and the lid. With `fixed`,
@@ -419,17 +451,28 @@ fn touching(d: DVec3, reach: f64) -> Option<(DVec3, f64)> {
 }
 
 /// Mark every sleeping grain that has an awake grain among its neighbours (either side of the
-/// half list) as disturbed; the others are skipped by the contact pass. Serial: it visits only
-/// the awake grains' rows and the sleepers' reverse slots that point at them.
-pub fn mark_disturbed(lists: &NeighbourLists, asleep: &[bool], disturbed: &mut [bool]) {
+/// half list) as disturbed; the others are skipped by the contact pass. The awake grains are
+/// marked too, and every marked grain is listed in `marked`, ascending: the grains the contact
+/// pass evaluates. Serial: it visits only the awake grains' rows and the sleepers' reverse
+/// slots that point at them.
+pub fn mark_disturbed(lists: &NeighbourLists, asleep: &[bool], disturbed: &mut [bool], marked: &mut Vec<u32>) {
     disturbed.fill(false);
+    marked.clear();
+    let mut mark = |j: usize| {
+        if !disturbed[j] {
+            disturbed[j] = true;
+            marked.push(j as u32);
+        }
+    };
     let rows = &lists.grains;
     for a in (0..asleep.len()).filter(|&a| !asleep[a]) {
+        mark(a);
         for &j in &rows.index[rows.start[a] as usize..rows.start[a + 1] as usize] {
-            disturbed[j as usize] = true;
+            mark(j as usize);
         }
         for &s in rows.reverse(a) {
-            disturbed[rows.row_of[s as usize] as usize] = true;
+            mark(rows.row_of[s as usize] as usize);
         }
     }
+    marked.sort_unstable();
 }

@@ -23,7 +23,9 @@ fn main() -> ExitCode {
         Command::Check { scene } => cli::check::check(&scene),
         Command::Export { run, format, snapshot, out } => cli::export::export(&run, &format, snapshot, &out),
         Command::Bench { flow: Some(size), steps, threads, .. } => cli::bench::flow_step(&size, steps, &threads),
-        Command::Bench { scene, steps, threads, flow: None } => cli::bench::run(&cli::bench::locate(&scene), steps, &threads),
+        Command::Bench { scene, steps, warm_up, threads, flow: None } => {
+            cli::bench::run(&cli::bench::locate(&scene), steps, warm_up, &threads)
+        }
         Command::Analyze { what } => cli::analyze_report::analyze(what),
     }
 }

@@ -2,8 +2,9 @@
 //! each grain's force and torque; flags overlaps beyond the scene's limit.
 
 use super::components::*;
-use super::resources::{Clock, ContactState, DemParameters, Health, QuiescenceState, RunFailure};
-use crate::contact_forces::{contact_forces as kernel, mark_disturbed, GrainArrays, Sleepers};
+use super::gather_sleepers::SPARSE_FRACTION;
+use super::resources::{ActiveRows, Clock, ContactState, DemParameters, Health, QuiescenceState, RunFailure};
+use crate::contact_forces::{contact_forces as kernel, GrainArrays, Sleepers};
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
@@ -14,25 +15,17 @@ pub fn apply_contact_forces(
     clock: Res<Clock>,
     mut health: ResMut<Health>,
     mut quiescence: Option<ResMut<QuiescenceState>>,
-    mut grains: Query<(Entity, &GrainIndex, &mut Force, &mut Torque)>,
+    active: Option<Res<ActiveRows>>,
+    mut grains: Query<(Entity, &GrainIndex, &mut Force, &mut Torque, Option<&Quiescent>)>,
 ) {
     let state = &mut *state;
-    // After a rebuild of the lists the kept terms of sleeping pairs are gone: evaluate all.
-    let builds = state.lists.builds;
-    let sleepers = quiescence.as_deref_mut().map(|q| {
-        // With no sleeper there is nothing to skip (nor to mark).
-        let full = !state.primed || q.evaluated_build != Some(builds) || q.count == 0;
-        q.evaluated_build = Some(builds);
-        if !full {
-            mark_disturbed(&state.lists, &q.asleep, &mut q.disturbed);
-        }
-        Sleepers {
-            asleep: &q.asleep,
-            disturbed: &q.disturbed,
-            fixed_forces: &mut q.fixed_forces,
-            fixed_torques: &mut q.fixed_torques,
-            full,
-        }
+    let sleepers = quiescence.as_deref_mut().map(|q| Sleepers {
+        asleep: &q.asleep,
+        disturbed: &q.disturbed,
+        fixed_forces: &mut q.fixed_forces,
+        fixed_torques: &mut q.fixed_torques,
+        full: q.full,
+        listed: (q.marked.len() * SPARSE_FRACTION <= q.asleep.len()).then_some(q.marked.as_slice()),
     });
     let history_dt = if state.primed { clock.dem_step } else { 0.0 };
     // The step in progress: the clock advances at the end of the step.
@@ -59,16 +52,25 @@ pub fn apply_contact_forces(
     let worst = state.stats.worst_grain as u32;
     let fail = state.stats.max_overlap_ratio > parameters.max_overlap_fraction;
     let (forces, torques) = (&state.forces, &state.torques);
-    for (entities, index, mut f, mut t) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
-        f.bypass_change_detection()
-            .par_iter_mut()
-            .zip(t.bypass_change_detection().par_iter_mut())
-            .zip(index.par_iter())
-            .with_min_len(1024)
-            .for_each(|((f, t), index)| {
-                f.0 += forces[index.0 as usize];
-                t.0 += torques[index.0 as usize];
-            });
+    for (entities, index, mut f, mut t, quiescent) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
+        let (f, t) = (f.bypass_change_detection(), t.bypass_change_detection());
+        let add = |f: &mut Force, t: &mut Torque, slot: &GrainIndex| {
+            f.0 += forces[slot.0 as usize];
+            t.0 += torques[slot.0 as usize];
+        };
+        match ActiveRows::of(&active, index.len()) {
+            Some(rows) => rows.iter().map(|&p| p as usize).for_each(|p| add(&mut f[p], &mut t[p], &index[p])),
+            None => f
+                .par_iter_mut()
+                .zip(t.par_iter_mut())
+                .zip(index.par_iter().zip(quiescent_rows(quiescent, index.len(), |q| q.idle)))
+                .with_min_len(1024)
+                .for_each(|((f, t), (slot, idle))| {
+                    if !idle {
+                        add(f, t, slot);
+                    }
+                }),
+        }
         if let Some(p) = fail.then(|| index.iter().position(|i| i.0 == worst)).flatten() {
             health.report(RunFailure {
                 step,

@@ -3,6 +3,8 @@
 
 use bevy_ecs::prelude::*;
 use glam::DVec3;
+use rayon::iter::Either;
+use rayon::prelude::*;
 
 /// Centre (m), wrapped into the periodic box in x and y.
 #[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
@@ -68,6 +70,9 @@ pub struct FluidAtParticle {
 pub struct HydrodynamicImpulse {
     /// Σ F Δt_p of the hydrodynamic forces in this flow step (N s).
     pub impulse: DVec3,
+    /// Their F Δt_p in the grain's last evaluated substep (N s): what an idle sleeper, whose
+    /// forces are not evaluated again, adds to `impulse` in each substep it is idle.
+    pub last_step: DVec3,
 }
 
 /// The velocity gradient g[i][k] = ∂u_i/∂x_k and the fluid acceleration Du/Dt = ∂u/∂t + (u·∇)u
@@ -92,4 +97,26 @@ pub struct Quiescent {
     pub asleep: bool,
     /// Consecutive steps with |v| and |ω| R below the rule's speed.
     pub still_steps: u64,
+    /// Asleep through the last substep in which its forces were evaluated, so they were
+    /// evaluated at rest (`hold_sleepers` sets it).
+    pub settled: bool,
+    /// Idle in this substep: settled, and nothing else that sets its forces has changed since
+    /// they were last evaluated (no awake neighbour, the same frozen field, the same neighbour
+    /// lists). Its forces and its sleep would come out as they are, bit for bit, so the
+    /// per-grain systems pass it by (`gather_sleepers` sets it every substep). Neither flag is
+    /// saved: a restored run evaluates every grain once, which sets them again.
+    pub idle: bool,
+}
+
+/// Per row of a table, `flag` of its grain's `Quiescent` (`|q| q.idle`, `|q| q.asleep`);
+/// false for every row of a scene without quiescence.
+pub fn quiescent_rows(
+    quiescent: Option<&[Quiescent]>,
+    rows: usize,
+    flag: fn(&Quiescent) -> bool,
+) -> impl IndexedParallelIterator<Item = bool> + '_ {
+    match quiescent {
+        Some(q) => Either::Left(q.par_iter().map(flag)),
+        None => Either::Right(rayon::iter::repeat_n(false, rows)),
+    }
 }

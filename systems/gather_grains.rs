@@ -4,10 +4,12 @@
 //! force, so that contact damping sees an estimate of v_{n+1} rather than v_{n+½}.
 //!
 //! Grains are spawned in slot order, so a table normally holds slots in order and the copy
-//! runs in parallel; any other layout falls back to a serial scatter by slot.
+//! runs in parallel; any other layout falls back to a serial scatter by slot. When the last
+//! substep visited only its active rows (`ActiveRows`), only those can have moved or changed,
+//! and only those are copied.
 
 use super::components::*;
-use super::resources::{Clock, ContactState, DemParameters};
+use super::resources::{ActiveRows, Clock, ContactState, DemParameters};
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -18,6 +20,7 @@ pub fn gather_grains(
     mut state: ResMut<ContactState>,
     parameters: Res<DemParameters>,
     clock: Res<Clock>,
+    active: Option<Res<ActiveRows>>,
     grains: Query<(&GrainIndex, &Position, &Velocity, &AngularVelocity, &Force, &Torque, &Mass)>,
 ) {
     let state = &mut *state;
@@ -26,6 +29,14 @@ pub fn gather_grains(
         (v.0 + (half / m.mass) * f.0, w.0 + (half / m.inertia) * t.0)
     };
     for (index, x, v, w, f, t, m) in grains.contiguous_iter().expect("grain components are table-stored") {
+        if let Some(rows) = ActiveRows::of(&active, index.len()) {
+            for &p in rows {
+                let (p, i) = (p as usize, index[p as usize].0 as usize);
+                state.positions[i] = x[p].0;
+                (state.velocities[i], state.angular_velocities[i]) = predicted(&v[p], &w[p], &f[p], &t[p], &m[p]);
+            }
+            continue;
+        }
         let first = index.first().map_or(0, |i| i.0 as usize);
         let in_order = first + index.len() <= state.positions.len() && index.par_iter().enumerate().all(|(p, i)| i.0 as usize == first + p);
         if in_order {

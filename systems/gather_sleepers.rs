@@ -1,19 +1,103 @@
-//! Copy which grains sleep into the slot array the contact pass reads (scenes with
-//! `contact.quiescence`).
+//! Which grains sleep, which of them are idle this substep, and the rows the per-grain systems
+//! visit (scenes with `contact.quiescence`). After the neighbour update, so that a rebuild of
+//! the lists is known.
 
 use super::components::{GrainIndex, Quiescent};
-use super::resources::QuiescenceState;
+use super::resources::{ActiveRows, ContactState, FrozenFlow, QuiescenceState};
+use crate::contact_forces::mark_disturbed;
 use bevy_ecs::prelude::*;
 
-/// `Neighbours`: `Quiescent::asleep` into `QuiescenceState::asleep` by slot, and the count.
-pub fn gather_sleepers(mut state: ResMut<QuiescenceState>, grains: Query<(&GrainIndex, &Quiescent)>) {
-    let state = &mut *state;
-    let mut count = 0;
-    for (index, quiescent) in grains.contiguous_iter().expect("grain components are table-stored") {
-        for (i, q) in index.iter().zip(quiescent) {
-            state.asleep[i.0 as usize] = q.asleep;
-            count += q.asleep as u64;
+/// Visit only the active rows (and evaluate only the listed contacts) when they are at most one
+/// in this many grains; above it a full pass, which runs in parallel, costs about as much.
+pub const SPARSE_FRACTION: usize = 8;
+
+/// `Neighbours`: `Quiescent::asleep` into `QuiescenceState::asleep` by slot, and the count; the
+/// sleepers next to an awake grain (`disturbed`, and with the awake ones in `marked`);
+/// `Quiescent::idle` for every grain; and the rows that are not idle (`ActiveRows`).
+///
+/// A grain's sleep changes only where the last substep's systems visited it, and a grain is
+/// idle unless it is awake, fell asleep in the last substep, or is disturbed now. So when the
+/// last substep visited only its active rows, this one starts from them and the disturbed
+/// grains, and never looks at the idle bulk of the bed.
+pub fn gather_sleepers(
+    mut state: ResMut<QuiescenceState>,
+    mut active: ResMut<ActiveRows>,
+    contact: Res<ContactState>,
+    flow: Option<Res<FrozenFlow>>,
+    mut grains: Query<(&GrainIndex, &mut Quiescent)>,
+) {
+    let (state, active) = (&mut *state, &mut *active);
+    let tables = grains.contiguous_iter().expect("grain components are table-stored").count();
+    let grain_count = state.asleep.len();
+    let follow_on = active.sparse && tables == 1;
+    if follow_on {
+        let (index, quiescent) = grains.contiguous_iter().expect("grain components are table-stored").next().expect("one table");
+        for &p in &active.rows {
+            let (slot, asleep) = (index[p as usize].0 as usize, quiescent[p as usize].asleep);
+            state.count = state.count + asleep as u64 - state.asleep[slot] as u64;
+            state.asleep[slot] = asleep;
         }
+    } else {
+        let mut count = 0;
+        for (index, quiescent) in grains.contiguous_iter().expect("grain components are table-stored") {
+            for (i, q) in index.iter().zip(quiescent) {
+                state.asleep[i.0 as usize] = q.asleep;
+                count += q.asleep as u64;
+            }
+        }
+        state.count = count;
     }
-    state.count = count;
+    // After a rebuild the kept terms of sleeping pairs belong to the old lists: evaluate all.
+    // With no sleeper there is nothing to skip, nor to mark.
+    let builds = contact.lists.builds;
+    state.full = !contact.primed || state.evaluated_build != Some(builds) || state.count == 0;
+    state.evaluated_build = Some(builds);
+    if !state.full {
+        mark_disturbed(&contact.lists, &state.asleep, &mut state.disturbed, &mut state.marked);
+    }
+    // A new field changes every grain's fluid forces; a run just built or restored has not
+    // evaluated the forces that an idle grain keeps.
+    let anew = state.full || !state.evaluated_since_built || flow.is_some_and(|f| f.fresh);
+    state.evaluated_since_built = true;
+    let disturbed = &state.disturbed;
+    if anew || !follow_on {
+        // Every grain: its flag, and the rows that are not idle, from a full pass.
+        let single = tables == 1;
+        active.rows.clear();
+        for (index, mut quiescent) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
+            active.table_rows = index.len();
+            for (p, (i, q)) in index.iter().zip(quiescent.bypass_change_detection()).enumerate() {
+                q.idle = !anew && q.settled && !disturbed[i.0 as usize];
+                if single && !q.idle {
+                    active.rows.push(p as u32);
+                }
+            }
+            if single {
+                // Slot to row, for the disturbed grains of the next substeps.
+                active.row_of_slot.resize(grain_count, 0);
+                for (p, i) in index.iter().enumerate() {
+                    active.row_of_slot[i.0 as usize] = p as u32;
+                }
+            }
+        }
+        active.sparse = single && !anew && active.rows.len() * SPARSE_FRACTION <= grain_count;
+        return;
+    }
+    // From the last substep's rows: those still awake or not yet settled, then the disturbed.
+    let (_, mut quiescent) = grains.contiguous_iter_mut().expect("grain components are table-stored").next().expect("one table");
+    let quiescent = quiescent.bypass_change_detection();
+    let ActiveRows { rows, row_of_slot, .. } = active;
+    rows.retain(|&p| {
+        let q = &mut quiescent[p as usize];
+        q.idle = q.settled;
+        !q.idle
+    });
+    for &slot in &state.marked {
+        let p = row_of_slot[slot as usize];
+        quiescent[p as usize].idle = false;
+        rows.push(p);
+    }
+    rows.sort_unstable();
+    rows.dedup();
+    active.sparse = active.rows.len() * SPARSE_FRACTION <= grain_count;
 }

@@ -7,17 +7,22 @@
 //! field's freshness.
 
 use super::components::{FluidDerivativesAtParticle, Position};
-use super::resources::FrozenFlow;
+use super::resources::{ActiveRows, FrozenFlow};
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 use rayon::prelude::*;
 
 /// `Interpolate`: the velocity gradient and Du/Dt at the grains that need them.
-pub fn interpolate_fluid_derivatives(flow: Res<FrozenFlow>, mut grains: Query<(&Position, &mut FluidDerivativesAtParticle)>) {
+pub fn interpolate_fluid_derivatives(
+    flow: Res<FrozenFlow>,
+    active: Option<Res<ActiveRows>>,
+    mut grains: Query<(&Position, &mut FluidDerivativesAtParticle)>,
+) {
     let (fresh, tolerance2) = (flow.fresh, flow.tolerance * flow.tolerance);
     let f = &*flow;
     for (x, mut out) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
-        out.bypass_change_detection().par_iter_mut().zip(x.par_iter()).with_min_len(64).for_each(|(out, x)| {
+        let out = out.bypass_change_detection();
+        let update = |out: &mut FluidDerivativesAtParticle, x: &Position| {
             if !(fresh || (x.0 - out.at).length_squared() > tolerance2) {
                 return;
             }
@@ -32,6 +37,11 @@ pub fn interpolate_fluid_derivatives(flow: Res<FrozenFlow>, mut grains: Query<(&
                 _ => DVec3::ZERO,
             };
             *out = FluidDerivativesAtParticle { gradient: g, acceleration: local + convective, at: x.0 };
-        });
+        };
+        // An idle grain (not among the active rows) neither moved nor sees a new field.
+        match ActiveRows::of(&active, x.len()) {
+            Some(rows) => rows.iter().for_each(|&p| update(&mut out[p as usize], &x[p as usize])),
+            None => out.par_iter_mut().zip(x.par_iter()).with_min_len(64).for_each(|(out, x)| update(out, x)),
+        }
     }
 }

@@ -78,6 +78,9 @@ pub struct QuiescenceState {
     pub asleep: Vec<bool>,
     /// Asleep next to an awake grain, by slot (`contact_forces::mark_disturbed`).
     pub disturbed: Vec<bool>,
+    /// The awake slots and those marked in `disturbed`, ascending (kept allocated from substep
+    /// to substep): the grains whose contacts are evaluated when not `full`.
+    pub marked: Vec<u32>,
     /// Fixed-contact force of each grain when last evaluated (N), by slot.
     pub fixed_forces: Vec<DVec3>,
     /// Fixed-contact torque of each grain when last evaluated (N m), by slot.
@@ -87,6 +90,36 @@ pub struct QuiescenceState {
     pub evaluated_build: Option<u64>,
     /// Grains asleep now.
     pub count: u64,
+    /// Every contact is evaluated in this substep (`gather_sleepers`: after a rebuild of the
+    /// lists, before the first evaluation, or with no sleeper).
+    pub full: bool,
+    /// The forces have been evaluated since the simulation was built or restored: what an idle
+    /// grain keeps (its fluid forces' last impulse, its kept force) is current.
+    pub evaluated_since_built: bool,
+}
+
+/// The rows of the grain table that the per-grain systems visit, when few are not idle (scenes
+/// with `contact.quiescence`; `gather_sleepers` sets it). In a substep, the systems before
+/// `gather_sleepers` see the rows of the last substep, which hold every grain that moved or
+/// changed state since; the systems after it see this substep's. Rows ascend, so every visit
+/// keeps the order of a full pass. When not `sparse`, every row is visited.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct ActiveRows {
+    /// The rows to visit, ascending (kept allocated from substep to substep).
+    pub rows: Vec<u32>,
+    /// The rows of the table they belong to.
+    pub table_rows: usize,
+    /// The row of each grain slot in that table.
+    pub row_of_slot: Vec<u32>,
+    /// Visit `rows` only.
+    pub sparse: bool,
+}
+
+impl ActiveRows {
+    /// The rows to visit in a table of `table_rows` rows, or `None` for all of them.
+    pub fn of<'a>(active: &'a Option<Res<'_, ActiveRows>>, table_rows: usize) -> Option<&'a [u32]> {
+        active.as_deref().filter(|a| a.sparse && a.table_rows == table_rows).map(|a| a.rows.as_slice())
+    }
 }
 
 /// The largest displacement of any grain in the current step (m), from the drift; the

@@ -83,6 +83,15 @@ impl CheckpointPlan {
     }
 }
 
+/// The grains may have been changed between two runs (a test that throws one), where the rows
+/// the last substep visited (`ActiveRows`) cannot see it: the first substep of a run visits
+/// them all, which finds every change.
+fn visit_every_grain_once(world: &mut World) {
+    if let Some(mut active) = world.get_resource_mut::<ActiveRows>() {
+        active.sparse = false;
+    }
+}
+
 /// The checkpoint file of a run file: `run.h5` → `run.checkpoint.h5`.
 pub fn checkpoint_path_for(output: &Path) -> PathBuf {
     let stem = output.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
@@ -468,6 +477,7 @@ impl Simulation {
         mut progress: impl FnMut(&World) + Send,
     ) -> Result<(), RunFailure> {
         let Simulation { world, stages, saved, pool, checkpoints, scene_text, stop, .. } = self;
+        visit_every_grain_once(world);
         pool.install(|| {
             while go_on(world) {
                 stages.step(world);
@@ -519,6 +529,7 @@ impl Simulation {
         }
         let coupled = self.world.contains_resource::<CouplingClock>();
         let mut seconds = vec![0.0; parts.len()];
+        visit_every_grain_once(&mut self.world);
         let Simulation { world, pool, .. } = self;
         pool.install(|| {
             for _ in 0..steps {

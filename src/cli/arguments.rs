@@ -82,6 +82,10 @@ pub enum Command {
         /// DEM steps (or flow steps with `--flow`) timed per thread count.
         #[arg(long, default_value_t = 2000)]
         steps: u64,
+        /// DEM steps run before the timing starts (e.g. for grains of a scene with
+        /// quiescence to fall asleep: they all start awake).
+        #[arg(long, default_value_t = 50)]
+        warm_up: u64,
         /// Thread counts to time, comma-separated.
         #[arg(long, value_delimiter = ',', default_value = "1,2")]
         threads: Vec<usize>,

@@ -37,11 +37,11 @@ fn bench_scene(scene_path: &Path) -> Result<(bedload::scene::Scene, String), bed
     Ok((without_missing_inputs(&scene, &missing), text))
 }
 
-pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
+pub fn run(scene_path: &Path, steps: u64, warm_up: u64, threads: &[usize]) -> ExitCode {
     let mut per_step_one_thread = None;
     let mut grains = 0usize;
     let mut scene = None;
-    println!("DEM throughput: {} ({} timed steps after 50 warm-up steps)", scene_path.display(), steps);
+    println!("DEM throughput: {} ({steps} timed steps after {warm_up} warm-up steps)", scene_path.display());
     let (timed, text) = match bench_scene(scene_path) {
         Ok(s) => s,
         Err(e) => {
@@ -61,7 +61,7 @@ pub fn run(scene_path: &Path, steps: u64, threads: &[usize]) -> ExitCode {
         grains = sim.contact_state().positions.len();
         // Timed in twenty pieces, to sample how many grains sleep (scenes with quiescence).
         let mut asleep_sum = 0u64;
-        let result = sim.run_steps(50).and_then(|_| {
+        let result = sim.run_steps(warm_up).and_then(|_| {
             let started = Instant::now();
             let piece = steps.div_ceil(20).max(1);
             let mut done = 0;

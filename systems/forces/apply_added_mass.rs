@@ -4,10 +4,9 @@
 
 use super::{add_hydrodynamic, no_resources, FluidNeeds, ForceDefinition, ForcePhase};
 use crate::coupling::added_mass::{added_mass, added_mass_force};
-use crate::systems::components::{FluidDerivativesAtParticle, Force, HydrodynamicImpulse, Mass};
-use crate::systems::resources::{Clock, HydrodynamicConstants};
+use crate::systems::components::{FluidDerivativesAtParticle, Force, HydrodynamicImpulse, Mass, Quiescent};
+use crate::systems::resources::{ActiveRows, Clock, HydrodynamicConstants};
 use bevy_ecs::prelude::*;
-use rayon::prelude::*;
 
 /// Solved after the contacts; needs Du/Dt; reacts on the flow.
 pub const DEFINITION: ForceDefinition = ForceDefinition {
@@ -22,13 +21,15 @@ pub const DEFINITION: ForceDefinition = ForceDefinition {
 pub fn apply_added_mass(
     clock: Res<Clock>,
     fluid: Res<HydrodynamicConstants>,
-    mut grains: Query<(&mut Force, &mut HydrodynamicImpulse, &Mass, &FluidDerivativesAtParticle)>,
+    active: Option<Res<ActiveRows>>,
+    mut grains: Query<(&mut Force, &mut HydrodynamicImpulse, &Mass, &FluidDerivativesAtParticle, Option<&Quiescent>)>,
 ) {
     let added = added_mass(fluid.grain_diameter, fluid.density);
-    for (mut force, mut hydro, m, d) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
-        let inputs = m.par_iter().zip(d.par_iter());
-        add_hydrodynamic(force.bypass_change_detection(), hydro.bypass_change_detection(), clock.dem_step, inputs, |(m, d), total| {
-            added_mass_force(m.mass, added, d.acceleration, total)
+    for (mut force, mut hydro, m, d, quiescent) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
+        let (force, hydro) = (force.bypass_change_detection(), hydro.bypass_change_detection());
+        let mut nothing_kept = vec![(); m.len()];
+        add_hydrodynamic(force, hydro, &mut nothing_kept, &active, quiescent, clock.dem_step, |k, _, total| {
+            added_mass_force(m[k].mass, added, d[k].acceleration, total)
         });
     }
 }

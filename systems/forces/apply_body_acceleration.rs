@@ -2,7 +2,8 @@
 
 use super::{FluidNeeds, ForceDefinition, ForcePhase};
 use crate::scene::ForceSpec;
-use crate::systems::components::{Force, Mass};
+use crate::systems::components::{quiescent_rows, Force, Mass, Quiescent};
+use crate::systems::resources::ActiveRows;
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -27,9 +28,23 @@ fn insert_resources(force: &ForceSpec, world: &mut World) {
 }
 
 /// Adds m a to every grain.
-pub fn apply_body_acceleration(acceleration: Res<BodyAcceleration>, mut grains: Query<(&mut Force, &Mass)>) {
+pub fn apply_body_acceleration(
+    acceleration: Res<BodyAcceleration>,
+    active: Option<Res<ActiveRows>>,
+    mut grains: Query<(&mut Force, &Mass, Option<&Quiescent>)>,
+) {
     let a = acceleration.0;
-    for (mut f, m) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
-        f.bypass_change_detection().par_iter_mut().zip(m.par_iter()).with_min_len(1024).for_each(|(f, m)| f.0 += m.mass * a);
+    for (mut f, m, quiescent) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
+        let f = f.bypass_change_detection();
+        if let Some(rows) = ActiveRows::of(&active, m.len()) {
+            rows.iter().for_each(|&p| f[p as usize].0 += m[p as usize].mass * a);
+            continue;
+        }
+        let idle = quiescent_rows(quiescent, m.len(), |q| q.idle);
+        f.par_iter_mut().zip(m.par_iter().zip(idle)).with_min_len(1024).for_each(|(f, (m, idle))| {
+            if !idle {
+                f.0 += m.mass * a;
+            }
+        });
     }
 }

@@ -3,11 +3,10 @@
 
 use super::{add_hydrodynamic, no_resources, FluidNeeds, ForceDefinition, ForcePhase};
 use crate::coupling::drag::drag_of_slip;
-use crate::systems::components::{FluidAtParticle, Force, HydrodynamicImpulse, Velocity};
-use crate::systems::resources::{Clock, HydrodynamicConstants};
+use crate::systems::components::{FluidAtParticle, Force, HydrodynamicImpulse, Quiescent, Velocity};
+use crate::systems::resources::{ActiveRows, Clock, HydrodynamicConstants};
 use bevy_ecs::prelude::*;
 use glam::DVec3;
-use rayon::prelude::*;
 
 /// A slot force; needs the fluid velocity; reacts on the flow.
 pub const DEFINITION: ForceDefinition = ForceDefinition {
@@ -48,19 +47,20 @@ impl DragMemo {
 pub fn apply_drag(
     clock: Res<Clock>,
     fluid: Res<HydrodynamicConstants>,
+    active: Option<Res<ActiveRows>>,
     mut memo: Local<Vec<DragMemo>>,
-    mut grains: Query<(&mut Force, &mut HydrodynamicImpulse, &Velocity, &FluidAtParticle)>,
+    mut grains: Query<(&mut Force, &mut HydrodynamicImpulse, &Velocity, &FluidAtParticle, Option<&Quiescent>)>,
 ) {
     let f = *fluid;
     let mut first = 0;
-    for (mut force, mut hydro, v, u) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
+    for (mut force, mut hydro, v, u, quiescent) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
         let end = first + v.len();
         if memo.len() < end {
             memo.resize(end, DragMemo::EMPTY);
         }
-        let inputs = v.par_iter().zip(u.par_iter()).zip(memo[first..end].par_iter_mut());
-        add_hydrodynamic(force.bypass_change_detection(), hydro.bypass_change_detection(), clock.dem_step, inputs, |((v, u), memo), _| {
-            memo.drag(u.velocity - v.0, |slip| drag_of_slip(f.grain_diameter, f.density, f.kinematic_viscosity, slip))
+        let (force, hydro) = (force.bypass_change_detection(), hydro.bypass_change_detection());
+        add_hydrodynamic(force, hydro, &mut memo[first..end], &active, quiescent, clock.dem_step, |k, memo, _| {
+            memo.drag(u[k].velocity - v[k].0, |slip| drag_of_slip(f.grain_diameter, f.density, f.kinematic_viscosity, slip))
         });
         first = end;
     }

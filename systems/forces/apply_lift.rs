@@ -3,10 +3,9 @@
 
 use super::{add_hydrodynamic, no_resources, FluidNeeds, ForceDefinition, ForcePhase};
 use crate::coupling::lift::{lift_force, vorticity};
-use crate::systems::components::{FluidAtParticle, FluidDerivativesAtParticle, Force, HydrodynamicImpulse, Velocity};
-use crate::systems::resources::{Clock, HydrodynamicConstants};
+use crate::systems::components::{FluidAtParticle, FluidDerivativesAtParticle, Force, HydrodynamicImpulse, Quiescent, Velocity};
+use crate::systems::resources::{ActiveRows, Clock, HydrodynamicConstants};
 use bevy_ecs::prelude::*;
-use rayon::prelude::*;
 
 /// A slot force; needs the velocity gradient; reacts on the flow.
 pub const DEFINITION: ForceDefinition = ForceDefinition {
@@ -22,13 +21,15 @@ pub const DEFINITION: ForceDefinition = ForceDefinition {
 pub fn apply_lift(
     clock: Res<Clock>,
     fluid: Res<HydrodynamicConstants>,
-    mut grains: Query<(&mut Force, &mut HydrodynamicImpulse, &Velocity, &FluidAtParticle, &FluidDerivativesAtParticle)>,
+    active: Option<Res<ActiveRows>>,
+    mut grains: Query<(&mut Force, &mut HydrodynamicImpulse, &Velocity, &FluidAtParticle, &FluidDerivativesAtParticle, Option<&Quiescent>)>,
 ) {
     let f = *fluid;
-    for (mut force, mut hydro, v, u, d) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
-        let inputs = v.par_iter().zip(u.par_iter()).zip(d.par_iter());
-        add_hydrodynamic(force.bypass_change_detection(), hydro.bypass_change_detection(), clock.dem_step, inputs, |((v, u), d), _| {
-            lift_force(f.grain_diameter, f.density, f.kinematic_viscosity, u.velocity, v.0, vorticity(&d.gradient))
+    for (mut force, mut hydro, v, u, d, quiescent) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
+        let (force, hydro) = (force.bypass_change_detection(), hydro.bypass_change_detection());
+        let mut nothing_kept = vec![(); v.len()];
+        add_hydrodynamic(force, hydro, &mut nothing_kept, &active, quiescent, clock.dem_step, |k, _, _| {
+            lift_force(f.grain_diameter, f.density, f.kinematic_viscosity, u[k].velocity, v[k].0, vorticity(&d[k].gradient))
         });
     }
 }

@@ -16,7 +16,8 @@ pub mod apply_drag;
 pub mod apply_gravity;
 pub mod apply_lift;
 
-use super::components::{Force, HydrodynamicImpulse};
+use super::components::{quiescent_rows, Force, HydrodynamicImpulse, Quiescent};
+use super::resources::ActiveRows;
 use crate::scene::ForceSpec;
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::ScheduleConfigs;
@@ -83,22 +84,41 @@ pub fn definition(force: &ForceSpec) -> ForceDefinition {
         .expect("every ForceSpec variant has a line in REGISTRY")
 }
 
-/// The loop every hydrodynamic force shares: for each grain, the force `of(its inputs, the
-/// force on it so far)` is added to its `Force`, and its impulse over the DEM step to its
-/// `HydrodynamicImpulse`, which `Deposit` hands to the flow. `inputs` runs over the grains in
-/// the same order as `forces`.
-pub fn add_hydrodynamic<I>(
+/// The loop every hydrodynamic force shares: for each grain (row k of its table), the force
+/// `of(k, its kept state, the force on it so far)` is added to its `Force`, and its impulse
+/// over the DEM step to its `HydrodynamicImpulse`, which `Deposit` hands to the flow. `kept` is
+/// what the force keeps per grain between substeps (drag's memo), one per row, or `()`s. Only
+/// the active rows are visited when there are few (`ActiveRows`); an idle sleeper is passed by
+/// (`hold_sleepers` adds its impulse).
+pub fn add_hydrodynamic<S: Send>(
     forces: &mut [Force],
     impulses: &mut [HydrodynamicImpulse],
+    kept: &mut [S],
+    active: &Option<Res<ActiveRows>>,
+    quiescent: Option<&[Quiescent]>,
     dt: f64,
-    inputs: I,
-    of: impl Fn(I::Item, DVec3) -> DVec3 + Sync + Send,
-) where
-    I: IndexedParallelIterator,
-{
-    forces.par_iter_mut().zip(impulses.par_iter_mut()).zip(inputs).with_min_len(512).for_each(|((force, hydro), input)| {
-        let f = of(input, force.0);
-        hydro.impulse += f * dt;
+    of: impl Fn(usize, &mut S, DVec3) -> DVec3 + Sync + Send,
+) {
+    let add = |k: usize, force: &mut Force, hydro: &mut HydrodynamicImpulse, kept: &mut S| {
+        let f = of(k, kept, force.0);
+        let impulse = f * dt;
+        hydro.impulse += impulse;
+        hydro.last_step += impulse;
         force.0 += f;
-    });
+    };
+    if let Some(rows) = ActiveRows::of(active, forces.len()) {
+        for &k in rows {
+            let k = k as usize;
+            add(k, &mut forces[k], &mut impulses[k], &mut kept[k]);
+        }
+        return;
+    }
+    let idle = quiescent_rows(quiescent, forces.len(), |q| q.idle);
+    forces.par_iter_mut().zip(impulses.par_iter_mut()).zip(kept.par_iter_mut().zip(idle)).enumerate().with_min_len(512).for_each(
+        |(k, ((force, hydro), (kept, idle)))| {
+            if !idle {
+                add(k, force, hydro, kept);
+            }
+        },
+    );
 }

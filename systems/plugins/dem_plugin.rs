@@ -85,11 +85,15 @@ impl Plugin for DemPlugin {
                 },
                 asleep: vec![false; n],
                 disturbed: vec![false; n],
+                marked: Vec::new(),
                 fixed_forces: vec![DVec3::ZERO; n],
                 fixed_torques: vec![DVec3::ZERO; n],
                 evaluated_build: None,
                 count: 0,
+                full: true,
+                evaluated_since_built: false,
             });
+            world.insert_resource(ActiveRows::default());
         }
         world.insert_resource(Health::default());
         world.insert_resource(StepDisplacement::default());
@@ -138,7 +142,7 @@ impl Plugin for DemPlugin {
         });
         if scene.contact.quiescence.is_some() {
             s.add(Phase::Neighbours, |schedule| {
-                schedule.add_systems(gather_sleepers.in_set(Phase::Neighbours));
+                schedule.add_systems(gather_sleepers.in_set(Phase::Neighbours).after(update_neighbours));
             });
             s.add(Phase::Quiescence, |schedule| {
                 schedule.add_systems(hold_sleepers.in_set(Phase::Quiescence));
