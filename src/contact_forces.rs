@@ -451,12 +451,14 @@ fn touching(d: DVec3, reach: f64) -> Option<(DVec3, f64)> {
 }
 
 /// Mark every sleeping grain that has an awake grain among its neighbours (either side of the
-/// half list) as disturbed; the others are skipped by the contact pass. The awake grains are
+/// half list) as disturbed; the others are skipped by the contact pass. The `awake` grains are
 /// marked too, and every marked grain is listed in `marked`, ascending: the grains the contact
-/// pass evaluates. Serial: it visits only the awake grains' rows and the sleepers' reverse
-/// slots that point at them.
-pub fn mark_disturbed(lists: &NeighbourLists, asleep: &[bool], disturbed: &mut [bool], marked: &mut Vec<u32>) {
-    disturbed.fill(false);
+/// pass evaluates. The marks of the last call, listed in `marked`, are cleared first. Serial:
+/// it visits only the awake grains' rows and the sleepers' reverse slots that point at them.
+pub fn mark_disturbed(lists: &NeighbourLists, awake: &[u32], disturbed: &mut [bool], marked: &mut Vec<u32>) {
+    for &j in marked.iter() {
+        disturbed[j as usize] = false;
+    }
     marked.clear();
     let mut mark = |j: usize| {
         if !disturbed[j] {
@@ -465,7 +467,8 @@ pub fn mark_disturbed(lists: &NeighbourLists, asleep: &[bool], disturbed: &mut [
         }
     };
     let rows = &lists.grains;
-    for a in (0..asleep.len()).filter(|&a| !asleep[a]) {
+    for &a in awake {
+        let a = a as usize;
         mark(a);
         for &j in &rows.index[rows.start[a] as usize..rows.start[a + 1] as usize] {
             mark(j as usize);

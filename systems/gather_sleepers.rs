@@ -30,12 +30,16 @@ pub fn gather_sleepers(
     let tables = grains.contiguous_iter().expect("grain components are table-stored").count();
     let grain_count = state.asleep.len();
     let follow_on = active.sparse && tables == 1;
+    state.awake.clear();
     if follow_on {
         let (index, quiescent) = grains.contiguous_iter().expect("grain components are table-stored").next().expect("one table");
         for &p in &active.rows {
-            let (slot, asleep) = (index[p as usize].0 as usize, quiescent[p as usize].asleep);
-            state.count = state.count + asleep as u64 - state.asleep[slot] as u64;
-            state.asleep[slot] = asleep;
+            let (slot, asleep) = (index[p as usize].0, quiescent[p as usize].asleep);
+            state.count = state.count + asleep as u64 - state.asleep[slot as usize] as u64;
+            state.asleep[slot as usize] = asleep;
+            if !asleep {
+                state.awake.push(slot);
+            }
         }
     } else {
         let mut count = 0;
@@ -46,6 +50,7 @@ pub fn gather_sleepers(
             }
         }
         state.count = count;
+        state.awake.extend((0..grain_count as u32).filter(|&i| !state.asleep[i as usize]));
     }
     // After a rebuild the kept terms of sleeping pairs belong to the old lists: evaluate all.
     // With no sleeper there is nothing to skip, nor to mark.
@@ -53,7 +58,7 @@ pub fn gather_sleepers(
     state.full = !contact.primed || state.evaluated_build != Some(builds) || state.count == 0;
     state.evaluated_build = Some(builds);
     if !state.full {
-        mark_disturbed(&contact.lists, &state.asleep, &mut state.disturbed, &mut state.marked);
+        mark_disturbed(&contact.lists, &state.awake, &mut state.disturbed, &mut state.marked);
     }
     // A new field changes every grain's fluid forces; a run just built or restored has not
     // evaluated the forces that an idle grain keeps.

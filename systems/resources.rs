@@ -78,6 +78,8 @@ pub struct QuiescenceState {
     pub asleep: Vec<bool>,
     /// Asleep next to an awake grain, by slot (`contact_forces::mark_disturbed`).
     pub disturbed: Vec<bool>,
+    /// The awake slots, ascending (kept allocated).
+    pub awake: Vec<u32>,
     /// The awake slots and those marked in `disturbed`, ascending (kept allocated from substep
     /// to substep): the grains whose contacts are evaluated when not `full`.
     pub marked: Vec<u32>,
