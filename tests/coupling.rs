@@ -290,6 +290,8 @@ fn the_tiny_coupled_scene_is_deterministic_and_recorded() {
     assert_eq!(report.all.samples as usize, 30 * activity.len());
     assert!((report.mean_activity - activity.iter().sum::<u64>() as f64 / activity.len() as f64).abs() < 1e-12);
     assert_eq!(report.crossings, crossings.iter().sum::<u64>());
+    // Far shorter than four windows of 1 s: the stationarity rule has nothing to test.
+    assert_eq!((report.stationarity.stationary_from, report.stationarity.span.is_none()), (None, true));
 }
 
 /// `bedload check` on a coupled scene prints Re, Fr, St, θ and Re_p* (PAPER.md Table 1, Eqs. 6–7).

@@ -6,6 +6,7 @@ pub mod fits;
 pub mod flux;
 pub mod online;
 pub mod special;
+pub mod stationarity;
 pub mod stats;
 pub mod trajectories;
 pub mod wall;

@@ -5,6 +5,7 @@ use super::figures::*;
 use super::inputs::*;
 use super::reports::*;
 use crate::analysis::flux::Partition;
+use crate::analysis::stationarity::{stationarity, Stationarity, StationarityRule};
 use crate::analysis::stats::Histogram;
 use crate::analysis::trajectories::Trajectories;
 use crate::plots::render;
@@ -505,6 +506,9 @@ pub struct OnlineReport {
     pub censored_right: usize,
     /// Episodes of one sample.
     pub single_sample: usize,
+    /// Whether, and from when, the activity and the crossings are stationary (issue 14's rule,
+    /// `analysis::stationarity`).
+    pub stationarity: Stationarity,
 }
 
 /// The activity fits of a series, or why there are none.
@@ -536,6 +540,7 @@ pub fn online(path: &Path, plots: Option<&Path>) -> Result<OnlineReport, Analyze
     let critical_velocity: f64 = stats.attr("critical_velocity").and_then(|a| a.read_scalar()).map_err(fail)?;
     let activity: Vec<f64> =
         stats.dataset("activity").and_then(|d| d.read_raw::<u64>()).map_err(fail)?.into_iter().map(|a| a as f64).collect();
+    let time: Vec<f64> = stats.dataset("time").and_then(|d| d.read_raw()).map_err(fail)?;
     let crossings: Vec<f64> = file
         .dataset("flow/control_plane/crossings")
         .and_then(|d| d.read_raw::<u64>())
@@ -601,6 +606,7 @@ pub fn online(path: &Path, plots: Option<&Path>) -> Result<OnlineReport, Analyze
         censored_left: count(1),
         censored_right: count(2),
         single_sample: count(3),
+        stationarity: stationarity(&time, &activity, &crossings, &StationarityRule::default()),
     })
 }
 
@@ -646,5 +652,39 @@ pub fn online_text(r: &OnlineReport) -> String {
         r.censored_right,
         r.single_sample
     );
+    s + &stationarity_text(&r.stationarity)
+}
+
+/// The stationarity rule's verdict, its span and windows, as text.
+fn stationarity_text(found: &Stationarity) -> String {
+    let rule = &found.rule;
+    let mut s = format!(
+        "stationarity ({} windows of ≥ {} s, mean activity within ±{:.0} %, no monotone trend, crossings within 2√E): ",
+        rule.windows,
+        rule.min_window,
+        100.0 * rule.tolerance
+    );
+    let Some(span) = &found.span else {
+        return s + "the run is too short to test\n";
+    };
+    match found.stationary_from {
+        Some(t0) => {
+            let _ = writeln!(s, "stationary from t = {t0} s; statistics over [{t0}, {:.3}] s", span.windows.last().map_or(t0, |w| w.end));
+        }
+        None => {
+            let _ = writeln!(s, "not stationary; the span that comes closest:");
+        }
+    }
+    let _ = writeln!(
+        s,
+        "  mean activity {:.3}, largest departure {:.0} %{}, largest crossing departure {:.2} √E",
+        span.mean_activity,
+        100.0 * span.largest_departure,
+        if span.monotone { ", monotone" } else { "" },
+        span.largest_crossing_departure
+    );
+    for w in &span.windows {
+        let _ = writeln!(s, "  [{:8.3}, {:8.3}] s: mean activity {:8.3}, {} crossings", w.start, w.end, w.mean_activity, w.crossings);
+    }
     s
 }

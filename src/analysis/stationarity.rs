@@ -1,0 +1,217 @@
+//! When a run's transport has become stationary (issue 14, part 3): the rule, applied to the
+//! activity and control-plane series that a coupled run records once per flow step.
+//!
+//! The rule, for a span [t0, t_end] cut into `windows` equal windows of at least `min_window`:
+//! 1. every window's mean activity lies within ±`tolerance` of the span's mean, which is > 0;
+//! 2. the window means show no monotone trend (they neither rise nor fall throughout);
+//! 3. the cumulative crossings grow linearly within their Poisson spread: each window's count
+//!    n_k lies within 2√E of E = N/windows (N the span's crossings; with N = 0 nothing crosses,
+//!    which the report says).
+//!
+//! The transient ends at the earliest start t0, on a grid of `step` from the first sample, whose
+//! span meets the rule; the statistics are then those of [t0, t_end].
+
+use serde::Serialize;
+
+/// The rule's settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct StationarityRule {
+    /// Windows the span is cut into.
+    pub windows: usize,
+    /// Shortest window (s).
+    pub min_window: f64,
+    /// Largest relative departure of a window's mean activity from the span's.
+    pub tolerance: f64,
+    /// Spacing of the candidate starts (s).
+    pub step: f64,
+}
+
+impl Default for StationarityRule {
+    /// Four windows of at least 1 s, ±15 %, starts every 0.5 s (the issue's example rule).
+    fn default() -> Self {
+        StationarityRule { windows: 4, min_window: 1.0, tolerance: 0.15, step: 0.5 }
+    }
+}
+
+/// One window of a span.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Window {
+    /// Start and end (s).
+    pub start: f64,
+    /// End (s).
+    pub end: f64,
+    /// Mean moving grains.
+    pub mean_activity: f64,
+    /// Crossings of the control plane.
+    pub crossings: u64,
+}
+
+/// A span tested against the rule.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SpanTest {
+    /// Its windows, in time order.
+    pub windows: Vec<Window>,
+    /// The span's mean activity.
+    pub mean_activity: f64,
+    /// The largest |window mean / span mean − 1|.
+    pub largest_departure: f64,
+    /// The window means rise or fall throughout.
+    pub monotone: bool,
+    /// The largest |n_k − E| / √E over the windows (0 with no crossing).
+    pub largest_crossing_departure: f64,
+    /// Rule 1 holds.
+    pub activity_steady: bool,
+    /// Rule 3 holds.
+    pub crossings_linear: bool,
+}
+
+impl SpanTest {
+    /// All three rules hold.
+    pub fn passes(&self) -> bool {
+        self.activity_steady && !self.monotone && self.crossings_linear
+    }
+}
+
+/// What the rule finds in a run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Stationarity {
+    /// The rule applied.
+    pub rule: StationarityRule,
+    /// The earliest start whose span meets the rule (the end of the transient), if any.
+    pub stationary_from: Option<f64>,
+    /// The span tested from that start, or when none meets the rule the span whose mean
+    /// activity departs least from steady (starts up to t_end − windows × min_window); none
+    /// when the run is shorter than four windows.
+    pub span: Option<SpanTest>,
+}
+
+/// Test the span of samples with `time ≥ start` (`time` ascending, one `activity` and one
+/// `crossings` value per sample).
+pub fn test_span(time: &[f64], activity: &[f64], crossings: &[f64], start: f64, rule: &StationarityRule) -> SpanTest {
+    let end = time.last().copied().unwrap_or(start);
+    let length = (end - start) / rule.windows as f64;
+    let first = time.partition_point(|&t| t < start);
+    let mut windows: Vec<Window> = (0..rule.windows)
+        .map(|k| Window { start: start + k as f64 * length, end: start + (k + 1) as f64 * length, mean_activity: 0.0, crossings: 0 })
+        .collect();
+    let mut samples = vec![0usize; rule.windows];
+    for p in first..time.len() {
+        let k = (((time[p] - start) / length) as usize).min(rule.windows - 1);
+        windows[k].mean_activity += activity[p];
+        windows[k].crossings += crossings[p] as u64;
+        samples[k] += 1;
+    }
+    for (w, &n) in windows.iter_mut().zip(&samples) {
+        w.mean_activity /= n.max(1) as f64;
+    }
+    let total: f64 = activity[first..].iter().sum();
+    let mean_activity = total / (time.len() - first).max(1) as f64;
+    let largest_departure = windows.iter().map(|w| (w.mean_activity / mean_activity - 1.0).abs()).fold(0.0, f64::max);
+    let means: Vec<f64> = windows.iter().map(|w| w.mean_activity).collect();
+    let monotone = means.windows(2).all(|p| p[1] > p[0]) || means.windows(2).all(|p| p[1] < p[0]);
+    let expected = windows.iter().map(|w| w.crossings).sum::<u64>() as f64 / rule.windows as f64;
+    let largest_crossing_departure = if expected > 0.0 {
+        windows.iter().map(|w| (w.crossings as f64 - expected).abs() / expected.sqrt()).fold(0.0, f64::max)
+    } else {
+        0.0
+    };
+    SpanTest {
+        windows,
+        mean_activity,
+        largest_departure,
+        monotone,
+        largest_crossing_departure,
+        activity_steady: mean_activity > 0.0 && largest_departure <= rule.tolerance,
+        crossings_linear: largest_crossing_departure <= 2.0,
+    }
+}
+
+/// The rule applied to a run's series: the earliest start on the grid whose span passes.
+pub fn stationarity(time: &[f64], activity: &[f64], crossings: &[f64], rule: &StationarityRule) -> Stationarity {
+    let (Some(&t_first), Some(&t_end)) = (time.first(), time.last()) else {
+        return Stationarity { rule: *rule, stationary_from: None, span: None };
+    };
+    let latest = t_end - rule.windows as f64 * rule.min_window;
+    if latest < t_first {
+        return Stationarity { rule: *rule, stationary_from: None, span: None };
+    }
+    let starts = (0..).map(|k| t_first + k as f64 * rule.step).take_while(|&s| s < latest).chain([latest]);
+    let mut closest: Option<SpanTest> = None;
+    for start in starts {
+        let span = test_span(time, activity, crossings, start, rule);
+        if span.passes() {
+            return Stationarity { rule: *rule, stationary_from: Some(start), span: Some(span) };
+        }
+        if closest.as_ref().is_none_or(|c| span.largest_departure < c.largest_departure) {
+            closest = Some(span);
+        }
+    }
+    Stationarity { rule: *rule, stationary_from: None, span: closest }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+
+    /// A run of `seconds` at 1,000 samples per second: activity relaxing from `a0` to `a_inf`
+    /// over `tau`, crossings Poisson at `rate` per second.
+    fn run(seconds: f64, a0: f64, a_inf: f64, tau: f64, rate: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let mut rng = SplitMix64::new(7);
+        let n = (seconds * 1000.0) as usize;
+        let time: Vec<f64> = (0..n).map(|p| (p + 1) as f64 * 1e-3).collect();
+        let activity = time.iter().map(|&t| rng.poisson(a_inf + (a0 - a_inf) * (-t / tau).exp()) as f64).collect();
+        let crossings = time.iter().map(|_| rng.poisson(rate * 1e-3) as f64).collect();
+        (time, activity, crossings)
+    }
+
+    #[test]
+    fn a_relaxing_run_is_stationary_once_the_decay_is_inside_the_tolerance() {
+        // Activity 40 → 8 over τ = 1 s: the decay's excess a0 e^(−t/τ) falls below a few % of 8
+        // after about t = 4–5 s, so the first passing start lies there, not at 0.
+        let (time, activity, crossings) = run(12.0, 40.0, 8.0, 1.0, 20.0);
+        let rule = StationarityRule::default();
+        let found = stationarity(&time, &activity, &crossings, &rule);
+        let start = found.stationary_from.expect("stationary after the decay");
+        assert!((2.0..=5.5).contains(&start), "stationary from {start} s");
+        let span = found.span.unwrap();
+        assert!(span.passes() && span.windows.len() == 4 && span.windows[0].end - span.windows[0].start >= 1.0);
+        assert!((span.mean_activity - 8.0).abs() < 0.3, "{}", span.mean_activity);
+        // From the start the first window holds the decay, far outside ±15 %.
+        let early = test_span(&time, &activity, &crossings, 0.0, &rule);
+        assert!(!early.activity_steady && early.largest_departure > 0.5, "{early:?}");
+    }
+
+    #[test]
+    fn a_run_that_never_settles_is_reported_where_it_comes_closest() {
+        // Activity still decaying at the end (τ = 20 s over 8 s): no start passes.
+        let (time, activity, crossings) = run(8.0, 40.0, 0.0, 20.0, 5.0);
+        let found = stationarity(&time, &activity, &crossings, &StationarityRule::default());
+        assert_eq!(found.stationary_from, None);
+        // A slow decay changes least, relative to its mean, over the latest span.
+        let span = found.span.unwrap();
+        assert!((span.windows[0].start - (8.0 - 4.0)).abs() < 1e-9, "{:?}", span.windows[0]);
+        assert!(span.monotone, "a steady decay falls through every window");
+        // Too short for four windows of 1 s: nothing to test.
+        let (t, a, c) = run(3.5, 8.0, 8.0, 1.0, 5.0);
+        assert_eq!(stationarity(&t, &a, &c, &StationarityRule::default()).span, None);
+    }
+
+    #[test]
+    fn crossings_that_stop_are_not_linear() {
+        // Steady activity, but the plane sees crossings only in the first half: the counts per
+        // window are far outside 2√E.
+        let (time, activity, mut crossings) = run(8.0, 8.0, 8.0, 1.0, 20.0);
+        for (t, c) in time.iter().zip(crossings.iter_mut()) {
+            if *t > 4.0 {
+                *c = 0.0;
+            }
+        }
+        let span = test_span(&time, &activity, &crossings, 0.0, &StationarityRule::default());
+        assert!(span.activity_steady && !span.crossings_linear, "{span:?}");
+        assert!(span.largest_crossing_departure > 4.0, "{}", span.largest_crossing_departure);
+        // A bed at rest has no transport to be stationary.
+        let zeros = vec![0.0; time.len()];
+        assert!(!test_span(&time, &zeros, &zeros, 0.0, &StationarityRule::default()).passes());
+    }
+}
