@@ -309,3 +309,63 @@ pub(super) fn plot_flow(r: &FlowReport, dir: &Path) -> Result<(), String> {
     ];
     render(&panels, &dir.join("flow_profiles"))
 }
+
+/// The activity over time (means of 0.1 s blocks) with the stationarity span's window means,
+/// and the cumulative crossings S(t): where a person sees whether a run has settled.
+pub fn plot_stationarity(
+    found: &crate::analysis::stationarity::Stationarity,
+    time: &[f64],
+    activity: &[f64],
+    crossings: &[f64],
+    stem: &Path,
+) -> Result<(), String> {
+    const BLOCK: f64 = 0.1;
+    let mut blocks: Vec<(f64, f64)> = Vec::new();
+    let (mut sum, mut count, mut block_start) = (0.0, 0usize, time.first().copied().unwrap_or(0.0));
+    for (&t, &a) in time.iter().zip(activity) {
+        if t >= block_start + BLOCK && count > 0 {
+            blocks.push((block_start + 0.5 * BLOCK, sum / count as f64));
+            (sum, count, block_start) = (0.0, 0, block_start + BLOCK * ((t - block_start) / BLOCK).floor());
+        }
+        sum += a;
+        count += 1;
+    }
+    if count > 0 {
+        blocks.push((block_start + 0.5 * BLOCK, sum / count as f64));
+    }
+    let mut curves = vec![Curve::new(format!("mean of {BLOCK} s blocks"), blocks, Style::Line)];
+    let mut markers = Vec::new();
+    if let Some(span) = &found.span {
+        let means = span.windows.iter().flat_map(|w| [(w.start, w.mean_activity), (w.end, w.mean_activity)]).collect();
+        let label = if found.stationary_from.is_some() { "windows (stationary)" } else { "windows (closest; not stationary)" };
+        curves.push(Curve::new(label, means, Style::Line));
+        if let Some(t0) = found.stationary_from {
+            markers.push((t0, "transient ends".to_string()));
+        }
+    }
+    let mut total = 0.0;
+    let staircase = time.iter().zip(crossings).map(|(&t, &c)| {
+        total += c;
+        (t, total)
+    });
+    let panels = [
+        Chart {
+            title: "Activity".into(),
+            x_label: "t (s)".into(),
+            y_label: "moving grains".into(),
+            curves,
+            markers: markers.clone(),
+            ..Default::default()
+        },
+        Chart {
+            title: "Crossings of the control plane".into(),
+            x_label: "t (s)".into(),
+            y_label: "S(t), grains".into(),
+            curves: vec![Curve::new("", staircase.collect(), Style::Line)],
+            markers,
+            ..Default::default()
+        },
+    ];
+    prepare(stem.parent().unwrap_or(Path::new(".")))?;
+    render(&panels, stem)
+}

@@ -566,7 +566,9 @@ pub fn online(path: &Path, plots: Option<&Path>) -> Result<OnlineReport, Analyze
     let count = |k: u64| censored.iter().filter(|&&c| c == k).count();
     let ((activity_fit, activity_fit_reason), (flux, flux_reason)) =
         (fit_activity(&activity), flux_with_defaults(&crossings, "flow steps"));
+    let stationarity = stationarity(&time, &activity, &crossings, &StationarityRule::default());
     if let Some(dir) = plots {
+        plot_stationarity(&stationarity, &time, &activity, &crossings, &dir.join("stationarity")).map_err(|m| error(dir, None, m))?;
         if let Some(a) = &activity_fit {
             plot_activity(a, &dir.join("activity")).map_err(|m| error(dir, None, m))?;
         }
@@ -606,7 +608,7 @@ pub fn online(path: &Path, plots: Option<&Path>) -> Result<OnlineReport, Analyze
         censored_left: count(1),
         censored_right: count(2),
         single_sample: count(3),
-        stationarity: stationarity(&time, &activity, &crossings, &StationarityRule::default()),
+        stationarity,
     })
 }
 
