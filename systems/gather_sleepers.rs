@@ -60,10 +60,10 @@ pub fn gather_sleepers(
     if !state.full {
         mark_disturbed(&contact.lists, &state.awake, &mut state.disturbed, &mut state.marked);
     }
-    // A new field changes every grain's fluid forces; a run just built or restored has not
-    // evaluated the forces that an idle grain keeps.
-    let anew = state.full || !state.evaluated_since_built || flow.is_some_and(|f| f.fresh);
-    state.evaluated_since_built = true;
+    // A new field changes every grain's fluid forces; a run just built, restored or changed
+    // from outside has not evaluated the forces that an idle grain keeps.
+    let anew = state.full || !state.kept_forces_current || flow.is_some_and(|f| f.fresh);
+    state.kept_forces_current = true;
     let disturbed = &state.disturbed;
     if anew || !follow_on {
         // Every grain: its flag, and the rows that are not idle, from a full pass.

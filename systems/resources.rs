@@ -95,9 +95,10 @@ pub struct QuiescenceState {
     /// Every contact is evaluated in this substep (`gather_sleepers`: after a rebuild of the
     /// lists, before the first evaluation, or with no sleeper).
     pub full: bool,
-    /// The forces have been evaluated since the simulation was built or restored: what an idle
-    /// grain keeps (its fluid forces' last impulse, its kept force) is current.
-    pub evaluated_since_built: bool,
+    /// What an idle grain keeps (its force, its fluid forces' last impulse) is current: false
+    /// when the simulation was just built or restored, or may have been changed from outside
+    /// between two runs (a force's setting, a grain), until every grain has been evaluated once.
+    pub kept_forces_current: bool,
 }
 
 /// The rows of the grain table that the per-grain systems visit, when few are not idle (scenes

@@ -83,12 +83,16 @@ impl CheckpointPlan {
     }
 }
 
-/// The grains may have been changed between two runs (a test that throws one), where the rows
-/// the last substep visited (`ActiveRows`) cannot see it: the first substep of a run visits
-/// them all, which finds every change.
+/// The grains, or a force's setting, may have been changed between two runs (a test that
+/// throws a grain or ramps a force), where neither the rows the last substep visited
+/// (`ActiveRows`) nor what idle grains keep can see it: the first substep of a run evaluates
+/// every grain, which finds every change.
 fn visit_every_grain_once(world: &mut World) {
     if let Some(mut active) = world.get_resource_mut::<ActiveRows>() {
         active.sparse = false;
+    }
+    if let Some(mut quiescence) = world.get_resource_mut::<QuiescenceState>() {
+        quiescence.kept_forces_current = false;
     }
 }
 

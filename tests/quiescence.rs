@@ -159,3 +159,43 @@ fn bad_quiescence_settings_are_refused() {
     let message = Simulation::from_scene_text(&text, Path::new("test.ron")).err().map(|e| e.to_string()).unwrap_or_default();
     assert!(message.contains("sped"), "{message}");
 }
+
+/// The settled pile under a horizontal body force that grows by `step` every 50 DEM steps: the
+/// body acceleration (m/s²) at which the pile's mean streamwise velocity first exceeds 1 mm/s.
+fn onset_of_sliding(quiescence: &str, step: f64) -> (f64, u64) {
+    use bedload::systems::forces::apply_body_acceleration::BodyAcceleration;
+    let text = pile(quiescence).replace("    seed: 11,", "    forces: [Gravity, BodyAcceleration((0.0, 0.0, 0.0))],\n    seed: 11,");
+    let mut sim = build(&text, 1);
+    sim.run_until(0.15).unwrap();
+    let asleep_at_start = sim.world.get_resource::<QuiescenceState>().map_or(0, |_| asleep(&sim));
+    let mut a = 0.0;
+    loop {
+        a += step;
+        sim.world.resource_mut::<BodyAcceleration>().0 = DVec3::new(a, 0.0, 0.0);
+        sim.run_steps(50).unwrap();
+        let v = sim.grains().velocities;
+        let mean_u = v.iter().map(|v| v.x).sum::<f64>() / v.len() as f64;
+        if mean_u > 1e-3 {
+            return (a, asleep_at_start);
+        }
+        assert!(a < 3.0 * 9.81, "the pile never slid (a = {a} m/s²)");
+    }
+}
+
+/// A sleeping pile starts sliding under a slowly ramped body force at the force the pile without
+/// quiescence does (issue 12: within 2 %), when the band is small: each new setting of the force
+/// reaches the sleepers, which are idle between the changes. Contacts among sleepers keep their
+/// forces, so a sleeper feels a change only once it leaves the band: at the default band
+/// (0.3 m g') the onset shifts by −5.8 % here, bounded at 10 % (README, "Quiescent grains").
+#[test]
+fn a_sleeping_pile_starts_sliding_at_the_force_an_awake_one_does() {
+    let step = 0.02;
+    let (awake, _) = onset_of_sliding("None", step);
+    assert!(awake > 20.0 * step, "the ramp must resolve the onset: {awake} m/s² in steps of {step}");
+    for (band, tolerance) in [(0.01, 0.02 * awake), (0.3, 0.1 * awake)] {
+        let (sleeping, asleep_at_start) = onset_of_sliding(&format!("Some(Quiescence(force_band: {band}))"), step);
+        eprintln!("band {band}: onset at {sleeping} m/s² against {awake} awake; {asleep_at_start} of 120 asleep when the ramp began");
+        assert!(asleep_at_start >= 110, "{asleep_at_start} asleep");
+        assert!((sleeping - awake).abs() <= tolerance, "band {band}: onset at {sleeping} m/s² with sleepers, {awake} awake");
+    }
+}

@@ -92,7 +92,7 @@ impl Plugin for DemPlugin {
                 evaluated_build: None,
                 count: 0,
                 full: true,
-                evaluated_since_built: false,
+                kept_forces_current: false,
             });
             world.insert_resource(ActiveRows::default());
         }
