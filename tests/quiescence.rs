@@ -199,3 +199,51 @@ fn a_sleeping_pile_starts_sliding_at_the_force_an_awake_one_does() {
         assert!((sleeping - awake).abs() <= tolerance, "band {band}: onset at {sleeping} m/s² with sleepers, {awake} awake");
     }
 }
+
+/// A grain thrown onto the sleeping pile against the same throw onto the same pile with every
+/// grain awake (woken at the throw and kept awake), over the 200 steps of the impact and
+/// rebound: the thrown grain's velocity and the pile's kinetic energy. Sleepers are held against
+/// residual forces up to the band, which the awake pile feels, so the runs part by about the
+/// band: measured 4.2e-4 of the peak speed and 1.3e-3 of the peak energy at the default band 0.3,
+/// 7.9e-6 and 4.4e-5 at 0.01 (issue 12 asked for 1e-6, which needs a band near 0.001).
+#[test]
+fn a_thrown_grain_rebounds_from_sleepers_as_from_an_awake_pile() {
+    for (band, grain_bound, pile_bound) in [(0.3, 1e-3, 3e-3), (0.01, 2e-5, 1e-4)] {
+        let dir = tempfile::tempdir().unwrap();
+        let scene = dir.path().join("pile.ron");
+        std::fs::write(&scene, pile(&format!("Some(Quiescence(force_band: {band}))"))).unwrap();
+        let mut settled = Simulation::from_scene_file(&scene).unwrap();
+        settled.run_until(0.15).unwrap();
+        assert!(asleep(&settled) >= 110, "{} asleep before the throw", asleep(&settled));
+        let checkpoint = dir.path().join("pile.checkpoint.h5");
+        settled.write_checkpoint(&checkpoint).unwrap();
+        let impact = |awake: bool| {
+            let mut sim = Simulation::resume(&scene, &checkpoint).unwrap();
+            sim.set_threads(1).unwrap();
+            if awake {
+                // Every grain awake, and none may sleep again: no net force lies inside a zero band.
+                sim.world.resource_mut::<QuiescenceState>().rule.force_band = 0.0;
+                for mut q in sim.world.query::<&mut Quiescent>().iter_mut(&mut sim.world) {
+                    *q = Quiescent::default();
+                }
+            }
+            // `grains()` lists the grains by id.
+            let top = throw_the_top_grain(&mut sim) as usize;
+            let mut track = Vec::new();
+            for _ in 0..200 {
+                sim.run_steps(1).unwrap();
+                let g = sim.grains();
+                let others: f64 = g.velocities.iter().enumerate().filter(|(k, _)| *k != top).map(|(_, v)| v.length_squared()).sum();
+                track.push((g.velocities[top], others));
+            }
+            track
+        };
+        let (sleeping, awake) = (impact(false), impact(true));
+        let scale = awake.iter().map(|(v, _)| v.length()).fold(0.0, f64::max);
+        let energy_scale = awake.iter().map(|(_, e)| *e).fold(0.0, f64::max);
+        let grain = sleeping.iter().zip(&awake).map(|(a, b)| (a.0 - b.0).length() / scale).fold(0.0, f64::max);
+        let pile = sleeping.iter().zip(&awake).map(|(a, b)| (a.1 - b.1).abs() / energy_scale).fold(0.0, f64::max);
+        eprintln!("band {band}: largest difference over the impact: thrown grain {grain:.3e} of its largest speed, pile's kinetic energy {pile:.3e} of its largest");
+        assert!(grain <= grain_bound && pile <= pile_bound, "band {band}: thrown grain {grain:.3e}, pile {pile:.3e}");
+    }
+}
