@@ -284,12 +284,21 @@ fn the_tiny_coupled_scene_is_deterministic_and_recorded() {
     assert!(steps.len() > 5, "{steps:?}");
     assert!(dir.path().join("tiny.xmf").exists() && dir.path().join("tiny_flow.xmf").exists());
     // `bedload analyze online` reads the record back.
-    let report = bedload::analyze::online(&path, Some(&dir.path().join("plots"))).unwrap();
+    let report = bedload::analyze::online(&path, Some(&dir.path().join("plots")), bedload::analyze::SeriesFrom::Start).unwrap();
     assert!(dir.path().join("plots/velocity_pdfs.png").exists() && dir.path().join("plots/velocity_pdfs.svg").exists());
     assert_eq!(report.output_steps, activity.len());
     assert_eq!(report.all.samples as usize, 30 * activity.len());
     assert!((report.mean_activity - activity.iter().sum::<u64>() as f64 / activity.len() as f64).abs() < 1e-12);
     assert_eq!(report.crossings, crossings.iter().sum::<u64>());
+    // `--from`: the series statistics of the samples from that time on.
+    let times: Vec<f64> = file.dataset("statistics/time").unwrap().read_raw().unwrap();
+    let middle = times[times.len() / 2];
+    let later = bedload::analyze::online(&path, None, bedload::analyze::SeriesFrom::Time(middle)).unwrap();
+    let kept = times.iter().filter(|&&t| t >= middle).count();
+    assert_eq!((later.output_steps, later.series_from), (kept, middle));
+    let tail = &activity[activity.len() - kept..];
+    assert!((later.mean_activity - tail.iter().sum::<u64>() as f64 / kept as f64).abs() < 1e-12);
+    assert_eq!(later.crossings, crossings[crossings.len() - kept..].iter().sum::<u64>());
     // Far shorter than four windows of 1 s: the stationarity rule has nothing to test.
     assert_eq!((report.stationarity.stationary_from, report.stationarity.span.is_none()), (None, true));
 }

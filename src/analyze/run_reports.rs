@@ -300,9 +300,10 @@ pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, pl
             (None, None) => return Err(error(file, None, "no `theta` attribute in the file: give --theta, one value per file")),
         };
         // (activity fit, flux, skewness of u and w, P(w ≥ 0)/P(w < 0)): a coupled run's from the
-        // statistics it recorded as it ran (all samples, as for the others), others' from snapshots.
+        // statistics it recorded as it ran (all samples, as for the others; the activity and flux
+        // from where it becomes stationary), others' from snapshots.
         let (activity, flux, skewness_u, skewness_w, w_up_down_ratio) = if coupled {
-            let r = online(file, None)?;
+            let r = online(file, None, SeriesFrom::Stationary)?;
             let finite = |x: f64| Some(x).filter(|x| x.is_finite());
             (r.activity_fit, r.flux, finite(r.all.skewness[0]), finite(r.all.skewness[2]), finite(r.all.up_down_ratio))
         } else {
@@ -507,8 +508,11 @@ pub struct OnlineReport {
     /// Episodes of one sample.
     pub single_sample: usize,
     /// Whether, and from when, the activity and the crossings are stationary (issue 14's rule,
-    /// `analysis::stationarity`).
+    /// `analysis::stationarity`), over the whole record.
     pub stationarity: Stationarity,
+    /// The time (s) from which the series statistics above (activity, its fit, crossings, flux)
+    /// are taken; the velocity statistics and the jumps cover the whole record.
+    pub series_from: f64,
 }
 
 /// The activity fits of a series, or why there are none.
@@ -533,7 +537,7 @@ pub(super) fn flux_with_defaults(crossings: &[f64], unit: &str) -> (Option<FluxR
 }
 
 /// Read `/statistics` and `/flow/control_plane` of a coupled run file.
-pub fn online(path: &Path, plots: Option<&Path>) -> Result<OnlineReport, AnalyzeError> {
+pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom) -> Result<OnlineReport, AnalyzeError> {
     let fail = |e: hdf5::Error| error(path, None, e.to_string());
     let file = hdf5::File::open(path).map_err(fail)?;
     let stats = file.group("statistics").map_err(|_| error(path, None, "no /statistics: not a coupled run file"))?;
@@ -564,11 +568,21 @@ pub fn online(path: &Path, plots: Option<&Path>) -> Result<OnlineReport, Analyze
     let censored: Vec<u64> = jumps.dataset("censored").and_then(|d| d.read_raw()).map_err(fail)?;
     let complete: Vec<f64> = lambda.iter().zip(&censored).filter(|(_, &c)| c == 0).map(|(&l, _)| l).collect();
     let count = |k: u64| censored.iter().filter(|&&c| c == k).count();
+    let stationarity = stationarity(&time, &activity, &crossings, &StationarityRule::default());
+    let series_from = match from {
+        SeriesFrom::Start => time.first().copied().unwrap_or(0.0),
+        SeriesFrom::Time(t) => t,
+        SeriesFrom::Stationary => stationarity.stationary_from.unwrap_or(time.first().copied().unwrap_or(0.0)),
+    };
+    // The series statistics over the chosen span; the plots show the whole run.
+    let first = time.partition_point(|&t| t < series_from);
+    let (activity_all, crossings_all) = (activity.clone(), crossings.clone());
+    let (activity, crossings) = (activity[first..].to_vec(), crossings[first..].to_vec());
     let ((activity_fit, activity_fit_reason), (flux, flux_reason)) =
         (fit_activity(&activity), flux_with_defaults(&crossings, "flow steps"));
-    let stationarity = stationarity(&time, &activity, &crossings, &StationarityRule::default());
     if let Some(dir) = plots {
-        plot_stationarity(&stationarity, &time, &activity, &crossings, &dir.join("stationarity")).map_err(|m| error(dir, None, m))?;
+        plot_stationarity(&stationarity, &time, &activity_all, &crossings_all, &dir.join("stationarity"))
+            .map_err(|m| error(dir, None, m))?;
         if let Some(a) = &activity_fit {
             plot_activity(a, &dir.join("activity")).map_err(|m| error(dir, None, m))?;
         }
@@ -609,7 +623,20 @@ pub fn online(path: &Path, plots: Option<&Path>) -> Result<OnlineReport, Analyze
         censored_right: count(2),
         single_sample: count(3),
         stationarity,
+        series_from,
     })
+}
+
+/// Where the series statistics of `online` (activity, its fit, the crossings and their flux
+/// statistics) begin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SeriesFrom {
+    /// The first recorded flow step.
+    Start,
+    /// A time (s).
+    Time(f64),
+    /// Where the stationarity rule says the transient ends (the start when it never does).
+    Stationary,
 }
 
 /// The online report as text.
@@ -617,8 +644,8 @@ pub fn online_text(r: &OnlineReport) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{} flow steps, v_cr = {} m/s; mean activity {:.3}; {} crossings of the control plane",
-        r.output_steps, r.critical_velocity, r.mean_activity, r.crossings
+        "{} flow steps from t = {} s, v_cr = {} m/s; mean activity {:.3}; {} crossings of the control plane",
+        r.output_steps, r.series_from, r.critical_velocity, r.mean_activity, r.crossings
     );
     match (&r.activity_fit, &r.activity_fit_reason) {
         (Some(a), _) => {

@@ -49,7 +49,7 @@ pub fn analyze(what: Analyze) -> ExitCode {
                 )
             }
         }),
-        Analyze::Online { file, json, plots } => a::online(&file, plots.as_deref()).map(|r| if json { to_json(&r) } else { a::online_text(&r) }),
+        Analyze::Online { file, json, plots, from } => a::online(&file, plots.as_deref(), from).map(|r| if json { to_json(&r) } else { a::online_text(&r) }),
         Analyze::Flow { file, json, plots } => a::flow(&file, plots.as_deref()).map(|r| if json { to_json(&r) } else { a::flow_text(&r) }),
         Analyze::Run { file, vcr, plane, json, plots } => a::run(&file, vcr, plane, plots.as_deref()).map(|r| {
             if json {

@@ -181,6 +181,10 @@ pub enum Analyze {
         /// Write the activity and flux figures into this folder.
         #[arg(long)]
         plots: Option<PathBuf>,
+        /// Take the activity and flux statistics from this time (s), or from where the run
+        /// becomes stationary (`stationary`; the whole record when it never does).
+        #[arg(long, value_parser = parse_series_from, default_value = "0")]
+        from: bedload::analyze::SeriesFrom,
     },
     /// A flow run's HDF5 file: its averaged profiles in wall units against Spalding's law.
     Flow {
@@ -219,4 +223,17 @@ pub enum Analyze {
         #[arg(long)]
         plots: Option<PathBuf>,
     },
+}
+
+/// `--from` of `analyze online`: seconds, or `stationary`.
+fn parse_series_from(text: &str) -> Result<bedload::analyze::SeriesFrom, String> {
+    match text {
+        "stationary" => Ok(bedload::analyze::SeriesFrom::Stationary),
+        t => t
+            .parse::<f64>()
+            .ok()
+            .filter(|t| t.is_finite() && *t >= 0.0)
+            .map(bedload::analyze::SeriesFrom::Time)
+            .ok_or_else(|| format!("{t:?} is neither a time in seconds (≥ 0) nor `stationary`")),
+    }
 }
