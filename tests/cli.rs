@@ -278,3 +278,19 @@ fn bench_times_a_scene_whose_initial_field_is_not_made_yet() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("bed.h5"), "{err}");
 }
+
+/// `bedload check` on a coupled scene prints Re, Fr, St, θ and Re_p* (PAPER.md Table 1, Eqs. 6–7).
+/// (Here and not in `tests/coupling.rs`: a child process inherits the HDF5 files its parent has
+/// open, and with them their locks, so a test that spawns one beside tests that write and read
+/// run files in the same process makes those reads fail now and then.)
+#[test]
+fn check_prints_the_dimensionless_numbers() {
+    let out = Command::new(env!("CARGO_BIN_EXE_bedload")).args(["check", "scenes/coupled_tiny.ron"]).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    // Re = 0.05 × 0.01 / 1.003e-6 = 498.5; Fr = 0.05/√(9.81 × 0.01) = 0.160;
+    // St = 1161 × (8e-4)² × 0.05 / (18 × 1000 × 1.003e-6 × 0.01) = 0.206.
+    for expected in ["Re = U z_L/ν     498.5", "Fr = U/√(g z_L)  0.160", "St (Eq. 7)       0.206", "θ = ", "Re_p* = "] {
+        assert!(text.contains(expected), "missing {expected:?} in\n{text}");
+    }
+}

@@ -303,19 +303,6 @@ fn the_tiny_coupled_scene_is_deterministic_and_recorded() {
     assert_eq!((report.stationarity.stationary_from, report.stationarity.span.is_none()), (None, true));
 }
 
-/// `bedload check` on a coupled scene prints Re, Fr, St, θ and Re_p* (PAPER.md Table 1, Eqs. 6–7).
-#[test]
-fn check_prints_the_dimensionless_numbers() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bedload")).args(["check", "scenes/coupled_tiny.ron"]).output().unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}");
-    // Re = 0.05 × 0.01 / 1.003e-6 = 498.5; Fr = 0.05/√(9.81 × 0.01) = 0.160;
-    // St = 1161 × (8e-4)² × 0.05 / (18 × 1000 × 1.003e-6 × 0.01) = 0.206.
-    for expected in ["Re = U z_L/ν     498.5", "Fr = U/√(g z_L)  0.160", "St (Eq. 7)       0.206", "θ = ", "Re_p* = "] {
-        assert!(text.contains(expected), "missing {expected:?} in\n{text}");
-    }
-}
-
 /// `analyze sweep` over coupled runs: the recorded statistics, and θ (Eq. 6) from the stress at
 /// the bed surface, u*² = ⟨G⟩ (h − z_b), over the second half of each run, ⟨G⟩ computed here
 /// from the file; the wall's θ beside it.
