@@ -23,8 +23,10 @@ pub fn locate(scene: &Path) -> std::path::PathBuf {
 }
 
 /// The scene to time, with a laminar start in place of an initial flow field that has not been
-/// made yet (said in a note): the cost of a step does not depend on the field (e.g. the full
-/// paper cases, whose field `scenes/paper_open_channel.ron` takes hours to make). Grains from a
+/// made yet (said in a note): the cost of a flow step does not depend on the field (e.g. the
+/// full paper cases, whose field `scenes/paper_open_channel.ron` takes hours to make). The
+/// grains' cost may: the laminar start flows through the top of the bed and moves its grains,
+/// so with quiescence almost none sleeps (0.1 % of the full case 4 bed after 8,000 steps). Grains from a
 /// file not made yet are refused when the simulation is built, as `run` refuses them: they are
 /// the work being timed.
 fn bench_scene(scene_path: &Path) -> Result<(bedload::scene::Scene, String), bedload::scene::SceneError> {
@@ -32,7 +34,10 @@ fn bench_scene(scene_path: &Path) -> Result<(bedload::scene::Scene, String), bed
     let (scene, text) = bedload::scene::Scene::from_file(scene_path)?;
     let missing: Vec<_> = missing_inputs(&scene, scene_path).into_iter().filter(|(field, _)| *field == "flow.initial").collect();
     if let Some((_, file)) = missing.first() {
-        eprintln!("note: {} is not made yet; timing from a laminar start instead (a step costs the same)", file.display());
+        eprintln!(
+            "note: {} is not made yet; timing from a laminar start instead (the flow step costs the same; the grains, which the laminar start moves and which then cannot sleep, may cost more than in a developed run)",
+            file.display()
+        );
     }
     Ok((without_missing_inputs(&scene, &missing), text))
 }
