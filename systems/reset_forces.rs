@@ -1,5 +1,6 @@
-//! Zero every grain's force and torque, and its fluid forces' impulse of the substep, before
-//! the force systems add to them. An idle sleeper keeps its own: no force system visits it.
+//! Zero every grain's force and torque, and (with quiescence) its fluid forces' impulse of the
+//! substep, before the force systems add to them. An idle sleeper keeps its own: no force
+//! system visits it.
 
 use super::components::{quiescent_rows, Force, HydrodynamicImpulse, Quiescent, Torque};
 use super::resources::ActiveRows;
@@ -26,9 +27,9 @@ pub fn reset_forces(
             continue;
         }
         let Some(quiescent) = quiescent else {
+            // Without quiescence no grain is idle, and none keeps its last substep's impulse.
             f.fill(Force::default());
             t.fill(Torque::default());
-            hydro.into_iter().flatten().for_each(|h| h.last_step = DVec3::ZERO);
             continue;
         };
         let idle = quiescent_rows(Some(quiescent), quiescent.len(), |q| q.idle);

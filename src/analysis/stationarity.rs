@@ -107,8 +107,8 @@ pub fn test_span(time: &[f64], activity: &[f64], crossings: &[f64], start: f64, 
     let total: f64 = activity[first..].iter().sum();
     let mean_activity = total / (time.len() - first).max(1) as f64;
     let largest_departure = windows.iter().map(|w| (w.mean_activity / mean_activity - 1.0).abs()).fold(0.0, f64::max);
-    let means: Vec<f64> = windows.iter().map(|w| w.mean_activity).collect();
-    let monotone = means.windows(2).all(|p| p[1] > p[0]) || means.windows(2).all(|p| p[1] < p[0]);
+    let pairs = || windows.windows(2).map(|p| (p[0].mean_activity, p[1].mean_activity));
+    let monotone = pairs().all(|(a, b)| b > a) || pairs().all(|(a, b)| b < a);
     let expected = windows.iter().map(|w| w.crossings).sum::<u64>() as f64 / rule.windows as f64;
     let largest_crossing_departure = if expected > 0.0 {
         windows.iter().map(|w| (w.crossings as f64 - expected).abs() / expected.sqrt()).fold(0.0, f64::max)

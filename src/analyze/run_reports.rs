@@ -576,18 +576,16 @@ pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom) -> Result<Onl
     };
     // The series statistics over the chosen span; the plots show the whole run.
     let first = time.partition_point(|&t| t < series_from);
-    let (activity_all, crossings_all) = (activity.clone(), crossings.clone());
-    let (activity, crossings) = (activity[first..].to_vec(), crossings[first..].to_vec());
-    let ((activity_fit, activity_fit_reason), (flux, flux_reason)) =
-        (fit_activity(&activity), flux_with_defaults(&crossings, "flow steps"));
+    let (activity_all, crossings_all) = (&activity, &crossings);
+    let (activity, crossings) = (&activity[first..], &crossings[first..]);
+    let ((activity_fit, activity_fit_reason), (flux, flux_reason)) = (fit_activity(activity), flux_with_defaults(crossings, "flow steps"));
     if let Some(dir) = plots {
-        plot_stationarity(&stationarity, &time, &activity_all, &crossings_all, &dir.join("stationarity"))
-            .map_err(|m| error(dir, None, m))?;
+        plot_stationarity(&stationarity, &time, activity_all, crossings_all, &dir.join("stationarity")).map_err(|m| error(dir, None, m))?;
         if let Some(a) = &activity_fit {
             plot_activity(a, &dir.join("activity")).map_err(|m| error(dir, None, m))?;
         }
         if let Some(f) = &flux {
-            plot_flux(f, &crossings, &dir.join("flux")).map_err(|m| error(dir, None, m))?;
+            plot_flux(f, crossings, &dir.join("flux")).map_err(|m| error(dir, None, m))?;
         }
         // The recorded velocity pdfs, normalised to unit area over their range.
         let recorded = |population: &str, component: &str| -> Result<Histogram, AnalyzeError> {
@@ -698,7 +696,11 @@ fn stationarity_text(found: &Stationarity) -> String {
     };
     match found.stationary_from {
         Some(t0) => {
-            let _ = writeln!(s, "stationary from t = {t0} s; statistics over [{t0}, {:.3}] s", span.windows.last().map_or(t0, |w| w.end));
+            let _ = writeln!(
+                s,
+                "stationary from t = {t0} s, over [{t0}, {:.3}] s (`--from stationary` takes the series statistics from there)",
+                span.windows.last().map_or(t0, |w| w.end)
+            );
         }
         None => {
             let _ = writeln!(s, "not stationary; the span that comes closest:");

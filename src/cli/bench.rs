@@ -26,9 +26,9 @@ pub fn locate(scene: &Path) -> std::path::PathBuf {
 /// made yet (said in a note): the cost of a flow step does not depend on the field (e.g. the
 /// full paper cases, whose field `scenes/paper_open_channel.ron` takes hours to make). The
 /// grains' cost may: the laminar start flows through the top of the bed and moves its grains,
-/// so with quiescence almost none sleeps (0.1 % of the full case 4 bed after 8,000 steps). Grains from a
-/// file not made yet are refused when the simulation is built, as `run` refuses them: they are
-/// the work being timed.
+/// so with quiescence almost none sleeps (0.1 % of the full case 4 bed after 8,000 steps).
+/// Grains from a file not made yet are refused when the simulation is built, as `run` refuses
+/// them: they are the work being timed.
 fn bench_scene(scene_path: &Path) -> Result<(bedload::scene::Scene, String), bedload::scene::SceneError> {
     use bedload::setup::checks::{missing_inputs, without_missing_inputs};
     let (scene, text) = bedload::scene::Scene::from_file(scene_path)?;

@@ -1,12 +1,11 @@
 //! A uniform force per unit mass on every grain, F = m a (scene: `BodyAcceleration((ax, ay, az))`).
 
-use super::{FluidNeeds, ForceDefinition, ForcePhase};
+use super::{add_mass_times, FluidNeeds, ForceDefinition, ForcePhase};
 use crate::scene::ForceSpec;
-use crate::systems::components::{quiescent_rows, Force, Mass, Quiescent};
+use crate::systems::components::{Force, Mass, Quiescent};
 use crate::systems::resources::ActiveRows;
 use bevy_ecs::prelude::*;
 use glam::DVec3;
-use rayon::prelude::*;
 
 /// A slot force; no fluid; no reaction on the flow.
 pub const DEFINITION: ForceDefinition = ForceDefinition {
@@ -35,16 +34,6 @@ pub fn apply_body_acceleration(
 ) {
     let a = acceleration.0;
     for (mut f, m, quiescent) in grains.contiguous_iter_mut().expect("grain components are table-stored") {
-        let f = f.bypass_change_detection();
-        if let Some(rows) = ActiveRows::of(&active, m.len()) {
-            rows.iter().for_each(|&p| f[p as usize].0 += m[p as usize].mass * a);
-            continue;
-        }
-        let idle = quiescent_rows(quiescent, m.len(), |q| q.idle);
-        f.par_iter_mut().zip(m.par_iter().zip(idle)).with_min_len(1024).for_each(|(f, (m, idle))| {
-            if !idle {
-                f.0 += m.mass * a;
-            }
-        });
+        add_mass_times(f.bypass_change_detection(), m, quiescent, &active, a);
     }
 }

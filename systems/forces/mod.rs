@@ -16,7 +16,7 @@ pub mod apply_drag;
 pub mod apply_gravity;
 pub mod apply_lift;
 
-use super::components::{quiescent_rows, Force, HydrodynamicImpulse, Quiescent};
+use super::components::{quiescent_rows, Force, HydrodynamicImpulse, Mass, Quiescent};
 use super::resources::ActiveRows;
 use crate::scene::ForceSpec;
 use bevy_ecs::prelude::*;
@@ -84,6 +84,21 @@ pub fn definition(force: &ForceSpec) -> ForceDefinition {
         .expect("every ForceSpec variant has a line in REGISTRY")
 }
 
+/// The loop of the forces proportional to the mass (gravity, a body acceleration): m a added to
+/// every grain that is not idle, only to the active rows when there are few (`ActiveRows`).
+pub fn add_mass_times(forces: &mut [Force], masses: &[Mass], quiescent: Option<&[Quiescent]>, active: &Option<Res<ActiveRows>>, a: DVec3) {
+    if let Some(rows) = ActiveRows::of(active, masses.len()) {
+        rows.iter().for_each(|&p| forces[p as usize].0 += masses[p as usize].mass * a);
+        return;
+    }
+    let idle = quiescent_rows(quiescent, masses.len(), |q| q.idle);
+    forces.par_iter_mut().zip(masses.par_iter().zip(idle)).with_min_len(1024).for_each(|(f, (m, idle))| {
+        if !idle {
+            f.0 += m.mass * a;
+        }
+    });
+}
+
 /// The loop every hydrodynamic force shares: for each grain (row k of its table), the force
 /// `of(k, its kept state, the force on it so far)` is added to its `Force`, and its impulse
 /// over the DEM step to its `HydrodynamicImpulse`, which `Deposit` hands to the flow. `kept` is
@@ -99,11 +114,15 @@ pub fn add_hydrodynamic<S: Send>(
     dt: f64,
     of: impl Fn(usize, &mut S, DVec3) -> DVec3 + Sync + Send,
 ) {
+    // Only an idle grain reads its last substep's impulse.
+    let keep_last_step = quiescent.is_some();
     let add = |k: usize, force: &mut Force, hydro: &mut HydrodynamicImpulse, kept: &mut S| {
         let f = of(k, kept, force.0);
         let impulse = f * dt;
         hydro.impulse += impulse;
-        hydro.last_step += impulse;
+        if keep_last_step {
+            hydro.last_step += impulse;
+        }
         force.0 += f;
     };
     if let Some(rows) = ActiveRows::of(active, forces.len()) {
