@@ -38,6 +38,7 @@ pub mod neighbours;
 pub mod output;
 pub mod plots;
 pub mod quiescence;
+pub mod ranks;
 pub mod rng;
 pub mod scene;
 pub mod setup;

@@ -14,6 +14,11 @@ fn main() -> ExitCode {
         std::env::set_var("HDF5_USE_FILE_LOCKING", "FALSE");
     }
     let cli = Cli::parse();
+    #[cfg(feature = "mpi")]
+    let _mpi = match start_mpi(&cli.command) {
+        Ok(universe) => universe,
+        Err(code) => return code,
+    };
     match cli.command {
         Command::Run { scene, out, threads, resume } => match resume {
             Some(checkpoint) => cli::run::resume_run(&scene, &checkpoint, out, threads),
@@ -28,4 +33,27 @@ fn main() -> ExitCode {
         }
         Command::Analyze { what } => cli::analyze_report::analyze(what),
     }
+}
+
+/// Under a launcher (`mpirun -np N`), MPI is initialised for `bedload run`, which splits the
+/// run over the ranks (`bedload::ranks`); without one the binary behaves as a build without
+/// the feature. MPI ends when the returned universe is dropped, after the command.
+#[cfg(feature = "mpi")]
+fn start_mpi(command: &Command) -> Result<Option<mpi::environment::Universe>, ExitCode> {
+    let launched = ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"].iter().any(|v| std::env::var_os(v).is_some());
+    if !launched {
+        return Ok(None);
+    }
+    let Some((universe, _)) = mpi::initialize_with_threading(mpi::Threading::Serialized) else {
+        eprintln!("error: MPI could not be initialised");
+        return Err(ExitCode::from(2));
+    };
+    let ranks = bedload::ranks::Ranks::world();
+    if ranks.size > 1 && !matches!(command, Command::Run { .. }) {
+        if ranks.is_root() {
+            eprintln!("error: only `bedload run` is split over ranks yet (issue 13); run this command without mpirun");
+        }
+        return Err(ExitCode::from(2));
+    }
+    Ok(Some(universe))
 }

@@ -21,6 +21,7 @@ use crate::checkpoint::{check_run_file, check_same_scene, Checkpoint, Checkpoint
 use crate::flow::output::FlowFile;
 use crate::flow::solver::ChannelFlow;
 use crate::output::{partial_path, publish, OutputError, RunFile, RunHeader};
+use crate::ranks::Ranks;
 use crate::scene::{Scene, SceneError};
 use crate::setup::Derived;
 use bevy_ecs::prelude::*;
@@ -50,6 +51,9 @@ pub enum SetupError {
         /// Why it does not fit.
         message: String,
     },
+    #[error("{0}")]
+    /// The run cannot be split over the ranks it was started on.
+    Ranks(String),
 }
 
 /// When a run writes its checkpoint: every so many DEM steps (runs with grains) or at
@@ -188,6 +192,8 @@ pub struct Simulation {
     pub checkpoints: Option<CheckpointPlan>,
     /// Set (to the signal's number) by a signal handler: the run stops after the step.
     stop: Option<Arc<AtomicUsize>>,
+    /// The ranks the run is split over (`distribute`; one unless started by mpirun).
+    ranks: Ranks,
 }
 
 fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, SetupError> {
@@ -201,6 +207,28 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, SetupError> 
 type SeriesQuery<'w, 's> = Query<'w, 's, (&'static GrainIndex, &'static Velocity, &'static AngularVelocity, &'static Mass)>;
 type SeriesParams = (Res<'static, Clock>, Res<'static, ContactState>, ResMut<'static, Series>, SeriesQuery<'static, 'static>);
 type SnapshotQuery<'w, 's> = Query<'w, 's, (&'static GrainId, &'static Position, &'static Velocity, &'static AngularVelocity)>;
+
+/// On several ranks, every rank stops when one does, with that rank's failure (the highest
+/// failing rank's, when several fail in the same step): only rank 0 writes files, and a signal
+/// may reach the ranks in different steps.
+fn agree(ranks: Ranks, outcome: Result<(), RunFailure>) -> Result<(), RunFailure> {
+    if ranks.size == 1 {
+        return outcome;
+    }
+    let failed = ranks.max(if outcome.is_err() { ranks.rank as u64 + 1 } else { 0 });
+    if failed == 0 {
+        return Ok(());
+    }
+    let from = failed as usize - 1;
+    let mine = outcome.err();
+    let mut numbers = mine.as_ref().map_or([0.0; 3], |f| [f.step as f64, f.time, f.grain as f64]);
+    ranks.broadcast(from, &mut numbers);
+    let mut text = mine.map(|f| format!("{}\n{}", f.entity, f.what)).unwrap_or_default();
+    ranks.broadcast_text(from, &mut text);
+    let (entity, what) = text.split_once('\n').unwrap_or(("-", &text));
+    let what = if from == 0 { what.to_string() } else { format!("on rank {from}: {what}") };
+    Err(RunFailure { step: numbers[0] as u64, time: numbers[1], grain: numbers[2] as u32, entity: entity.into(), what })
+}
 
 fn failure_of(world: &World, entity: &str, what: String) -> RunFailure {
     let (step, time) = finest_clock(world);
@@ -272,6 +300,7 @@ impl Simulation {
             derived,
             checkpoints: None,
             stop: None,
+            ranks: Ranks::SINGLE,
         };
         if sim.has_grains() {
             sim.push_series_row();
@@ -287,6 +316,29 @@ impl Simulation {
             }
         }
         Ok(sim)
+    }
+
+    /// Split the run over `ranks` (issue 13): today the flow of a flow-only scene (see
+    /// `flow::split`). Every rank builds the same simulation from the same scene (or
+    /// checkpoint) and then calls this; only rank 0 should open the output.
+    pub fn distribute(&mut self, ranks: Ranks) -> Result<(), SetupError> {
+        if ranks.size > 1 && self.has_grains() {
+            return Err(SetupError::Ranks(format!(
+                "{}: a scene with grains runs on one rank for now; {} ranks were started. Only flow-only scenes are split over ranks yet (issue 13): run this one without mpirun, or with -np 1",
+                self.scene_path.display(),
+                ranks.size
+            )));
+        }
+        if let Some(mut flow) = self.world.get_resource_mut::<FlowField>() {
+            flow.solver.distribute(ranks).map_err(|e| SetupError::Ranks(format!("{}: {e}", self.scene_path.display())))?;
+        }
+        self.ranks = ranks;
+        Ok(())
+    }
+
+    /// The ranks the run is split over.
+    pub fn ranks(&self) -> Ranks {
+        self.ranks
     }
 
     /// Whether the scene has grains (else it is flow-only).
@@ -480,41 +532,47 @@ impl Simulation {
         every: u64,
         mut progress: impl FnMut(&World) + Send,
     ) -> Result<(), RunFailure> {
-        let Simulation { world, stages, saved, pool, checkpoints, scene_text, stop, .. } = self;
+        let Simulation { world, stages, saved, pool, checkpoints, scene_text, stop, ranks, .. } = self;
         visit_every_grain_once(world);
         pool.install(|| {
             while go_on(world) {
                 stages.step(world);
-                if let Some(f) = world.get_resource::<Health>().and_then(|h| h.failure.clone()) {
-                    return Err(f);
-                }
-                if let Some(f) = world.get_resource::<FlowHealth>().and_then(|h| h.failure.clone()) {
-                    return Err(failure_of(world, "flow", f.to_string()));
-                }
-                if let Some(what) = world.get_resource_mut::<FlowRecord>().and_then(|mut r| r.error.take()) {
-                    return Err(failure_of(world, "flow", what));
-                }
-                if let Some(what) = world.get_resource_mut::<Output>().and_then(|mut o| o.error.take()) {
-                    return Err(failure_of(world, "output", what));
-                }
-                // A snapshot or field written in this step takes the records with it; so does a
-                // checkpoint, so that the run file can be read up to it while the run goes on.
-                let records_due = take_records_due(world);
                 let (step, time) = finest_clock(world);
-                let checkpoint = checkpoints.as_mut().and_then(|p| p.due(step, time).then(|| p.path.clone()));
-                if let Some(path) = &checkpoint {
-                    let output = output_path_of(world).map(|p| p.display().to_string()).unwrap_or_default();
-                    checkpoint_of(world, saved, scene_text, &output).write(path).map_err(|e| failure_of(world, "output", e.to_string()))?;
-                }
-                if records_due || checkpoint.is_some() {
-                    write_records(world, "running").map_err(|e| failure_of(world, "output", e.to_string()))?;
-                }
-                if step % every.max(1) == 0 {
-                    progress(world);
-                }
-                if let Some(signal) = stop.as_ref().map(|f| f.load(Ordering::Relaxed)).filter(|&s| s != 0) {
-                    return Err(failure_of(world, "signal", format!("interrupted (signal {signal})")));
-                }
+                let outcome = (|| {
+                    if let Some(f) = world.get_resource::<Health>().and_then(|h| h.failure.clone()) {
+                        return Err(f);
+                    }
+                    if let Some(f) = world.get_resource::<FlowHealth>().and_then(|h| h.failure.clone()) {
+                        return Err(failure_of(world, "flow", f.to_string()));
+                    }
+                    if let Some(what) = world.get_resource_mut::<FlowRecord>().and_then(|mut r| r.error.take()) {
+                        return Err(failure_of(world, "flow", what));
+                    }
+                    if let Some(what) = world.get_resource_mut::<Output>().and_then(|mut o| o.error.take()) {
+                        return Err(failure_of(world, "output", what));
+                    }
+                    // A snapshot or field written in this step takes the records with it; so does a
+                    // checkpoint, so that the run file can be read up to it while the run goes on.
+                    let records_due = take_records_due(world);
+                    let checkpoint = checkpoints.as_mut().and_then(|p| p.due(step, time).then(|| p.path.clone()));
+                    if let Some(path) = &checkpoint {
+                        let output = output_path_of(world).map(|p| p.display().to_string()).unwrap_or_default();
+                        checkpoint_of(world, saved, scene_text, &output)
+                            .write(path)
+                            .map_err(|e| failure_of(world, "output", e.to_string()))?;
+                    }
+                    if records_due || checkpoint.is_some() {
+                        write_records(world, "running").map_err(|e| failure_of(world, "output", e.to_string()))?;
+                    }
+                    if step % every.max(1) == 0 {
+                        progress(world);
+                    }
+                    if let Some(signal) = stop.as_ref().map(|f| f.load(Ordering::Relaxed)).filter(|&s| s != 0) {
+                        return Err(failure_of(world, "signal", format!("interrupted (signal {signal})")));
+                    }
+                    Ok(())
+                })();
+                agree(*ranks, outcome)?;
             }
             Ok(())
         })

@@ -3,8 +3,10 @@
 
 use bedload::systems::resources::{ControlPlane, FlowField, TransportStatistics};
 use bedload::systems::simulation::Simulation;
-use std::path::Path;
 use std::process::Command;
+
+mod common;
+use common::same_datasets;
 
 /// The tiny coupled scene with every record switched on (snapshots, fields, trajectories,
 /// checkpoints) and its grains dropped closer to the bed under stronger gravity, so that they
@@ -27,30 +29,6 @@ fn scene_text(duration: f64) -> String {
 }
 
 /// Every dataset of a run file, as f64 bits, by path; wall-clock columns left out.
-fn datasets(path: &Path) -> std::collections::BTreeMap<String, Vec<u64>> {
-    fn visit(group: &hdf5::Group, prefix: &str, out: &mut std::collections::BTreeMap<String, Vec<u64>>) {
-        for name in group.member_names().unwrap() {
-            let full = format!("{prefix}/{name}");
-            if let Ok(g) = group.group(&name) {
-                visit(&g, &full, out);
-            } else if !name.contains("wall_seconds") {
-                let d = group.dataset(&name).unwrap();
-                // Every dataset must read, as floats or as counts: one that fails must not
-                // compare equal as empty.
-                let values: Vec<u64> = match d.read_raw::<f64>() {
-                    Ok(v) => v.iter().map(|x| x.to_bits()).collect(),
-                    Err(_) => d.read_raw::<u64>().unwrap_or_else(|e| panic!("{full} cannot be read: {e}")),
-                };
-                out.insert(full, values);
-            }
-        }
-    }
-    let file = hdf5::File::open(path).unwrap();
-    let mut out = Default::default();
-    visit(&file, "", &mut out);
-    out
-}
-
 /// What the rest of a run depends on, as bits: grains, flow, transport records.
 fn fingerprint(sim: &mut Simulation) -> Vec<u64> {
     let g = sim.grains();
@@ -84,19 +62,6 @@ fn restart_is_bit_exact() {
 /// Datasets the coupled comparisons must see, so that they cannot pass on empty files.
 const COUPLED_RECORDS: &[&str] =
     &["/snapshots/000006/position", "/flow/fields/000006/u", "/trajectories/position", "/statistics/jumps/lambda_d"];
-
-fn same_datasets(a: &Path, b: &Path, expected: &[&str]) {
-    let (a, b) = (datasets(a), datasets(b));
-    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
-    for (name, values) in &a {
-        let other = &b[name];
-        let first = values.iter().zip(other).position(|(x, y)| x != y);
-        assert!(values == other, "{name} differs: lengths {} and {}, first difference at {first:?}", values.len(), other.len());
-    }
-    for &name in expected {
-        assert!(a.contains_key(name), "{name} missing: the test would not see it");
-    }
-}
 
 fn a_run_resumed_from_a_checkpoint_has_the_same_bits_as_one_that_never_stopped(forces: &str) {
     let dir = tempfile::tempdir().unwrap();

@@ -2,6 +2,7 @@
 //! checkpoints, `--resume` and the closing status.
 
 use super::progress::Progress;
+use bedload::ranks::Ranks;
 use bedload::scene::Scene;
 use bedload::setup::checks::{missing_inputs, needs_lines};
 use bedload::systems::resources::{Clock, FlowField, RunFailure};
@@ -14,17 +15,28 @@ use std::sync::Arc;
 /// The scene's simulation, refused (exit 2, reported) when it is invalid or an input run file
 /// it starts from does not exist yet.
 pub fn load(scene_path: &Path) -> Result<Simulation, ExitCode> {
-    let fail = |e: &dyn std::fmt::Display| {
-        eprintln!("error: {e}");
-        ExitCode::from(2)
-    };
-    let (scene, text) = Scene::from_file(scene_path).map_err(|e| fail(&e))?;
+    let (scene, text) = Scene::from_file(scene_path).map_err(|e| refuse(&e))?;
     let missing = missing_inputs(&scene, scene_path);
     if !missing.is_empty() {
-        eprint!("error: {}: an input does not exist yet\n{}", scene_path.display(), needs_lines(&missing, scene_path));
+        if Ranks::world().is_root() {
+            eprint!("error: {}: an input does not exist yet\n{}", scene_path.display(), needs_lines(&missing, scene_path));
+        }
         return Err(ExitCode::from(2));
     }
-    Simulation::new(scene, text, scene_path).map_err(|e| fail(&e))
+    Simulation::new(scene, text, scene_path).map_err(|e| refuse(&e))
+}
+
+/// Report an error that every rank meets alike (a scene's, a checkpoint's) once, and exit 2.
+fn refuse(e: &dyn std::fmt::Display) -> ExitCode {
+    if Ranks::world().is_root() {
+        eprintln!("error: {e}");
+    }
+    ExitCode::from(2)
+}
+
+/// Split the run over the ranks mpirun started (one without it); only rank 0 writes files.
+fn distribute(sim: &mut Simulation) -> Result<(), ExitCode> {
+    sim.distribute(Ranks::world()).map_err(|e| refuse(&e))
 }
 
 /// `bedload sweep`: each scene in turn into DIR/<name>.h5, the progress line labelled with the
@@ -67,6 +79,14 @@ pub fn sweep(scenes: &[PathBuf], dir: &Path, threads: Option<usize>) -> ExitCode
 /// interrupted run (SIGINT, SIGTERM) also leaves a checkpoint to resume from, and exits with
 /// 128 + the signal's number (130, 143), as a shell expects.
 fn close(mut sim: Simulation, result: Result<(), RunFailure>, done: String, out: &Path, scene_path: &Path) -> ExitCode {
+    if !sim.ranks().is_root() {
+        // Rank 0 reports and closes the file; the others end with the same code.
+        return match (&result, sim.stopped_by()) {
+            (Ok(()), _) => ExitCode::SUCCESS,
+            (Err(f), Some(number)) if f.entity == "signal" => ExitCode::from((128 + number).min(255) as u8),
+            (Err(_), _) => ExitCode::from(1),
+        };
+    }
     let signal = match &result {
         Err(f) if f.entity == "signal" => sim.stopped_by(),
         _ => None,
@@ -142,15 +162,15 @@ fn watch_signals() -> Arc<AtomicUsize> {
 /// opened; its path, or the exit code of the failure (already reported).
 fn prepare(sim: &mut Simulation, scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>) -> Result<PathBuf, ExitCode> {
     if let Some(n) = threads {
-        sim.set_threads(n).map_err(|e| {
-            eprintln!("error: {e}");
-            ExitCode::from(2)
-        })?;
+        sim.set_threads(n).map_err(|e| refuse(&e))?;
     }
     let scene = &sim.scene;
     let out = out
         .or_else(|| scene.output.path.as_ref().map(|p| Scene::resolve(scene_path, p)))
         .unwrap_or_else(|| PathBuf::from(format!("{}.h5", scene.name)));
+    if !sim.ranks().is_root() {
+        return Ok(out);
+    }
     // A scene may write into a folder of runs (`output.path: "../runs/x.h5"`).
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| {
@@ -170,6 +190,9 @@ pub fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, labe
         Ok(s) => s,
         Err(code) => return code,
     };
+    if let Err(code) = distribute(&mut sim) {
+        return code;
+    }
     let out = match prepare(&mut sim, scene_path, out, threads) {
         Ok(path) => path,
         Err(code) => return code,
@@ -182,26 +205,23 @@ pub fn run(scene_path: &Path, out: Option<PathBuf>, threads: Option<usize>, labe
 
 /// `bedload run SCENE --resume CHECKPOINT`.
 pub fn resume_run(scene_path: &Path, checkpoint: &Path, out: Option<PathBuf>, threads: Option<usize>) -> ExitCode {
-    let fail = |e: &dyn std::fmt::Display| {
-        eprintln!("error: {e}");
-        ExitCode::from(2)
+    let mut sim = match Simulation::resume(scene_path, checkpoint) {
+        Ok(sim) => sim,
+        Err(e) => return refuse(&e),
     };
-    match Simulation::resume(scene_path, checkpoint) {
-        Ok(mut sim) => match continue_output(&mut sim, checkpoint, out, threads) {
-            Ok(out) => run_prepared(sim, out, ""),
-            Err(code) => code,
-        },
-        Err(e) => fail(&e),
+    if let Err(code) = distribute(&mut sim) {
+        return code;
+    }
+    match continue_output(&mut sim, checkpoint, out, threads) {
+        Ok(out) => run_prepared(sim, out, ""),
+        Err(code) => code,
     }
 }
 
 /// Threads, then the run file of a resumed run (`--out`, else the one the checkpoint was
 /// writing, else <scene name>.h5): continued when it exists, else started.
 fn continue_output(sim: &mut Simulation, checkpoint: &Path, out: Option<PathBuf>, threads: Option<usize>) -> Result<PathBuf, ExitCode> {
-    let fail = |e: &dyn std::fmt::Display| {
-        eprintln!("error: {e}");
-        ExitCode::from(2)
-    };
+    let fail = |e: &dyn std::fmt::Display| refuse(e);
     if let Some(n) = threads {
         sim.set_threads(n).map_err(|e| fail(&e))?;
     }
@@ -209,6 +229,9 @@ fn continue_output(sim: &mut Simulation, checkpoint: &Path, out: Option<PathBuf>
     let out = out
         .or_else(|| (!recorded.is_empty()).then(|| PathBuf::from(&recorded)))
         .unwrap_or_else(|| PathBuf::from(format!("{}.h5", sim.scene.name)));
+    if !sim.ranks().is_root() {
+        return Ok(out);
+    }
     let time = sim.time();
     if out.exists() {
         eprintln!("resuming at t = {time:.6e} s from {}, continuing {}", checkpoint.display(), out.display());
@@ -227,8 +250,13 @@ fn continue_output(sim: &mut Simulation, checkpoint: &Path, out: Option<PathBuf>
 /// Run an opened simulation to the end of its scene, with progress, checkpoints, signals and
 /// the close.
 fn run_prepared(mut sim: Simulation, out: PathBuf, label: &str) -> ExitCode {
-    sim.plan_checkpoints(checkpoint_path_for(&out));
     sim.stop_on(watch_signals());
+    if !sim.ranks().is_root() {
+        let result = sim.run(u64::MAX, |_| {});
+        let scene_path = sim.scene_path.clone();
+        return close(sim, result, String::new(), &out, &scene_path);
+    }
+    sim.plan_checkpoints(checkpoint_path_for(&out));
     let duration = sim.scene.time.duration;
     let total = sim.derived.as_ref().map(|d| d.steps);
     match &sim.derived {
@@ -242,13 +270,19 @@ fn run_prepared(mut sim: Simulation, out: PathBuf, label: &str) -> ExitCode {
         ),
         None => {
             let g = sim.solver().geometry;
+            let ranks = sim.ranks().size;
             eprintln!(
-                "bedload: {} — flow only, {} × {} × {} grid, {} s, writing {}",
+                "bedload: {} — flow only, {} × {} × {} grid, {} s, {}writing {}",
                 sim.scene.name,
                 g.nx,
                 g.ny,
                 g.nz,
                 duration,
+                match sim.solver().split() {
+                    Some(split) =>
+                        format!("on {ranks} ranks ({:.1} MB sent by rank 0 per step), ", split.bytes_sent_per_step() as f64 / 1e6),
+                    None => String::new(),
+                },
                 out.display()
             )
         }

@@ -13,5 +13,6 @@ pub mod projection;
 pub mod rk3;
 pub mod solver;
 pub mod spectral;
+pub mod split;
 pub mod startup;
 pub mod tridiagonal;

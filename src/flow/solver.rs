@@ -20,6 +20,7 @@ use super::modes::{
     Wavenumbers,
 };
 use super::spectral::{FieldSlot, HorizontalTransform, ModeSet, GROUP};
+use super::split::{product_planes, FlowSplit};
 use super::startup::MeanFlow;
 use rayon::prelude::*;
 use rustfft::num_complex::Complex64;
@@ -116,6 +117,19 @@ struct PlaneStats {
     first_bad: Option<(usize, f64)>,
 }
 
+impl PlaneStats {
+    /// As plain numbers for the ranks' exchange: the rate, the index of the first bad value
+    /// (−1 for none) and that value.
+    fn encode(&self) -> [f64; 3] {
+        let (index, value) = self.first_bad.map_or((-1.0, 0.0), |(i, v)| (i as f64, v));
+        [self.rate, index, value]
+    }
+
+    fn decode([rate, index, value]: [f64; 3]) -> PlaneStats {
+        PlaneStats { rate, first_bad: (index >= 0.0).then_some((index as usize, value)) }
+    }
+}
+
 /// The channel-flow solver: pseudospectral in x–y, finite differences in z, RK3 (PAPER.md Eqs. 1–2).
 pub struct ChannelFlow {
     /// The box and the grid.
@@ -155,6 +169,11 @@ pub struct ChannelFlow {
     pub step: u64,
     /// Δt of the last step (s).
     pub last_dt: f64,
+    /// The work split over ranks (`distribute`); `None` on one rank.
+    split: Option<FlowSplit>,
+    /// Scratch of the ranks' exchanges: the plane statistics and the per-group divergence.
+    plane_values: Vec<[f64; 3]>,
+    group_values: Vec<f64>,
 }
 
 fn zero() -> Complex64 {
@@ -229,6 +248,44 @@ impl ChannelFlow {
             time: 0.0,
             step: 0,
             last_dt: 0.0,
+            split: None,
+            plane_values: Vec::new(),
+            group_values: Vec::new(),
+        }
+    }
+
+    /// Split the work of every step over `ranks` (issue 13, `split`); one rank keeps it all.
+    /// Every rank must hold the same state when this is called and when a step starts; the
+    /// steps keep it so.
+    pub fn distribute(&mut self, ranks: crate::ranks::Ranks) -> Result<(), String> {
+        if ranks.size == 1 {
+            self.split = None;
+            return Ok(());
+        }
+        let chunks = (self.state_chunk, self.product_chunk);
+        self.split = Some(FlowSplit::new(ranks, self.modes.groups(), self.geometry.nz, self.block, chunks, self.product_offsets)?);
+        self.plane_values = vec![[0.0; 3]; self.geometry.nz];
+        self.group_values = vec![0.0; self.modes.groups()];
+        Ok(())
+    }
+
+    /// The work split, when the flow runs on several ranks.
+    pub fn split(&self) -> Option<&FlowSplit> {
+        self.split.as_ref()
+    }
+
+    /// This rank's cell-centre planes and groups of modes: all of them on one rank.
+    fn my_share(&self) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
+        match &self.split {
+            Some(s) => (s.my_planes(), s.my_groups()),
+            None => (0..self.geometry.nz, 0..self.modes.groups()),
+        }
+    }
+
+    /// After a substep on several ranks: every rank's groups to every rank.
+    fn share_state(&mut self) {
+        if let Some(split) = &mut self.split {
+            split.share_state(&mut self.state);
         }
     }
 
@@ -413,6 +470,9 @@ impl ChannelFlow {
     pub fn step(&mut self, rule: StepRule) -> Result<f64, FlowFailure> {
         let mut dt = 0.0;
         for k in 0..3 {
+            if k > 0 {
+                self.share_state();
+            }
             let rate = self.explicit_terms(k == 0);
             if k == 0 {
                 self.check_finite()?;
@@ -428,6 +488,17 @@ impl ChannelFlow {
             }
             self.advance_modes(k, dt);
             self.hold_bulk_velocity(k, dt);
+        }
+        if let Some(split) = &mut self.split {
+            // The whole state, the divergence each group measured and the gradient the bulk
+            // forcing chose (on the rank of group 0) to every rank.
+            split.share_state(&mut self.state);
+            self.group_values.iter_mut().zip(&self.scratch).for_each(|(v, s)| *v = s.max_divergence_squared);
+            split.share_per_group(&mut self.group_values);
+            self.scratch.iter_mut().zip(&self.group_values).for_each(|(s, &v)| s.max_divergence_squared = v);
+            let mut gradient = [self.pressure_gradient];
+            split.ranks.broadcast(0, &mut gradient);
+            self.pressure_gradient = gradient[0];
         }
         if let Forcing::PressureGradient(g) = self.forcing {
             // Reported as it is, whatever the state came from (a file, an older checkpoint).
@@ -470,17 +541,25 @@ impl ChannelFlow {
         let g = self.geometry;
         let (nx, nz, plane) = (g.nx, g.nz, g.nx * g.ny);
         let (su, sv, sw) = (self.slot(U), self.slot(V), self.slot(W));
+        // This rank's centres, the centre below them (for the faces' products) and the faces
+        // on either side of them: all planes on one rank.
+        let (centres, _) = self.my_share();
+        let horizontal = centres.start.saturating_sub(1)..centres.end;
+        let faces = centres.start.max(1)..(centres.end + 1).min(nz);
         let (t, modes) = (&self.transform, &self.modes);
         let Physical { u, v, w } = &mut self.physical;
-        t.to_physical(modes, &self.state, su, 0..nz, u);
-        t.to_physical(modes, &self.state, sv, 0..nz, v);
-        t.to_physical(modes, &self.state, sw, 1..nz, &mut w[plane..nz * plane]);
+        let span = |planes: &std::ops::Range<usize>| planes.start * plane..planes.end * plane;
+        t.to_physical(modes, &self.state, su, horizontal.clone(), &mut u[span(&horizontal)]);
+        t.to_physical(modes, &self.state, sv, horizontal.clone(), &mut v[span(&horizontal)]);
+        t.to_physical(modes, &self.state, sw, faces.clone(), &mut w[span(&faces)]);
         let (u, v, w) = (&*u, &*v, &*w);
         let grid = &self.operators.grid;
         if measure {
             let (kx_max, ky_max) =
                 (t.kx(*modes.columns.last().unwrap_or(&0)), modes.rows.iter().map(|&n| t.ky(n).abs()).fold(0.0, f64::max));
-            self.plane_stats.par_iter_mut().enumerate().for_each(|(c, stats)| {
+            let first = centres.start;
+            self.plane_stats[centres.clone()].par_iter_mut().enumerate().for_each(|(c, stats)| {
+                let c = first + c;
                 let (u, v) = (&u[c * plane..(c + 1) * plane], &v[c * plane..(c + 1) * plane]);
                 let (below, above) = (&w[c * plane..(c + 1) * plane], &w[(c + 1) * plane..(c + 2) * plane]);
                 let inverse_dz = 1.0 / grid.widths[c];
@@ -501,11 +580,17 @@ impl ChannelFlow {
                 };
                 *stats = PlaneStats { rate, first_bad };
             });
+            if let Some(split) = &mut self.split {
+                self.plane_values.iter_mut().zip(&self.plane_stats).for_each(|(v, s)| *v = s.encode());
+                split.share_plane_stats(&mut self.plane_values);
+                self.plane_stats.iter_mut().zip(&self.plane_values).for_each(|(s, &v)| *s = PlaneStats::decode(v));
+            }
         }
         // Products at the centres (w averaged from the faces), row by row.
+        let first = centres.start;
         let centre = |f: fn(f64, f64, f64) -> f64| {
             move |c: usize, y: usize, row: &mut [f64]| {
-                let i0 = c * plane + y * nx;
+                let i0 = (first + c) * plane + y * nx;
                 let (u, v, below, above) = (&u[i0..i0 + nx], &v[i0..i0 + nx], &w[i0..i0 + nx], &w[i0 + plane..i0 + plane + nx]);
                 for x in 0..nx {
                     row[x] = f(u[x], v[x], 0.5 * (below[x] + above[x]));
@@ -516,12 +601,13 @@ impl ChannelFlow {
         let products: [fn(f64, f64, f64) -> f64; 4] = [|u, _, _| u * u, |u, v, _| u * v, |_, v, _| v * v, |_, _, w| w * w];
         for (k, product) in products.into_iter().enumerate() {
             let slot = FieldSlot { chunk, offset: self.product_offsets[k] };
-            t.to_spectral_with(modes, 0..nz, centre(product), &mut self.products, slot, &mut self.staging);
+            t.to_spectral_with(modes, centres.clone(), centre(product), &mut self.products, slot, &mut self.staging);
         }
         // uw and vw on the interior faces, u and v interpolated linearly in z.
+        let own_faces = product_planes(&centres, 4);
         for (k, horizontal) in [u, v].into_iter().enumerate() {
             let face = |i: usize, y: usize, row: &mut [f64]| {
-                let j = i + 1;
+                let j = own_faces.start + i;
                 let t = (grid.faces[j] - grid.centres[j - 1]) / (grid.centres[j] - grid.centres[j - 1]);
                 let i0 = j * plane + y * nx;
                 let (lower, upper, wf) = (&horizontal[i0 - plane..i0 - plane + nx], &horizontal[i0..i0 + nx], &w[i0..i0 + nx]);
@@ -530,7 +616,10 @@ impl ChannelFlow {
                 }
             };
             let slot = FieldSlot { chunk, offset: self.product_offsets[4 + k] };
-            t.to_spectral_with(modes, 1..nz, face, &mut self.products, slot, &mut self.staging);
+            t.to_spectral_with(modes, own_faces.clone(), face, &mut self.products, slot, &mut self.staging);
+        }
+        if let Some(split) = &mut self.split {
+            split.exchange_products(&mut self.products);
         }
         self.plane_stats.iter().map(|s| s.rate).fold(0.0, f64::max)
     }
@@ -565,13 +654,16 @@ impl ChannelFlow {
         let (ops, offsets, body_chunk) = (&self.operators, self.product_offsets, (3 * nz + 1) * block);
         let body = self.body_force.as_deref();
         let measure = k == 2;
-        self.state
+        let (_, groups) = self.my_share();
+        let first = groups.start;
+        self.state[groups.start * self.state_chunk..groups.end * self.state_chunk]
             .par_chunks_mut(self.state_chunk)
-            .zip(self.products.par_chunks(self.product_chunk))
-            .zip(self.waves.par_iter())
-            .zip(self.scratch.par_iter_mut())
+            .zip(self.products[groups.start * self.product_chunk..groups.end * self.product_chunk].par_chunks(self.product_chunk))
+            .zip(self.waves[groups.clone()].par_iter())
+            .zip(self.scratch[groups].par_iter_mut())
             .enumerate()
             .for_each(|(g, (((chunk, products), waves), scratch))| {
+                let g = first + g;
                 let cells = nz * block;
                 let faces = (nz + 1) * block;
                 let product = |i: usize| &products[offsets[i]..offsets[i] + if i < 4 { cells } else { faces }];
@@ -597,6 +689,10 @@ impl ChannelFlow {
     /// 3νU/h² by 1.8 % at ν Δt/h² = 0.01 on 32 cells at γ = 2, by 0.7 % at a fifth of that Δt.)
     fn hold_bulk_velocity(&mut self, k: usize, dt: f64) {
         let Forcing::BulkVelocity(target) = self.forcing else { return };
+        if !self.my_share().1.contains(&0) {
+            // The mean mode is another rank's; its gradient arrives at the step's end.
+            return;
+        }
         let norm = self.norm();
         let response = self.mean_response.solve(&self.operators, k, dt);
         let per_gradient: f64 = self.bulk_weights.iter().zip(response).map(|(w, r)| w * r.re).sum();

@@ -28,3 +28,42 @@ pub const RADIUS: f64 = 4e-4;
 pub fn mass() -> f64 {
     1161.0 * std::f64::consts::PI / 6.0 * 8e-4f64.powi(3)
 }
+
+/// Every dataset of an HDF5 file as bits, by path (wall times left out).
+pub fn datasets(path: &Path) -> std::collections::BTreeMap<String, Vec<u64>> {
+    fn visit(group: &hdf5::Group, prefix: &str, out: &mut std::collections::BTreeMap<String, Vec<u64>>) {
+        for name in group.member_names().unwrap() {
+            let full = format!("{prefix}/{name}");
+            if let Ok(g) = group.group(&name) {
+                visit(&g, &full, out);
+            } else if !name.contains("wall_seconds") {
+                let d = group.dataset(&name).unwrap();
+                // Every dataset must read, as floats or as counts: one that fails must not
+                // compare equal as empty.
+                let values: Vec<u64> = match d.read_raw::<f64>() {
+                    Ok(v) => v.iter().map(|x| x.to_bits()).collect(),
+                    Err(_) => d.read_raw::<u64>().unwrap_or_else(|e| panic!("{full} cannot be read: {e}")),
+                };
+                out.insert(full, values);
+            }
+        }
+    }
+    let file = hdf5::File::open(path).unwrap();
+    let mut out = Default::default();
+    visit(&file, "", &mut out);
+    out
+}
+
+/// Two run files hold the same datasets with the same bits, among them `expected`.
+pub fn same_datasets(a: &Path, b: &Path, expected: &[&str]) {
+    let (a, b) = (datasets(a), datasets(b));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (name, values) in &a {
+        let other = &b[name];
+        let first = values.iter().zip(other).position(|(x, y)| x != y);
+        assert!(values == other, "{name} differs: lengths {} and {}, first difference at {first:?}", values.len(), other.len());
+    }
+    for &name in expected {
+        assert!(a.contains_key(name), "{name} missing: the test would not see it");
+    }
+}

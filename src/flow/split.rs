@@ -1,0 +1,202 @@
+//! The flow solver's work split over ranks (issue 13). Each rank keeps the whole spectral state
+//! but advances only its own groups of modes (whole z columns, for the tridiagonal solves), and
+//! makes the nonlinear products of only its own planes (whole x–y planes, for the FFTs). Each
+//! RK3 substep therefore moves:
+//!
+//! * the products: each rank sends every other the blocks of its planes that fall in that
+//!   rank's groups (an all-to-all, 6 product fields);
+//! * the state: each rank gathers every group's chunk after the substep (an all-gather), so that
+//!   every rank holds the whole field for the next physical pass, for the grains' interpolation,
+//!   for the diagnostics and for output, all of which then run as on one rank.
+//!
+//! Every value is computed by the same arithmetic, on the same inputs, as on one rank, and
+//! collectives only copy: a run has the same bits on any number of ranks. The state is stored
+//! whole on every rank (memory does not shrink with the rank count; the README's scaling
+//! section gives the bytes each rank moves per step).
+
+use crate::ranks::{Counts, Ranks};
+use rustfft::num_complex::Complex64;
+use std::ops::Range;
+
+/// The planes of each product field: fields 0–3 (uu, uv, vv, ww) live at the n cell centres,
+/// fields 4–5 (uw, vw) on the interior faces 1 … n − 1; face j is made by the rank of centre j.
+pub fn product_planes(centres: &Range<usize>, field: usize) -> Range<usize> {
+    if field < 4 {
+        centres.clone()
+    } else {
+        centres.start.max(1)..centres.end.max(1)
+    }
+}
+
+/// Who owns which groups and planes, and the buffers of the exchanges (allocated once).
+#[derive(Clone, Debug)]
+pub struct FlowSplit {
+    /// This rank and the rank count.
+    pub ranks: Ranks,
+    /// The groups of modes each rank advances.
+    pub groups: Vec<Range<usize>>,
+    /// The cell-centre planes each rank makes the products of.
+    pub planes: Vec<Range<usize>>,
+    /// Complex values per group of the state, and of the products.
+    state_chunk: usize,
+    product_chunk: usize,
+    product_offsets: [usize; 6],
+    /// Complex values per plane of a group.
+    block: usize,
+    /// The products this rank sends to each rank, and receives from each.
+    products_to: Counts,
+    products_from: Counts,
+    /// Each rank's groups in the state, as f64 values.
+    state_counts: Counts,
+    /// Each rank's planes of the per-plane statistics (3 values a plane).
+    stats_counts: Counts,
+    /// Each rank's groups of the per-group divergence.
+    group_counts: Counts,
+    send: Vec<f64>,
+    receive: Vec<f64>,
+}
+
+impl FlowSplit {
+    /// The split of `groups` groups and `nz` planes over `ranks`. Every rank needs a plane;
+    /// a rank may own no group (a grid with fewer groups than ranks), and then waits in the
+    /// z solves.
+    pub fn new(
+        ranks: Ranks,
+        groups: usize,
+        nz: usize,
+        block: usize,
+        (state_chunk, product_chunk): (usize, usize),
+        product_offsets: [usize; 6],
+    ) -> Result<FlowSplit, String> {
+        if nz < ranks.size {
+            return Err(format!(
+                "the flow grid's {nz} planes cannot be split over {} ranks: run it on at most {nz} ranks, or on a grid of at least {} planes",
+                ranks.size, ranks.size
+            ));
+        }
+        let group_ranges: Vec<_> = (0..ranks.size).map(|r| ranks.share(groups, r)).collect();
+        let plane_ranges: Vec<_> = (0..ranks.size).map(|r| ranks.share(nz, r)).collect();
+        let products = |groups: &Range<usize>, planes: &Range<usize>| -> usize {
+            groups.len() * (0..6).map(|k| product_planes(planes, k).len()).sum::<usize>() * block * 2
+        };
+        let me = ranks.rank;
+        let products_to = Counts::new(group_ranges.iter().map(|g| products(g, &plane_ranges[me])));
+        let products_from = Counts::new(plane_ranges.iter().map(|p| products(&group_ranges[me], p)));
+        let state_counts = Counts::new(group_ranges.iter().map(|g| g.len() * state_chunk * 2));
+        let stats_counts = Counts::new(plane_ranges.iter().map(|p| p.len() * 3));
+        let group_counts = Counts::new(group_ranges.iter().map(|g| g.len()));
+        let largest = [products_to.total, products_from.total, state_counts.total, stats_counts.total, group_counts.total]
+            .into_iter()
+            .max()
+            .unwrap_or(0);
+        Ok(FlowSplit {
+            ranks,
+            groups: group_ranges,
+            planes: plane_ranges,
+            state_chunk,
+            product_chunk,
+            product_offsets,
+            block,
+            products_to,
+            products_from,
+            state_counts,
+            stats_counts,
+            group_counts,
+            send: vec![0.0; largest],
+            receive: vec![0.0; largest],
+        })
+    }
+
+    /// This rank's groups.
+    pub fn my_groups(&self) -> Range<usize> {
+        self.groups[self.ranks.rank].clone()
+    }
+
+    /// This rank's planes.
+    pub fn my_planes(&self) -> Range<usize> {
+        self.planes[self.ranks.rank].clone()
+    }
+
+    /// Hand each rank the products of this rank's planes in that rank's groups, and take
+    /// theirs in this rank's groups: afterwards this rank's groups hold every plane.
+    pub fn exchange_products(&mut self, products: &mut [Complex64]) {
+        let me = self.ranks.rank;
+        let mut at = 0;
+        for groups in &self.groups {
+            for g in groups.clone() {
+                for k in 0..6 {
+                    for z in product_planes(&self.planes[me], k) {
+                        let start = g * self.product_chunk + self.product_offsets[k] + z * self.block;
+                        at = pack(&products[start..start + self.block], &mut self.send, at);
+                    }
+                }
+            }
+        }
+        self.ranks.all_to_all(&self.send, &self.products_to, &mut self.receive, &self.products_from);
+        let mut at = 0;
+        for planes in &self.planes {
+            for g in self.groups[me].clone() {
+                for k in 0..6 {
+                    for z in product_planes(planes, k) {
+                        let start = g * self.product_chunk + self.product_offsets[k] + z * self.block;
+                        at = unpack(&self.receive, at, &mut products[start..start + self.block]);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Gather every rank's groups of the state, so that every rank holds the whole state.
+    pub fn share_state(&mut self, state: &mut [Complex64]) {
+        let mine = self.my_groups();
+        let local = &state[mine.start * self.state_chunk..mine.end * self.state_chunk];
+        let n = pack(local, &mut self.send, 0);
+        self.ranks.all_gather(&self.send[..n], &mut self.receive, &self.state_counts);
+        unpack(&self.receive, 0, &mut state[..self.state_counts.total / 2]);
+    }
+
+    /// Gather each rank's per-plane values (rate, index of the first bad value or −1, the value).
+    pub fn share_plane_stats(&mut self, stats: &mut [[f64; 3]]) {
+        let mine = self.my_planes();
+        let n = 3 * mine.len();
+        self.send[..n].iter_mut().zip(stats[mine].iter().flatten()).for_each(|(a, &b)| *a = b);
+        self.ranks.all_gather(&self.send[..n], &mut self.receive, &self.stats_counts);
+        for (s, v) in stats.iter_mut().zip(self.receive.chunks_exact(3)) {
+            s.copy_from_slice(v);
+        }
+    }
+
+    /// Gather each rank's per-group values.
+    pub fn share_per_group(&mut self, values: &mut [f64]) {
+        let mine = self.my_groups();
+        let n = mine.len();
+        self.send[..n].copy_from_slice(&values[mine]);
+        self.ranks.all_gather(&self.send[..n], &mut self.receive, &self.group_counts);
+        values.copy_from_slice(&self.receive[..values.len()]);
+    }
+
+    /// The bytes this rank sends in one RK3 step (three substeps: products out, state out to
+    /// every other rank), for the README's scaling model.
+    pub fn bytes_sent_per_step(&self) -> usize {
+        let me = self.ranks.rank;
+        let products: usize = (0..self.ranks.size).filter(|&r| r != me).map(|r| self.products_to.of(r).len()).sum();
+        let state = self.state_counts.of(me).len() * (self.ranks.size - 1);
+        3 * 8 * (products + state)
+    }
+}
+
+fn pack(values: &[Complex64], out: &mut [f64], at: usize) -> usize {
+    for (pair, v) in out[at..at + 2 * values.len()].chunks_exact_mut(2).zip(values) {
+        pair[0] = v.re;
+        pair[1] = v.im;
+    }
+    at + 2 * values.len()
+}
+
+fn unpack(from: &[f64], at: usize, values: &mut [Complex64]) -> usize {
+    let n = 2 * values.len();
+    for (v, pair) in values.iter_mut().zip(from[at..at + n].chunks_exact(2)) {
+        *v = Complex64::new(pair[0], pair[1]);
+    }
+    at + n
+}

@@ -1,0 +1,166 @@
+//! Runs split over MPI ranks (issue 13), through `mpirun --oversubscribe` on this machine's
+//! cores: a flow-only run on 1, 2, 3 and 4 ranks gives the bits of the run without mpirun, in
+//! its file and its checkpoint; a checkpoint written on 2 ranks resumes on 3 to the bits of a
+//! straight run; what cannot be split is refused up front, naming what would work; a signal
+//! stops every rank and leaves a valid file and a checkpoint.
+//!
+//! Only with `cargo test --release --features mpi --test mpi` (Open MPI installed).
+#![cfg(feature = "mpi")]
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+mod common;
+use common::{datasets, same_datasets};
+
+/// 24 × 16 × 13: the 9 kept k_x columns make 3 groups of modes, so that on 4 ranks one rank has
+/// no group and waits in the z solves; the 13 planes split unevenly on 2, 3 and 4 ranks.
+const FLOW: &str = r#"Scene(
+    name: "flow_ranks",
+    domain: Domain(lx: 0.12, ly: 0.06, lz: 0.04),
+    fluid: Fluid(density: 1000, kinematic_viscosity: 1.0e-6),
+    flow: Flow(
+        grid: FlowGrid(nx: 24, ny: 16, nz: 13),
+        stretching: 2.0,
+        forcing: BulkVelocity(0.1),
+        step: Cfl(cfl: 1.0, max: 0.02),
+        initial: Laminar(perturbation: 0.01),
+        field_interval: 0.2,
+    ),
+    time: TimeStepping(duration: DURATION),
+    output: Output(series_interval: 0.05, checkpoint_interval: 0.25),
+)"#;
+
+/// Datasets the comparisons must see, so that they cannot pass on empty files.
+const FLOW_RECORDS: &[&str] = &["/flow/fields/000002/u", "/flow/fields/000002/w", "/flow/series/pressure_gradient", "/flow/profiles/uw"];
+
+fn write_scene(dir: &Path, name: &str, duration: f64) {
+    std::fs::write(dir.join(name), FLOW.replace("DURATION", &format!("{duration:?}"))).unwrap();
+}
+
+/// `bedload ARGS` on `ranks` ranks (one thread each), in `dir`.
+fn mpirun(ranks: usize, args: &[&str], dir: &Path) -> Output {
+    Command::new("mpirun")
+        // Idle ranks yield the core, so that four ranks share two cores without spinning.
+        .args(["--oversubscribe", "--mca", "mpi_yield_when_idle", "1", "-np", &ranks.to_string(), env!("CARGO_BIN_EXE_bedload")])
+        .args(args)
+        .args(["--threads", "1"])
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .current_dir(dir)
+        .output()
+        .expect("mpirun (Open MPI) is installed")
+}
+
+fn bedload(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bedload")).args(args).current_dir(dir).output().unwrap()
+}
+
+fn succeeded(out: &Output) {
+    assert!(out.status.success(), "failed: {}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn a_flow_run_has_the_same_bits_on_any_rank_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_scene(d, "flow.ron", 0.5);
+    succeeded(&bedload(&["run", "flow.ron", "--out", "alone.h5"], d));
+    for ranks in 1..=4 {
+        let out = format!("ranks{ranks}.h5");
+        let run = mpirun(ranks, &["run", "flow.ron", "--out", &out], d);
+        succeeded(&run);
+        if ranks > 1 {
+            let said = String::from_utf8_lossy(&run.stderr);
+            assert!(said.contains(&format!("on {ranks} ranks")), "the banner names the ranks: {said}");
+        }
+        same_datasets(&d.join("alone.h5"), &d.join(&out), FLOW_RECORDS);
+        // The checkpoints hold the same state; their series rows differ only in wall time.
+        let state = |path: &Path| {
+            let mut all = datasets(path);
+            all.remove("/floats/flow_record.rows").expect("the checkpoint keeps the series rows");
+            all
+        };
+        let (alone, split) = (state(&d.join("alone.checkpoint.h5")), state(&d.join(format!("ranks{ranks}.checkpoint.h5"))));
+        assert!(alone.contains_key("/floats/flow.state"));
+        assert!(alone == split, "the checkpoint on {ranks} ranks differs");
+    }
+}
+
+#[test]
+fn a_checkpoint_written_on_two_ranks_resumes_on_three_to_the_same_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_scene(d, "flow.ron", 0.5);
+    write_scene(d, "half.ron", 0.25);
+    succeeded(&bedload(&["run", "flow.ron", "--out", "straight.h5"], d));
+    succeeded(&mpirun(2, &["run", "half.ron", "--out", "split.h5"], d));
+    std::fs::rename(d.join("split.checkpoint.h5"), d.join("at_quarter.h5")).unwrap();
+    succeeded(&mpirun(3, &["run", "flow.ron", "--resume", "at_quarter.h5", "--out", "split.h5"], d));
+    same_datasets(&d.join("straight.h5"), &d.join("split.h5"), FLOW_RECORDS);
+}
+
+#[test]
+fn what_cannot_be_split_is_refused_with_what_would_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_scene(d, "flow.ron", 0.5);
+    let thin = FLOW.replace("nz: 13", "nz: 4").replace("DURATION", "0.1");
+    std::fs::write(d.join("thin.ron"), thin).unwrap();
+    let out = mpirun(5, &["run", "thin.ron", "--out", "thin.h5"], d);
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(said.contains("4 planes cannot be split over 5 ranks: run it on at most 4 ranks"), "{said}");
+    assert!(!d.join("thin.h5").exists(), "nothing is written for a refused run");
+
+    let grains = std::fs::canonicalize("scenes/pile_settle.ron").unwrap();
+    let out = mpirun(2, &["run", grains.to_str().unwrap(), "--out", "pile.h5"], d);
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(said.contains("a scene with grains runs on one rank for now; 2 ranks were started"), "{said}");
+    assert_eq!(said.matches("error:").count(), 1, "rank 0 alone reports an error every rank meets: {said}");
+
+    let out = Command::new("mpirun")
+        .args(["--oversubscribe", "-np", "2", env!("CARGO_BIN_EXE_bedload"), "check", "flow.ron"])
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .current_dir(d)
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&out.stderr).contains("only `bedload run` is split over ranks yet"));
+}
+
+#[test]
+fn a_signal_stops_every_rank_and_leaves_a_file_and_a_checkpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_scene(d, "long.ron", 1000.0);
+    let run = Command::new("mpirun")
+        .args(["--oversubscribe", "--mca", "mpi_yield_when_idle", "1", "-np", "2", env!("CARGO_BIN_EXE_bedload")])
+        .args(["run", "long.ron", "--out", "long.h5", "--threads", "1"])
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .current_dir(d)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the run has written its first field, then interrupt mpirun (which forwards
+    // the signal to every rank).
+    let started = std::time::Instant::now();
+    while !d.join("long.h5").exists() && started.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    unsafe { libc::kill(run.id() as i32, libc::SIGINT) };
+    let out = run.wait_with_output().unwrap();
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(said.contains("interrupted at t ="), "{said}");
+    let file = hdf5::File::open(d.join("long.h5")).unwrap();
+    let status: hdf5::types::VarLenUnicode = file.attr("status").unwrap().read_scalar().unwrap();
+    assert_eq!(status.as_str(), "stopped: interrupted");
+    // The checkpoint resumes (on one rank, to a little past the interruption).
+    let time: f64 = said.split("interrupted at t = ").nth(1).and_then(|r| r.split(' ').next()).unwrap().parse().unwrap();
+    write_scene(d, "long.ron", time + 0.05);
+    succeeded(&bedload(&["run", "long.ron", "--resume", "long.checkpoint.h5", "--out", "long.h5"], d));
+}
