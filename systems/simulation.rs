@@ -361,6 +361,10 @@ impl Simulation {
 
     /// Write the whole state to `path` now (atomically).
     pub fn write_checkpoint(&mut self, path: &Path) -> Result<(), CheckpointError> {
+        share_whole_state(&mut self.world);
+        if !self.ranks.is_root() {
+            return Ok(());
+        }
         let output = self.output_path().map(|p| p.display().to_string()).unwrap_or_default();
         checkpoint_of(&mut self.world, &self.saved, &self.scene_text, &output).write(path)
     }
@@ -556,10 +560,13 @@ impl Simulation {
                     let records_due = take_records_due(world);
                     let checkpoint = checkpoints.as_mut().and_then(|p| p.due(step, time).then(|| p.path.clone()));
                     if let Some(path) = &checkpoint {
-                        let output = output_path_of(world).map(|p| p.display().to_string()).unwrap_or_default();
-                        checkpoint_of(world, saved, scene_text, &output)
-                            .write(path)
-                            .map_err(|e| failure_of(world, "output", e.to_string()))?;
+                        share_whole_state(world);
+                        if ranks.is_root() {
+                            let output = output_path_of(world).map(|p| p.display().to_string()).unwrap_or_default();
+                            checkpoint_of(world, saved, scene_text, &output)
+                                .write(path)
+                                .map_err(|e| failure_of(world, "output", e.to_string()))?;
+                        }
                     }
                     if records_due || checkpoint.is_some() {
                         write_records(world, "running").map_err(|e| failure_of(world, "output", e.to_string()))?;
@@ -735,6 +742,14 @@ fn take_records_due(world: &mut World) -> bool {
 }
 
 /// The checkpoint of the run now: every registered state, one loop.
+/// On several ranks, the whole flow state to every rank before a checkpoint (`flow::split`);
+/// every rank calls it at the same step.
+fn share_whole_state(world: &mut World) {
+    if let Some(mut flow) = world.get_resource_mut::<FlowField>() {
+        flow.solver.share_state();
+    }
+}
+
 fn checkpoint_of(world: &mut World, saved: &SavedState, scene_text: &str, output: &str) -> Checkpoint {
     let (step, time) = finest_clock(world);
     let mut c = Checkpoint { scene: scene_text.into(), step, time, output: output.into(), ..Default::default() };

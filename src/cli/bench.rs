@@ -200,15 +200,25 @@ pub fn flow_step(size: &str, steps: u64, threads: &[usize]) -> ExitCode {
         return ExitCode::from(2);
     }
     let points = (nx * ny * nz) as f64;
-    println!("Flow step: {nx} x {ny} x {nz} = {points:.0} points, {steps} timed steps after 3 warm-up steps");
-    println!("  floor = the 27 horizontal FFTs of one RK3 step (3 substeps x (3 inverse + 6 forward)), timed alone");
+    let ranks = bedload::ranks::Ranks::world();
+    let say = ranks.is_root();
+    if say {
+        println!("Flow step: {nx} x {ny} x {nz} = {points:.0} points, {steps} timed steps after 3 warm-up steps");
+        if ranks.size == 1 {
+            println!("  floor = the 27 horizontal FFTs of one RK3 step (3 substeps x (3 inverse + 6 forward)), timed alone");
+        } else {
+            println!("  on {} ranks (mpirun), each with the threads below; rank 0's times", ranks.size);
+        }
+    }
     let geometry = ChannelGeometry { nx, ny, nz, lx: 0.12, ly: 0.06, height: 0.04, stretching: 1.5, top: Top::NoSlip };
     for &n in threads {
         let Ok(pool) = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build() else { return ExitCode::from(2) };
-        let (step, floor) = pool.install(|| {
+        // One rank also times the FFT floor; several report the bytes each step sends.
+        let result: Result<(f64, f64, Option<usize>), String> = pool.install(|| {
             let mut flow = ChannelFlow::new(geometry, 1e-6, Forcing::BulkVelocity(0.1));
             flow.set_laminar();
             flow.perturb(0.01, 1);
+            flow.distribute(ranks)?;
             let rule = StepRule::Cfl { target: 1.0, max: 1e-2 };
             for _ in 0..3 {
                 flow.step(rule).expect("a stable bench flow");
@@ -218,20 +228,43 @@ pub fn flow_step(size: &str, steps: u64, threads: &[usize]) -> ExitCode {
                 flow.step(rule).expect("a stable bench flow");
             }
             let step = started.elapsed().as_secs_f64() / steps as f64;
+            if let Some(split) = flow.split() {
+                return Ok((step, 0.0, Some(split.bytes_sent_per_step())));
+            }
             let started = Instant::now();
             for _ in 0..steps {
                 flow.transforms_of_one_step();
             }
-            (step, started.elapsed().as_secs_f64() / steps as f64)
+            Ok((step, started.elapsed().as_secs_f64() / steps as f64, None))
         });
-        println!(
-            "  {n} thread(s): {:8.2} ms per step ({:6.1} ns per point), FFT floor {:8.2} ms ({:6.1} ns per point): step = {:.2} x floor",
-            1e3 * step,
-            1e9 * step / points,
-            1e3 * floor,
-            1e9 * floor / points,
-            step / floor
-        );
+        let (step, floor, sent) = match result {
+            Ok(r) => r,
+            Err(e) => {
+                if say {
+                    eprintln!("error: --flow {size}: {e}");
+                }
+                return ExitCode::from(2);
+            }
+        };
+        if !say {
+            continue;
+        }
+        match sent {
+            Some(bytes) => println!(
+                "  {n} thread(s) per rank: {:8.2} ms per step ({:6.1} ns per point), {:.1} MB sent by rank 0 per step",
+                1e3 * step,
+                1e9 * step / points,
+                bytes as f64 / 1e6
+            ),
+            None => println!(
+                "  {n} thread(s): {:8.2} ms per step ({:6.1} ns per point), FFT floor {:8.2} ms ({:6.1} ns per point): step = {:.2} x floor",
+                1e3 * step,
+                1e9 * step / points,
+                1e3 * floor,
+                1e9 * floor / points,
+                step / floor
+            ),
+        }
     }
     ExitCode::SUCCESS
 }

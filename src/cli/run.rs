@@ -79,16 +79,10 @@ pub fn sweep(scenes: &[PathBuf], dir: &Path, threads: Option<usize>) -> ExitCode
 /// interrupted run (SIGINT, SIGTERM) also leaves a checkpoint to resume from, and exits with
 /// 128 + the signal's number (130, 143), as a shell expects.
 fn close(mut sim: Simulation, result: Result<(), RunFailure>, done: String, out: &Path, scene_path: &Path) -> ExitCode {
-    if !sim.ranks().is_root() {
-        // Rank 0 reports and closes the file; the others end with the same code.
-        return match (&result, sim.stopped_by()) {
-            (Ok(()), _) => ExitCode::SUCCESS,
-            (Err(f), Some(number)) if f.entity == "signal" => ExitCode::from((128 + number).min(255) as u8),
-            (Err(_), _) => ExitCode::from(1),
-        };
-    }
+    // On several ranks a signal may have reached another rank only; every rank then stops
+    // as interrupted (`Simulation::run` agrees on it), and all take part in the checkpoint.
     let signal = match &result {
-        Err(f) if f.entity == "signal" => sim.stopped_by(),
+        Err(f) if f.entity == "signal" => Some(sim.stopped_by().unwrap_or(libc::SIGINT)),
         _ => None,
     };
     let status = match (&result, signal) {
@@ -105,6 +99,14 @@ fn close(mut sim: Simulation, result: Result<(), RunFailure>, done: String, out:
     if let Err(e) = sim.finish(&status) {
         eprintln!("error: {e}");
         return ExitCode::from(1);
+    }
+    if !sim.ranks().is_root() {
+        // Rank 0 wrote the checkpoint and the file, and reports; the others end with its code.
+        return match (&result, signal) {
+            (Ok(()), _) => ExitCode::SUCCESS,
+            (Err(_), Some(number)) => ExitCode::from((128 + number).min(255) as u8),
+            (Err(_), None) => ExitCode::from(1),
+        };
     }
     let coupled = sim.has_grains() && sim.world.contains_resource::<bedload::systems::resources::FlowField>();
     drop(sim);
@@ -251,12 +253,13 @@ fn continue_output(sim: &mut Simulation, checkpoint: &Path, out: Option<PathBuf>
 /// the close.
 fn run_prepared(mut sim: Simulation, out: PathBuf, label: &str) -> ExitCode {
     sim.stop_on(watch_signals());
+    // Every rank keeps the plan, since every rank takes part in a checkpoint; rank 0 writes it.
+    sim.plan_checkpoints(checkpoint_path_for(&out));
     if !sim.ranks().is_root() {
         let result = sim.run(u64::MAX, |_| {});
         let scene_path = sim.scene_path.clone();
         return close(sim, result, String::new(), &out, &scene_path);
     }
-    sim.plan_checkpoints(checkpoint_path_for(&out));
     let duration = sim.scene.time.duration;
     let total = sim.derived.as_ref().map(|d| d.steps);
     match &sim.derived {

@@ -263,7 +263,10 @@ impl ChannelFlow {
             return Ok(());
         }
         let chunks = (self.state_chunk, self.product_chunk);
-        self.split = Some(FlowSplit::new(ranks, self.modes.groups(), self.geometry.nz, self.block, chunks, self.product_offsets)?);
+        let (o, nz) = (self.state_offsets, self.geometry.nz);
+        let velocity = [o[U]..o[V] + nz * self.block, o[W]..o[W] + (nz + 1) * self.block];
+        debug_assert_eq!(o[V], o[U] + nz * self.block, "u and v lie together");
+        self.split = Some(FlowSplit::new(ranks, self.modes.groups(), nz, self.block, chunks, velocity, self.product_offsets)?);
         self.plane_values = vec![[0.0; 3]; self.geometry.nz];
         self.group_values = vec![0.0; self.modes.groups()];
         Ok(())
@@ -282,8 +285,16 @@ impl ChannelFlow {
         }
     }
 
-    /// After a substep on several ranks: every rank's groups to every rank.
-    fn share_state(&mut self) {
+    /// After a substep on several ranks: every rank's groups of the velocity to every rank.
+    fn share_velocity(&mut self) {
+        if let Some(split) = &mut self.split {
+            split.share_velocity(&mut self.state);
+        }
+    }
+
+    /// On several ranks, make the whole state (also p and the explicit terms, which only each
+    /// group's rank keeps current) every rank's, as a checkpoint needs: every rank must call it.
+    pub fn share_state(&mut self) {
         if let Some(split) = &mut self.split {
             split.share_state(&mut self.state);
         }
@@ -471,7 +482,7 @@ impl ChannelFlow {
         let mut dt = 0.0;
         for k in 0..3 {
             if k > 0 {
-                self.share_state();
+                self.share_velocity();
             }
             let rate = self.explicit_terms(k == 0);
             if k == 0 {
@@ -490,9 +501,9 @@ impl ChannelFlow {
             self.hold_bulk_velocity(k, dt);
         }
         if let Some(split) = &mut self.split {
-            // The whole state, the divergence each group measured and the gradient the bulk
+            // The velocity, the divergence each group measured and the gradient the bulk
             // forcing chose (on the rank of group 0) to every rank.
-            split.share_state(&mut self.state);
+            split.share_velocity(&mut self.state);
             self.group_values.iter_mut().zip(&self.scratch).for_each(|(v, s)| *v = s.max_divergence_squared);
             split.share_per_group(&mut self.group_values);
             self.scratch.iter_mut().zip(&self.group_values).for_each(|(s, &v)| s.max_divergence_squared = v);

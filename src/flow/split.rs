@@ -5,9 +5,11 @@
 //!
 //! * the products: each rank sends every other the blocks of its planes that fall in that
 //!   rank's groups (an all-to-all, 6 product fields);
-//! * the state: each rank gathers every group's chunk after the substep (an all-gather), so that
-//!   every rank holds the whole field for the next physical pass, for the grains' interpolation,
-//!   for the diagnostics and for output, all of which then run as on one rank.
+//! * the velocity: each rank gathers every group's u, v and w after the substep (an all-gather),
+//!   so that every rank holds the whole velocity for the next physical pass, for the grains'
+//!   interpolation, for the diagnostics and for output, all of which then run as on one rank.
+//!   The rest of a group's state (p and the last explicit terms) only its rank needs; it is
+//!   gathered only for a checkpoint (`share_state`).
 //!
 //! Every value is computed by the same arithmetic, on the same inputs, as on one rank, and
 //! collectives only copy: a run has the same bits on any number of ranks. The state is stored
@@ -39,6 +41,8 @@ pub struct FlowSplit {
     pub planes: Vec<Range<usize>>,
     /// Complex values per group of the state, and of the products.
     state_chunk: usize,
+    /// Where u, v (together) and w lie in a group's state chunk, in complex values.
+    velocity_ranges: [Range<usize>; 2],
     product_chunk: usize,
     product_offsets: [usize; 6],
     /// Complex values per plane of a group.
@@ -46,8 +50,9 @@ pub struct FlowSplit {
     /// The products this rank sends to each rank, and receives from each.
     products_to: Counts,
     products_from: Counts,
-    /// Each rank's groups in the state, as f64 values.
+    /// Each rank's groups in the state, and of their velocity, as f64 values.
     state_counts: Counts,
+    velocity_counts: Counts,
     /// Each rank's planes of the per-plane statistics (3 values a plane).
     stats_counts: Counts,
     /// Each rank's groups of the per-group divergence.
@@ -66,6 +71,7 @@ impl FlowSplit {
         nz: usize,
         block: usize,
         (state_chunk, product_chunk): (usize, usize),
+        velocity_ranges: [Range<usize>; 2],
         product_offsets: [usize; 6],
     ) -> Result<FlowSplit, String> {
         if nz < ranks.size {
@@ -83,6 +89,8 @@ impl FlowSplit {
         let products_to = Counts::new(group_ranges.iter().map(|g| products(g, &plane_ranges[me])));
         let products_from = Counts::new(plane_ranges.iter().map(|p| products(&group_ranges[me], p)));
         let state_counts = Counts::new(group_ranges.iter().map(|g| g.len() * state_chunk * 2));
+        let velocity_len: usize = velocity_ranges.iter().map(|r| r.len()).sum();
+        let velocity_counts = Counts::new(group_ranges.iter().map(|g| g.len() * velocity_len * 2));
         let stats_counts = Counts::new(plane_ranges.iter().map(|p| p.len() * 3));
         let group_counts = Counts::new(group_ranges.iter().map(|g| g.len()));
         let largest = [products_to.total, products_from.total, state_counts.total, stats_counts.total, group_counts.total]
@@ -94,12 +102,14 @@ impl FlowSplit {
             groups: group_ranges,
             planes: plane_ranges,
             state_chunk,
+            velocity_ranges,
             product_chunk,
             product_offsets,
             block,
             products_to,
             products_from,
             state_counts,
+            velocity_counts,
             stats_counts,
             group_counts,
             send: vec![0.0; largest],
@@ -146,7 +156,26 @@ impl FlowSplit {
         }
     }
 
-    /// Gather every rank's groups of the state, so that every rank holds the whole state.
+    /// Gather every rank's groups of the velocity (u, v, w), so that every rank holds the
+    /// whole velocity.
+    pub fn share_velocity(&mut self, state: &mut [Complex64]) {
+        let mut at = 0;
+        for g in self.my_groups() {
+            for r in &self.velocity_ranges {
+                at = pack(&state[g * self.state_chunk + r.start..g * self.state_chunk + r.end], &mut self.send, at);
+            }
+        }
+        self.ranks.all_gather(&self.send[..at], &mut self.receive, &self.velocity_counts);
+        let mut at = 0;
+        for g in 0..self.groups.last().map_or(0, |g| g.end) {
+            for r in &self.velocity_ranges {
+                at = unpack(&self.receive, at, &mut state[g * self.state_chunk + r.start..g * self.state_chunk + r.end]);
+            }
+        }
+    }
+
+    /// Gather every rank's groups of the whole state (for a checkpoint), so that every rank
+    /// holds it.
     pub fn share_state(&mut self, state: &mut [Complex64]) {
         let mine = self.my_groups();
         let local = &state[mine.start * self.state_chunk..mine.end * self.state_chunk];
@@ -175,28 +204,35 @@ impl FlowSplit {
         values.copy_from_slice(&self.receive[..values.len()]);
     }
 
-    /// The bytes this rank sends in one RK3 step (three substeps: products out, state out to
-    /// every other rank), for the README's scaling model.
+    /// The bytes this rank sends in one RK3 step (three substeps: products out, velocity out
+    /// to every other rank), for the README's scaling model.
     pub fn bytes_sent_per_step(&self) -> usize {
         let me = self.ranks.rank;
         let products: usize = (0..self.ranks.size).filter(|&r| r != me).map(|r| self.products_to.of(r).len()).sum();
-        let state = self.state_counts.of(me).len() * (self.ranks.size - 1);
-        3 * 8 * (products + state)
+        let velocity = self.velocity_counts.of(me).len() * (self.ranks.size - 1);
+        3 * 8 * (products + velocity)
     }
 }
 
+/// Complex values as their (re, im) pairs, without a copy: `Complex<f64>` is `repr(C)`.
+fn floats(values: &[Complex64]) -> &[f64] {
+    // SAFETY: Complex<f64> is repr(C) { re: f64, im: f64 }, so n of them are 2n f64 in order.
+    unsafe { std::slice::from_raw_parts(values.as_ptr().cast::<f64>(), 2 * values.len()) }
+}
+
+fn floats_mut(values: &mut [Complex64]) -> &mut [f64] {
+    // SAFETY: as in `floats`.
+    unsafe { std::slice::from_raw_parts_mut(values.as_mut_ptr().cast::<f64>(), 2 * values.len()) }
+}
+
 fn pack(values: &[Complex64], out: &mut [f64], at: usize) -> usize {
-    for (pair, v) in out[at..at + 2 * values.len()].chunks_exact_mut(2).zip(values) {
-        pair[0] = v.re;
-        pair[1] = v.im;
-    }
-    at + 2 * values.len()
+    let n = 2 * values.len();
+    out[at..at + n].copy_from_slice(floats(values));
+    at + n
 }
 
 fn unpack(from: &[f64], at: usize, values: &mut [Complex64]) -> usize {
     let n = 2 * values.len();
-    for (v, pair) in values.iter_mut().zip(from[at..at + n].chunks_exact(2)) {
-        *v = Complex64::new(pair[0], pair[1]);
-    }
+    floats_mut(values).copy_from_slice(&from[at..at + n]);
     at + n
 }
