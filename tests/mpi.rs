@@ -1,6 +1,6 @@
 //! Runs split over MPI ranks (issue 13), through `mpirun --oversubscribe` on this machine's
-//! cores: a flow-only run on 1, 2, 3 and 4 ranks gives the bits of the run without mpirun, in
-//! its file and its checkpoint; a checkpoint written on 2 ranks resumes on 3 to the bits of a
+//! cores: a flow-only run on 1, 2, 3 and 4 ranks (and on 2 ranks of 2 threads) gives the bits of
+//! the run without mpirun, in its file and its checkpoint; a checkpoint written on 2 ranks resumes on 3 to the bits of a
 //! straight run; what cannot be split is refused up front, naming what would work; a signal
 //! stops every rank and leaves a valid file and a checkpoint.
 //!
@@ -40,11 +40,16 @@ fn write_scene(dir: &Path, name: &str, duration: f64) {
 
 /// `bedload ARGS` on `ranks` ranks (one thread each), in `dir`.
 fn mpirun(ranks: usize, args: &[&str], dir: &Path) -> Output {
+    mpirun_threads(ranks, 1, args, dir)
+}
+
+/// `bedload ARGS` on `ranks` ranks of `threads` threads each, in `dir`.
+fn mpirun_threads(ranks: usize, threads: usize, args: &[&str], dir: &Path) -> Output {
     Command::new("mpirun")
         // Idle ranks yield the core, so that four ranks share two cores without spinning.
         .args(["--oversubscribe", "--mca", "mpi_yield_when_idle", "1", "-np", &ranks.to_string(), env!("CARGO_BIN_EXE_bedload")])
         .args(args)
-        .args(["--threads", "1"])
+        .args(["--threads", &threads.to_string()])
         .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
         .current_dir(dir)
@@ -85,6 +90,9 @@ fn a_flow_run_has_the_same_bits_on_any_rank_count() {
         assert!(alone.contains_key("/floats/flow.state"));
         assert!(alone == split, "the checkpoint on {ranks} ranks differs");
     }
+    // Ranks and threads together (hybrid MPI + rayon).
+    succeeded(&mpirun_threads(2, 2, &["run", "flow.ron", "--out", "hybrid.h5"], d));
+    same_datasets(&d.join("alone.h5"), &d.join("hybrid.h5"), FLOW_RECORDS);
 }
 
 #[test]
