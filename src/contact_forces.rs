@@ -48,6 +48,19 @@ pub struct Sleepers<'a> {
     pub listed: Option<&'a [u32]>,
 }
 
+/// The grains of this rank when a run is split over ranks (`grain_split`): the pass evaluates
+/// the rows of `evaluated` (the owned grains and their ghosts), a ghost's row only against owned
+/// partners and without its bed, wall or lid, and sums forces for the owned grains alone; the
+/// statistics count the owned rows' contacts.
+pub struct OwnedRows<'a> {
+    /// Owned and ghost slots, ascending.
+    pub evaluated: &'a [u32],
+    /// Owned here, by slot.
+    pub owned: &'a [bool],
+    /// Owned slots, ascending.
+    pub owned_slots: &'a [u32],
+}
+
 /// The coefficients of the three kinds of contact.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactKinds {
@@ -92,7 +105,8 @@ pub struct ContactStats {
 }
 
 impl ContactStats {
-    fn merge(a: ContactStats, b: ContactStats) -> ContactStats {
+    /// The statistics of two sets of contacts together (in any order: the result is the same).
+    pub fn merge(a: ContactStats, b: ContactStats) -> ContactStats {
         let worst =
             if b.max_overlap_ratio > a.max_overlap_ratio || (b.max_overlap_ratio == a.max_overlap_ratio && b.worst_grain < a.worst_grain) {
                 b
@@ -117,6 +131,7 @@ pub fn contact_forces(
     forces: &mut [DVec3],
     torques: &mut [DVec3],
     sleepers: Option<Sleepers>,
+    split: Option<OwnedRows>,
 ) -> ContactStats {
     let pairs = lists.grains.index.len();
     terms.pairs.resize(pairs, SlotTerm::default());
@@ -146,6 +161,7 @@ pub fn contact_forces(
     };
     // Without sleepers the pass is today's, instruction for instruction.
     let stats = match (setting.asleep.is_empty(), full, listed) {
+        _ if split.is_some() => split_contacts(&setting, block, split.as_ref().expect("checked")),
         (true, _, _) => own_contacts::<false, false>(&setting, block),
         (false, true, _) => own_contacts::<true, false>(&setting, block),
         (false, false, Some(grains)) => listed_contacts(&setting, block, grains),
@@ -164,7 +180,7 @@ pub fn contact_forces(
             *torque -= (rj - term.half_overlap) * term.arm;
         }
     };
-    if let Some(listed) = listed {
+    if let Some(listed) = split.as_ref().map(|o| o.owned_slots).or(listed) {
         for &j in listed {
             let j = j as usize;
             reactions(j, &mut forces[j], &mut torques[j]);
@@ -292,6 +308,57 @@ fn listed_contacts(setting: &Setting, mut all: Block, listed: &[u32]) -> Contact
     stats
 }
 
+/// Pass 1 on one rank of a split run (`OwnedRows`): the owned grains' rows whole, the ghosts'
+/// rows against owned partners only (the pairs whose terms an owned grain reads).
+fn split_contacts(setting: &Setting, mut all: Block, rows: &OwnedRows) -> ContactStats {
+    debug_assert_eq!(all.first, 0);
+    let mut stats = ContactStats::default();
+    for &i in rows.evaluated {
+        let i = i as usize;
+        if rows.owned[i] {
+            stats = ContactStats::merge(stats, evaluate::<false, false>(setting, &mut all, i));
+            continue;
+        }
+        let grain = own_state(setting, i);
+        for k in all.pair_start[i] as usize..all.pair_start[i + 1] as usize {
+            let j = all.pair_index[k] as usize;
+            if rows.owned[j] {
+                all.pair_terms[k] = pair_term(setting, grain, j, &mut all.pair_history[k]).map_or(SlotTerm::default(), |(term, _)| term);
+            }
+        }
+    }
+    stats
+}
+
+/// A grain's position, velocity, angular velocity and radius.
+#[inline(always)]
+fn own_state(setting: &Setting, i: usize) -> (DVec3, DVec3, DVec3, f64) {
+    let g = setting.grains;
+    (g.positions[i], g.velocities[i], g.angular_velocities[i], g.radii[i])
+}
+
+/// The pair (i, j) of a row of i: its terms and overlap if the grains touch (the history then
+/// advanced), else `None` with the history cleared.
+#[inline(always)]
+fn pair_term(setting: &Setting, (xi, vi, wi, ri): (DVec3, DVec3, DVec3, f64), j: usize, history: &mut DVec3) -> Option<(SlotTerm, f64)> {
+    let Setting { grains, periodic, kinds, history_dt, .. } = *setting;
+    let rj = grains.radii[j];
+    let d = periodic.minimum_image(xi - grains.positions[j]);
+    let Some((n, overlap)) = touching(d, ri + rj) else {
+        *history = DVec3::ZERO;
+        return None;
+    };
+    let ci = ri - 0.5 * overlap;
+    let geometry = ContactGeometry {
+        normal: n,
+        overlap,
+        relative_velocity: contact_point_velocity(n, vi, grains.velocities[j], ci, wi, rj - 0.5 * overlap, grains.angular_velocities[j]),
+    };
+    let c = hertz_mindlin(&geometry, &kinds.grain_grain, history, history_dt);
+    let total = c.normal_force + c.tangential_force;
+    Some((SlotTerm { force: total, arm: n.cross(c.tangential_force), half_overlap: 0.5 * overlap }, overlap))
+}
+
 /// Grain `block.first + k`: its contacts evaluated into the block's slots, its force and torque.
 #[inline(always)]
 fn evaluate<const QUIET: bool, const SKIP: bool>(setting: &Setting, block: &mut Block, k: usize) -> ContactStats {
@@ -356,32 +423,13 @@ fn one_grain<const SKIP: bool>(
             }
             continue;
         }
-        let d = periodic.minimum_image(xi - grains.positions[j]);
-        let Some((n, overlap)) = touching(d, ri + rj) else {
-            pair_history[k] = DVec3::ZERO;
+        let Some((term, overlap)) = pair_term(setting, (xi, vi, wi, ri), j, &mut pair_history[k]) else {
             pair_terms[k] = SlotTerm::default();
             continue;
         };
-        let ci = ri - 0.5 * overlap;
-        let geometry = ContactGeometry {
-            normal: n,
-            overlap,
-            relative_velocity: contact_point_velocity(
-                n,
-                vi,
-                grains.velocities[j],
-                ci,
-                wi,
-                rj - 0.5 * overlap,
-                grains.angular_velocities[j],
-            ),
-        };
-        let c = hertz_mindlin(&geometry, &kinds.grain_grain, &mut pair_history[k], history_dt);
-        let total = c.normal_force + c.tangential_force;
-        let arm = n.cross(c.tangential_force);
-        f += total;
-        t -= ci * arm;
-        pair_terms[k] = SlotTerm { force: total, arm, half_overlap: 0.5 * overlap };
+        f += term.force;
+        t -= (ri - term.half_overlap) * term.arm;
+        pair_terms[k] = term;
         note(overlap, ri.min(rj));
     }
     if sleeping {

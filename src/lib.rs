@@ -31,6 +31,7 @@ pub mod contact_forces;
 pub mod coupling;
 pub mod dimensionless;
 pub mod flow;
+pub mod grain_split;
 pub mod impact;
 pub mod integrate;
 pub mod lammps;

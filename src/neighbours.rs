@@ -323,6 +323,11 @@ impl NeighbourLists {
         !self.built || self.drift_bound > 0.5 * self.skin
     }
 
+    /// Whether `needs_rebuild` will hold once a step's largest displacement is noted.
+    pub fn rebuilds_after(&self, largest_displacement: f64) -> bool {
+        !self.built || self.drift_bound + largest_displacement > 0.5 * self.skin
+    }
+
     /// Rebuild both lists, carrying the tangential history of pairs that stay listed.
     pub fn rebuild(
         &mut self,

@@ -3,12 +3,13 @@
 
 use super::components::*;
 use super::gather_sleepers::SPARSE_FRACTION;
-use super::resources::{ActiveRows, Clock, ContactState, DemParameters, Health, QuiescenceState, RunFailure};
-use crate::contact_forces::{contact_forces as kernel, GrainArrays, Sleepers};
+use super::resources::{ActiveRows, Clock, ContactState, DemParameters, Health, QuiescenceState, RunFailure, SplitGrains};
+use crate::contact_forces::{contact_forces as kernel, ContactStats, GrainArrays, OwnedRows, Sleepers};
 use bevy_ecs::prelude::*;
 use rayon::prelude::*;
 
 /// `Contact`: the Hertz–Mindlin forces and torques of every contact, added to the grains.
+#[allow(clippy::too_many_arguments)]
 pub fn apply_contact_forces(
     mut state: ResMut<ContactState>,
     parameters: Res<DemParameters>,
@@ -16,6 +17,7 @@ pub fn apply_contact_forces(
     mut health: ResMut<Health>,
     mut quiescence: Option<ResMut<QuiescenceState>>,
     active: Option<Res<ActiveRows>>,
+    split: Option<Res<SplitGrains>>,
     mut grains: Query<(Entity, &GrainIndex, &mut Force, &mut Torque, Option<&Quiescent>)>,
 ) {
     let state = &mut *state;
@@ -47,7 +49,11 @@ pub fn apply_contact_forces(
         &mut state.forces,
         &mut state.torques,
         sleepers,
+        split.as_ref().map(|s| OwnedRows { evaluated: &s.0.evaluated, owned: &s.0.owned, owned_slots: &s.0.owned_slots }),
     );
+    if let Some(split) = &split {
+        state.stats = every_ranks_stats(split.0.ranks, state.stats);
+    }
     state.primed = true;
     let worst = state.stats.worst_grain as u32;
     let fail = state.stats.max_overlap_ratio > parameters.max_overlap_fraction;
@@ -84,4 +90,14 @@ pub fn apply_contact_forces(
             });
         }
     }
+}
+
+/// The contact statistics of every rank's owned grains together, as one rank would count them.
+fn every_ranks_stats(ranks: crate::ranks::Ranks, mine: ContactStats) -> ContactStats {
+    let counts = crate::ranks::Counts::new(vec![3; ranks.size]);
+    let mut all = vec![0.0; 3 * ranks.size];
+    ranks.all_gather(&[mine.contacts as f64, mine.max_overlap_ratio, mine.worst_grain as f64], &mut all, &counts);
+    all.chunks_exact(3).fold(ContactStats::default(), |done, r| {
+        ContactStats::merge(done, ContactStats { contacts: r[0] as u64, max_overlap_ratio: r[1], worst_grain: r[2] as usize })
+    })
 }

@@ -24,10 +24,8 @@ pub fn gather_grains(
     grains: Query<(&GrainIndex, &Position, &Velocity, &AngularVelocity, &Force, &Torque, &Mass)>,
 ) {
     let state = &mut *state;
-    let half = if parameters.predict_velocity { 0.5 * clock.dem_step } else { 0.0 };
-    let predicted = |v: &Velocity, w: &AngularVelocity, f: &Force, t: &Torque, m: &Mass| -> (DVec3, DVec3) {
-        (v.0 + (half / m.mass) * f.0, w.0 + (half / m.inertia) * t.0)
-    };
+    let half = prediction_time(&parameters, &clock);
+    let predicted = |v: &Velocity, w: &AngularVelocity, f: &Force, t: &Torque, m: &Mass| predicted(half, v, w, f, t, m);
     for (index, x, v, w, f, t, m) in grains.contiguous_iter().expect("grain components are table-stored") {
         if let Some(rows) = ActiveRows::of(&active, index.len()) {
             for &p in rows {
@@ -56,4 +54,20 @@ pub fn gather_grains(
             }
         }
     }
+}
+
+/// The time the velocities are advanced by for the contact pass: ½Δt_p with
+/// `contact.predict_velocity`, else 0.
+pub fn prediction_time(parameters: &DemParameters, clock: &Clock) -> f64 {
+    if parameters.predict_velocity {
+        0.5 * clock.dem_step
+    } else {
+        0.0
+    }
+}
+
+/// The velocity and angular velocity the contact pass sees: advanced by `half` with the last force.
+#[inline(always)]
+pub fn predicted(half: f64, v: &Velocity, w: &AngularVelocity, f: &Force, t: &Torque, m: &Mass) -> (DVec3, DVec3) {
+    (v.0 + (half / m.mass) * f.0, w.0 + (half / m.inertia) * t.0)
 }

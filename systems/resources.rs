@@ -125,6 +125,10 @@ impl ActiveRows {
     }
 }
 
+/// The grains' split over ranks (issue 13, `grain_split`), when a DEM run is on several ranks.
+#[derive(Resource, Debug)]
+pub struct SplitGrains(pub crate::grain_split::GrainSplit);
+
 /// The largest displacement of any grain in the current step (m), from the drift; the
 /// neighbour update adds it to the lists' drift bound.
 #[derive(Resource, Clone, Copy, Debug, Default)]

@@ -92,7 +92,9 @@ impl CheckpointPlan {
 /// (`ActiveRows`) nor what idle grains keep can see it: the first substep of a run evaluates
 /// every grain, which finds every change.
 fn visit_every_grain_once(world: &mut World) {
-    if let Some(mut active) = world.get_resource_mut::<ActiveRows>() {
+    // A rank of a split run visits its own grains only, always.
+    let split = world.contains_resource::<SplitGrains>();
+    if let Some(mut active) = world.get_resource_mut::<ActiveRows>().filter(|_| !split) {
         active.sparse = false;
     }
     if let Some(mut quiescence) = world.get_resource_mut::<QuiescenceState>() {
@@ -322,15 +324,32 @@ impl Simulation {
     /// `flow::split`). Every rank builds the same simulation from the same scene (or
     /// checkpoint) and then calls this; only rank 0 should open the output.
     pub fn distribute(&mut self, ranks: Ranks) -> Result<(), SetupError> {
-        if ranks.size > 1 && self.has_grains() {
-            return Err(SetupError::Ranks(format!(
-                "{}: a scene with grains runs on one rank for now; {} ranks were started. Only flow-only scenes are split over ranks yet (issue 13): run this one without mpirun, or with -np 1",
+        if ranks.size == 1 {
+            return Ok(());
+        }
+        let refuse = |what: &str| {
+            SetupError::Ranks(format!(
+                "{}: {what} runs on one rank for now; {} ranks were started. Flow-only scenes and DEM scenes without quiescence are split over ranks yet (issue 13): run this one without mpirun, or with -np 1",
                 self.scene_path.display(),
                 ranks.size
-            )));
+            ))
+        };
+        if self.has_grains() && self.world.contains_resource::<FlowField>() {
+            return Err(refuse("a scene with grains and a flow"));
+        }
+        if self.scene.contact.quiescence.is_some() {
+            return Err(refuse("a scene with contact.quiescence"));
         }
         if let Some(mut flow) = self.world.get_resource_mut::<FlowField>() {
             flow.solver.distribute(ranks).map_err(|e| SetupError::Ranks(format!("{}: {e}", self.scene_path.display())))?;
+        }
+        if self.has_grains() {
+            let n = self.world.resource::<ContactState>().positions.len();
+            self.world.insert_resource(SplitGrains(crate::grain_split::GrainSplit::new(ranks, n)));
+            self.world.insert_resource(ActiveRows::default());
+            // The split of the current lists; from here on each rank visits its own grains.
+            use bevy_ecs::system::RunSystemOnce;
+            self.world.run_system_once(super::split_grains::split_grains).map_err(|e| SetupError::Schedule(format!("{e:?}")))?;
         }
         self.ranks = ranks;
         Ok(())
@@ -626,6 +645,8 @@ impl Simulation {
     /// Close the run: a last series row, snapshot and field, and the status ("complete" or why
     /// it stopped). The file is valid whatever the status.
     pub fn finish(&mut self, status: &str) -> Result<(), OutputError> {
+        // A split run's closing row and snapshot need every grain's state on every rank.
+        super::sync_split_grains::sync_grains(&mut self.world, false);
         // A complete run leaves its final state (before the closing rows, snapshot and field,
         // which a continued run does not have), so that a longer duration can resume it.
         if let Some(plan) = self.checkpoints.clone().filter(|_| status == "complete") {
@@ -748,6 +769,7 @@ fn share_whole_state(world: &mut World) {
     if let Some(mut flow) = world.get_resource_mut::<FlowField>() {
         flow.solver.share_state();
     }
+    super::sync_split_grains::sync_grains(world, true);
 }
 
 fn checkpoint_of(world: &mut World, saved: &SavedState, scene_text: &str, output: &str) -> Checkpoint {

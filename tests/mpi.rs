@@ -1,8 +1,8 @@
 //! Runs split over MPI ranks (issue 13), through `mpirun --oversubscribe` on this machine's
-//! cores: a flow-only run on 1, 2, 3 and 4 ranks (and on 2 ranks of 2 threads) gives the bits of
-//! the run without mpirun, in its file and its checkpoint; a checkpoint written on 2 ranks resumes on 3 to the bits of a
-//! straight run; what cannot be split is refused up front, naming what would work; a signal
-//! stops every rank and leaves a valid file and a checkpoint.
+//! cores: a flow-only run and a DEM run on 1, 2, 3 and 4 ranks (and on 2 ranks of 2 threads)
+//! give the bits of the run without mpirun, in their files and checkpoints; a checkpoint written
+//! on 2 ranks resumes on 3 to the bits of one rank; what cannot be split is refused up front,
+//! naming what would work; a signal stops every rank and leaves a valid file and a checkpoint.
 //!
 //! Only with `cargo test --release --features mpi --test mpi` (Open MPI installed).
 #![cfg(feature = "mpi")]
@@ -33,6 +33,44 @@ const FLOW: &str = r#"Scene(
 
 /// Datasets the comparisons must see, so that they cannot pass on empty files.
 const FLOW_RECORDS: &[&str] = &["/flow/fields/000002/u", "/flow/fields/000002/w", "/flow/series/pressure_gradient", "/flow/profiles/uw"];
+
+/// 300 grains poured onto a bed (`SETTLE`, 60 ms: about 600 contacts at the end), then driven
+/// along x and y by a body force, so that in 8 ms about 100 of them change slab (of two), the
+/// lists are rebuilt about 40 times and ownership moves with the grains and their contact
+/// histories (without the histories' hand-over the runs part at the first rebuild).
+const SETTLE: &str = r#"Scene(
+    name: "pile_settling",
+    domain: Domain(lx: 0.006, ly: 0.006, lz: 0.012),
+    material: Material(youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: 0.5, friction: 0.6),
+    grains: Grains(diameter: 8e-4, density: 1161, placement: Random(count: 300, z_min: 0.0012, z_max: 0.0095)),
+    bed: Bed(radius: 4e-4, layout: Hexagonal),
+    time: TimeStepping(dem_step: Auto(0.02), duration: 0.06),
+    seed: 7,
+)"#;
+
+const PILE: &str = r#"Scene(
+    name: "pile_sliding",
+    domain: Domain(lx: 0.006, ly: 0.006, lz: 0.012),
+    material: Material(youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: 0.5, friction: 0.6),
+    grains: Grains(diameter: 8e-4, density: 1161, placement: Run(path: "settled.h5")),
+    bed: Bed(radius: 4e-4, layout: Hexagonal),
+    forces: [Gravity, BodyAcceleration((40.0, 10.0, 0.0))],
+    time: TimeStepping(dem_step: Auto(0.02), duration: DURATION),
+    output: Output(snapshot_interval: 0.002, checkpoint_interval: 0.004),
+    seed: 7,
+)"#;
+
+const PILE_RECORDS: &[&str] =
+    &["/snapshots/000004/position", "/snapshots/000004/angular_velocity", "/series/contacts", "/series/kinetic_energy"];
+
+/// The settled pile the sliding scenes start from, and the sliding scene of `duration` as `name`.
+fn write_pile(dir: &Path, name: &str, duration: &str) {
+    if !dir.join("settled.h5").exists() {
+        std::fs::write(dir.join("settle.ron"), SETTLE).unwrap();
+        succeeded(&bedload(&["run", "settle.ron", "--out", "settled.h5"], dir));
+    }
+    std::fs::write(dir.join(name), PILE.replace("DURATION", duration)).unwrap();
+}
 
 fn write_scene(dir: &Path, name: &str, duration: f64) {
     std::fs::write(dir.join(name), FLOW.replace("DURATION", &format!("{duration:?}"))).unwrap();
@@ -96,6 +134,53 @@ fn a_flow_run_has_the_same_bits_on_any_rank_count() {
 }
 
 #[test]
+fn a_dem_run_has_the_same_bits_on_any_rank_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_pile(d, "pile.ron", "0.008");
+    succeeded(&bedload(&["run", "pile.ron", "--out", "alone.h5"], d));
+    let file = hdf5::File::open(d.join("alone.h5")).unwrap();
+    let builds: Vec<u64> = file.dataset("series/neighbour_builds").unwrap().read_raw().unwrap();
+    let contacts: Vec<u64> = file.dataset("series/contacts").unwrap().read_raw().unwrap();
+    assert!(*builds.last().unwrap() > 20, "the grains must move enough for ownership to change: {builds:?}");
+    assert!(contacts.iter().all(|&c| c > 50), "the grains must touch, so that histories matter: {contacts:?}");
+    for ranks in 2..=4 {
+        let out = format!("ranks{ranks}.h5");
+        succeeded(&mpirun(ranks, &["run", "pile.ron", "--out", &out], d));
+        same_datasets(&d.join("alone.h5"), &d.join(&out), PILE_RECORDS);
+        // The checkpoints hold the same state; their series rows differ only in wall time (the
+        // fourth value of each row).
+        let state = |path: &Path| {
+            let mut all = datasets(path);
+            let rows = all.get_mut("/floats/series.time_energy_overlap_wall").expect("the checkpoint keeps the series rows");
+            rows.iter_mut().skip(3).step_by(4).for_each(|wall| *wall = 0);
+            all
+        };
+        assert!(
+            state(&d.join("alone.checkpoint.h5")) == state(&d.join(format!("ranks{ranks}.checkpoint.h5"))),
+            "checkpoint on {ranks} ranks"
+        );
+    }
+    succeeded(&mpirun_threads(2, 2, &["run", "pile.ron", "--out", "hybrid.h5"], d));
+    same_datasets(&d.join("alone.h5"), &d.join("hybrid.h5"), PILE_RECORDS);
+}
+
+#[test]
+fn a_dem_checkpoint_written_on_two_ranks_resumes_on_three_as_on_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_pile(d, "pile.ron", "0.008");
+    write_pile(d, "half.ron", "0.004");
+    succeeded(&bedload(&["run", "half.ron", "--out", "alone.h5"], d));
+    std::fs::rename(d.join("alone.checkpoint.h5"), d.join("alone_at_half.h5")).unwrap();
+    succeeded(&bedload(&["run", "pile.ron", "--resume", "alone_at_half.h5", "--out", "alone.h5"], d));
+    succeeded(&mpirun(2, &["run", "half.ron", "--out", "split.h5"], d));
+    std::fs::rename(d.join("split.checkpoint.h5"), d.join("split_at_half.h5")).unwrap();
+    succeeded(&mpirun(3, &["run", "pile.ron", "--resume", "split_at_half.h5", "--out", "split.h5"], d));
+    same_datasets(&d.join("alone.h5"), &d.join("split.h5"), PILE_RECORDS);
+}
+
+#[test]
 fn a_checkpoint_written_on_two_ranks_resumes_on_three_to_the_same_bits() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -121,12 +206,16 @@ fn what_cannot_be_split_is_refused_with_what_would_work() {
     assert!(said.contains("4 planes cannot be split over 5 ranks: run it on at most 4 ranks"), "{said}");
     assert!(!d.join("thin.h5").exists(), "nothing is written for a refused run");
 
-    let grains = std::fs::canonicalize("scenes/pile_settle.ron").unwrap();
-    let out = mpirun(2, &["run", grains.to_str().unwrap(), "--out", "pile.h5"], d);
-    let said = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success());
-    assert!(said.contains("a scene with grains runs on one rank for now; 2 ranks were started"), "{said}");
-    assert_eq!(said.matches("error:").count(), 1, "rank 0 alone reports an error every rank meets: {said}");
+    let quiet = SETTLE.replace("seed: 7,", "seed: 7,\n    contact: Contact(quiescence: Some(Quiescence())),");
+    std::fs::write(d.join("quiet.ron"), quiet).unwrap();
+    let coupled = std::fs::canonicalize("scenes/coupled_tiny.ron").unwrap();
+    for (scene, what) in [(coupled.to_str().unwrap(), "a scene with grains and a flow"), ("quiet.ron", "a scene with contact.quiescence")] {
+        let out = mpirun(2, &["run", scene, "--out", "refused.h5"], d);
+        let said = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success());
+        assert!(said.contains(&format!("{what} runs on one rank for now; 2 ranks were started")), "{said}");
+        assert_eq!(said.matches("error:").count(), 1, "rank 0 alone reports an error every rank meets: {said}");
+    }
 
     let out = Command::new("mpirun")
         .args(["--oversubscribe", "-np", "2", env!("CARGO_BIN_EXE_bedload"), "check", "flow.ron"])

@@ -9,10 +9,10 @@ use crate::systems::resources::*;
 use crate::systems::schedule::{ForceSlot, Phase, SolvedSlot};
 use crate::systems::simulation::SetupError;
 use crate::systems::{
-    advance_clock::advance_clock, apply_contact_forces::apply_contact_forces, gather_grains::gather_grains,
-    gather_sleepers::gather_sleepers, hold_sleepers::hold_sleepers, integrate_first_half::integrate_first_half,
-    integrate_second_half::integrate_second_half, measure_series::measure_series, reset_forces::reset_forces,
-    update_neighbours::update_neighbours,
+    advance_clock::advance_clock, apply_contact_forces::apply_contact_forces, exchange_ghosts::exchange_ghosts,
+    gather_grains::gather_grains, gather_sleepers::gather_sleepers, hold_sleepers::hold_sleepers,
+    integrate_first_half::integrate_first_half, integrate_second_half::integrate_second_half, measure_series::measure_series,
+    reset_forces::reset_forces, split_grains::split_grains, sync_split_grains::sync_split_grains, update_neighbours::update_neighbours,
 };
 use bevy_ecs::prelude::*;
 use glam::DVec3;
@@ -115,7 +115,7 @@ impl Plugin for DemPlugin {
             schedule.add_systems(integrate_first_half.in_set(Phase::IntegrateFirstHalf));
         });
         s.add(Phase::Neighbours, |schedule| {
-            schedule.add_systems((gather_grains, update_neighbours).chain().in_set(Phase::Neighbours));
+            schedule.add_systems((gather_grains, exchange_ghosts, update_neighbours, split_grains).chain().in_set(Phase::Neighbours));
         });
         let slotted: Vec<_> = scene.forces.iter().map(definition).filter(|d| d.phase == ForcePhase::Slot).collect();
         s.add(Phase::ParticleForces, move |schedule| {
@@ -143,7 +143,7 @@ impl Plugin for DemPlugin {
         });
         if scene.contact.quiescence.is_some() {
             s.add(Phase::Neighbours, |schedule| {
-                schedule.add_systems(gather_sleepers.in_set(Phase::Neighbours).after(update_neighbours));
+                schedule.add_systems(gather_sleepers.in_set(Phase::Neighbours).after(split_grains));
             });
             s.add(Phase::Quiescence, |schedule| {
                 schedule.add_systems(hold_sleepers.in_set(Phase::Quiescence));
@@ -153,7 +153,7 @@ impl Plugin for DemPlugin {
             schedule.add_systems((integrate_second_half, advance_clock).chain().in_set(Phase::IntegrateSecondHalf));
         });
         s.add(Phase::Record, |schedule| {
-            schedule.add_systems(measure_series.in_set(Phase::Record));
+            schedule.add_systems((sync_split_grains, measure_series).chain().in_set(Phase::Record));
         });
 
         let saved = &mut a.saved;

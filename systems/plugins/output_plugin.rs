@@ -6,6 +6,7 @@ use crate::systems::resources::Output;
 use crate::systems::schedule::Phase;
 use crate::systems::simulation::SetupError;
 use crate::systems::write_snapshots::write_snapshots;
+use bevy_ecs::prelude::IntoScheduleConfigs;
 use glam::DVec3;
 
 /// The grains' snapshots (scenes with grains).
@@ -27,7 +28,8 @@ impl Plugin for OutputPlugin {
             angular_velocities: vec![DVec3::ZERO; n],
         });
         a.systems.add(Phase::Record, |s| {
-            s.add_systems(bevy_ecs::prelude::IntoScheduleConfigs::in_set(write_snapshots, Phase::Record));
+            // After a split run's ranks have gathered every grain (`sync_split_grains`).
+            s.add_systems(write_snapshots.in_set(Phase::Record).after(crate::systems::sync_split_grains::sync_split_grains));
         });
         Ok(())
     }
