@@ -38,6 +38,9 @@ pub struct GrainSplit {
     pub build: u64,
     out: Vec<f64>,
     back: Vec<f64>,
+    /// Three values from every rank (`from_every_rank`).
+    three_counts: Counts,
+    three: Vec<f64>,
 }
 
 /// Values per grain in a ghost exchange: position, velocity, angular velocity.
@@ -59,7 +62,15 @@ impl GrainSplit {
             build: u64::MAX,
             out: Vec::new(),
             back: Vec::new(),
+            three_counts: Counts::new(vec![3; ranks.size]),
+            three: vec![0.0; 3 * ranks.size],
         }
+    }
+
+    /// Three numbers from every rank, rank after rank (the contact statistics of each step).
+    pub fn from_every_rank(&mut self, mine: [f64; 3]) -> &[f64] {
+        self.ranks.all_gather(&mine, &mut self.three, &self.three_counts);
+        &self.three
     }
 
     /// Owners from the positions (slabs of equal length along the periodic x axis), then each

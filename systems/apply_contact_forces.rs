@@ -17,7 +17,7 @@ pub fn apply_contact_forces(
     mut health: ResMut<Health>,
     mut quiescence: Option<ResMut<QuiescenceState>>,
     active: Option<Res<ActiveRows>>,
-    split: Option<Res<SplitGrains>>,
+    mut split: Option<ResMut<SplitGrains>>,
     mut grains: Query<(Entity, &GrainIndex, &mut Force, &mut Torque, Option<&Quiescent>)>,
 ) {
     let state = &mut *state;
@@ -51,8 +51,13 @@ pub fn apply_contact_forces(
         sleepers,
         split.as_ref().map(|s| OwnedRows { evaluated: &s.0.evaluated, owned: &s.0.owned, owned_slots: &s.0.owned_slots }),
     );
-    if let Some(split) = &split {
-        state.stats = every_ranks_stats(split.0.ranks, state.stats);
+    if let Some(split) = split.as_deref_mut() {
+        // Every rank's owned grains' counts together, as one rank would count them.
+        let mine = state.stats;
+        let all = split.0.from_every_rank([mine.contacts as f64, mine.max_overlap_ratio, mine.worst_grain as f64]);
+        state.stats = all.chunks_exact(3).fold(ContactStats::default(), |done, r| {
+            ContactStats::merge(done, ContactStats { contacts: r[0] as u64, max_overlap_ratio: r[1], worst_grain: r[2] as usize })
+        });
     }
     state.primed = true;
     let worst = state.stats.worst_grain as u32;
@@ -90,14 +95,4 @@ pub fn apply_contact_forces(
             });
         }
     }
-}
-
-/// The contact statistics of every rank's owned grains together, as one rank would count them.
-fn every_ranks_stats(ranks: crate::ranks::Ranks, mine: ContactStats) -> ContactStats {
-    let counts = crate::ranks::Counts::new(vec![3; ranks.size]);
-    let mut all = vec![0.0; 3 * ranks.size];
-    ranks.all_gather(&[mine.contacts as f64, mine.max_overlap_ratio, mine.worst_grain as f64], &mut all, &counts);
-    all.chunks_exact(3).fold(ContactStats::default(), |done, r| {
-        ContactStats::merge(done, ContactStats { contacts: r[0] as u64, max_overlap_ratio: r[1], worst_grain: r[2] as usize })
-    })
 }
