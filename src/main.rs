@@ -49,11 +49,9 @@ fn start_mpi(command: &Command) -> Result<Option<mpi::environment::Universe>, Ex
         return Err(ExitCode::from(2));
     };
     let ranks = bedload::ranks::Ranks::world();
-    if ranks.size > 1 && !matches!(command, Command::Run { .. } | Command::Bench { flow: Some(_), .. }) {
+    if ranks.size > 1 && !matches!(command, Command::Run { .. } | Command::Bench { .. }) {
         if ranks.is_root() {
-            eprintln!(
-                "error: only `bedload run` and `bedload bench --flow` are split over ranks yet (issue 13); run this command without mpirun"
-            );
+            eprintln!("error: only `bedload run` and `bedload bench` are split over ranks yet (issue 13); run this command without mpirun");
         }
         return Err(ExitCode::from(2));
     }

@@ -224,7 +224,7 @@ fn what_cannot_be_split_is_refused_with_what_would_work() {
         .current_dir(d)
         .output()
         .unwrap();
-    assert!(String::from_utf8_lossy(&out.stderr).contains("only `bedload run` and `bedload bench --flow` are split over ranks yet"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("only `bedload run` and `bedload bench` are split over ranks yet"));
 }
 
 #[test]

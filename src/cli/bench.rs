@@ -46,7 +46,15 @@ pub fn run(scene_path: &Path, steps: u64, warm_up: u64, threads: &[usize]) -> Ex
     let mut per_step_one_thread = None;
     let mut grains = 0usize;
     let mut scene = None;
-    println!("DEM throughput: {} ({steps} timed steps after {warm_up} warm-up steps)", scene_path.display());
+    // Under mpirun every rank runs the bench and rank 0 reports (issue 13).
+    let ranks = bedload::ranks::Ranks::world();
+    let say = ranks.is_root();
+    if say {
+        println!("DEM throughput: {} ({steps} timed steps after {warm_up} warm-up steps)", scene_path.display());
+        if ranks.size > 1 {
+            println!("  on {} ranks (mpirun), each with the threads below; rank 0's times", ranks.size);
+        }
+    }
     let (timed, text) = match bench_scene(scene_path) {
         Ok(s) => s,
         Err(e) => {
@@ -56,10 +64,12 @@ pub fn run(scene_path: &Path, steps: u64, warm_up: u64, threads: &[usize]) -> Ex
     };
     for &n in threads {
         let built = Simulation::new(timed.clone(), text.clone(), scene_path);
-        let mut sim = match built.and_then(|mut s| s.set_threads(n).map(|_| s)) {
+        let mut sim = match built.and_then(|mut s| s.set_threads(n).and_then(|_| s.distribute(ranks)).map(|_| s)) {
             Ok(s) => s,
             Err(e) => {
-                eprintln!("error: {e}");
+                if say {
+                    eprintln!("error: {e}");
+                }
                 return ExitCode::from(2);
             }
         };
@@ -85,12 +95,16 @@ pub fn run(scene_path: &Path, steps: u64, warm_up: u64, threads: &[usize]) -> Ex
                 return ExitCode::from(1);
             }
         };
+        let split = sim.profile_steps(steps);
+        if !say {
+            continue;
+        }
         let rate = grains as f64 * steps as f64 / seconds;
         let contacts = sim.contact_state().stats.contacts;
         println!(
             "  {n} thread(s): {grains} grains × {steps} steps in {seconds:.3} s = {:.3e} particle-steps/s ({:.3e} per thread); {:.2} contacts per grain, {} neighbour builds",
             rate,
-            rate / n as f64,
+            rate / (n * ranks.size) as f64,
             2.0 * contacts as f64 / grains as f64,
             sim.contact_state().lists.builds
         );
@@ -112,7 +126,7 @@ pub fn run(scene_path: &Path, steps: u64, warm_up: u64, threads: &[usize]) -> Ex
         if n == 1 || per_step_one_thread.is_none() {
             per_step_one_thread = Some(seconds / steps as f64);
         }
-        match sim.profile_steps(steps) {
+        match split {
             Ok(parts) => {
                 let total: f64 = parts.iter().map(|p| p.1).sum();
                 println!("    split by system set over {steps} more steps ({:.3} s; ns per grain-step):", total);
@@ -127,6 +141,10 @@ pub fn run(scene_path: &Path, steps: u64, warm_up: u64, threads: &[usize]) -> Ex
     let (Some(per_step), Some((scene, contact_time))) = (per_step_one_thread, scene) else {
         return ExitCode::SUCCESS;
     };
+    if ranks.size > 1 {
+        // The table is the same on any rank count; it is one rank's.
+        return ExitCode::SUCCESS;
+    }
 
     println!("\nSpeed against error: head-on impact on the wall at 0.1 m/s (the paper's grain and material)");
     println!("  cost = wall seconds per simulated second of this bed on {} thread(s), at the measured step cost", threads[0]);
