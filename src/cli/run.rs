@@ -223,9 +223,8 @@ pub fn resume_run(scene_path: &Path, checkpoint: &Path, out: Option<PathBuf>, th
 /// Threads, then the run file of a resumed run (`--out`, else the one the checkpoint was
 /// writing, else <scene name>.h5): continued when it exists, else started.
 fn continue_output(sim: &mut Simulation, checkpoint: &Path, out: Option<PathBuf>, threads: Option<usize>) -> Result<PathBuf, ExitCode> {
-    let fail = |e: &dyn std::fmt::Display| refuse(e);
     if let Some(n) = threads {
-        sim.set_threads(n).map_err(|e| fail(&e))?;
+        sim.set_threads(n).map_err(|e| refuse(&e))?;
     }
     let recorded = bedload::checkpoint::Checkpoint::read(checkpoint).map(|c| c.output).unwrap_or_default();
     let out = out
@@ -237,14 +236,14 @@ fn continue_output(sim: &mut Simulation, checkpoint: &Path, out: Option<PathBuf>
     let time = sim.time();
     if out.exists() {
         eprintln!("resuming at t = {time:.6e} s from {}, continuing {}", checkpoint.display(), out.display());
-        sim.reopen_output(&out).map_err(|e| fail(&e))?;
+        sim.reopen_output(&out).map_err(|e| refuse(&e))?;
     } else {
         eprintln!(
             "resuming at t = {time:.6e} s from {}; {} does not exist, a new run file starts here",
             checkpoint.display(),
             out.display()
         );
-        sim.open_output(&out).map_err(|e| fail(&e))?;
+        sim.open_output(&out).map_err(|e| refuse(&e))?;
     }
     Ok(out)
 }
@@ -264,11 +263,15 @@ fn run_prepared(mut sim: Simulation, out: PathBuf, label: &str) -> ExitCode {
     let total = sim.derived.as_ref().map(|d| d.steps);
     match &sim.derived {
         Some(d) => eprintln!(
-            "bedload: {} — {} grains, {} steps of {:.3e} s, writing {}",
+            "bedload: {} — {} grains, {} steps of {:.3e} s, {}writing {}",
             sim.scene.name,
             sim.contact_state().positions.len(),
             d.steps,
             d.dem_step,
+            match sim.ranks().size {
+                1 => String::new(),
+                n => format!("on {n} ranks, "),
+            },
             out.display()
         ),
         None => {
