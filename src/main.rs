@@ -19,6 +19,16 @@ fn main() -> ExitCode {
         Ok(universe) => universe,
         Err(code) => return code,
     };
+    #[cfg(not(feature = "mpi"))]
+    if let Some(copies) = launched_copies().filter(|&n| n > 1) {
+        // Each copy would run the whole scene alone and write the same files.
+        if std::env::var("OMPI_COMM_WORLD_RANK").or_else(|_| std::env::var("PMI_RANK")).map_or(true, |r| r == "0") {
+            eprintln!(
+                "error: mpirun started {copies} copies of a bedload built without MPI; build it with `cargo build --release --features mpi` to split a run over ranks, or run it without mpirun"
+            );
+        }
+        return ExitCode::from(2);
+    }
     match cli.command {
         Command::Run { scene, out, threads, resume } => match resume {
             Some(checkpoint) => cli::run::resume_run(&scene, &checkpoint, out, threads),
@@ -56,4 +66,10 @@ fn start_mpi(command: &Command) -> Result<Option<mpi::environment::Universe>, Ex
         return Err(ExitCode::from(2));
     }
     Ok(Some(universe))
+}
+
+/// How many copies a launcher (mpirun) started, if one did.
+#[cfg(not(feature = "mpi"))]
+fn launched_copies() -> Option<usize> {
+    ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE"].iter().find_map(|v| std::env::var(v).ok()).and_then(|n| n.parse().ok())
 }

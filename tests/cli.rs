@@ -294,3 +294,23 @@ fn check_prints_the_dimensionless_numbers() {
         assert!(text.contains(expected), "missing {expected:?} in\n{text}");
     }
 }
+
+/// A build without the mpi feature under mpirun would run the scene once per copy, all
+/// writing the same file: it refuses, saying how to build for ranks (issue 13).
+#[cfg(not(feature = "mpi"))]
+#[test]
+fn a_build_without_mpi_refuses_to_run_as_several_copies() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_bedload"))
+        .args(["run", "scenes/pile_settle.ron", "--out"])
+        .arg(dir.path().join("pile.h5"))
+        .env("OMPI_COMM_WORLD_SIZE", "2")
+        .env("OMPI_COMM_WORLD_RANK", "0")
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{said}");
+    assert!(said.contains("mpirun started 2 copies of a bedload built without MPI"), "{said}");
+    assert!(said.contains("--features mpi"), "{said}");
+    assert!(!dir.path().join("pile.h5").exists());
+}
