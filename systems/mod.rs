@@ -31,6 +31,7 @@ pub mod plan_flow_step;
 pub mod record_trajectories;
 pub mod reset_forces;
 pub mod split_grains;
+pub mod sync_grains_for_flow;
 pub mod sync_split_grains;
 pub mod update_neighbours;
 pub mod write_flow_fields;

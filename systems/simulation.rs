@@ -329,14 +329,11 @@ impl Simulation {
         }
         let refuse = |what: &str| {
             SetupError::Ranks(format!(
-                "{}: {what} runs on one rank for now; {} ranks were started. Flow-only scenes and DEM scenes without quiescence are split over ranks yet (issue 13): run this one without mpirun, or with -np 1",
+                "{}: {what} runs on one rank for now; {} ranks were started. scenes without quiescence are split over ranks yet (issue 13): run this one without mpirun, or with -np 1",
                 self.scene_path.display(),
                 ranks.size
             ))
         };
-        if self.has_grains() && self.world.contains_resource::<FlowField>() {
-            return Err(refuse("a scene with grains and a flow"));
-        }
         if self.scene.contact.quiescence.is_some() {
             return Err(refuse("a scene with contact.quiescence"));
         }

@@ -1,14 +1,13 @@
 //! `Record`, first, in a run split over ranks (`SplitGrains`): before a series row or a snapshot,
 //! every grain's state from the rank that owns it, so that the row's sums (in grain order) and
-//! the snapshot are those of one rank. `sync_grains` also serves a list rebuild and a checkpoint.
+//! the snapshot are those of one rank. `sync_grains` also serves a list rebuild, a checkpoint and
+//! (coupled) the end of each flow step.
 
 use super::components::*;
 use super::resources::{Clock, ContactState, Output, Series, SplitGrains};
+use super::saved_state::GrainVectors;
 use bevy_ecs::prelude::*;
 use glam::DVec3;
-
-/// Values per grain: position, velocity, angular velocity, force, torque.
-const STATE_VALUES: usize = 15;
 
 /// `Record`: the grains' state from their owners when a row or a snapshot is due.
 pub fn sync_split_grains(world: &mut World) {
@@ -23,28 +22,77 @@ pub fn sync_split_grains(world: &mut World) {
     }
 }
 
-/// Every grain's position, velocity, angular velocity, force and torque (and, with
-/// `histories`, every contact history) from the rank that owns it to every rank; nothing
-/// without a split. Every rank must call it at the same step.
+/// Every grain's position, velocity, angular velocity, force and torque, and in coupled runs
+/// its fluid velocity, fluid derivatives and hydrodynamic impulse (and, with `histories`, every
+/// contact history) from the rank that owns it to every rank; nothing without a split. Every
+/// rank must call it at the same step.
 pub fn sync_grains(world: &mut World, histories: bool) {
     let Some(mut split) = world.remove_resource::<SplitGrains>() else { return };
     let n = split.0.owner.len();
-    let mut values = vec![0.0; STATE_VALUES * n];
-    let mut grains = world.query::<(&GrainIndex, &Position, &Velocity, &AngularVelocity, &Force, &Torque)>();
-    for (i, x, v, w, f, t) in grains.iter(world) {
-        let i = i.0 as usize;
-        for (k, vector) in [x.0, v.0, w.0, f.0, t.0].iter().enumerate() {
-            values[STATE_VALUES * i + 3 * k..STATE_VALUES * i + 3 * k + 3].copy_from_slice(&vector.to_array());
-        }
+    // Every rank has the same components on the same grains, so every rank syncs the same ones.
+    let synced: Vec<&Synced> = SYNCED.iter().filter(|s| (s.present)(world)).collect();
+    let width: usize = synced.iter().map(|s| s.width).sum();
+    let mut values = vec![0.0; width * n];
+    let mut offset = 0;
+    for s in &synced {
+        (s.pack)(world, &mut values, width, offset);
+        offset += s.width;
     }
-    split.0.sync_per_grain(&mut values, STATE_VALUES);
-    let mut grains = world.query::<(&GrainIndex, &mut Position, &mut Velocity, &mut AngularVelocity, &mut Force, &mut Torque)>();
-    for (i, mut x, mut v, mut w, mut f, mut t) in grains.iter_mut(world) {
-        let at = |k: usize| DVec3::from_slice(&values[STATE_VALUES * i.0 as usize + 3 * k..][..3]);
-        (x.0, v.0, w.0, f.0, t.0) = (at(0), at(1), at(2), at(3), at(4));
+    split.0.sync_per_grain(&mut values, width);
+    let mut offset = 0;
+    for s in &synced {
+        (s.unpack)(world, &values, width, offset);
+        offset += s.width;
     }
     if histories {
         split.0.sync_histories(&mut world.resource_mut::<ContactState>().lists);
     }
     world.insert_resource(split);
+}
+
+/// A per-grain component that a sync carries: its vectors, packed at `offset` of each grain's
+/// `width` values.
+struct Synced {
+    width: usize,
+    present: fn(&mut World) -> bool,
+    pack: fn(&mut World, &mut [f64], usize, usize),
+    unpack: fn(&mut World, &[f64], usize, usize),
+}
+
+const fn synced<T: GrainVectors>() -> Synced {
+    Synced { width: 3 * T::NAMES.len(), present: present::<T>, pack: pack::<T>, unpack: unpack::<T> }
+}
+
+/// The components of a grain's state that its owner alone keeps current.
+const SYNCED: [Synced; 8] = [
+    synced::<Position>(),
+    synced::<Velocity>(),
+    synced::<AngularVelocity>(),
+    synced::<Force>(),
+    synced::<Torque>(),
+    synced::<FluidAtParticle>(),
+    synced::<FluidDerivativesAtParticle>(),
+    synced::<HydrodynamicImpulse>(),
+];
+
+fn present<T: GrainVectors>(world: &mut World) -> bool {
+    world.query_filtered::<(), (With<T>, With<GrainIndex>)>().iter(world).next().is_some()
+}
+
+fn pack<T: GrainVectors>(world: &mut World, values: &mut [f64], width: usize, offset: usize) {
+    for (i, value) in world.query::<(&GrainIndex, &T)>().iter(world) {
+        let at = width * i.0 as usize + offset;
+        for k in 0..T::NAMES.len() {
+            values[at + 3 * k..at + 3 * k + 3].copy_from_slice(&value.get(k).to_array());
+        }
+    }
+}
+
+fn unpack<T: GrainVectors>(world: &mut World, values: &[f64], width: usize, offset: usize) {
+    for (i, mut value) in world.query::<(&GrainIndex, &mut T)>().iter_mut(world) {
+        let at = width * i.0 as usize + offset;
+        for k in 0..T::NAMES.len() {
+            value.set(k, DVec3::from_slice(&values[at + 3 * k..at + 3 * k + 3]));
+        }
+    }
 }

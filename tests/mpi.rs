@@ -1,7 +1,7 @@
 //! Runs split over MPI ranks (issue 13), through `mpirun --oversubscribe` on this machine's
-//! cores: a flow-only run and a DEM run on 1, 2, 3 and 4 ranks (and on 2 ranks of 2 threads)
-//! give the bits of the run without mpirun, in their files and checkpoints; a checkpoint written
-//! on 2 ranks resumes on 3 to the bits of one rank; what cannot be split is refused up front,
+//! cores: a flow-only run, a DEM run and a coupled run on 1, 2, 3 and 4 ranks (the first two
+//! also on 2 ranks of 2 threads) give the bits of the run without mpirun, in their files and
+//! checkpoints; a checkpoint written on 2 ranks resumes on 3 to the bits of one rank; what cannot be split is refused up front,
 //! naming what would work; a signal stops every rank and leaves a valid file and a checkpoint.
 //!
 //! Only with `cargo test --release --features mpi --test mpi` (Open MPI installed).
@@ -63,13 +63,58 @@ const PILE: &str = r#"Scene(
 const PILE_RECORDS: &[&str] =
     &["/snapshots/000004/position", "/snapshots/000004/angular_velocity", "/series/contacts", "/series/kinetic_energy"];
 
+/// The settled pile in a flow: driven by the flow (two-way, with lift and added mass, whose fluid
+/// derivatives are per-grain state too) and by a body force, so that grains change slab with
+/// their fluid values and partial impulses while the flow's share differs from the grains'.
+const FLOWING: &str = r#"Scene(
+    name: "pile_in_a_flow",
+    domain: Domain(lx: 0.006, ly: 0.006, lz: 0.012),
+    fluid: Fluid(density: 1000, kinematic_viscosity: 1.003e-6),
+    material: Material(youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: 0.5, friction: 0.6),
+    grains: Grains(diameter: 8e-4, density: 1161, placement: Run(path: "settled.h5")),
+    bed: Bed(radius: 4e-4, layout: Hexagonal),
+    flow: Flow(
+        grid: FlowGrid(nx: 8, ny: 8, nz: 13),
+        forcing: BulkVelocity(0.3),
+        step: Cfl(cfl: 1.0, max: 5e-4),
+        initial: Laminar(perturbation: 0.02),
+        field_interval: 0.004,
+        trajectories: Trajectories(grains: [0, 100, 200], every: 1),
+    ),
+    forces: [Gravity, Drag, Lift, AddedMass, BodyAcceleration((40.0, 10.0, 0.0))],
+    time: TimeStepping(dem_step: Auto(0.02), duration: DURATION),
+    output: Output(series_interval: 0.0005, snapshot_interval: 0.002, checkpoint_interval: 0.004),
+    seed: 7,
+)"#;
+
+const FLOWING_RECORDS: &[&str] = &[
+    "/snapshots/000004/position",
+    "/flow/fields/000002/w",
+    "/flow/series/pressure_gradient",
+    "/flow/control_plane/crossings",
+    "/statistics/moving/u/counts",
+    "/statistics/jumps/lambda_d",
+    "/trajectories/velocity",
+    "/series/contacts",
+];
+
 /// The settled pile the sliding scenes start from, and the sliding scene of `duration` as `name`.
 fn write_pile(dir: &Path, name: &str, duration: &str) {
+    write_settled_pile(dir);
+    std::fs::write(dir.join(name), PILE.replace("DURATION", duration)).unwrap();
+}
+
+fn write_settled_pile(dir: &Path) {
     if !dir.join("settled.h5").exists() {
         std::fs::write(dir.join("settle.ron"), SETTLE).unwrap();
         succeeded(&bedload(&["run", "settle.ron", "--out", "settled.h5"], dir));
     }
-    std::fs::write(dir.join(name), PILE.replace("DURATION", duration)).unwrap();
+}
+
+/// The pile in a flow (after the settled pile) of `duration` as `name`.
+fn write_flowing_pile(dir: &Path, name: &str, duration: &str) {
+    write_settled_pile(dir);
+    std::fs::write(dir.join(name), FLOWING.replace("DURATION", duration)).unwrap();
 }
 
 fn write_scene(dir: &Path, name: &str, duration: f64) {
@@ -166,6 +211,29 @@ fn a_dem_run_has_the_same_bits_on_any_rank_count() {
 }
 
 #[test]
+fn a_coupled_run_has_the_same_bits_on_any_rank_count_and_resumes_on_another() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_flowing_pile(d, "flowing.ron", "0.008");
+    write_flowing_pile(d, "half.ron", "0.004");
+    succeeded(&bedload(&["run", "flowing.ron", "--out", "alone.h5"], d));
+    let file = hdf5::File::open(d.join("alone.h5")).unwrap();
+    let builds: Vec<u64> = file.dataset("series/neighbour_builds").unwrap().read_raw().unwrap();
+    let jumps: Vec<f64> = file.dataset("statistics/jumps/lambda_d").unwrap().read_raw().unwrap();
+    assert!(*builds.last().unwrap() > 20, "ownership must change: {builds:?}");
+    assert!(!jumps.is_empty(), "grains must move for the statistics to see them");
+    for ranks in 2..=4 {
+        let out = format!("ranks{ranks}.h5");
+        succeeded(&mpirun(ranks, &["run", "flowing.ron", "--out", &out], d));
+        same_datasets(&d.join("alone.h5"), &d.join(&out), FLOWING_RECORDS);
+    }
+    succeeded(&mpirun(2, &["run", "half.ron", "--out", "split.h5"], d));
+    std::fs::rename(d.join("split.checkpoint.h5"), d.join("split_at_half.h5")).unwrap();
+    succeeded(&mpirun(3, &["run", "flowing.ron", "--resume", "split_at_half.h5", "--out", "split.h5"], d));
+    same_datasets(&d.join("alone.h5"), &d.join("split.h5"), FLOWING_RECORDS);
+}
+
+#[test]
 fn a_dem_checkpoint_written_on_two_ranks_resumes_on_three_as_on_one() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -208,14 +276,11 @@ fn what_cannot_be_split_is_refused_with_what_would_work() {
 
     let quiet = SETTLE.replace("seed: 7,", "seed: 7,\n    contact: Contact(quiescence: Some(Quiescence())),");
     std::fs::write(d.join("quiet.ron"), quiet).unwrap();
-    let coupled = std::fs::canonicalize("scenes/coupled_tiny.ron").unwrap();
-    for (scene, what) in [(coupled.to_str().unwrap(), "a scene with grains and a flow"), ("quiet.ron", "a scene with contact.quiescence")] {
-        let out = mpirun(2, &["run", scene, "--out", "refused.h5"], d);
-        let said = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success());
-        assert!(said.contains(&format!("{what} runs on one rank for now; 2 ranks were started")), "{said}");
-        assert_eq!(said.matches("error:").count(), 1, "rank 0 alone reports an error every rank meets: {said}");
-    }
+    let out = mpirun(2, &["run", "quiet.ron", "--out", "refused.h5"], d);
+    let said = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(said.contains("a scene with contact.quiescence runs on one rank for now; 2 ranks were started"), "{said}");
+    assert_eq!(said.matches("error:").count(), 1, "rank 0 alone reports an error every rank meets: {said}");
 
     let out = Command::new("mpirun")
         .args(["--oversubscribe", "-np", "2", env!("CARGO_BIN_EXE_bedload"), "check", "flow.ron"])

@@ -21,6 +21,7 @@ use crate::systems::record_trajectories::record_trajectories;
 use crate::systems::resources::*;
 use crate::systems::saved_state::{restore_frozen_flow, save_frozen_flow};
 use crate::systems::schedule::Phase;
+use crate::systems::sync_grains_for_flow::sync_grains_for_flow;
 use crate::systems::simulation::SetupError;
 use bevy_ecs::prelude::*;
 
@@ -124,11 +125,12 @@ impl Plugin for CouplingPlugin {
                 s.add_systems(interpolate_fluid_derivatives.in_set(Phase::Interpolate).before(interpolate_fluid));
             }
         });
-        if two_way {
-            s.add(Phase::Deposit, |s| {
-                s.add_systems(deposit_feedback.in_set(Phase::Deposit));
-            });
-        }
+        s.add(Phase::Deposit, move |s| {
+            s.add_systems(sync_grains_for_flow.in_set(Phase::Deposit));
+            if two_way {
+                s.add_systems(deposit_feedback.in_set(Phase::Deposit).after(sync_grains_for_flow));
+            }
+        });
         s.add(Phase::Measure, move |s| {
             // Crossings are counted per flow step: a grain moves far less than L/2 in one.
             s.add_systems(count_crossings.in_set(Phase::Measure));
