@@ -417,3 +417,43 @@ fn laminar_theta_is_the_hand_value() {
     assert!(f.bed_surface > 0.0 && f.bed_surface < 0.005, "z_b = {}", f.bed_surface);
     assert!((f.theta_bed / (f.theta_wall * (0.01 - f.bed_surface) / 0.01) - 1.0).abs() < 1e-12, "{f:?}");
 }
+
+/// Under a fixed gradient the column may still be speeding up, and then the wall holds less
+/// than ⟨G⟩ h: its momentum h dU/dt = G h − τ_w/ρ_f. A laminar channel at G₁ = 1.5e-3 m/s²
+/// driven at G₂ = 2 G₁ (one-way, so that the grains take nothing from it) keeps nearly its old
+/// wall stress G₁ h over 20 ms while U rises at about G₂ − G₁: u* from the wall's total stress
+/// must be the mean of the wall shear the solver reports, not √(G₂ h) (a factor √2 off).
+#[test]
+fn theta_under_a_fixed_gradient_counts_the_column_speeding_up() {
+    let dir = tempfile::tempdir().unwrap();
+    let start = dir.path().join("start.h5");
+    let flow = r#"Scene(
+        name: "laminar_start",
+        domain: Domain(lx: 0.006, ly: 0.006, lz: 0.01),
+        fluid: Fluid(density: 1000, kinematic_viscosity: 1.003e-6),
+        flow: Flow(grid: FlowGrid(nx: 8, ny: 8, nz: 16), forcing: PressureGradient(1.5e-3), step: Fixed(5e-4)),
+        time: TimeStepping(duration: 5e-4),
+    )"#;
+    let mut sim = build(flow);
+    sim.open_output(&start).unwrap();
+    sim.run_until(5e-4).unwrap();
+    sim.finish("complete").unwrap();
+    let text = std::fs::read_to_string("scenes/coupled_tiny.ron")
+        .unwrap()
+        .replace("forcing: BulkVelocity(0.05),", &format!("forcing: PressureGradient(3e-3), coupling: OneWay, initial: File(path: {start:?}),"));
+    let path = dir.path().join("speeding_up.h5");
+    let mut sim = build(&text);
+    sim.open_output(&path).unwrap();
+    sim.run_until(0.02).unwrap();
+    sim.finish("complete").unwrap();
+    let f = bedload::analyze::laden_friction(&path).unwrap();
+    let file = hdf5::File::open(&path).unwrap();
+    let shear: Vec<f64> = file.dataset("flow/series/wall_shear").unwrap().read_raw().unwrap();
+    let later = &shear[shear.len() / 2..];
+    let mean_shear = later.iter().sum::<f64>() / later.len() as f64;
+    assert!((mean_shear / (1.5e-3 * 0.01) - 1.0).abs() < 0.05, "the wall still holds about G₁ h: {mean_shear:e}");
+    assert!((f.u_star_wall.powi(2) / mean_shear - 1.0).abs() < 2e-3, "u*² = {:e}, ⟨τ_w⟩/ρ = {mean_shear:e}", f.u_star_wall.powi(2));
+    // At the bed surface the same acceleration is taken off the column above the bed.
+    let bed = 3e-3 * (0.01 - f.bed_surface) - (3e-3 - f.u_star_wall.powi(2) / 0.01) * 0.01;
+    assert!((f.u_star_bed.powi(2) / bed - 1.0).abs() < 1e-9, "{f:?}");
+}

@@ -143,11 +143,11 @@ pub struct SweepReport {
 /// bed surface of the snapshots (`analysis::bed::bed_surface`).
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct LadenFriction {
-    /// u* from the total stress at the wall, u*² = ⟨G⟩ h (m/s): the whole column's load,
-    /// the part the grains hold inside the bed included.
+    /// u* from the total stress at the wall, u*² = ⟨G⟩ h − h ΔU/T (m/s): the whole column's
+    /// load, the part the grains hold inside the bed included.
     pub u_star_wall: f64,
-    /// u* from the stress at the bed surface, u*² = ⟨G⟩ (h − z_b) (m/s): what the flow above
-    /// the bed puts on it. θ is taken from this one.
+    /// u* from the stress at the bed surface, u*² = ⟨G⟩ (h − z_b) − h ΔU/T (m/s): what the
+    /// flow above the bed puts on it. θ is taken from this one.
     pub u_star_bed: f64,
     /// z_b (m).
     pub bed_surface: f64,
@@ -207,10 +207,11 @@ pub fn record_achieved(path: &Path) -> Result<LadenFriction, AnalyzeError> {
 }
 
 /// The Shields number of a coupled run (PAPER.md Eq. 6, τ₀ = ρ_f u*², "the averaged bed shear
-/// stress"): the flow's stress at the bed surface, u*² = ⟨G⟩ (h − z_b), which the fluid column
-/// above the bed balances with its driving gradient in the mean; the wall's total stress ⟨G⟩ h
-/// also counts the load that the grains carry down through the bed to the wall, which is not a
-/// stress on the bed. Both are returned; ρ_s, ρ_f, d, ν and g come from the scene in the file.
+/// stress"): the flow's stress at the bed surface, u*² = ⟨G⟩ (h − z_b) − h ΔU/T, which the fluid
+/// column above the bed balances with its driving gradient in the mean, less what speeds the
+/// column up over the half (ΔU/T: zero under `BulkVelocity`, the drift of U under a fixed
+/// `PressureGradient`); the wall's total stress ⟨G⟩ h − h ΔU/T also counts the load that the
+/// grains carry down through the bed to the wall, which is not a stress on the bed. Both are returned; ρ_s, ρ_f, d, ν and g come from the scene in the file.
 pub fn laden_friction(path: &Path) -> Result<LadenFriction, AnalyzeError> {
     let fail = |e: hdf5::Error| error(path, None, e.to_string());
     let file = hdf5::File::open(path).map_err(fail)?;
@@ -225,7 +226,8 @@ pub fn laden_friction(path: &Path) -> Result<LadenFriction, AnalyzeError> {
     if later.is_empty() {
         return Err(error(path, None, "no flow series to take u* from: give --theta"));
     }
-    let from = times[gradient.len() / 2];
+    let (half, last) = (gradient.len() / 2, gradient.len() - 1);
+    let from = times[half];
     let mean_gradient = later.iter().sum::<f64>() / later.len() as f64;
     let radius = 0.5 * grains.diameter;
     let area = scene.domain.lx * scene.domain.ly;
@@ -251,12 +253,19 @@ pub fn laden_friction(path: &Path) -> Result<LadenFriction, AnalyzeError> {
     }
     let bed_surface = surfaces.iter().sum::<f64>() / surfaces.len() as f64;
     let g = (scene.gravity.0.powi(2) + scene.gravity.1.powi(2) + scene.gravity.2.powi(2)).sqrt();
-    let u_star_wall = (mean_gradient * scene.domain.lz).max(0.0).sqrt();
-    let u_star_bed = (mean_gradient * (scene.domain.lz - bed_surface)).max(0.0).sqrt();
     let bulk: Vec<f64> = file.dataset("flow/series/bulk_velocity").and_then(|d| d.read_raw()).map_err(fail)?;
+    // The column's momentum over the half: h dU/dt = G h − τ/ρ_f, so a flow still speeding up
+    // under a fixed gradient puts less than ⟨G⟩ h on the wall; held at U, it has ΔU = 0 (not
+    // its round-off). The change of U is taken as all above the bed, where the flow is.
+    let span = times[last] - times[half];
+    let held = scene.flow.as_ref().is_some_and(|f| matches!(f.forcing, crate::scene::FlowForcing::BulkVelocity(_)));
+    let acceleration = if held || span <= 0.0 { 0.0 } else { (bulk[last] - bulk[half]) / span };
+    let h = scene.domain.lz;
+    let u_star_wall = ((mean_gradient - acceleration) * h).max(0.0).sqrt();
+    let u_star_bed = (mean_gradient * (h - bed_surface) - acceleration * h).max(0.0).sqrt();
     let bulk_later = &bulk[bulk.len() / 2..];
     let bulk_velocity = bulk_later.iter().sum::<f64>() / bulk_later.len().max(1) as f64;
-    let (h, nu) = (scene.domain.lz, fluid.kinematic_viscosity);
+    let nu = fluid.kinematic_viscosity;
     let theta = |u: f64| crate::dimensionless::shields(u, fluid.density, grains.density, g, grains.diameter);
     Ok(LadenFriction {
         u_star_wall,
