@@ -41,6 +41,15 @@ pub struct GrainSplit {
     /// Three values from every rank (`from_every_rank`).
     three_counts: Counts,
     three: Vec<f64>,
+    /// Owned grains per rank, and the layouts and buffers of `sync_per_grain` (by width, made
+    /// again at each `assign`), kept so that a sync in a time step allocates nothing.
+    owned_per_rank: Vec<usize>,
+    per_grain_counts: Vec<(usize, Counts)>,
+    local: Vec<f64>,
+    all: Vec<f64>,
+    cursor: Vec<usize>,
+    /// The per-grain values a caller packs for `sync_per_grain` (by slot).
+    pub values: Vec<f64>,
 }
 
 /// Values per grain in a ghost exchange: position, velocity, angular velocity.
@@ -64,6 +73,12 @@ impl GrainSplit {
             back: Vec::new(),
             three_counts: Counts::new(vec![3; ranks.size]),
             three: vec![0.0; 3 * ranks.size],
+            owned_per_rank: vec![0; ranks.size],
+            per_grain_counts: Vec::new(),
+            local: Vec::new(),
+            all: Vec::new(),
+            cursor: vec![0; ranks.size],
+            values: Vec::new(),
         }
     }
 
@@ -85,6 +100,11 @@ impl GrainSplit {
         }
         self.owned_slots.clear();
         self.owned_slots.extend((0..positions.len() as u32).filter(|&i| self.owned[i as usize]));
+        self.owned_per_rank.fill(0);
+        for &o in &self.owner {
+            self.owned_per_rank[o as usize] += 1;
+        }
+        self.per_grain_counts.clear();
         // (rank, slot) for every grain a rank ghosts: a partner of one of its grains that another
         // rank owns.
         let mut ghosts: Vec<(u32, u32)> = Vec::new();
@@ -149,19 +169,28 @@ impl GrainSplit {
 
     /// Every grain's `values` (per slot, `width` each) from its owner to every rank.
     pub fn sync_per_grain(&mut self, values: &mut [f64], width: usize) {
-        let counts = Counts::new((0..self.ranks.size as u32).map(|r| self.owner.iter().filter(|&&o| o == r).count() * width));
-        let mut local = Vec::with_capacity(self.owned_slots.len() * width);
+        let k = match self.per_grain_counts.iter().position(|(w, _)| *w == width) {
+            Some(k) => k,
+            None => {
+                self.per_grain_counts.push((width, Counts::new(self.owned_per_rank.iter().map(|&n| n * width))));
+                self.per_grain_counts.len() - 1
+            }
+        };
+        let counts = &self.per_grain_counts[k].1;
+        self.local.clear();
         for &s in &self.owned_slots {
-            local.extend_from_slice(&values[s as usize * width..(s as usize + 1) * width]);
+            self.local.extend_from_slice(&values[s as usize * width..(s as usize + 1) * width]);
         }
-        let mut all = vec![0.0; counts.total];
-        self.ranks.all_gather(&local, &mut all, &counts);
+        self.all.resize(counts.total, 0.0);
+        self.ranks.all_gather(&self.local, &mut self.all, counts);
         // Rank r's values are its owned slots in ascending order.
-        let mut at: Vec<usize> = (0..self.ranks.size).map(|r| counts.of(r).start).collect();
+        for (r, at) in self.cursor.iter_mut().enumerate() {
+            *at = counts.of(r).start;
+        }
         for (s, &o) in self.owner.iter().enumerate() {
-            let o = o as usize;
-            values[s * width..(s + 1) * width].copy_from_slice(&all[at[o]..at[o] + width]);
-            at[o] += width;
+            let at = &mut self.cursor[o as usize];
+            values[s * width..(s + 1) * width].copy_from_slice(&self.all[*at..*at + width]);
+            *at += width;
         }
     }
 

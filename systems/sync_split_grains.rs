@@ -30,20 +30,23 @@ pub fn sync_grains(world: &mut World, histories: bool) {
     let Some(mut split) = world.remove_resource::<SplitGrains>() else { return };
     let n = split.0.owner.len();
     // Every rank has the same components on the same grains, so every rank syncs the same ones.
-    let synced: Vec<&Synced> = SYNCED.iter().filter(|s| (s.present)(world)).collect();
-    let width: usize = synced.iter().map(|s| s.width).sum();
-    let mut values = vec![0.0; width * n];
+    let present = SYNCED.each_ref().map(|s| (s.present)(world));
+    let chosen = || SYNCED.iter().zip(present).filter_map(|(s, p)| p.then_some(s));
+    let width: usize = chosen().map(|s| s.width).sum();
+    let mut values = std::mem::take(&mut split.0.values);
+    values.resize(width * n, 0.0);
     let mut offset = 0;
-    for s in &synced {
+    for s in chosen() {
         (s.pack)(world, &mut values, width, offset);
         offset += s.width;
     }
     split.0.sync_per_grain(&mut values, width);
     let mut offset = 0;
-    for s in &synced {
+    for s in chosen() {
         (s.unpack)(world, &values, width, offset);
         offset += s.width;
     }
+    split.0.values = values;
     if histories {
         split.0.sync_histories(&mut world.resource_mut::<ContactState>().lists);
     }
