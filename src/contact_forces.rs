@@ -161,7 +161,7 @@ pub fn contact_forces(
     };
     // Without sleepers the pass is today's, instruction for instruction.
     let stats = match (setting.asleep.is_empty(), full, listed) {
-        _ if split.is_some() => split_contacts(&setting, block, split.as_ref().expect("checked")),
+        _ if split.is_some() => split_contacts(&setting, block, split.as_ref().expect("checked"), full),
         (true, _, _) => own_contacts::<false, false>(&setting, block),
         (false, true, _) => own_contacts::<true, false>(&setting, block),
         (false, false, Some(grains)) => listed_contacts(&setting, block, grains),
@@ -180,15 +180,16 @@ pub fn contact_forces(
             *torque -= (rj - term.half_overlap) * term.arm;
         }
     };
+    // Without sleepers `full` holds, so the slices are never indexed.
+    let skipped = |j: usize| !full && asleep[j] && !disturbed[j];
     if let Some(listed) = split.as_ref().map(|o| o.owned_slots).or(listed) {
-        for &j in listed {
+        // (The listed grains of one rank are never skipped; a rank's own grains may be.)
+        for &j in listed.iter().filter(|&&j| !skipped(j as usize)) {
             let j = j as usize;
             reactions(j, &mut forces[j], &mut torques[j]);
         }
         return stats;
     }
-    // Without sleepers `full` holds, so the slices are never indexed.
-    let skipped = |j: usize| !full && asleep[j] && !disturbed[j];
     forces.par_iter_mut().zip(torques.par_iter_mut()).enumerate().with_min_len(512).for_each(|(j, (force, torque))| {
         if !skipped(j) {
             reactions(j, force, torque);
@@ -309,20 +310,32 @@ fn listed_contacts(setting: &Setting, mut all: Block, listed: &[u32]) -> Contact
 }
 
 /// Pass 1 on one rank of a split run (`OwnedRows`): the owned grains' rows whole, the ghosts'
-/// rows against owned partners only (the pairs whose terms an owned grain reads).
-fn split_contacts(setting: &Setting, mut all: Block, rows: &OwnedRows) -> ContactStats {
+/// rows against owned partners only (the pairs whose terms an owned grain reads). With sleepers
+/// and not `full`, as `own_contacts::<true, true>` on one rank: an owned sleeper with no awake
+/// neighbour is skipped, and a pair of sleepers keeps its term.
+fn split_contacts(setting: &Setting, mut all: Block, rows: &OwnedRows, full: bool) -> ContactStats {
     debug_assert_eq!(all.first, 0);
+    let asleep = setting.asleep;
+    let (quiet, skip) = (!asleep.is_empty(), !asleep.is_empty() && !full);
     let mut stats = ContactStats::default();
     for &i in rows.evaluated {
         let i = i as usize;
         if rows.owned[i] {
-            stats = ContactStats::merge(stats, evaluate::<false, false>(setting, &mut all, i));
+            if skip && asleep[i] && !setting.disturbed[i] {
+                continue;
+            }
+            let evaluated = match (quiet, skip) {
+                (false, _) => evaluate::<false, false>(setting, &mut all, i),
+                (true, false) => evaluate::<true, false>(setting, &mut all, i),
+                (true, true) => evaluate::<true, true>(setting, &mut all, i),
+            };
+            stats = ContactStats::merge(stats, evaluated);
             continue;
         }
         let grain = own_state(setting, i);
         for k in all.pair_start[i] as usize..all.pair_start[i + 1] as usize {
             let j = all.pair_index[k] as usize;
-            if rows.owned[j] {
+            if rows.owned[j] && !(skip && asleep[i] && asleep[j]) {
                 all.pair_terms[k] = pair_term(setting, grain, j, &mut all.pair_history[k]).map_or(SlotTerm::default(), |(term, _)| term);
             }
         }

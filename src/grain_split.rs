@@ -50,10 +50,14 @@ pub struct GrainSplit {
     cursor: Vec<usize>,
     /// The per-grain values a caller packs for `sync_per_grain` (by slot).
     pub values: Vec<f64>,
+    /// One flag per slot that travels with the ghosts' state: asleep (1) or not (0), with
+    /// quiescence. Its owner sets it for the grains it sends; the ghost exchange fills it in for
+    /// the ghosts.
+    pub flags: Vec<f64>,
 }
 
-/// Values per grain in a ghost exchange: position, velocity, angular velocity.
-const GHOST_VALUES: usize = 9;
+/// Values per grain in a ghost exchange: position, velocity, angular velocity and its flag.
+const GHOST_VALUES: usize = 10;
 
 impl GrainSplit {
     /// An empty split for `grains` grains over `ranks`; `assign` fills it.
@@ -79,6 +83,7 @@ impl GrainSplit {
             all: Vec::new(),
             cursor: vec![0; ranks.size],
             values: Vec::new(),
+            flags: vec![0.0; grains],
         }
     }
 
@@ -147,8 +152,18 @@ impl GrainSplit {
         self.build = lists.builds;
     }
 
-    /// The ghosts' positions, velocities and angular velocities from their owners into the
-    /// kernels' arrays (by slot).
+    /// The owned grains this rank sends to others as ghosts (a slot may repeat, once per rank).
+    pub fn sent(&self) -> &[u32] {
+        &self.send
+    }
+
+    /// The ghosts here, by owning rank.
+    pub fn ghosts(&self) -> &[u32] {
+        &self.receive
+    }
+
+    /// The ghosts' positions, velocities, angular velocities and flags from their owners into
+    /// the kernels' arrays (by slot).
     pub fn ghost_exchange(&mut self, positions: &mut [DVec3], velocities: &mut [DVec3], angular_velocities: &mut [DVec3]) {
         for (k, &s) in self.send.iter().enumerate() {
             let s = s as usize;
@@ -156,6 +171,7 @@ impl GrainSplit {
             for (c, v) in [positions[s], velocities[s], angular_velocities[s]].iter().enumerate() {
                 out[3 * c..3 * c + 3].copy_from_slice(&v.to_array());
             }
+            out[9] = self.flags[s];
         }
         self.ranks.all_to_all(&self.out, &self.send_counts, &mut self.back, &self.receive_counts);
         for (k, &s) in self.receive.iter().enumerate() {
@@ -164,6 +180,7 @@ impl GrainSplit {
             positions[s] = DVec3::from_slice(&back[0..3]);
             velocities[s] = DVec3::from_slice(&back[3..6]);
             angular_velocities[s] = DVec3::from_slice(&back[6..9]);
+            self.flags[s] = back[9];
         }
     }
 
@@ -216,16 +233,32 @@ impl GrainSplit {
 
 /// `sync_histories` of one set of rows: each rank's owned rows, rank by rank.
 fn sync_rows(split: &GrainSplit, rows: &mut Rows) {
+    sync_slots(split, &rows.start, &mut rows.history, 3, |h, out| out.copy_from_slice(&h.to_array()), |h, from| *h = DVec3::from_slice(from));
+}
+
+/// Per-slot values of the rows whose slots start at `start` (one row per grain), from the
+/// rank that owns each row's grain, `width` values a slot.
+pub fn sync_slots<T>(
+    split: &GrainSplit,
+    start: &[u32],
+    slots: &mut [T],
+    width: usize,
+    write: impl Fn(&T, &mut [f64]),
+    read: impl Fn(&mut T, &[f64]),
+) {
     let size = split.ranks.size;
+    let range = |i: usize| start[i] as usize..start[i + 1] as usize;
     let mut counts = vec![0usize; size];
     for (i, &o) in split.owner.iter().enumerate() {
-        counts[o as usize] += 3 * rows.range(i).len();
+        counts[o as usize] += width * range(i).len();
     }
     let counts = Counts::new(counts);
-    let mut local = Vec::with_capacity(counts.of(split.ranks.rank).len());
+    let mut local = vec![0.0; counts.of(split.ranks.rank).len()];
+    let mut at = 0;
     for &i in &split.owned_slots {
-        for h in &rows.history[rows.range(i as usize)] {
-            local.extend_from_slice(&h.to_array());
+        for slot in &slots[range(i as usize)] {
+            write(slot, &mut local[at..at + width]);
+            at += width;
         }
     }
     let mut all = vec![0.0; counts.total];
@@ -233,10 +266,9 @@ fn sync_rows(split: &GrainSplit, rows: &mut Rows) {
     let mut at: Vec<usize> = (0..size).map(|r| counts.of(r).start).collect();
     for (i, &o) in split.owner.iter().enumerate() {
         let o = o as usize;
-        let range = rows.range(i);
-        for h in &mut rows.history[range] {
-            *h = DVec3::from_slice(&all[at[o]..at[o] + 3]);
-            at[o] += 3;
+        for slot in &mut slots[range(i)] {
+            read(slot, &all[at[o]..at[o] + width]);
+            at[o] += width;
         }
     }
 }

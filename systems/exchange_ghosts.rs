@@ -2,11 +2,11 @@
 //! largest displacement over every rank (the lists rebuild on every rank at once), then either
 //! the ghosts' state from their owners or, when the lists will be rebuilt, every grain's state
 //! and contact histories from its owner, so that every rank rebuilds the same lists from the
-//! same state (`grain_split`).
+//! same state (`grain_split`). With quiescence each ghost's sleep travels with it.
 
 use super::components::*;
 use super::gather_grains::{predicted, prediction_time};
-use super::resources::{Clock, ContactState, DemParameters, SplitGrains, StepDisplacement};
+use super::resources::{Clock, ContactState, DemParameters, QuiescenceState, SplitGrains, StepDisplacement};
 use super::sync_split_grains::sync_grains;
 use bevy_ecs::prelude::*;
 
@@ -17,8 +17,17 @@ pub fn exchange_ghosts(world: &mut World) {
     // Displacements are never negative, so their bits order as they do.
     displacement.0 = f64::from_bits(ranks.max(displacement.0.to_bits()));
     let largest = displacement.0;
+    let quiet = world.contains_resource::<QuiescenceState>();
     if !world.resource::<ContactState>().lists.rebuilds_after(largest) {
         world.resource_scope(|world, mut split: Mut<SplitGrains>| {
+            if quiet {
+                // The owner's sleep after the last substep, for the ranks that ghost the grain.
+                let mut sleep = world.query::<(&GrainIndex, &Quiescent)>();
+                let split = &mut split.0;
+                for (i, q) in sleep.iter(world) {
+                    split.flags[i.0 as usize] = q.asleep as u8 as f64;
+                }
+            }
             let mut state = world.resource_mut::<ContactState>();
             let state = &mut *state;
             split.0.ghost_exchange(&mut state.positions, &mut state.velocities, &mut state.angular_velocities);
@@ -26,6 +35,14 @@ pub fn exchange_ghosts(world: &mut World) {
         return;
     }
     sync_grains(world, true);
+    if quiet {
+        // Every grain's sleep is every rank's now, the new ghosts' among them.
+        world.resource_scope(|world, mut split: Mut<SplitGrains>| {
+            for (i, q) in world.query::<(&GrainIndex, &Quiescent)>().iter(world) {
+                split.0.flags[i.0 as usize] = q.asleep as u8 as f64;
+            }
+        });
+    }
     let half = prediction_time(world.resource::<DemParameters>(), world.resource::<Clock>());
     world.resource_scope(|world, mut state: Mut<ContactState>| {
         let mut grains = world.query::<(&GrainIndex, &Position, &Velocity, &AngularVelocity, &Force, &Torque, &Mass)>();

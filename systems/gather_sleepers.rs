@@ -3,7 +3,7 @@
 //! the lists is known.
 
 use super::components::{GrainIndex, Quiescent};
-use super::resources::{ActiveRows, ContactState, FrozenFlow, QuiescenceState};
+use super::resources::{ActiveRows, ContactState, FrozenFlow, QuiescenceState, SplitGrains};
 use crate::contact_forces::mark_disturbed;
 use bevy_ecs::prelude::*;
 
@@ -19,11 +19,15 @@ pub const SPARSE_FRACTION: usize = 8;
 /// idle unless it is awake, fell asleep in the last substep, or is disturbed now. So when the
 /// last substep visited only its active rows, this one starts from them and the disturbed
 /// grains, and never looks at the idle bulk of the bed.
+///
+/// On several ranks (`SplitGrains`) this rank's view: its own grains' sleep, its ghosts' from
+/// their owners, the count over every rank, and only its own grains among the rows.
 pub fn gather_sleepers(
     mut state: ResMut<QuiescenceState>,
     mut active: ResMut<ActiveRows>,
     contact: Res<ContactState>,
     flow: Option<Res<FrozenFlow>>,
+    mut split: Option<ResMut<SplitGrains>>,
     mut grains: Query<(&GrainIndex, &mut Quiescent)>,
 ) {
     let (state, active) = (&mut *state, &mut *active);
@@ -35,7 +39,8 @@ pub fn gather_sleepers(
         let (index, quiescent) = grains.contiguous_iter().expect("grain components are table-stored").next().expect("one table");
         for &p in &active.rows {
             let (slot, asleep) = (index[p as usize].0, quiescent[p as usize].asleep);
-            state.count = state.count + asleep as u64 - state.asleep[slot as usize] as u64;
+            // (Saturating: on ranks a stale slot may have counted nowhere; the count is made again.)
+            state.count = (state.count + asleep as u64).saturating_sub(state.asleep[slot as usize] as u64);
             state.asleep[slot as usize] = asleep;
             if !asleep {
                 state.awake.push(slot);
@@ -52,6 +57,21 @@ pub fn gather_sleepers(
         state.count = count;
         state.awake.extend((0..grain_count as u32).filter(|&i| !state.asleep[i as usize]));
     }
+    if let Some(split) = split.as_deref_mut() {
+        let split = &mut split.0;
+        for &g in split.ghosts() {
+            state.asleep[g as usize] = split.flags[g as usize] == 1.0;
+        }
+        // Only the owned grains' sleep is current here, and every neighbour of theirs is owned
+        // or a ghost: those are the grains whose waking can disturb an owned sleeper.
+        state.awake.clear();
+        state.awake.extend(split.owned_slots.iter().chain(split.ghosts()).filter(|&&i| !state.asleep[i as usize]));
+        state.awake.sort_unstable();
+        let mine = split.owned_slots.iter().filter(|&&i| state.asleep[i as usize]).count();
+        state.count = split.from_every_rank([mine as f64, 0.0, 0.0]).chunks_exact(3).map(|r| r[0] as u64).sum();
+    }
+    let owned = split.as_deref().map(|s| s.0.owned.as_slice());
+    let owned = |slot: u32| owned.is_none_or(|o| o[slot as usize]);
     // After a rebuild the kept terms of sleeping pairs belong to the old lists: evaluate all.
     // With no sleeper there is nothing to skip, nor to mark.
     let builds = contact.lists.builds;
@@ -73,7 +93,7 @@ pub fn gather_sleepers(
             active.table_rows = index.len();
             for (p, (i, q)) in index.iter().zip(quiescent.bypass_change_detection()).enumerate() {
                 q.idle = !anew && q.settled && !disturbed[i.0 as usize];
-                if single && !q.idle {
+                if single && !q.idle && owned(i.0) {
                     active.rows.push(p as u32);
                 }
             }
@@ -85,7 +105,8 @@ pub fn gather_sleepers(
                 }
             }
         }
-        active.sparse = single && !anew && active.rows.len() * SPARSE_FRACTION <= grain_count;
+        // A rank of a split run visits its own rows only, however many.
+        active.sparse = single && ((!anew && active.rows.len() * SPARSE_FRACTION <= grain_count) || split.is_some());
         return;
     }
     // From the last substep's rows: those still awake or not yet settled, then the disturbed.
@@ -97,12 +118,12 @@ pub fn gather_sleepers(
         q.idle = q.settled;
         !q.idle
     });
-    for &slot in &state.marked {
+    for &slot in state.marked.iter().filter(|&&s| owned(s)) {
         let p = row_of_slot[slot as usize];
         quiescent[p as usize].idle = false;
         rows.push(p);
     }
     rows.sort_unstable();
     rows.dedup();
-    active.sparse = active.rows.len() * SPARSE_FRACTION <= grain_count;
+    active.sparse = active.rows.len() * SPARSE_FRACTION <= grain_count || split.is_some();
 }

@@ -117,6 +117,24 @@ impl GrainVectors for FluidAtParticle {
     }
 }
 
+/// A grain's sleep as numbers (asleep, still steps, settled; idle), for the hand-over of a run
+/// split over ranks (`sync_split_grains`); checkpoints keep it their own way (`save_sleepers`).
+impl GrainVectors for Quiescent {
+    const NAMES: &'static [&'static str] = &["grains.sleep", "grains.idle"];
+    fn get(&self, k: usize) -> DVec3 {
+        match k {
+            0 => DVec3::new(self.asleep as u8 as f64, self.still_steps as f64, self.settled as u8 as f64),
+            _ => DVec3::new(self.idle as u8 as f64, 0.0, 0.0),
+        }
+    }
+    fn set(&mut self, k: usize, value: DVec3) {
+        match k {
+            0 => (self.asleep, self.still_steps, self.settled) = (value.x == 1.0, value.y as u64, value.z == 1.0),
+            _ => self.idle = value.x == 1.0,
+        }
+    }
+}
+
 impl GrainVectors for HydrodynamicImpulse {
     const NAMES: &'static [&'static str] = &["grains.hydrodynamic_impulse"];
     fn get(&self, _: usize) -> DVec3 {

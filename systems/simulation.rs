@@ -320,22 +320,12 @@ impl Simulation {
         Ok(sim)
     }
 
-    /// Split the run over `ranks` (issue 13): today the flow of a flow-only scene (see
-    /// `flow::split`). Every rank builds the same simulation from the same scene (or
+    /// Split the run over `ranks` (issue 13): the flow (`flow::split`) and the grains
+    /// (`grain_split`). Every rank builds the same simulation from the same scene (or
     /// checkpoint) and then calls this; only rank 0 should open the output.
     pub fn distribute(&mut self, ranks: Ranks) -> Result<(), SetupError> {
         if ranks.size == 1 {
             return Ok(());
-        }
-        let refuse = |what: &str| {
-            SetupError::Ranks(format!(
-                "{}: {what} runs on one rank for now; {} ranks were started. scenes without quiescence are split over ranks yet (issue 13): run this one without mpirun, or with -np 1",
-                self.scene_path.display(),
-                ranks.size
-            ))
-        };
-        if self.scene.contact.quiescence.is_some() {
-            return Err(refuse("a scene with contact.quiescence"));
         }
         if let Some(mut flow) = self.world.get_resource_mut::<FlowField>() {
             flow.solver.distribute(ranks).map_err(|e| SetupError::Ranks(format!("{}: {e}", self.scene_path.display())))?;

@@ -4,7 +4,7 @@
 //! (coupled) the end of each flow step.
 
 use super::components::*;
-use super::resources::{Clock, ContactState, Output, Series, SplitGrains};
+use super::resources::{Clock, ContactState, Output, QuiescenceState, Series, SplitGrains};
 use super::saved_state::GrainVectors;
 use bevy_ecs::prelude::*;
 use glam::DVec3;
@@ -22,9 +22,9 @@ pub fn sync_split_grains(world: &mut World) {
     }
 }
 
-/// Every grain's position, velocity, angular velocity, force and torque, and in coupled runs
-/// its fluid velocity, fluid derivatives and hydrodynamic impulse (and, with `histories`, every
-/// contact history) from the rank that owns it to every rank; nothing without a split. Every
+/// Every grain's position, velocity, angular velocity, force and torque, in coupled runs its
+/// fluid velocity, fluid derivatives and hydrodynamic impulse, with quiescence its sleep (and,
+/// with `histories`, every contact history and what sleepers keep) from the rank that owns it to every rank; nothing without a split. Every
 /// rank must call it at the same step.
 pub fn sync_grains(world: &mut World, histories: bool) {
     let Some(mut split) = world.remove_resource::<SplitGrains>() else { return };
@@ -49,8 +49,52 @@ pub fn sync_grains(world: &mut World, histories: bool) {
     split.0.values = values;
     if histories {
         split.0.sync_histories(&mut world.resource_mut::<ContactState>().lists);
+        sync_kept(world, &mut split.0);
     }
     world.insert_resource(split);
+}
+
+/// What sleepers keep, from the owners: each grain's fixed-contact sums and contact force and
+/// torque, and each pair's term (its row's owner evaluated it, or kept it asleep). A rebuild
+/// evaluates all of them again; a checkpoint saves them.
+fn sync_kept(world: &mut World, split: &mut crate::grain_split::GrainSplit) {
+    if !world.contains_resource::<QuiescenceState>() {
+        return;
+    }
+    world.resource_scope(|world, mut q: Mut<QuiescenceState>| {
+        let q = &mut *q;
+        let mut state = world.resource_mut::<ContactState>();
+        let state = &mut *state;
+        let n = state.positions.len();
+        let mut values = std::mem::take(&mut split.values);
+        values.resize(12 * n, 0.0);
+        for (k, a) in [&q.fixed_forces, &q.fixed_torques, &state.forces, &state.torques].into_iter().enumerate() {
+            for (s, v) in a.iter().enumerate() {
+                values[12 * s + 3 * k..12 * s + 3 * k + 3].copy_from_slice(&v.to_array());
+            }
+        }
+        split.sync_per_grain(&mut values, 12);
+        for (k, a) in [&mut q.fixed_forces, &mut q.fixed_torques, &mut state.forces, &mut state.torques].into_iter().enumerate() {
+            for (s, v) in a.iter_mut().enumerate() {
+                *v = DVec3::from_slice(&values[12 * s + 3 * k..12 * s + 3 * k + 3]);
+            }
+        }
+        split.values = values;
+        crate::grain_split::sync_slots(
+            split,
+            &state.lists.grains.start,
+            &mut state.terms.pairs,
+            7,
+            |t, out| {
+                out[..3].copy_from_slice(&t.force.to_array());
+                out[3..6].copy_from_slice(&t.arm.to_array());
+                out[6] = t.half_overlap;
+            },
+            |t, from| {
+                (t.force, t.arm, t.half_overlap) = (DVec3::from_slice(&from[..3]), DVec3::from_slice(&from[3..6]), from[6]);
+            },
+        );
+    });
 }
 
 /// A per-grain component that a sync carries: its vectors, packed at `offset` of each grain's
@@ -67,7 +111,7 @@ const fn synced<T: GrainVectors>() -> Synced {
 }
 
 /// The components of a grain's state that its owner alone keeps current.
-const SYNCED: [Synced; 8] = [
+const SYNCED: [Synced; 9] = [
     synced::<Position>(),
     synced::<Velocity>(),
     synced::<AngularVelocity>(),
@@ -76,6 +120,7 @@ const SYNCED: [Synced; 8] = [
     synced::<FluidAtParticle>(),
     synced::<FluidDerivativesAtParticle>(),
     synced::<HydrodynamicImpulse>(),
+    synced::<Quiescent>(),
 ];
 
 fn present<T: GrainVectors>(world: &mut World) -> bool {

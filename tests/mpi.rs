@@ -1,7 +1,8 @@
 //! Runs split over MPI ranks (issue 13), through `mpirun --oversubscribe` on this machine's
 //! cores: a flow-only run, a DEM run and a coupled run on 1, 2, 3 and 4 ranks (the first two
-//! also on 2 ranks of 2 threads) give the bits of the run without mpirun, in their files and
-//! checkpoints; a checkpoint written on 2 ranks resumes on 3 to the bits of one rank; what cannot be split is refused up front,
+//! also on 2 ranks of 2 threads) and a run with sleeping grains on 2 and 3 give the bits of the
+//! run without mpirun, in their files and checkpoints; a checkpoint written on 2 ranks resumes
+//! on 3 to the bits of one rank; what cannot be split is refused up front,
 //! naming what would work; a signal stops every rank and leaves a valid file and a checkpoint.
 //!
 //! Only with `cargo test --release --features mpi --test mpi` (Open MPI installed).
@@ -98,6 +99,25 @@ const FLOWING_RECORDS: &[&str] = &[
     "/series/contacts",
 ];
 
+/// A pile of inelastic grains (e = 0.01, settled for 80 ms: `SETTLE` with its restitution)
+/// pushed along x below the force that slides it, with quiescence at a speed that lets it sleep
+/// in milliseconds: grains fall asleep and wake by the hundred, next to ghosts whose sleep
+/// comes from their owners, and sleeping pairs keep their terms across a checkpoint.
+const SLEEPING: &str = r#"Scene(
+    name: "pile_sleeping",
+    domain: Domain(lx: 0.006, ly: 0.006, lz: 0.012),
+    material: Material(youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: 0.01, friction: 0.6),
+    grains: Grains(diameter: 8e-4, density: 1161, placement: Run(path: "inelastic.h5")),
+    bed: Bed(radius: 4e-4, layout: Hexagonal),
+    forces: [Gravity, BodyAcceleration((2.0, 0.0, 0.0))],
+    time: TimeStepping(dem_step: Auto(0.02), duration: DURATION),
+    contact: Contact(quiescence: Some(Quiescence(speed: 2e-3))),
+    output: Output(series_interval: 5e-5, snapshot_interval: 0.002, checkpoint_interval: 0.006),
+    seed: 7,
+)"#;
+
+const SLEEPING_RECORDS: &[&str] = &["/snapshots/000005/position", "/snapshots/000005/velocity", "/series/quiescent", "/series/contacts"];
+
 /// The settled pile the sliding scenes start from, and the sliding scene of `duration` as `name`.
 fn write_pile(dir: &Path, name: &str, duration: &str) {
     write_settled_pile(dir);
@@ -109,6 +129,16 @@ fn write_settled_pile(dir: &Path) {
         std::fs::write(dir.join("settle.ron"), SETTLE).unwrap();
         succeeded(&bedload(&["run", "settle.ron", "--out", "settled.h5"], dir));
     }
+}
+
+/// The sleeping pile (after its settled start) of `duration` as `name`.
+fn write_sleeping_pile(dir: &Path, name: &str, duration: &str) {
+    if !dir.join("inelastic.h5").exists() {
+        let settle = SETTLE.replace("restitution: 0.5", "restitution: 0.01").replace("duration: 0.06", "duration: 0.08");
+        std::fs::write(dir.join("settle_inelastic.ron"), settle).unwrap();
+        succeeded(&bedload(&["run", "settle_inelastic.ron", "--out", "inelastic.h5"], dir));
+    }
+    std::fs::write(dir.join(name), SLEEPING.replace("DURATION", duration)).unwrap();
 }
 
 /// The pile in a flow (after the settled pile) of `duration` as `name`.
@@ -234,6 +264,31 @@ fn a_coupled_run_has_the_same_bits_on_any_rank_count_and_resumes_on_another() {
 }
 
 #[test]
+fn a_run_with_sleeping_grains_has_the_same_bits_on_two_and_three_ranks_and_resumes_on_another() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_sleeping_pile(d, "sleeping.ron", "0.012");
+    write_sleeping_pile(d, "half.ron", "0.006");
+    succeeded(&bedload(&["run", "sleeping.ron", "--out", "alone.h5"], d));
+    let file = hdf5::File::open(d.join("alone.h5")).unwrap();
+    let asleep: Vec<u64> = file.dataset("series/quiescent").unwrap().read_raw().unwrap();
+    let most = *asleep.iter().max().unwrap();
+    let woken = asleep.windows(2).map(|w| w[0].saturating_sub(w[1])).max().unwrap();
+    assert!(most > 100 && woken > 30, "grains must fall asleep and wake by the many: {asleep:?}");
+    for ranks in 2..=3 {
+        let out = format!("ranks{ranks}.h5");
+        succeeded(&mpirun(ranks, &["run", "sleeping.ron", "--out", &out], d));
+        same_datasets(&d.join("alone.h5"), &d.join(&out), SLEEPING_RECORDS);
+    }
+    // Resumed on other ranks, the sleepers' kept forces and pair terms must be the owners'
+    // (without their hand-over the run parts after the resume: checked by removing it).
+    succeeded(&mpirun(2, &["run", "half.ron", "--out", "split.h5"], d));
+    std::fs::rename(d.join("split.checkpoint.h5"), d.join("split_at_half.h5")).unwrap();
+    succeeded(&mpirun(3, &["run", "sleeping.ron", "--resume", "split_at_half.h5", "--out", "split.h5"], d));
+    same_datasets(&d.join("alone.h5"), &d.join("split.h5"), SLEEPING_RECORDS);
+}
+
+#[test]
 fn a_dem_checkpoint_written_on_two_ranks_resumes_on_three_as_on_one() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -273,13 +328,6 @@ fn what_cannot_be_split_is_refused_with_what_would_work() {
     assert!(!out.status.success());
     assert!(said.contains("4 planes cannot be split over 5 ranks: run it on at most 4 ranks"), "{said}");
     assert!(!d.join("thin.h5").exists(), "nothing is written for a refused run");
-
-    let quiet = SETTLE.replace("seed: 7,", "seed: 7,\n    contact: Contact(quiescence: Some(Quiescence())),");
-    std::fs::write(d.join("quiet.ron"), quiet).unwrap();
-    let out = mpirun(2, &["run", "quiet.ron", "--out", "refused.h5"], d);
-    let said = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success());
-    assert!(said.contains("a scene with contact.quiescence runs on one rank for now; 2 ranks were started"), "{said}");
     assert_eq!(said.matches("error:").count(), 1, "rank 0 alone reports an error every rank meets: {said}");
 
     let out = Command::new("mpirun")
