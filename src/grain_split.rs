@@ -152,11 +152,6 @@ impl GrainSplit {
         self.build = lists.builds;
     }
 
-    /// The owned grains this rank sends to others as ghosts (a slot may repeat, once per rank).
-    pub fn sent(&self) -> &[u32] {
-        &self.send
-    }
-
     /// The ghosts here, by owning rank.
     pub fn ghosts(&self) -> &[u32] {
         &self.receive

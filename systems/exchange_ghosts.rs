@@ -22,11 +22,7 @@ pub fn exchange_ghosts(world: &mut World) {
         world.resource_scope(|world, mut split: Mut<SplitGrains>| {
             if quiet {
                 // The owner's sleep after the last substep, for the ranks that ghost the grain.
-                let mut sleep = world.query::<(&GrainIndex, &Quiescent)>();
-                let split = &mut split.0;
-                for (i, q) in sleep.iter(world) {
-                    split.flags[i.0 as usize] = q.asleep as u8 as f64;
-                }
+                sleep_into(world, &mut split.0.flags);
             }
             let mut state = world.resource_mut::<ContactState>();
             let state = &mut *state;
@@ -37,11 +33,7 @@ pub fn exchange_ghosts(world: &mut World) {
     sync_grains(world, true);
     if quiet {
         // Every grain's sleep is every rank's now, the new ghosts' among them.
-        world.resource_scope(|world, mut split: Mut<SplitGrains>| {
-            for (i, q) in world.query::<(&GrainIndex, &Quiescent)>().iter(world) {
-                split.0.flags[i.0 as usize] = q.asleep as u8 as f64;
-            }
-        });
+        world.resource_scope(|world, mut split: Mut<SplitGrains>| sleep_into(world, &mut split.0.flags));
     }
     let half = prediction_time(world.resource::<DemParameters>(), world.resource::<Clock>());
     world.resource_scope(|world, mut state: Mut<ContactState>| {
@@ -52,4 +44,11 @@ pub fn exchange_ghosts(world: &mut World) {
             (state.velocities[i], state.angular_velocities[i]) = predicted(half, v, w, f, t, m);
         }
     });
+}
+
+/// Each grain's sleep as the ghost exchange's flag (1 asleep, 0 awake), by slot.
+fn sleep_into(world: &mut World, flags: &mut [f64]) {
+    for (i, q) in world.query::<(&GrainIndex, &Quiescent)>().iter(world) {
+        flags[i.0 as usize] = q.asleep as u8 as f64;
+    }
 }

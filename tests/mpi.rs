@@ -147,6 +147,15 @@ fn write_flowing_pile(dir: &Path, name: &str, duration: &str) {
     std::fs::write(dir.join(name), FLOWING.replace("DURATION", duration)).unwrap();
 }
 
+/// `half.ron` on 2 ranks, then `whole` resumed from its checkpoint on 3: the bits of
+/// `alone.h5`, the run of `whole` without mpirun.
+fn resumed_on_three(d: &Path, whole: &str, records: &[&str]) {
+    succeeded(&mpirun(2, &["run", "half.ron", "--out", "split.h5"], d));
+    std::fs::rename(d.join("split.checkpoint.h5"), d.join("split_at_half.h5")).unwrap();
+    succeeded(&mpirun(3, &["run", whole, "--resume", "split_at_half.h5", "--out", "split.h5"], d));
+    same_datasets(&d.join("alone.h5"), &d.join("split.h5"), records);
+}
+
 fn write_scene(dir: &Path, name: &str, duration: f64) {
     std::fs::write(dir.join(name), FLOW.replace("DURATION", &format!("{duration:?}"))).unwrap();
 }
@@ -257,10 +266,7 @@ fn a_coupled_run_has_the_same_bits_on_any_rank_count_and_resumes_on_another() {
         succeeded(&mpirun(ranks, &["run", "flowing.ron", "--out", &out], d));
         same_datasets(&d.join("alone.h5"), &d.join(&out), FLOWING_RECORDS);
     }
-    succeeded(&mpirun(2, &["run", "half.ron", "--out", "split.h5"], d));
-    std::fs::rename(d.join("split.checkpoint.h5"), d.join("split_at_half.h5")).unwrap();
-    succeeded(&mpirun(3, &["run", "flowing.ron", "--resume", "split_at_half.h5", "--out", "split.h5"], d));
-    same_datasets(&d.join("alone.h5"), &d.join("split.h5"), FLOWING_RECORDS);
+    resumed_on_three(d, "flowing.ron", FLOWING_RECORDS);
 }
 
 #[test]
@@ -279,10 +285,7 @@ fn a_run_with_sleeping_grains_has_the_same_bits_on_two_ranks_and_resumed_on_thre
     same_datasets(&d.join("alone.h5"), &d.join("ranks2.h5"), SLEEPING_RECORDS);
     // Resumed on other ranks (the second half on 3), the sleepers' kept forces and pair terms must be the owners'
     // (without their hand-over the run parts after the resume: checked by removing it).
-    succeeded(&mpirun(2, &["run", "half.ron", "--out", "split.h5"], d));
-    std::fs::rename(d.join("split.checkpoint.h5"), d.join("split_at_half.h5")).unwrap();
-    succeeded(&mpirun(3, &["run", "sleeping.ron", "--resume", "split_at_half.h5", "--out", "split.h5"], d));
-    same_datasets(&d.join("alone.h5"), &d.join("split.h5"), SLEEPING_RECORDS);
+    resumed_on_three(d, "sleeping.ron", SLEEPING_RECORDS);
 }
 
 #[test]
@@ -294,10 +297,7 @@ fn a_dem_checkpoint_written_on_two_ranks_resumes_on_three_as_on_one() {
     succeeded(&bedload(&["run", "half.ron", "--out", "alone.h5"], d));
     std::fs::rename(d.join("alone.checkpoint.h5"), d.join("alone_at_half.h5")).unwrap();
     succeeded(&bedload(&["run", "pile.ron", "--resume", "alone_at_half.h5", "--out", "alone.h5"], d));
-    succeeded(&mpirun(2, &["run", "half.ron", "--out", "split.h5"], d));
-    std::fs::rename(d.join("split.checkpoint.h5"), d.join("split_at_half.h5")).unwrap();
-    succeeded(&mpirun(3, &["run", "pile.ron", "--resume", "split_at_half.h5", "--out", "split.h5"], d));
-    same_datasets(&d.join("alone.h5"), &d.join("split.h5"), PILE_RECORDS);
+    resumed_on_three(d, "pile.ron", PILE_RECORDS);
 }
 
 #[test]
