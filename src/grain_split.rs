@@ -228,7 +228,14 @@ impl GrainSplit {
 
 /// `sync_histories` of one set of rows: each rank's owned rows, rank by rank.
 fn sync_rows(split: &GrainSplit, rows: &mut Rows) {
-    sync_slots(split, &rows.start, &mut rows.history, 3, |h, out| out.copy_from_slice(&h.to_array()), |h, from| *h = DVec3::from_slice(from));
+    sync_slots(
+        split,
+        &rows.start,
+        &mut rows.history,
+        3,
+        |h, out| out.copy_from_slice(&h.to_array()),
+        |h, from| *h = DVec3::from_slice(from),
+    );
 }
 
 /// Per-slot values of the rows whose slots start at `start` (one row per grain), from the

@@ -438,9 +438,10 @@ fn theta_under_a_fixed_gradient_counts_the_column_speeding_up() {
     sim.open_output(&start).unwrap();
     sim.run_until(5e-4).unwrap();
     sim.finish("complete").unwrap();
-    let text = std::fs::read_to_string("scenes/coupled_tiny.ron")
-        .unwrap()
-        .replace("forcing: BulkVelocity(0.05),", &format!("forcing: PressureGradient(3e-3), coupling: OneWay, initial: File(path: {start:?}),"));
+    let text = std::fs::read_to_string("scenes/coupled_tiny.ron").unwrap().replace(
+        "forcing: BulkVelocity(0.05),",
+        &format!("forcing: PressureGradient(3e-3), coupling: OneWay, initial: File(path: {start:?}),"),
+    );
     let path = dir.path().join("speeding_up.h5");
     let mut sim = build(&text);
     sim.open_output(&path).unwrap();

@@ -21,8 +21,8 @@ use crate::systems::record_trajectories::record_trajectories;
 use crate::systems::resources::*;
 use crate::systems::saved_state::{restore_frozen_flow, save_frozen_flow};
 use crate::systems::schedule::Phase;
-use crate::systems::sync_grains_for_flow::sync_grains_for_flow;
 use crate::systems::simulation::SetupError;
+use crate::systems::sync_grains_for_flow::sync_grains_for_flow;
 use bevy_ecs::prelude::*;
 
 /// Grains in the flow (scenes with grains and a flow).
