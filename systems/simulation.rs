@@ -757,6 +757,7 @@ fn share_whole_state(world: &mut World) {
         flow.solver.share_state();
     }
     super::sync_split_grains::sync_grains(world, true);
+    super::sync_split_grains::sync_kept(world);
 }
 
 fn checkpoint_of(world: &mut World, saved: &SavedState, scene_text: &str, output: &str) -> Checkpoint {

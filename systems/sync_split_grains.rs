@@ -24,7 +24,7 @@ pub fn sync_split_grains(world: &mut World) {
 
 /// Every grain's position, velocity, angular velocity, force and torque, in coupled runs its
 /// fluid velocity, fluid derivatives and hydrodynamic impulse, with quiescence its sleep (and,
-/// with `histories`, every contact history and what sleepers keep) from the rank that owns it to every rank; nothing without a split. Every
+/// with `histories`, every contact history) from the rank that owns it to every rank; nothing without a split. Every
 /// rank must call it at the same step.
 pub fn sync_grains(world: &mut World, histories: bool) {
     let Some(mut split) = world.remove_resource::<SplitGrains>() else { return };
@@ -49,18 +49,20 @@ pub fn sync_grains(world: &mut World, histories: bool) {
     split.0.values = values;
     if histories {
         split.0.sync_histories(&mut world.resource_mut::<ContactState>().lists);
-        sync_kept(world, &mut split.0);
     }
     world.insert_resource(split);
 }
 
-/// What sleepers keep, from the owners: each grain's fixed-contact sums and contact force and
-/// torque, and each pair's term (its row's owner evaluated it, or kept it asleep). A rebuild
-/// evaluates all of them again; a checkpoint saves them.
-fn sync_kept(world: &mut World, split: &mut crate::grain_split::GrainSplit) {
+/// What sleepers keep, from the owners, for a checkpoint: each grain's fixed-contact sums and
+/// contact force and torque, and each pair's term (its row's owner evaluated it, or kept it
+/// asleep). Nothing without a split or without quiescence; every rank must call it at the same
+/// step. A rebuild needs none of it: it evaluates every contact again.
+pub fn sync_kept(world: &mut World) {
     if !world.contains_resource::<QuiescenceState>() {
         return;
     }
+    let Some(mut removed) = world.remove_resource::<SplitGrains>() else { return };
+    let split = &mut removed.0;
     world.resource_scope(|world, mut q: Mut<QuiescenceState>| {
         let q = &mut *q;
         let mut state = world.resource_mut::<ContactState>();
@@ -95,6 +97,7 @@ fn sync_kept(world: &mut World, split: &mut crate::grain_split::GrainSplit) {
             },
         );
     });
+    world.insert_resource(removed);
 }
 
 /// A per-grain component that a sync carries: its vectors, packed at `offset` of each grain's

@@ -37,6 +37,14 @@ fn build(text: &str) -> Simulation {
     Simulation::from_scene_text(text, Path::new("coupled.ron")).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The scene `text` run to `until` into the run file `path`, closed as complete.
+fn run_into(text: &str, path: &Path, until: f64) {
+    let mut sim = build(text);
+    sim.open_output(path).unwrap();
+    sim.run_until(until).unwrap();
+    sim.finish("complete").unwrap();
+}
+
 /// Single-grain answers need the flow to ignore the grain: these run one-way.
 ///
 /// Test 1: a grain released in still water reaches the speed at which drag balances its
@@ -313,10 +321,7 @@ fn analyze_sweep_reads_coupled_runs() {
     let mut files = Vec::new();
     for density in [1161, 1347] {
         let path = dir.path().join(format!("tiny_{density}.h5"));
-        let mut sim = build(&text.replace("density: 1161", &format!("density: {density}")));
-        sim.open_output(&path).unwrap();
-        sim.run_until(0.006).unwrap();
-        sim.finish("complete").unwrap();
+        run_into(&text.replace("density: 1161", &format!("density: {density}")), &path, 0.006);
         files.push(path);
     }
     let report = bedload::analyze::sweep(&files, None, 0.0125, None).unwrap();
@@ -406,10 +411,7 @@ fn laminar_theta_is_the_hand_value() {
         )
         .replace("duration: 0.02,", "duration: 0.004,");
     let path = dir.path().join("laminar.h5");
-    let mut sim = build(&text);
-    sim.open_output(&path).unwrap();
-    sim.run_until(0.004).unwrap();
-    sim.finish("complete").unwrap();
+    run_into(&text, &path, 0.004);
     let f = bedload::analyze::laden_friction(&path).unwrap();
     assert!((f.theta_wall / 0.0119071 - 1.0).abs() < 6e-4, "θ at the wall = {}", f.theta_wall);
     // At the bed surface the column above it, h − z_b, drives: θ scales by (h − z_b)/h (z_b is
@@ -434,19 +436,13 @@ fn theta_under_a_fixed_gradient_counts_the_column_speeding_up() {
         flow: Flow(grid: FlowGrid(nx: 8, ny: 8, nz: 16), forcing: PressureGradient(1.5e-3), step: Fixed(5e-4)),
         time: TimeStepping(duration: 5e-4),
     )"#;
-    let mut sim = build(flow);
-    sim.open_output(&start).unwrap();
-    sim.run_until(5e-4).unwrap();
-    sim.finish("complete").unwrap();
+    run_into(flow, &start, 5e-4);
     let text = std::fs::read_to_string("scenes/coupled_tiny.ron").unwrap().replace(
         "forcing: BulkVelocity(0.05),",
         &format!("forcing: PressureGradient(3e-3), coupling: OneWay, initial: File(path: {start:?}),"),
     );
     let path = dir.path().join("speeding_up.h5");
-    let mut sim = build(&text);
-    sim.open_output(&path).unwrap();
-    sim.run_until(0.02).unwrap();
-    sim.finish("complete").unwrap();
+    run_into(&text, &path, 0.02);
     let f = bedload::analyze::laden_friction(&path).unwrap();
     let file = hdf5::File::open(&path).unwrap();
     let shear: Vec<f64> = file.dataset("flow/series/wall_shear").unwrap().read_raw().unwrap();
