@@ -295,6 +295,33 @@ fn check_prints_the_dimensionless_numbers() {
     }
 }
 
+/// Under a fixed gradient `check` prints the θ the drive sets, u*² = G (h − z_b) at the bed
+/// surface it reports (issue 14). Its initial field not written yet, it checks the rest, though
+/// the laminar state of this gradient (2.5 m/s at the lid) would fail the step's CFL, and says
+/// Re, Fr and St wait for the field.
+#[test]
+fn check_prints_the_shields_number_that_a_fixed_gradient_sets() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("scenes/coupled_tiny.ron").unwrap().replace(
+        "forcing: BulkVelocity(0.05),\n        step: Cfl(cfl: 1.0, max: 5e-4),",
+        "forcing: PressureGradient(0.05),\n        step: Fixed(1e-3),\n        initial: File(path: \"runs/flow.h5\"),",
+    );
+    assert!(text.contains("PressureGradient(0.05)"));
+    let scene = dir.path().join("driven.ron");
+    std::fs::write(&scene, text).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_bedload")).args(["check", scene.to_str().unwrap()]).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(text.contains("Re, Fr, St, u*   unknown until the initial field exists"), "{text}");
+    let z_b: f64 = text.split("z_b = ").nth(1).and_then(|t| t.split_whitespace().next()).unwrap().parse().unwrap();
+    assert!(z_b > 1e-3 && z_b < 4e-3, "{text}");
+    // Eq. 6 by hand: ρ_f G (h − z_b) / ((ρ_s − ρ_f) g d).
+    let theta = 1000.0 * 0.05 * (0.01 - z_b) / (161.0 * 9.81 * 8e-4);
+    let line = text.lines().find(|l| l.starts_with("θ of the drive")).unwrap_or_else(|| panic!("{text}"));
+    let printed: f64 = line.split_whitespace().nth(4).unwrap().parse().unwrap();
+    assert!((printed / theta - 1.0).abs() < 1e-3, "{line}: by hand {theta}");
+}
+
 /// A build without the mpi feature under mpirun would run the scene once per copy, all
 /// writing the same file: it refuses, saying how to build for ranks (issue 13).
 #[cfg(not(feature = "mpi"))]

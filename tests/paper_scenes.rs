@@ -1,7 +1,8 @@
 //! Every paper scene holds PAPER.md's Table 1 and Table 2 (issue 14): the full cases
 //! (`scenes/paper_case_*.ron`), the reduced set (`paper_reduced_case_*.ron`) and the reduced
 //! set at the larger DEM step (`paper_reduced_fast_case_*.ron`, whose step `tests/step_choice.rs`
-//! checks). And `bedload check`'s θ line on each is Eq. 6 at PAPER.md's laden u*.
+//! checks), and the fixed-gradient set of `docs/results/pressure_drive/`, whose gradient gives
+//! Table 2's θ. And `bedload check`'s θ line on each is Eq. 6 at PAPER.md's laden u*.
 
 use bedload::dimensionless::{froude, reynolds, shields};
 use bedload::scene::{BedLayout, DemStep, FlowForcing, FlowStep, FlowTop, ForceSpec, Placement, Scene};
@@ -29,10 +30,17 @@ fn assert_table_1(scene: &Scene, what: &str) {
     assert_eq!(scene.gravity, (0.0, 0.0, -9.81), "{what}: g");
     assert_eq!(scene.forces, vec![ForceSpec::Gravity, ForceSpec::Drag], "{what}: drag is the paper's only fluid force");
     let flow = scene.flow.as_ref().expect("a flow");
-    assert_eq!(flow.forcing, FlowForcing::BulkVelocity(0.091), "{what}: U");
     assert_eq!(flow.step, FlowStep::Fixed(7.28e-4), "{what}: Δt");
     assert_eq!(flow.top, FlowTop::FreeSlip, "{what}: the lid");
     assert_eq!(flow.stretching, 2.0, "{what}: the stretched grid");
+    let grid = &flow.grid;
+    assert!(matches!((grid.nx, grid.ny, grid.nz), (128, 256, 128) | (32, 32, 64)), "{what}: the paper's or the reduced grid");
+}
+
+/// Table 1's bulk velocity, and Re = 3632 and Fr = 0.15 from it.
+fn assert_table_1_bulk_velocity(scene: &Scene, what: &str) {
+    let fluid = scene.fluid.unwrap();
+    assert_eq!(scene.flow.as_ref().unwrap().forcing, FlowForcing::BulkVelocity(0.091), "{what}: U");
     // Table 1's Re = 3632 and Fr = 0.15 from U, z_L and ν (3632 needs ν = 1.0022e-6; with
     // Table 1's own ν = 1.003e-6 it is 3629.1, 0.08 % below).
     let re = reynolds(0.091, scene.domain.lz, fluid.kinematic_viscosity);
@@ -64,6 +72,7 @@ fn every_paper_scene_holds_table_1_and_table_2() {
         let full_path = format!("scenes/paper_case_{case}.ron");
         let full = load(&full_path);
         assert_table_1(&full, &full_path);
+        assert_table_1_bulk_velocity(&full, &full_path);
         assert_eq!(full.grains_spec().density, density, "{full_path}: ρ_s");
         assert_eq!((full.domain.lx, full.domain.ly), (0.12, 0.06), "{full_path}: the box");
         let grid = &full.flow.as_ref().unwrap().grid;
@@ -82,6 +91,7 @@ fn every_paper_scene_holds_table_1_and_table_2() {
             let path = format!("scenes/{set}_{case}.ron");
             let reduced = load(&path);
             assert_table_1(&reduced, &path);
+            assert_table_1_bulk_velocity(&reduced, &path);
             assert_eq!(reduced.grains_spec().density, density, "{path}: ρ_s");
             let grid = &reduced.flow.as_ref().unwrap().grid;
             assert_eq!((grid.nx, grid.ny, grid.nz), (32, 32, 64), "{path}: the reduced grid");
@@ -89,6 +99,40 @@ fn every_paper_scene_holds_table_1_and_table_2() {
             // The full box's x:y ratio of hemispheres kept: 33 × 16 on 0.04 × 0.0196 m.
             assert_eq!(reduced.bed.as_ref().map(|b| &b.layout), Some(&BedLayout::Grid { nx: 33, ny: 16 }), "{path}: the bed");
         }
+    }
+}
+
+/// The fixed-gradient set (`docs/results/pressure_drive/make_scenes.py`): Table 1 but for U,
+/// which is its outcome, Table 2's ρ_s, and a gradient whose stress at the bed surface,
+/// u*² = G (h − z_b) with z_b = 3.31 mm, gives Table 2's θ by Eq. 6 (computed here by hand) and
+/// Re_p* within 5 % of Table 2's. Each run starts from its own spin-up, which holds a U that
+/// scales with u* (case 4's 0.114 m/s at u* = 8.71e-3 m/s), from the shared bed and flow.
+#[test]
+fn every_fixed_gradient_case_is_driven_at_table_2s_shields_number() {
+    let dir = "docs/results/pressure_drive";
+    for (case, re_p, theta, density) in TABLE_2 {
+        let (path, spinup_path) = (format!("{dir}/case{case}.ron"), format!("{dir}/case{case}_spinup.ron"));
+        let (run, spinup) = (load(&path), load(&spinup_path));
+        for (scene, what) in [(&run, &path), (&spinup, &spinup_path)] {
+            assert_table_1(scene, what);
+            assert_eq!(scene.grains_spec().density, density, "{what}: ρ_s");
+            assert_eq!(dem_step(scene), 1.82e-6, "{what}: the fast set's Δt_p");
+            assert_eq!(scene.bed.as_ref().map(|b| &b.layout), Some(&BedLayout::Grid { nx: 33, ny: 16 }), "{what}: the bed");
+        }
+        let FlowForcing::PressureGradient(g) = run.flow.as_ref().unwrap().forcing else { panic!("{path}: a fixed gradient") };
+        let u_star = (g * (0.04 - 3.31e-3)).sqrt();
+        let by_hand = 1000.0 * u_star * u_star / ((density - 1000.0) * 9.81 * 8e-4);
+        assert!((by_hand / theta - 1.0).abs() < 1e-3, "{path}: θ = {by_hand} from G = {g}, Table 2 says {theta}");
+        let re_p_run = u_star * 8e-4 / 1.003e-6;
+        assert!((re_p_run / re_p - 1.0).abs() < 0.05, "{path}: Re_p* = {re_p_run}, Table 2 says {re_p}");
+        let FlowForcing::BulkVelocity(u) = spinup.flow.as_ref().unwrap().forcing else { panic!("{spinup_path}: a held U") };
+        assert!((u / (0.114 * u_star / 8.707e-3) - 1.0).abs() < 1e-3, "{spinup_path}: U = {u}");
+        assert_eq!(spinup.time.duration, 1.0, "{spinup_path}: 1 s");
+        // The chain: the run starts from its own spin-up's grains and flow, and writes its own file.
+        let spun = format!("../../../runs/pressure_case_{case}_spinup.h5");
+        assert_eq!(spinup.output.path.as_ref(), Some(&spun), "{spinup_path}: output");
+        assert_eq!(run.grains_spec().placement, Placement::Run { path: spun }, "{path}: grains");
+        assert_eq!(run.output.path, Some(format!("../../../runs/pressure_case_{case}.h5")), "{path}: output");
     }
 }
 

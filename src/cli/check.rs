@@ -33,6 +33,7 @@ pub fn check(scene_path: &Path) -> ExitCode {
     let Some(d) = sim.derived.clone() else {
         return check_flow(&mut sim, scene_path, &needs);
     };
+    let forcing = scene.flow.as_ref().map(|f| f.forcing);
     let scene = sim.scene.clone();
     let state = sim.contact_state();
     let n = state.positions.len();
@@ -68,7 +69,8 @@ pub fn check(scene_path: &Path) -> ExitCode {
         );
     }
     let heights: Vec<f64> = grains.positions.iter().map(|p| p.z).collect();
-    if let Some(surface) = bedload::analysis::bed::bed_surface(&heights, d.radius, area) {
+    let bed_surface = bedload::analysis::bed::bed_surface(&heights, d.radius, area);
+    if let Some(surface) = bed_surface {
         // The bulk of the bed: from the hemispheres' top to a diameter below the surface.
         let bulk = (surface - 2.0 * d.radius > bed_top)
             .then(|| slab_solid_fraction(&grains.positions, d.radius, bed_top, surface - 2.0 * d.radius, area));
@@ -97,6 +99,7 @@ pub fn check(scene_path: &Path) -> ExitCode {
     if let Some(w) = d.accuracy_warning() {
         let _ = writeln!(out, "{w}");
     }
+    let flow_missing = missing.iter().any(|(field, _)| *field == "flow.initial");
     if let (Some(flow), Some(fluid)) = (sim.world.get_resource::<bedload::systems::resources::FlowField>(), scene.fluid) {
         // PAPER.md Table 1 and Eqs. 6–7, with u* from the wall stress of the initial field.
         let solver = &flow.solver;
@@ -113,18 +116,37 @@ pub fn check(scene_path: &Path) -> ExitCode {
             g_.ny,
             g_.nz,
             g_.top,
-            solver.forcing,
+            forcing.expect("a flow"),
             scene.flow.as_ref().map(|f| f.coupling).unwrap_or_default()
         );
-        let _ = writeln!(out, "Re = U z_L/ν     {:.1} (U = {u:.4e} m/s, the bulk velocity of the initial field)", reynolds(u, h, nu));
-        let _ = writeln!(out, "Fr = U/√(g z_L)  {:.3}", froude(u, g, h));
-        let _ = writeln!(out, "St (Eq. 7)       {:.3}", stokes(rho_s, d_p, u, fluid.density, nu, h));
-        let _ = writeln!(
-            out,
-            "u*, θ, Re_p*     {u_star:.4e} m/s, θ = {:.4}, Re_p* = {:.2} (from the wall stress of the initial field, which has no grains)",
-            theta(u_star),
-            particle_reynolds(u_star, d_p, nu)
-        );
+        if flow_missing {
+            let _ = writeln!(out, "Re, Fr, St, u*   unknown until the initial field exists (see needs:)");
+        } else {
+            let _ = writeln!(out, "Re = U z_L/ν     {:.1} (U = {u:.4e} m/s, the bulk velocity of the initial field)", reynolds(u, h, nu));
+            let _ = writeln!(out, "Fr = U/√(g z_L)  {:.3}", froude(u, g, h));
+            let _ = writeln!(out, "St (Eq. 7)       {:.3}", stokes(rho_s, d_p, u, fluid.density, nu, h));
+            let _ = writeln!(
+                out,
+                "u*, θ, Re_p*     {u_star:.4e} m/s, θ = {:.4}, Re_p* = {:.2} (from the wall stress of the initial field)",
+                theta(u_star),
+                particle_reynolds(u_star, d_p, nu)
+            );
+        }
+        // A fixed gradient sets the mean stress at every height: τ(z)/ρ_f = G (h − z) once U
+        // stops drifting (the column's momentum), so the bed's u* follows from G alone.
+        if let Some(bedload::scene::FlowForcing::PressureGradient(gradient)) = forcing {
+            let (z_b, at) = match bed_surface {
+                Some(z) => (z, format!("G (h − z_b) at the bed surface z_b = {z:.4e} m")),
+                None => (0.0, "G h at the wall, with no grains yet".to_string()),
+            };
+            let u_star = (gradient * (h - z_b)).sqrt();
+            let _ = writeln!(
+                out,
+                "θ of the drive   {:.4} (u* = {u_star:.4e} m/s, Re_p* = {:.2}: u*² = {at}, once U stops drifting; Eq. 6)",
+                theta(u_star),
+                particle_reynolds(u_star, d_p, nu)
+            );
+        }
         // Eq. 6 with the u* that PAPER.md reports over its grain bed (Table 1).
         let _ = writeln!(
             out,

@@ -4,7 +4,7 @@
 
 use super::dem::{hexagonal_counts, largest_initial_overlap, Derived, InitialGrains};
 use crate::neighbours::BedGeometry;
-use crate::scene::{BedLayout, FlowInitial, Placement, Scene, SceneError};
+use crate::scene::{BedLayout, FlowForcing, FlowInitial, Placement, Scene, SceneError};
 use std::path::{Path, PathBuf};
 
 /// Periodic images are unique only when the box exceeds twice the contact reach 2(d + skin).
@@ -121,8 +121,11 @@ pub fn without_missing_inputs(scene: &Scene, missing: &[(&str, PathBuf)]) -> Sce
                 }
             }
             _ => {
+                // A fluid at rest: the laminar state of a fixed gradient can be far faster than
+                // the turbulent field the scene will start from, and fail its step's CFL.
                 if let Some(f) = scene.flow.as_mut() {
                     f.initial = FlowInitial::Laminar { perturbation: 0.0 };
+                    f.forcing = FlowForcing::BulkVelocity(0.0);
                 }
             }
         }
