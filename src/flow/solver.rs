@@ -20,7 +20,7 @@ use super::modes::{
     Wavenumbers,
 };
 use super::spectral::{FieldSlot, HorizontalTransform, ModeSet, GROUP};
-use super::split::{product_planes, FlowSplit};
+use super::split::{product_planes, velocity_planes, FlowSplit};
 use super::startup::MeanFlow;
 use rayon::prelude::*;
 use rustfft::num_complex::Complex64;
@@ -285,10 +285,11 @@ impl ChannelFlow {
         }
     }
 
-    /// After a substep on several ranks: every rank's groups of the velocity to every rank.
-    fn share_velocity(&mut self) {
+    /// Between substeps on several ranks: the velocity that this rank's next physical pass
+    /// reads, from the ranks of its groups.
+    fn share_velocity_planes(&mut self) {
         if let Some(split) = &mut self.split {
-            split.share_velocity(&mut self.state);
+            split.share_velocity_planes(&mut self.state);
         }
     }
 
@@ -482,7 +483,7 @@ impl ChannelFlow {
         let mut dt = 0.0;
         for k in 0..3 {
             if k > 0 {
-                self.share_velocity();
+                self.share_velocity_planes();
             }
             let rate = self.explicit_terms(k == 0);
             if k == 0 {
@@ -555,8 +556,7 @@ impl ChannelFlow {
         // This rank's centres, the centre below them (for the faces' products) and the faces
         // on either side of them: all planes on one rank.
         let (centres, _) = self.my_share();
-        let horizontal = centres.start.saturating_sub(1)..centres.end;
-        let faces = centres.start.max(1)..(centres.end + 1).min(nz);
+        let [horizontal, faces] = velocity_planes(&centres, nz);
         let (t, modes) = (&self.transform, &self.modes);
         let Physical { u, v, w } = &mut self.physical;
         let span = |planes: &std::ops::Range<usize>| planes.start * plane..planes.end * plane;

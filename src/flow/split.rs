@@ -5,9 +5,11 @@
 //!
 //! * the products: each rank sends every other the blocks of its planes that fall in that
 //!   rank's groups (an all-to-all, 6 product fields);
-//! * the velocity: each rank gathers every group's u, v and w after the substep (an all-gather),
-//!   so that every rank holds the whole velocity for the next physical pass, for the grains'
-//!   interpolation, for the diagnostics and for output, all of which then run as on one rank.
+//! * the velocity: between the substeps of a step each rank receives u, v and w of the other
+//!   ranks' groups on only the planes its next physical pass reads (an all-to-all); after the
+//!   step's last substep it gathers every group's velocity on every plane (an all-gather), so
+//!   that every rank holds the whole velocity for the grains' interpolation, the diagnostics
+//!   and output, all of which then run as on one rank.
 //!   The rest of a group's state (p and the last explicit terms) only its rank needs; it is
 //!   gathered only for a checkpoint (`share_state`).
 //!
@@ -30,6 +32,13 @@ pub fn product_planes(centres: &Range<usize>, field: usize) -> Range<usize> {
     }
 }
 
+/// The planes of u and v (centres) and of w (faces) that the physical pass of the rank with
+/// `centres` reads: its centres and the one below (for the faces' products), and the interior
+/// faces on either side of them.
+pub fn velocity_planes(centres: &Range<usize>, nz: usize) -> [Range<usize>; 2] {
+    [centres.start.saturating_sub(1)..centres.end, centres.start.max(1)..(centres.end + 1).min(nz)]
+}
+
 /// Who owns which groups and planes, and the buffers of the exchanges (allocated once).
 #[derive(Clone, Debug)]
 pub struct FlowSplit {
@@ -47,9 +56,14 @@ pub struct FlowSplit {
     product_offsets: [usize; 6],
     /// Complex values per plane of a group.
     block: usize,
-    /// The products this rank sends to each rank, and receives from each.
+    /// Cell planes (and faces: one more).
+    nz: usize,
+    /// The products this rank sends to each other rank, and receives from each (none to itself).
     products_to: Counts,
     products_from: Counts,
+    /// The same for the velocity between substeps.
+    planes_to: Counts,
+    planes_from: Counts,
     /// Each rank's groups in the state, and of their velocity, as f64 values.
     state_counts: Counts,
     velocity_counts: Counts,
@@ -86,14 +100,22 @@ impl FlowSplit {
             groups.len() * (0..6).map(|k| product_planes(planes, k).len()).sum::<usize>() * block * 2
         };
         let me = ranks.rank;
-        let products_to = Counts::new(group_ranges.iter().map(|g| products(g, &plane_ranges[me])));
-        let products_from = Counts::new(plane_ranges.iter().map(|p| products(&group_ranges[me], p)));
+        let others = |r: usize, n: usize| if r == me { 0 } else { n };
+        let products_to = Counts::new(group_ranges.iter().enumerate().map(|(r, g)| others(r, products(g, &plane_ranges[me]))));
+        let products_from = Counts::new(plane_ranges.iter().enumerate().map(|(r, p)| others(r, products(&group_ranges[me], p))));
+        // u and v on the centre planes a pass reads, w on its faces.
+        let read = |planes: &Range<usize>| -> usize {
+            let [centres, faces] = velocity_planes(planes, nz);
+            (2 * centres.len() + faces.len()) * block * 2
+        };
+        let planes_to = Counts::new(plane_ranges.iter().enumerate().map(|(r, p)| others(r, group_ranges[me].len() * read(p))));
+        let planes_from = Counts::new(group_ranges.iter().enumerate().map(|(r, g)| others(r, g.len() * read(&plane_ranges[me]))));
         let state_counts = Counts::new(group_ranges.iter().map(|g| g.len() * state_chunk * 2));
         let velocity_len: usize = velocity_ranges.iter().map(|r| r.len()).sum();
         let velocity_counts = Counts::new(group_ranges.iter().map(|g| g.len() * velocity_len * 2));
         let stats_counts = Counts::new(plane_ranges.iter().map(|p| p.len() * 3));
         let group_counts = Counts::new(group_ranges.iter().map(|g| g.len()));
-        let largest = [products_to.total, products_from.total, state_counts.total, stats_counts.total, group_counts.total]
+        let largest = [products_to.total, products_from.total, state_counts.total, stats_counts.total, group_counts.total, planes_to.total, planes_from.total]
             .into_iter()
             .max()
             .unwrap_or(0);
@@ -106,8 +128,11 @@ impl FlowSplit {
             product_chunk,
             product_offsets,
             block,
+            nz,
             products_to,
             products_from,
+            planes_to,
+            planes_from,
             state_counts,
             velocity_counts,
             stats_counts,
@@ -128,11 +153,12 @@ impl FlowSplit {
     }
 
     /// Hand each rank the products of this rank's planes in that rank's groups, and take
-    /// theirs in this rank's groups: afterwards this rank's groups hold every plane.
+    /// theirs in this rank's groups: afterwards this rank's groups hold every plane. (This
+    /// rank's planes in its own groups are in place already.)
     pub fn exchange_products(&mut self, products: &mut [Complex64]) {
         let me = self.ranks.rank;
         let mut at = 0;
-        for groups in &self.groups {
+        for (_, groups) in self.groups.iter().enumerate().filter(|&(r, _)| r != me) {
             for g in groups.clone() {
                 for k in 0..6 {
                     for z in product_planes(&self.planes[me], k) {
@@ -144,7 +170,7 @@ impl FlowSplit {
         }
         self.ranks.all_to_all(&self.send, &self.products_to, &mut self.receive, &self.products_from);
         let mut at = 0;
-        for planes in &self.planes {
+        for (_, planes) in self.planes.iter().enumerate().filter(|&(r, _)| r != me) {
             for g in self.groups[me].clone() {
                 for k in 0..6 {
                     for z in product_planes(planes, k) {
@@ -166,10 +192,44 @@ impl FlowSplit {
             }
         }
         self.ranks.all_gather(&self.send[..at], &mut self.receive, &self.velocity_counts);
+        let me = self.ranks.rank;
+        for (r, groups) in self.groups.iter().enumerate().filter(|&(r, _)| r != me) {
+            let mut at = self.velocity_counts.of(r).start;
+            for g in groups.clone() {
+                for v in &self.velocity_ranges {
+                    at = unpack(&self.receive, at, &mut state[g * self.state_chunk + v.start..g * self.state_chunk + v.end]);
+                }
+            }
+        }
+    }
+
+    /// Between substeps: hand each rank u, v and w of this rank's groups on the planes its
+    /// physical pass reads (`velocity_planes`), and take the other ranks' groups on this rank's.
+    pub fn share_velocity_planes(&mut self, state: &mut [Complex64]) {
+        let me = self.ranks.rank;
+        let (chunk, block, nz) = (self.state_chunk, self.block, self.nz);
+        // u, v and w start at these offsets of a group's chunk: u and v together, w after.
+        let starts = [self.velocity_ranges[0].start, self.velocity_ranges[0].start + nz * block, self.velocity_ranges[1].start];
+        let spans = |g: usize, planes: &Range<usize>| {
+            let [centres, faces] = velocity_planes(planes, nz);
+            [(starts[0], centres.clone()), (starts[1], centres), (starts[2], faces)]
+                .map(|(start, z)| g * chunk + start + z.start * block..g * chunk + start + z.end * block)
+        };
         let mut at = 0;
-        for g in 0..self.groups.last().map_or(0, |g| g.end) {
-            for r in &self.velocity_ranges {
-                at = unpack(&self.receive, at, &mut state[g * self.state_chunk + r.start..g * self.state_chunk + r.end]);
+        for (_, planes) in self.planes.iter().enumerate().filter(|&(r, _)| r != me) {
+            for g in self.groups[me].clone() {
+                for span in spans(g, planes) {
+                    at = pack(&state[span], &mut self.send, at);
+                }
+            }
+        }
+        self.ranks.all_to_all(&self.send, &self.planes_to, &mut self.receive, &self.planes_from);
+        let mut at = 0;
+        for (_, groups) in self.groups.iter().enumerate().filter(|&(r, _)| r != me) {
+            for g in groups.clone() {
+                for span in spans(g, &self.planes[me]) {
+                    at = unpack(&self.receive, at, &mut state[span]);
+                }
             }
         }
     }
@@ -204,13 +264,12 @@ impl FlowSplit {
         values.copy_from_slice(&self.receive[..values.len()]);
     }
 
-    /// The bytes this rank sends in one RK3 step (three substeps: products out, velocity out
-    /// to every other rank), for the README's scaling model.
+    /// The bytes this rank sends in one RK3 step (three substeps of products out, two of the
+    /// velocity's planes out and one of its whole groups to every other rank), for the README's
+    /// scaling model.
     pub fn bytes_sent_per_step(&self) -> usize {
-        let me = self.ranks.rank;
-        let products: usize = (0..self.ranks.size).filter(|&r| r != me).map(|r| self.products_to.of(r).len()).sum();
-        let velocity = self.velocity_counts.of(me).len() * (self.ranks.size - 1);
-        3 * 8 * (products + velocity)
+        let velocity = self.velocity_counts.of(self.ranks.rank).len() * (self.ranks.size - 1);
+        8 * (3 * self.products_to.total + 2 * self.planes_to.total + velocity)
     }
 }
 
