@@ -82,7 +82,9 @@ pub fn apply_contact_forces(
                     }
                 }),
         }
-        if let Some(p) = fail.then(|| index.iter().position(|i| i.0 == worst)).flatten() {
+        // On ranks, the worst grain's owner reports it: elsewhere its velocity may be stale.
+        let reports = fail && split.as_ref().is_none_or(|s| s.0.owned[worst as usize]);
+        if let Some(p) = reports.then(|| index.iter().position(|i| i.0 == worst)).flatten() {
             health.report(RunFailure {
                 step,
                 time: step as f64 * clock.dem_step,

@@ -3,7 +3,8 @@
 //! also on 2 ranks of 2 threads) and a run with sleeping grains on 2 (and resumed on 3) give the bits of the
 //! run without mpirun, in their files and checkpoints; a checkpoint written on 2 ranks resumes
 //! on 3 to the bits of one rank; what cannot be split is refused up front,
-//! naming what would work; a signal stops every rank and leaves a valid file and a checkpoint.
+//! naming what would work; a failing run check or a signal stops every rank and leaves a valid
+//! file.
 //!
 //! Only with `cargo test --release --features mpi --test mpi` (Open MPI installed).
 #![cfg(feature = "mpi")]
@@ -335,6 +336,39 @@ fn what_cannot_be_split_is_refused_with_what_would_work() {
         .output()
         .unwrap();
     assert!(String::from_utf8_lossy(&out.stderr).contains("only `bedload run` and `bedload bench` are split over ranks yet"));
+}
+
+/// The settled pile crushed into its bed (3e5 m/s² downwards) overruns the overlap limit at
+/// step 47: on 2 and 3 ranks every rank stops at that step with the message of one rank, given
+/// by the worst grain's owner (whose velocity is current), and rank 0 leaves the file with
+/// that status.
+#[test]
+fn a_run_check_that_fails_on_one_rank_stops_every_rank_with_its_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_pile(d, "crush.ron", "0.004");
+    let crush = std::fs::read_to_string(d.join("crush.ron"))
+        .unwrap()
+        .replace("BodyAcceleration((40.0, 10.0, 0.0))", "BodyAcceleration((0.0, 0.0, -3e5))");
+    std::fs::write(d.join("crush.ron"), crush).unwrap();
+    let message = |out: &Output| -> String {
+        assert!(!out.status.success());
+        let said = String::from_utf8_lossy(&out.stderr).into_owned();
+        let line = said.lines().find(|l| l.starts_with("error: run stopped at step")).unwrap_or_else(|| panic!("{said}")).to_string();
+        // The rank that reported, named after the entity, is the only difference.
+        match line.split_once(": on rank ") {
+            Some((head, tail)) => format!("{head}: {}", tail.split_once(": ").unwrap().1),
+            None => line,
+        }
+    };
+    let alone = message(&bedload(&["run", "crush.ron", "--out", "alone.h5"], d));
+    assert!(alone.contains("step 47") && alone.contains("exceeds contact.max_overlap_fraction"), "{alone}");
+    for ranks in [2, 3] {
+        let file = format!("split{ranks}.h5");
+        assert_eq!(message(&mpirun(ranks, &["run", "crush.ron", "--out", &file], d)), alone, "{ranks} ranks");
+        let status: hdf5::types::VarLenUnicode = hdf5::File::open(d.join(&file)).unwrap().attr("status").unwrap().read_scalar().unwrap();
+        assert!(status.as_str().starts_with("stopped") && status.as_str().contains("max_overlap_fraction"), "{}", status.as_str());
+    }
 }
 
 #[test]

@@ -115,10 +115,18 @@ impl FlowSplit {
         let velocity_counts = Counts::new(group_ranges.iter().map(|g| g.len() * velocity_len * 2));
         let stats_counts = Counts::new(plane_ranges.iter().map(|p| p.len() * 3));
         let group_counts = Counts::new(group_ranges.iter().map(|g| g.len()));
-        let largest = [products_to.total, products_from.total, state_counts.total, stats_counts.total, group_counts.total, planes_to.total, planes_from.total]
-            .into_iter()
-            .max()
-            .unwrap_or(0);
+        let largest = [
+            products_to.total,
+            products_from.total,
+            state_counts.total,
+            stats_counts.total,
+            group_counts.total,
+            planes_to.total,
+            planes_from.total,
+        ]
+        .into_iter()
+        .max()
+        .unwrap_or(0);
         Ok(FlowSplit {
             ranks,
             groups: group_ranges,
