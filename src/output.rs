@@ -376,6 +376,48 @@ pub(crate) fn replace<T: hdf5::H5Type>(group: &hdf5::Group, name: &str, values: 
     dataset.write_raw(&data[..])
 }
 
+/// Set a number attribute, rewriting it in place when it exists.
+pub(crate) fn set_attr<T: hdf5::H5Type>(location: &hdf5::Location, name: &str, value: &T) -> hdf5::Result<()> {
+    match location.attr(name) {
+        Ok(attr) => attr.write_scalar(value),
+        Err(_) => location.new_attr::<T>().create(name)?.write_scalar(value),
+    }
+}
+
+/// The group `name` of `parent`, created when missing.
+pub(crate) fn group_in(parent: &hdf5::Group, name: &str) -> hdf5::Result<hdf5::Group> {
+    if parent.link_exists(name) {
+        parent.group(name)
+    } else {
+        parent.create_group(name)
+    }
+}
+
+/// Write rows `from..` of `values` ((rows, columns, 3), row-major) into the dataset `name`,
+/// resized to its rows in place (chunked along the rows; a dataset of another shape is
+/// replaced): records that grow as a run goes on are extended, never rewritten, so the file
+/// does not fill with the space of their earlier copies.
+pub(crate) fn extend_rows(group: &hdf5::Group, name: &str, values: &[f64], columns: usize, from: usize) -> hdf5::Result<()> {
+    let rows = values.len() / (3 * columns).max(1);
+    let existing = group.dataset(name).ok().filter(|d| d.is_resizable() && d.shape().get(1..) == Some(&[columns, 3][..]));
+    let (dataset, from) = match existing {
+        Some(d) => (d, from.min(rows)),
+        None => {
+            if group.link_exists(name) {
+                group.unlink(name)?;
+            }
+            let chunk = (4096 / (3 * columns)).max(1);
+            (group.new_dataset::<f64>().chunk((chunk, columns, 3)).shape((0.., columns, 3)).create(name)?, 0)
+        }
+    };
+    dataset.resize((rows, columns, 3))?;
+    if from < rows {
+        let tail = ndarray::ArrayView3::from_shape((rows - from, columns, 3), &values[from * 3 * columns..]).expect("rows × columns × 3");
+        dataset.write_slice(tail, ndarray::s![from..rows, .., ..])?;
+    }
+    Ok(())
+}
+
 /// Set a text attribute, rewriting it in place when it exists (a reader never finds it missing).
 pub(crate) fn set_text_attr(location: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
     let v: VarLenUnicode = value.parse().map_err(|e| hdf5::Error::from(format!("{e:?}")))?;

@@ -215,3 +215,43 @@ fn a_full_disk_stops_the_run_with_every_earlier_record_readable() {
         }
     }
 }
+
+/// A coupled run rewrites its growing records (trajectories, statistics, crossings) at every
+/// snapshot: 250 times here. They are extended in place, so the file stays near the size of what
+/// it holds. When each write replaced them, the space of every earlier copy stayed in the file:
+/// this one held 3.5× its data, 6.9× at twice the length (the waste grows with the square of
+/// the run's length; reduced case 4 had 1.2 GB of waste in a 1.7 GB file at 26 s).
+#[test]
+fn records_rewritten_at_every_snapshot_do_not_fill_the_file_with_their_copies() {
+    let dir = tempfile::tempdir().unwrap();
+    let grains: Vec<String> = (0..30).map(|g| g.to_string()).collect();
+    let text = std::fs::read_to_string("scenes/coupled_tiny.ron")
+        .unwrap()
+        .replace(
+            "field_interval: 0.01,",
+            &format!("field_interval: 0.01,\n        trajectories: Trajectories(grains: [{}], every: 1),", grains.join(", ")),
+        )
+        .replace("Output(series_interval: 0.001)", "Output(series_interval: 0.001, snapshot_interval: 0.0002)")
+        .replace("duration: 0.02,", "duration: 0.05,");
+    assert!(text.contains("snapshot_interval: 0.0002") && text.contains("Trajectories"));
+    let scene = dir.path().join("records.ron");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.path().join("records.h5");
+    let (code, _, err) = bedload(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let file = hdf5::File::open(&out).unwrap();
+    let mut held = 0;
+    fn visit(group: &hdf5::Group, held: &mut u64) {
+        for name in group.member_names().unwrap() {
+            if let Ok(d) = group.dataset(&name) {
+                *held += d.storage_size();
+            } else if let Ok(g) = group.group(&name) {
+                visit(&g, held);
+            }
+        }
+    }
+    visit(&file, &mut held);
+    assert_eq!(file.dataset("trajectories/position").unwrap().shape(), vec![100, 30, 3], "the 30 grains at each of the 100 flow steps");
+    let size = std::fs::metadata(&out).unwrap().len();
+    assert!(size < 2 * held, "the file holds {held} B of data in {size} B");
+}

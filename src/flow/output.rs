@@ -93,6 +93,8 @@ pub struct FlowFile {
     dims: (usize, usize, usize),
     /// The lid is a wall (closed channel): the viewer's velocity is zero there too.
     no_slip_top: bool,
+    /// Trajectory samples (times) already in the file from this session's writes.
+    trajectory_rows: std::sync::atomic::AtomicUsize,
 }
 
 fn string_attr(location: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
@@ -141,7 +143,7 @@ impl FlowFile {
         if !coupled {
             string_attr(&file, "status", "running").map_err(wrap)?;
         }
-        Ok(FlowFile { path: path.to_path_buf(), file, fields, dims, xdmf, no_slip_top })
+        Ok(FlowFile { path: path.to_path_buf(), file, fields, dims, xdmf, no_slip_top, trajectory_rows: Default::default() })
     }
 
     /// The `/flow` part inside a file that already exists (a coupled run's file).
@@ -151,7 +153,15 @@ impl FlowFile {
         let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let xdmf = path.with_file_name(format!("{stem}_flow.xmf"));
         let no_slip_top = h.top == "no-slip";
-        let out = FlowFile { path: path.to_path_buf(), file, fields: Vec::new(), dims: (h.nx, h.ny, nz), xdmf, no_slip_top };
+        let out = FlowFile {
+            path: path.to_path_buf(),
+            file,
+            fields: Vec::new(),
+            dims: (h.nx, h.ny, nz),
+            xdmf,
+            no_slip_top,
+            trajectory_rows: Default::default(),
+        };
         (|| -> hdf5::Result<()> {
             let flow = out.file.create_group("flow")?;
             for (name, value) in [("nx", h.nx as u64), ("ny", h.ny as u64), ("nz", nz as u64)] {
@@ -191,11 +201,7 @@ impl FlowFile {
                 }
             };
             replace(&group, "time", &counts.iter().map(|c| c.0).collect::<Vec<_>>())?;
-            let crossings: Vec<u64> = counts.iter().map(|c| c.1).collect();
-            if group.link_exists("crossings") {
-                group.unlink("crossings")?;
-            }
-            group.new_dataset_builder().with_data(&crossings[..]).create("crossings")?;
+            crate::output::replace(&group, "crossings", counts.iter().map(|c| c.1))?;
             crate::output::label_units(&group)?;
             self.file.flush()
         })()
@@ -259,47 +265,41 @@ impl FlowFile {
     /// position (unwrapped x, y, z) and velocity as (n_t, n_grains, 3), replaced.
     pub fn write_trajectories(&self, grains: &[u32], times: &[f64], samples: &[[f64; 6]]) -> Result<(), OutputError> {
         (|| -> hdf5::Result<()> {
-            if self.file.link_exists("trajectories") {
-                self.file.unlink("trajectories")?;
-            }
-            let group = self.file.create_group("trajectories")?;
-            let ids: Vec<u64> = grains.iter().map(|&g| g as u64).collect();
-            group.new_dataset_builder().with_data(&ids[..]).create("grain")?;
+            let group = crate::output::group_in(&self.file, "trajectories")?;
+            crate::output::replace(&group, "grain", grains.iter().map(|&g| g as u64))?;
             replace(&group, "time", times)?;
-            let (n_t, n_g) = (times.len(), grains.len());
+            // Only the samples since the last write are new (all of them after a reopen).
+            let from = self.trajectory_rows.load(std::sync::atomic::Ordering::Relaxed);
             for (name, offset) in [("position", 0), ("velocity", 3)] {
                 let data: Vec<f64> = samples.iter().flat_map(|s| [s[offset], s[offset + 1], s[offset + 2]]).collect();
-                let view = ndarray::ArrayView3::from_shape((n_t, n_g, 3), &data).expect("n_t × n_grains × 3");
-                group.new_dataset_builder().with_data(view).create(name)?;
+                crate::output::extend_rows(&group, name, &data, grains.len(), from)?;
             }
             crate::output::label_units(&group)?;
+            self.trajectory_rows.store(times.len(), std::sync::atomic::Ordering::Relaxed);
             self.file.flush()
         })()
         .map_err(|source| OutputError { path: self.path.clone(), source })
     }
 
-    /// The online transport statistics under `/statistics` (README: layout), replaced.
+    /// The online transport statistics under `/statistics` (README: layout), rewritten in place.
     pub fn write_statistics(&self, s: &crate::analysis::online::OnlineStatistics, ids_by_slot: &[u32]) -> Result<(), OutputError> {
+        use crate::output::{group_in, replace as replace_any, set_attr};
         (|| -> hdf5::Result<()> {
-            if self.file.link_exists("statistics") {
-                self.file.unlink("statistics")?;
-            }
-            let group = self.file.create_group("statistics")?;
-            group.new_attr::<f64>().create("critical_velocity")?.write_scalar(&s.critical_velocity)?;
-            group.new_attr::<f64>().create("diameter")?.write_scalar(&s.diameter)?;
+            let group = group_in(&self.file, "statistics")?;
+            set_attr(&group, "critical_velocity", &s.critical_velocity)?;
+            set_attr(&group, "diameter", &s.diameter)?;
             replace(&group, "time", &s.activity.iter().map(|a| a.0).collect::<Vec<_>>())?;
-            let activity: Vec<u64> = s.activity.iter().map(|a| a.1).collect();
-            group.new_dataset_builder().with_data(&activity[..]).create("activity")?;
+            replace_any(&group, "activity", s.activity.iter().map(|a| a.1))?;
             for (name, population) in [("all", &s.all), ("moving", &s.moving)] {
-                let p = group.create_group(name)?;
-                let counts = [population.w_up, population.w_down];
-                p.new_dataset_builder().with_data(&counts[..]).create("w_up_down")?;
+                let p = group_in(&group, name)?;
+                replace_any(&p, "w_up_down", [population.w_up, population.w_down].into_iter())?;
                 for (k, component) in ["u", "v", "w"].iter().enumerate() {
-                    let c = p.create_group(component)?;
+                    let c = group_in(&p, component)?;
                     let h = &population.histograms[k];
                     replace(&c, "edges", &h.edges())?;
-                    c.new_dataset_builder().with_data(&h.counts[..]).create("counts")?;
+                    replace_any(&c, "counts", h.counts.iter().copied())?;
                     let m = &population.moments[k];
+                    let (mean, skewness) = if m.count > 0 { (m.mean(), m.skewness()) } else { (f64::NAN, f64::NAN) };
                     for (attr, value) in [
                         ("below", h.below as f64),
                         ("above", h.above as f64),
@@ -307,33 +307,28 @@ impl FlowFile {
                         ("sum", m.sum),
                         ("sum2", m.sum2),
                         ("sum3", m.sum3),
+                        ("mean", mean),
+                        ("skewness", skewness),
                     ] {
-                        c.new_attr::<f64>().create(attr)?.write_scalar(&value)?;
+                        set_attr(&c, attr, &value)?;
                     }
-                    let (mean, skewness) = if m.count > 0 { (m.mean(), m.skewness()) } else { (f64::NAN, f64::NAN) };
-                    c.new_attr::<f64>().create("mean")?.write_scalar(&mean)?;
-                    c.new_attr::<f64>().create("skewness")?.write_scalar(&skewness)?;
                 }
             }
             let mut jumps = s.jumps.clone();
             jumps.extend(s.open_events(ids_by_slot));
-            let j = group.create_group("jumps")?;
-            let grain: Vec<u64> = jumps.iter().map(|e| e.grain as u64).collect();
-            j.new_dataset_builder().with_data(&grain[..]).create("grain")?;
+            let j = group_in(&group, "jumps")?;
+            replace_any(&j, "grain", jumps.iter().map(|e| e.grain as u64))?;
             replace(&j, "t_start", &jumps.iter().map(|e| e.t_start).collect::<Vec<_>>())?;
             replace(&j, "t_end", &jumps.iter().map(|e| e.t_end).collect::<Vec<_>>())?;
             replace(&j, "lambda_d", &jumps.iter().map(|e| e.lambda_d).collect::<Vec<_>>())?;
             // 0: a complete jump; 1 left-censored, 2 right-censored, 3 a single sample.
-            let censored: Vec<u64> = jumps
-                .iter()
-                .map(|e| match e.censored {
-                    None => 0,
-                    Some("left") => 1,
-                    Some("right") => 2,
-                    _ => 3,
-                })
-                .collect();
-            j.new_dataset_builder().with_data(&censored[..]).create("censored")?;
+            let censored = jumps.iter().map(|e| match e.censored {
+                None => 0u64,
+                Some("left") => 1,
+                Some("right") => 2,
+                _ => 3,
+            });
+            replace_any(&j, "censored", censored)?;
             crate::output::label_units(&group)?;
             self.file.flush()
         })()
