@@ -142,8 +142,10 @@ fn an_interrupted_run_keeps_its_records_and_resumes() {
         let file = hdf5::File::open(&out).unwrap();
         let series: Vec<f64> = file.dataset("series/time").unwrap().read_raw().unwrap();
         let snapshots = file.group("snapshots").unwrap().member_names().unwrap().len();
+        // A row every 0.5 ms up to the last snapshot of the schedule (1 ms apart; the last one
+        // in the file may be the closing state's).
         assert!(
-            series.len() > 5 && *series.last().unwrap() >= 0.001 * (snapshots as f64 - 2.0),
+            series.len() > 2 * (snapshots - 2) && *series.last().unwrap() >= 0.001 * (snapshots as f64 - 2.0),
             "{} rows to {:?}",
             series.len(),
             series.last()
