@@ -393,12 +393,19 @@ pub(crate) fn group_in(parent: &hdf5::Group, name: &str) -> hdf5::Result<hdf5::G
     }
 }
 
-/// Write rows `from..` of `values` ((rows, columns, 3), row-major) into the dataset `name`,
-/// resized to its rows in place (chunked along the rows; a dataset of another shape is
-/// replaced): records that grow as a run goes on are extended, never rewritten, so the file
-/// does not fill with the space of their earlier copies.
-pub(crate) fn extend_rows(group: &hdf5::Group, name: &str, values: &[f64], columns: usize, from: usize) -> hdf5::Result<()> {
-    let rows = values.len() / (3 * columns).max(1);
+/// The dataset `name` of `rows` × `columns` × 3 values, resized in place (chunked along the
+/// rows; a dataset of another shape is replaced), with rows `from..` written from
+/// `rows_from(from)` (those rows, row-major): records that grow as a run goes on are extended,
+/// never rewritten, so the file does not fill with the space of their earlier copies, and only
+/// the new rows are gathered.
+pub(crate) fn extend_rows(
+    group: &hdf5::Group,
+    name: &str,
+    rows: usize,
+    columns: usize,
+    from: usize,
+    rows_from: impl FnOnce(usize) -> Vec<f64>,
+) -> hdf5::Result<()> {
     let existing = group.dataset(name).ok().filter(|d| d.is_resizable() && d.shape().get(1..) == Some(&[columns, 3][..]));
     let (dataset, from) = match existing {
         Some(d) => (d, from.min(rows)),
@@ -406,13 +413,14 @@ pub(crate) fn extend_rows(group: &hdf5::Group, name: &str, values: &[f64], colum
             if group.link_exists(name) {
                 group.unlink(name)?;
             }
-            let chunk = (4096 / (3 * columns)).max(1);
+            let chunk = (4096 / (3 * columns).max(1)).max(1);
             (group.new_dataset::<f64>().chunk((chunk, columns, 3)).shape((0.., columns, 3)).create(name)?, 0)
         }
     };
     dataset.resize((rows, columns, 3))?;
     if from < rows {
-        let tail = ndarray::ArrayView3::from_shape((rows - from, columns, 3), &values[from * 3 * columns..]).expect("rows × columns × 3");
+        let tail = rows_from(from);
+        let tail = ndarray::ArrayView3::from_shape((rows - from, columns, 3), &tail).expect("rows × columns × 3");
         dataset.write_slice(tail, ndarray::s![from..rows, .., ..])?;
     }
     Ok(())

@@ -145,7 +145,7 @@ fn an_interrupted_run_keeps_its_records_and_resumes() {
         // A row every 0.5 ms up to the last snapshot of the schedule (1 ms apart; the last one
         // in the file may be the closing state's).
         assert!(
-            series.len() > 2 * (snapshots - 2) && *series.last().unwrap() >= 0.001 * (snapshots as f64 - 2.0),
+            series.len() > 2 * snapshots.saturating_sub(2) && *series.last().unwrap() >= 0.001 * (snapshots as f64 - 2.0),
             "{} rows to {:?}",
             series.len(),
             series.last()

@@ -200,7 +200,7 @@ impl FlowFile {
                     g
                 }
             };
-            replace(&group, "time", &counts.iter().map(|c| c.0).collect::<Vec<_>>())?;
+            crate::output::replace(&group, "time", counts.iter().map(|c| c.0))?;
             crate::output::replace(&group, "crossings", counts.iter().map(|c| c.1))?;
             crate::output::label_units(&group)?;
             self.file.flush()
@@ -270,9 +270,10 @@ impl FlowFile {
             replace(&group, "time", times)?;
             // Only the samples since the last write are new (all of them after a reopen).
             let from = self.trajectory_rows.load(std::sync::atomic::Ordering::Relaxed);
+            let columns = grains.len();
             for (name, offset) in [("position", 0), ("velocity", 3)] {
-                let data: Vec<f64> = samples.iter().flat_map(|s| [s[offset], s[offset + 1], s[offset + 2]]).collect();
-                crate::output::extend_rows(&group, name, &data, grains.len(), from)?;
+                let rows_from = |k: usize| samples[k * columns..].iter().flat_map(|s| [s[offset], s[offset + 1], s[offset + 2]]).collect();
+                crate::output::extend_rows(&group, name, times.len(), columns, from, rows_from)?;
             }
             crate::output::label_units(&group)?;
             self.trajectory_rows.store(times.len(), std::sync::atomic::Ordering::Relaxed);
@@ -283,21 +284,21 @@ impl FlowFile {
 
     /// The online transport statistics under `/statistics` (README: layout), rewritten in place.
     pub fn write_statistics(&self, s: &crate::analysis::online::OnlineStatistics, ids_by_slot: &[u32]) -> Result<(), OutputError> {
-        use crate::output::{group_in, replace as replace_any, set_attr};
+        use crate::output::{self, group_in, set_attr};
         (|| -> hdf5::Result<()> {
             let group = group_in(&self.file, "statistics")?;
             set_attr(&group, "critical_velocity", &s.critical_velocity)?;
             set_attr(&group, "diameter", &s.diameter)?;
-            replace(&group, "time", &s.activity.iter().map(|a| a.0).collect::<Vec<_>>())?;
-            replace_any(&group, "activity", s.activity.iter().map(|a| a.1))?;
+            output::replace(&group, "time", s.activity.iter().map(|a| a.0))?;
+            output::replace(&group, "activity", s.activity.iter().map(|a| a.1))?;
             for (name, population) in [("all", &s.all), ("moving", &s.moving)] {
                 let p = group_in(&group, name)?;
-                replace_any(&p, "w_up_down", [population.w_up, population.w_down].into_iter())?;
+                output::replace(&p, "w_up_down", [population.w_up, population.w_down].into_iter())?;
                 for (k, component) in ["u", "v", "w"].iter().enumerate() {
                     let c = group_in(&p, component)?;
                     let h = &population.histograms[k];
                     replace(&c, "edges", &h.edges())?;
-                    replace_any(&c, "counts", h.counts.iter().copied())?;
+                    output::replace(&c, "counts", h.counts.iter().copied())?;
                     let m = &population.moments[k];
                     let (mean, skewness) = if m.count > 0 { (m.mean(), m.skewness()) } else { (f64::NAN, f64::NAN) };
                     for (attr, value) in [
@@ -317,10 +318,10 @@ impl FlowFile {
             let mut jumps = s.jumps.clone();
             jumps.extend(s.open_events(ids_by_slot));
             let j = group_in(&group, "jumps")?;
-            replace_any(&j, "grain", jumps.iter().map(|e| e.grain as u64))?;
-            replace(&j, "t_start", &jumps.iter().map(|e| e.t_start).collect::<Vec<_>>())?;
-            replace(&j, "t_end", &jumps.iter().map(|e| e.t_end).collect::<Vec<_>>())?;
-            replace(&j, "lambda_d", &jumps.iter().map(|e| e.lambda_d).collect::<Vec<_>>())?;
+            output::replace(&j, "grain", jumps.iter().map(|e| e.grain as u64))?;
+            output::replace(&j, "t_start", jumps.iter().map(|e| e.t_start))?;
+            output::replace(&j, "t_end", jumps.iter().map(|e| e.t_end))?;
+            output::replace(&j, "lambda_d", jumps.iter().map(|e| e.lambda_d))?;
             // 0: a complete jump; 1 left-censored, 2 right-censored, 3 a single sample.
             let censored = jumps.iter().map(|e| match e.censored {
                 None => 0u64,
@@ -328,7 +329,7 @@ impl FlowFile {
                 Some("right") => 2,
                 _ => 3,
             });
-            replace_any(&j, "censored", censored)?;
+            output::replace(&j, "censored", censored)?;
             crate::output::label_units(&group)?;
             self.file.flush()
         })()

@@ -100,16 +100,16 @@ impl FlowSplit {
             groups.len() * (0..6).map(|k| product_planes(planes, k).len()).sum::<usize>() * block * 2
         };
         let me = ranks.rank;
-        let others = |r: usize, n: usize| if r == me { 0 } else { n };
-        let products_to = Counts::new(group_ranges.iter().enumerate().map(|(r, g)| others(r, products(g, &plane_ranges[me]))));
-        let products_from = Counts::new(plane_ranges.iter().enumerate().map(|(r, p)| others(r, products(&group_ranges[me], p))));
+        let unless_mine = |r: usize, n: usize| if r == me { 0 } else { n };
+        let products_to = Counts::new(group_ranges.iter().enumerate().map(|(r, g)| unless_mine(r, products(g, &plane_ranges[me]))));
+        let products_from = Counts::new(plane_ranges.iter().enumerate().map(|(r, p)| unless_mine(r, products(&group_ranges[me], p))));
         // u and v on the centre planes a pass reads, w on its faces.
         let read = |planes: &Range<usize>| -> usize {
             let [centres, faces] = velocity_planes(planes, nz);
             (2 * centres.len() + faces.len()) * block * 2
         };
-        let planes_to = Counts::new(plane_ranges.iter().enumerate().map(|(r, p)| others(r, group_ranges[me].len() * read(p))));
-        let planes_from = Counts::new(group_ranges.iter().enumerate().map(|(r, g)| others(r, g.len() * read(&plane_ranges[me]))));
+        let planes_to = Counts::new(plane_ranges.iter().enumerate().map(|(r, p)| unless_mine(r, group_ranges[me].len() * read(p))));
+        let planes_from = Counts::new(group_ranges.iter().enumerate().map(|(r, g)| unless_mine(r, g.len() * read(&plane_ranges[me]))));
         let state_counts = Counts::new(group_ranges.iter().map(|g| g.len() * state_chunk * 2));
         let velocity_len: usize = velocity_ranges.iter().map(|r| r.len()).sum();
         let velocity_counts = Counts::new(group_ranges.iter().map(|g| g.len() * velocity_len * 2));
@@ -166,7 +166,7 @@ impl FlowSplit {
     pub fn exchange_products(&mut self, products: &mut [Complex64]) {
         let me = self.ranks.rank;
         let mut at = 0;
-        for (_, groups) in self.groups.iter().enumerate().filter(|&(r, _)| r != me) {
+        for (_, groups) in others(&self.groups, me) {
             for g in groups.clone() {
                 for k in 0..6 {
                     for z in product_planes(&self.planes[me], k) {
@@ -178,7 +178,7 @@ impl FlowSplit {
         }
         self.ranks.all_to_all(&self.send, &self.products_to, &mut self.receive, &self.products_from);
         let mut at = 0;
-        for (_, planes) in self.planes.iter().enumerate().filter(|&(r, _)| r != me) {
+        for (_, planes) in others(&self.planes, me) {
             for g in self.groups[me].clone() {
                 for k in 0..6 {
                     for z in product_planes(planes, k) {
@@ -201,7 +201,7 @@ impl FlowSplit {
         }
         self.ranks.all_gather(&self.send[..at], &mut self.receive, &self.velocity_counts);
         let me = self.ranks.rank;
-        for (r, groups) in self.groups.iter().enumerate().filter(|&(r, _)| r != me) {
+        for (r, groups) in others(&self.groups, me) {
             let mut at = self.velocity_counts.of(r).start;
             for g in groups.clone() {
                 for v in &self.velocity_ranges {
@@ -224,7 +224,7 @@ impl FlowSplit {
                 .map(|(start, z)| g * chunk + start + z.start * block..g * chunk + start + z.end * block)
         };
         let mut at = 0;
-        for (_, planes) in self.planes.iter().enumerate().filter(|&(r, _)| r != me) {
+        for (_, planes) in others(&self.planes, me) {
             for g in self.groups[me].clone() {
                 for span in spans(g, planes) {
                     at = pack(&state[span], &mut self.send, at);
@@ -233,7 +233,7 @@ impl FlowSplit {
         }
         self.ranks.all_to_all(&self.send, &self.planes_to, &mut self.receive, &self.planes_from);
         let mut at = 0;
-        for (_, groups) in self.groups.iter().enumerate().filter(|&(r, _)| r != me) {
+        for (_, groups) in others(&self.groups, me) {
             for g in groups.clone() {
                 for span in spans(g, &self.planes[me]) {
                     at = unpack(&self.receive, at, &mut state[span]);
@@ -279,6 +279,12 @@ impl FlowSplit {
         let velocity = self.velocity_counts.of(self.ranks.rank).len() * (self.ranks.size - 1);
         8 * (3 * self.products_to.total + 2 * self.planes_to.total + velocity)
     }
+}
+
+/// Each other rank's share of `shares` (indexed by rank), with its rank: what goes to or comes
+/// from another rank (a rank's own share is in place already).
+fn others<T>(shares: &[T], me: usize) -> impl Iterator<Item = (usize, &T)> {
+    shares.iter().enumerate().filter(move |&(r, _)| r != me)
 }
 
 /// Complex values as their (re, im) pairs, without a copy: `Complex<f64>` is `repr(C)`.
