@@ -329,9 +329,17 @@ fn analyze_sweep_reads_coupled_runs() {
     for row in &report.runs {
         let file = hdf5::File::open(&row.file).unwrap();
         let g: Vec<f64> = file.dataset("flow/series/pressure_gradient").unwrap().read_raw().unwrap();
-        let later = &g[g.len() / 2..];
-        let density = if row.file.contains("1347") { 1347.0 } else { 1161.0 };
+        let flow_times: Vec<f64> = file.dataset("flow/series/time").unwrap().read_raw().unwrap();
+        // One span for everything in the row: far too short to be stationary, so the second
+        // half of the statistics' series, which is where the activity statistics start too.
         let friction = row.friction.expect("a coupled run's u* both ways");
+        let stats_times: Vec<f64> = file.dataset("statistics/time").unwrap().read_raw().unwrap();
+        assert_eq!((friction.from, friction.stationary), (stats_times[stats_times.len() / 2], false));
+        let online = bedload::analyze::online(std::path::Path::new(&row.file), None, bedload::analyze::SeriesFrom::Stationary).unwrap();
+        assert_eq!(online.series_from, friction.from);
+        let later = &g[flow_times.partition_point(|&t| t < friction.from)..];
+        assert!(later.len() > 2 && later.len() < g.len() - 2, "{} of {}", later.len(), g.len());
+        let density = if row.file.contains("1347") { 1347.0 } else { 1161.0 };
         let h_above = 0.01 - friction.bed_surface;
         let theta = 1000.0 * later.iter().sum::<f64>() / later.len() as f64 * h_above / ((density - 1000.0) * 9.81 * 8e-4);
         assert!((row.theta - theta).abs() < 1e-12 * theta, "{} vs {theta}", row.theta);

@@ -9,7 +9,9 @@
 //!    which the report says).
 //!
 //! The transient ends at the earliest start t0, on a grid of `step` from the first sample, whose
-//! span meets the rule; the statistics are then those of [t0, t_end].
+//! span meets the rule; the statistics are then those of [t0, t_end]. A run that never meets it
+//! has its statistics taken over its second half (`Stationarity::statistics_from`), which keeps
+//! the start-up out without calling the run stationary.
 
 use serde::Serialize;
 
@@ -83,6 +85,14 @@ pub struct Stationarity {
     /// activity departs least from steady (starts up to t_end − windows × min_window); none
     /// when the run is shorter than four windows.
     pub span: Option<SpanTest>,
+}
+
+impl Stationarity {
+    /// Where a run's statistics begin: the end of the transient, or the middle sample when the
+    /// run never meets the rule (the first one when it has none).
+    pub fn statistics_from(&self, time: &[f64]) -> f64 {
+        self.stationary_from.unwrap_or_else(|| time.get(time.len() / 2).copied().unwrap_or(0.0))
+    }
 }
 
 /// Test the span of samples with `time ≥ start` (`time` ascending, one `activity` and one
@@ -174,6 +184,7 @@ mod tests {
         let found = stationarity(&time, &activity, &crossings, &rule);
         let start = found.stationary_from.expect("stationary after the decay");
         assert!((2.0..=5.5).contains(&start), "stationary from {start} s");
+        assert_eq!(found.statistics_from(&time), start);
         let span = found.span.unwrap();
         assert!(span.passes() && span.windows.len() == 4 && span.windows[0].end - span.windows[0].start >= 1.0);
         assert!((span.mean_activity - 8.0).abs() < 0.3, "{}", span.mean_activity);
@@ -188,6 +199,9 @@ mod tests {
         let (time, activity, crossings) = run(8.0, 40.0, 0.0, 20.0, 5.0);
         let found = stationarity(&time, &activity, &crossings, &StationarityRule::default());
         assert_eq!(found.stationary_from, None);
+        // Its statistics come from its second half: the 4,001st of 8,000 samples, at 4.001 s.
+        assert_eq!(found.statistics_from(&time), time[4000]);
+        assert!((found.statistics_from(&time) - 4.001).abs() < 1e-12);
         // A slow decay changes least, relative to its mean, over the latest span.
         let span = found.span.unwrap();
         assert!((span.windows[0].start - (8.0 - 4.0)).abs() < 1e-9, "{:?}", span.windows[0]);

@@ -138,11 +138,16 @@ pub struct SweepReport {
     pub theta_k_equals_1: Vec<f64>,
 }
 
-/// The bed shear stress of a coupled run, taken two ways (issue 14, part 2), over the second
-/// half of the run: ⟨G⟩ is the mean driving pressure gradient of the flow series, z_b the mean
-/// bed surface of the snapshots (`analysis::bed::bed_surface`).
+/// The bed shear stress of a coupled run, taken two ways (issue 14, part 2), over the span of
+/// its statistics (`statistics_span`: from where it becomes stationary, else its second half):
+/// ⟨G⟩ is the mean driving pressure gradient of the flow series, z_b the mean bed surface of
+/// the snapshots (`analysis::bed::bed_surface`).
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct LadenFriction {
+    /// Start of the span (s); it runs to the end of the record.
+    pub from: f64,
+    /// The stationarity rule holds from `from` (otherwise the span is the second half).
+    pub stationary: bool,
     /// u* from the total stress at the wall, u*² = ⟨G⟩ h − h ΔU/T (m/s): the whole column's
     /// load, the part the grains hold inside the bed included.
     pub u_star_wall: f64,
@@ -157,7 +162,7 @@ pub struct LadenFriction {
     pub theta_bed: f64,
     /// Re_p* = u* d/ν with `u_star_bed`.
     pub particle_reynolds: f64,
-    /// ⟨U⟩, the mean bulk velocity over the same half (m/s).
+    /// ⟨U⟩, the mean bulk velocity over the span (m/s).
     pub bulk_velocity: f64,
     /// Re = ⟨U⟩ h/ν.
     pub reynolds: f64,
@@ -169,8 +174,10 @@ pub struct LadenFriction {
 
 impl LadenFriction {
     /// (name, value, units) of each number, as `/achieved` stores them.
-    pub fn named(&self) -> [(&'static str, f64, &'static str); 10] {
+    pub fn named(&self) -> [(&'static str, f64, &'static str); 12] {
         [
+            ("from", self.from, "s"),
+            ("stationary", if self.stationary { 1.0 } else { 0.0 }, "1"),
             ("theta_bed", self.theta_bed, "1"),
             ("theta_wall", self.theta_wall, "1"),
             ("u_star_bed", self.u_star_bed, "m/s"),
@@ -196,7 +203,7 @@ pub fn record_achieved(path: &Path) -> Result<LadenFriction, AnalyzeError> {
     }
     let group = file.create_group("achieved").map_err(fail)?;
     let text = |t: &str| t.parse::<hdf5::types::VarLenUnicode>().expect("ASCII text");
-    let about = "second half of the run: theta, u* at the bed surface and from the wall's total stress, z_b, Re_p*, <U>, Re, Fr, St (bedload analyze sweep)";
+    let about = "from `from` s to the end (where the run becomes stationary, stationary = 1, else its second half): theta, u* at the bed surface and from the wall's total stress, z_b, Re_p*, <U>, Re, Fr, St (bedload analyze sweep)";
     group.new_attr::<hdf5::types::VarLenUnicode>().create("about").and_then(|a| a.write_scalar(&text(about))).map_err(fail)?;
     for (name, value, units) in friction.named() {
         let d = group.new_dataset::<f64>().create(name).map_err(fail)?;
@@ -209,7 +216,7 @@ pub fn record_achieved(path: &Path) -> Result<LadenFriction, AnalyzeError> {
 /// The Shields number of a coupled run (PAPER.md Eq. 6, τ₀ = ρ_f u*², "the averaged bed shear
 /// stress"): the flow's stress at the bed surface, u*² = ⟨G⟩ (h − z_b) − h ΔU/T, which the fluid
 /// column above the bed balances with its driving gradient in the mean, less what speeds the
-/// column up over the half (ΔU/T: zero under `BulkVelocity`, the drift of U under a fixed
+/// column up over the span (ΔU/T: zero under `BulkVelocity`, the drift of U under a fixed
 /// `PressureGradient`); the wall's total stress ⟨G⟩ h − h ΔU/T also counts the load that the
 /// grains carry down through the bed to the wall, which is not a stress on the bed. Both are returned; ρ_s, ρ_f, d, ν and g come from the scene in the file.
 pub fn laden_friction(path: &Path) -> Result<LadenFriction, AnalyzeError> {
@@ -220,14 +227,15 @@ pub fn laden_friction(path: &Path) -> Result<LadenFriction, AnalyzeError> {
     let (Some(fluid), Some(grains)) = (scene.fluid, scene.grains.as_ref()) else {
         return Err(error(path, None, "its scene has no fluid or no grains: give --theta"));
     };
+    let (from, stationary) = statistics_span(path)?;
     let gradient: Vec<f64> = file.dataset("flow/series/pressure_gradient").and_then(|d| d.read_raw()).map_err(fail)?;
     let times: Vec<f64> = file.dataset("flow/series/time").and_then(|d| d.read_raw()).map_err(fail)?;
-    let later = &gradient[gradient.len() / 2..];
+    let first = times.partition_point(|&t| t < from);
+    let later = &gradient[first..];
     if later.is_empty() {
-        return Err(error(path, None, "no flow series to take u* from: give --theta"));
+        return Err(error(path, None, format!("no flow series from t = {from} s to take u* from: give --theta")));
     }
-    let (half, last) = (gradient.len() / 2, gradient.len() - 1);
-    let from = times[half];
+    let last = gradient.len() - 1;
     let mean_gradient = later.iter().sum::<f64>() / later.len() as f64;
     let radius = 0.5 * grains.diameter;
     let area = scene.domain.lx * scene.domain.ly;
@@ -249,25 +257,27 @@ pub fn laden_friction(path: &Path) -> Result<LadenFriction, AnalyzeError> {
         surfaces = closing;
     }
     if surfaces.is_empty() {
-        return Err(error(path, None, "no snapshot in the second half of the run to find the bed surface from: give --theta"));
+        return Err(error(path, None, format!("no snapshot from t = {from} s to find the bed surface from: give --theta")));
     }
     let bed_surface = surfaces.iter().sum::<f64>() / surfaces.len() as f64;
     let g = (scene.gravity.0.powi(2) + scene.gravity.1.powi(2) + scene.gravity.2.powi(2)).sqrt();
     let bulk: Vec<f64> = file.dataset("flow/series/bulk_velocity").and_then(|d| d.read_raw()).map_err(fail)?;
-    // The column's momentum over the half: h dU/dt = G h − τ/ρ_f, so a flow still speeding up
+    // The column's momentum over the span: h dU/dt = G h − τ/ρ_f, so a flow still speeding up
     // under a fixed gradient puts less than ⟨G⟩ h on the wall; held at U, it has ΔU = 0 (not
     // its round-off). The change of U is taken as all above the bed, where the flow is.
-    let span = times[last] - times[half];
+    let span = times[last] - times[first];
     let held = scene.flow.as_ref().is_some_and(|f| matches!(f.forcing, crate::scene::FlowForcing::BulkVelocity(_)));
-    let acceleration = if held || span <= 0.0 { 0.0 } else { (bulk[last] - bulk[half]) / span };
+    let acceleration = if held || span <= 0.0 { 0.0 } else { (bulk[last] - bulk[first]) / span };
     let h = scene.domain.lz;
     let u_star_wall = ((mean_gradient - acceleration) * h).max(0.0).sqrt();
     let u_star_bed = (mean_gradient * (h - bed_surface) - acceleration * h).max(0.0).sqrt();
-    let bulk_later = &bulk[bulk.len() / 2..];
+    let bulk_later = &bulk[first..];
     let bulk_velocity = bulk_later.iter().sum::<f64>() / bulk_later.len().max(1) as f64;
     let nu = fluid.kinematic_viscosity;
     let theta = |u: f64| crate::dimensionless::shields(u, fluid.density, grains.density, g, grains.diameter);
     Ok(LadenFriction {
+        from,
+        stationary,
         u_star_wall,
         u_star_bed,
         bed_surface,
@@ -310,7 +320,7 @@ pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, pl
         };
         // (activity fit, flux, skewness of u and w, P(w ≥ 0)/P(w < 0)): a coupled run's from the
         // statistics it recorded as it ran (all samples, as for the others; the activity and flux
-        // from where it becomes stationary), others' from snapshots.
+        // over the span its θ is taken over), others' from snapshots.
         let (activity, flux, skewness_u, skewness_w, w_up_down_ratio) = if coupled {
             let r = online(file, None, SeriesFrom::Stationary)?;
             let finite = |x: f64| Some(x).filter(|x| x.is_finite());
@@ -545,22 +555,35 @@ pub(super) fn flux_with_defaults(crossings: &[f64], unit: &str) -> (Option<FluxR
     }
 }
 
+/// A coupled run's `/statistics` group and its series, one value per flow step: time,
+/// activity and the control plane's crossings.
+fn recorded_series(file: &hdf5::File, path: &Path) -> Result<(hdf5::Group, Vec<f64>, Vec<f64>, Vec<f64>), AnalyzeError> {
+    let fail = |e: hdf5::Error| error(path, None, e.to_string());
+    let stats = file.group("statistics").map_err(|_| error(path, None, "no /statistics: not a coupled run file"))?;
+    let time: Vec<f64> = stats.dataset("time").and_then(|d| d.read_raw()).map_err(fail)?;
+    let counts = |d: hdf5::Result<hdf5::Dataset>| -> Result<Vec<f64>, AnalyzeError> {
+        Ok(d.and_then(|d| d.read_raw::<u64>()).map_err(fail)?.into_iter().map(|c| c as f64).collect())
+    };
+    let activity = counts(stats.dataset("activity"))?;
+    let crossings = counts(file.dataset("flow/control_plane/crossings"))?;
+    Ok((stats, time, activity, crossings))
+}
+
+/// Where a coupled run's statistics begin, and whether the stationarity rule holds from there
+/// (`SeriesFrom::Stationary`: the end of the transient, else the second half).
+pub fn statistics_span(path: &Path) -> Result<(f64, bool), AnalyzeError> {
+    let file = hdf5::File::open(path).map_err(|e| error(path, None, e.to_string()))?;
+    let (_, time, activity, crossings) = recorded_series(&file, path)?;
+    let found = stationarity(&time, &activity, &crossings, &StationarityRule::default());
+    Ok((found.statistics_from(&time), found.stationary_from.is_some()))
+}
+
 /// Read `/statistics` and `/flow/control_plane` of a coupled run file.
 pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom) -> Result<OnlineReport, AnalyzeError> {
     let fail = |e: hdf5::Error| error(path, None, e.to_string());
     let file = hdf5::File::open(path).map_err(fail)?;
-    let stats = file.group("statistics").map_err(|_| error(path, None, "no /statistics: not a coupled run file"))?;
+    let (stats, time, activity, crossings) = recorded_series(&file, path)?;
     let critical_velocity: f64 = stats.attr("critical_velocity").and_then(|a| a.read_scalar()).map_err(fail)?;
-    let activity: Vec<f64> =
-        stats.dataset("activity").and_then(|d| d.read_raw::<u64>()).map_err(fail)?.into_iter().map(|a| a as f64).collect();
-    let time: Vec<f64> = stats.dataset("time").and_then(|d| d.read_raw()).map_err(fail)?;
-    let crossings: Vec<f64> = file
-        .dataset("flow/control_plane/crossings")
-        .and_then(|d| d.read_raw::<u64>())
-        .map_err(fail)?
-        .into_iter()
-        .map(|c| c as f64)
-        .collect();
     let population = |name: &str| -> Result<OnlinePopulation, AnalyzeError> {
         let g = stats.group(name).map_err(fail)?;
         let attr = |c: &str, a: &str| g.group(c).and_then(|c| c.attr(a)).and_then(|a| a.read_scalar::<f64>()).map_err(fail);
@@ -581,7 +604,7 @@ pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom) -> Result<Onl
     let series_from = match from {
         SeriesFrom::Start => time.first().copied().unwrap_or(0.0),
         SeriesFrom::Time(t) => t,
-        SeriesFrom::Stationary => stationarity.stationary_from.unwrap_or(time.first().copied().unwrap_or(0.0)),
+        SeriesFrom::Stationary => stationarity.statistics_from(&time),
     };
     // The series statistics over the chosen span; the plots show the whole run.
     let first = time.partition_point(|&t| t < series_from);
@@ -642,7 +665,8 @@ pub enum SeriesFrom {
     Start,
     /// A time (s).
     Time(f64),
-    /// Where the stationarity rule says the transient ends (the start when it never does).
+    /// Where the stationarity rule says the transient ends (the second half when it never
+    /// does): the span `analyze sweep` and `/achieved` take every statistic over.
     Stationary,
 }
 

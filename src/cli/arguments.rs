@@ -182,7 +182,7 @@ pub enum Analyze {
         #[arg(long)]
         plots: Option<PathBuf>,
         /// Take the activity and flux statistics from this time (s), or from where the run
-        /// becomes stationary (`stationary`; the whole record when it never does).
+        /// becomes stationary (`stationary`; the second half when it never does).
         #[arg(long, value_parser = parse_series_from, default_value = "0")]
         from: bedload::analyze::SeriesFrom,
     },
