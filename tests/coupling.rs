@@ -311,6 +311,59 @@ fn the_tiny_coupled_scene_is_deterministic_and_recorded() {
     assert_eq!((report.stationarity.stationary_from, report.stationarity.span.is_none()), (None, true));
 }
 
+/// A later span (`--from T`, or the stationary span the sweep uses) takes every statistic over
+/// [T, end]: the velocity statistics from the snapshots in the span, since the recorded ones
+/// cover the whole record, and the jumps that start in it. Checked against the snapshots'
+/// velocities read here and a two-pass mean and skewness.
+#[test]
+fn online_statistics_of_a_later_span_come_from_that_span() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("scenes/coupled_tiny.ron")
+        .unwrap()
+        .replace("duration: 0.02,", "duration: 0.006,")
+        .replace("series_interval: 0.001", "series_interval: 0.001, snapshot_interval: 0.0005");
+    let path = dir.path().join("tiny.h5");
+    run_into(&text, &path, 0.006);
+    let file = hdf5::File::open(&path).unwrap();
+    let times: Vec<f64> = file.dataset("statistics/time").unwrap().read_raw().unwrap();
+    let middle = times[times.len() / 2];
+    let later = bedload::analyze::online(&path, None, bedload::analyze::SeriesFrom::Time(middle)).unwrap();
+    let (mut u, mut w_up, mut w_down, mut used) = (Vec::new(), 0, 0, 0);
+    let snapshots = file.group("snapshots").unwrap();
+    for name in snapshots.member_names().unwrap() {
+        let g = snapshots.group(&name).unwrap();
+        let t: f64 = g.attr("time").unwrap().read_scalar().unwrap();
+        if t >= middle && g.attr("closing").is_err() {
+            let v: Vec<f64> = g.dataset("velocity").unwrap().read_raw().unwrap();
+            u.extend(v.chunks_exact(3).map(|v| v[0]));
+            w_up += v.chunks_exact(3).filter(|v| v[2] >= 0.0).count();
+            w_down += v.chunks_exact(3).filter(|v| v[2] < 0.0).count();
+            used += 1;
+        }
+    }
+    assert!(used >= 4, "{used} snapshots in the span");
+    assert_eq!(later.velocity_source, format!("{used} snapshots from t = {middle} s"));
+    assert_eq!(later.all.samples as usize, u.len());
+    let n = u.len() as f64;
+    let mean = u.iter().sum::<f64>() / n;
+    let m2 = u.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
+    let m3 = u.iter().map(|x| (x - mean).powi(3)).sum::<f64>() / n;
+    assert!((later.all.mean[0] / mean - 1.0).abs() < 1e-12, "{} vs {mean}", later.all.mean[0]);
+    let skewness = m3 / m2.powf(1.5);
+    assert!((later.all.skewness[0] - skewness).abs() < 1e-6 * skewness.abs().max(1.0), "{} vs {skewness}", later.all.skewness[0]);
+    assert_eq!(later.all.up_down_ratio, w_up as f64 / w_down as f64);
+    // The whole record's come from every flow step, as recorded; they differ from the span's.
+    let whole = bedload::analyze::online(&path, None, bedload::analyze::SeriesFrom::Start).unwrap();
+    let recorded: f64 = file.group("statistics/all/u").unwrap().attr("samples").unwrap().read_scalar().unwrap();
+    assert_eq!((whole.velocity_source.as_str(), whole.all.samples), ("every flow step", recorded));
+    assert!(whole.all.mean[0] != later.all.mean[0]);
+    // The jumps: those that start in the span.
+    let t_start: Vec<f64> = file.dataset("statistics/jumps/t_start").unwrap().read_raw().unwrap();
+    let censored: Vec<u64> = file.dataset("statistics/jumps/censored").unwrap().read_raw().unwrap();
+    let complete = t_start.iter().zip(&censored).filter(|&(&t, &c)| t >= middle && c == 0).count();
+    assert_eq!(later.jumps, complete);
+}
+
 /// `analyze sweep` over coupled runs: the recorded statistics, and θ (Eq. 6) from the stress at
 /// the bed surface, u*² = ⟨G⟩ (h − z_b), over the second half of each run, ⟨G⟩ computed here
 /// from the file; the wall's θ beside it.

@@ -28,7 +28,8 @@ impl Histogram {
         Histogram { min, max, counts: vec![0; bins], below: 0, above: 0 }
     }
 
-    fn add(&mut self, x: f64) {
+    /// Count one sample.
+    pub fn add(&mut self, x: f64) {
         let bins = self.counts.len();
         let k = ((x - self.min) / (self.max - self.min) * bins as f64).floor();
         if k < 0.0 {
@@ -96,8 +97,9 @@ pub struct Population {
     pub w_down: u64,
 }
 
-impl Population {
-    fn new() -> Self {
+impl Default for Population {
+    /// Empty, over the recorded ranges: u in [−0.1, 0.4), v and w in [−0.25, 0.25) m/s, 500 bins.
+    fn default() -> Self {
         Population {
             histograms: [Histogram::new(-0.1, 0.4, 500), Histogram::new(-0.25, 0.25, 500), Histogram::new(-0.25, 0.25, 500)],
             moments: [Moments::default(); 3],
@@ -105,8 +107,11 @@ impl Population {
             w_down: 0,
         }
     }
+}
 
-    fn add(&mut self, v: [f64; 3]) {
+impl Population {
+    /// Count one sample (u, v, w).
+    pub fn add(&mut self, v: [f64; 3]) {
         for ((h, m), x) in self.histograms.iter_mut().zip(&mut self.moments).zip(v) {
             h.add(x);
             m.add(x);
@@ -171,8 +176,8 @@ impl OnlineStatistics {
         OnlineStatistics {
             critical_velocity,
             diameter,
-            all: Population::new(),
-            moving: Population::new(),
+            all: Population::default(),
+            moving: Population::default(),
             activity: Vec::new(),
             jumps: Vec::new(),
             open: vec![None; grains],

@@ -516,6 +516,9 @@ pub struct OnlineReport {
     pub all: OnlinePopulation,
     /// Moving samples (|v| ≥ v_cr).
     pub moving: OnlinePopulation,
+    /// Where `all` and `moving` come from: "every flow step" (the record's online statistics,
+    /// when the span is the whole record), or the snapshots in the span.
+    pub velocity_source: String,
     /// Complete jumps and their mean λ (diameters); censored episodes by reason.
     pub jumps: usize,
     /// Mean complete jump length (d).
@@ -557,7 +560,8 @@ pub(super) fn flux_with_defaults(crossings: &[f64], unit: &str) -> (Option<FluxR
 
 /// A coupled run's `/statistics` group and its series, one value per flow step: time,
 /// activity and the control plane's crossings.
-fn recorded_series(file: &hdf5::File, path: &Path) -> Result<(hdf5::Group, Vec<f64>, Vec<f64>, Vec<f64>), AnalyzeError> {
+type RecordedSeries = (hdf5::Group, Vec<f64>, Vec<f64>, Vec<f64>);
+fn recorded_series(file: &hdf5::File, path: &Path) -> Result<RecordedSeries, AnalyzeError> {
     let fail = |e: hdf5::Error| error(path, None, e.to_string());
     let stats = file.group("statistics").map_err(|_| error(path, None, "no /statistics: not a coupled run file"))?;
     let time: Vec<f64> = stats.dataset("time").and_then(|d| d.read_raw()).map_err(fail)?;
@@ -578,33 +582,109 @@ pub fn statistics_span(path: &Path) -> Result<(f64, bool), AnalyzeError> {
     Ok((found.statistics_from(&time), found.stationary_from.is_some()))
 }
 
+fn first_time(time: &[f64]) -> f64 {
+    time.first().copied().unwrap_or(0.0)
+}
+
+/// A velocity pdf normalised to unit area over its range.
+fn normalised(edges: Vec<f64>, counts: Vec<u64>) -> Histogram {
+    let total = counts.iter().sum::<u64>().max(1) as f64;
+    let density = counts.iter().zip(edges.windows(2)).map(|(&c, e)| c as f64 / (total * (e[1] - e[0]))).collect();
+    Histogram { edges, counts, density }
+}
+
+/// One population of the online statistics as the run recorded them (every flow step).
+fn recorded_population(stats: &hdf5::Group, name: &str, path: &Path) -> Result<(OnlinePopulation, [Histogram; 3]), AnalyzeError> {
+    let fail = |e: hdf5::Error| error(path, None, e.to_string());
+    let g = stats.group(name).map_err(fail)?;
+    let component = |c: &str| -> Result<(f64, f64, f64, Histogram), AnalyzeError> {
+        let h = g.group(c).map_err(fail)?;
+        let attr = |a: &str| h.attr(a).and_then(|a| a.read_scalar::<f64>()).map_err(fail);
+        let edges: Vec<f64> = h.dataset("edges").and_then(|d| d.read_raw()).map_err(fail)?;
+        let counts: Vec<u64> = h.dataset("counts").and_then(|d| d.read_raw()).map_err(fail)?;
+        Ok((attr("samples")?, attr("mean")?, attr("skewness")?, normalised(edges, counts)))
+    };
+    let (u, v, w) = (component("u")?, component("v")?, component("w")?);
+    let counts: Vec<u64> = g.dataset("w_up_down").and_then(|d| d.read_raw()).map_err(fail)?;
+    let population = OnlinePopulation {
+        samples: u.0,
+        mean: [u.1, v.1, w.1],
+        skewness: [u.2, v.2, w.2],
+        up_down_ratio: if counts[1] == 0 { f64::INFINITY } else { counts[0] as f64 / counts[1] as f64 },
+    };
+    Ok((population, [u.3, v.3, w.3]))
+}
+
+/// A population counted here, with its pdfs.
+fn counted_population(p: &crate::analysis::online::Population) -> (OnlinePopulation, [Histogram; 3]) {
+    let population = OnlinePopulation {
+        samples: p.moments[0].count as f64,
+        mean: p.moments.map(|m| m.mean()),
+        skewness: p.moments.map(|m| m.skewness()),
+        up_down_ratio: if p.w_down == 0 { f64::INFINITY } else { p.w_up as f64 / p.w_down as f64 },
+    };
+    (population, p.histograms.clone().map(|h| normalised(h.edges(), h.counts)))
+}
+
+/// All and moving samples (|v| ≥ v_cr, as the run counts them) of the snapshots from `from`
+/// on, the closing one left out (it repeats the last state), and how many snapshots that is;
+/// none when no snapshot lies there.
+type Populations = ((OnlinePopulation, [Histogram; 3]), (OnlinePopulation, [Histogram; 3]), usize);
+fn snapshot_populations(file: &hdf5::File, path: &Path, from: f64, critical_velocity: f64) -> Result<Option<Populations>, AnalyzeError> {
+    use crate::analysis::online::Population;
+    let fail = |e: hdf5::Error| error(path, None, e.to_string());
+    let snapshots = file.group("snapshots").map_err(fail)?;
+    let (mut all, mut moving, mut used) = (Population::default(), Population::default(), 0);
+    for name in snapshots.member_names().map_err(fail)? {
+        let g = snapshots.group(&name).map_err(fail)?;
+        let time: f64 = g.attr("time").and_then(|a| a.read_scalar()).map_err(fail)?;
+        if time < from || g.attr("closing").is_ok() {
+            continue;
+        }
+        let velocity: Vec<f64> = g.dataset("velocity").and_then(|d| d.read_raw()).map_err(fail)?;
+        for v in velocity.chunks_exact(3) {
+            let v = [v[0], v[1], v[2]];
+            all.add(v);
+            if (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() >= critical_velocity {
+                moving.add(v);
+            }
+        }
+        used += 1;
+    }
+    Ok((used > 0).then(|| (counted_population(&all), counted_population(&moving), used)))
+}
+
 /// Read `/statistics` and `/flow/control_plane` of a coupled run file.
 pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom) -> Result<OnlineReport, AnalyzeError> {
     let fail = |e: hdf5::Error| error(path, None, e.to_string());
     let file = hdf5::File::open(path).map_err(fail)?;
     let (stats, time, activity, crossings) = recorded_series(&file, path)?;
     let critical_velocity: f64 = stats.attr("critical_velocity").and_then(|a| a.read_scalar()).map_err(fail)?;
-    let population = |name: &str| -> Result<OnlinePopulation, AnalyzeError> {
-        let g = stats.group(name).map_err(fail)?;
-        let attr = |c: &str, a: &str| g.group(c).and_then(|c| c.attr(a)).and_then(|a| a.read_scalar::<f64>()).map_err(fail);
-        let counts: Vec<u64> = g.dataset("w_up_down").and_then(|d| d.read_raw()).map_err(fail)?;
-        Ok(OnlinePopulation {
-            samples: attr("u", "samples")?,
-            mean: [attr("u", "mean")?, attr("v", "mean")?, attr("w", "mean")?],
-            skewness: [attr("u", "skewness")?, attr("v", "skewness")?, attr("w", "skewness")?],
-            up_down_ratio: if counts[1] == 0 { f64::INFINITY } else { counts[0] as f64 / counts[1] as f64 },
-        })
-    };
-    let jumps = stats.group("jumps").map_err(fail)?;
-    let lambda: Vec<f64> = jumps.dataset("lambda_d").and_then(|d| d.read_raw()).map_err(fail)?;
-    let censored: Vec<u64> = jumps.dataset("censored").and_then(|d| d.read_raw()).map_err(fail)?;
-    let complete: Vec<f64> = lambda.iter().zip(&censored).filter(|(_, &c)| c == 0).map(|(&l, _)| l).collect();
-    let count = |k: u64| censored.iter().filter(|&&c| c == k).count();
     let stationarity = stationarity(&time, &activity, &crossings, &StationarityRule::default());
     let series_from = match from {
-        SeriesFrom::Start => time.first().copied().unwrap_or(0.0),
+        SeriesFrom::Start => first_time(&time),
         SeriesFrom::Time(t) => t,
         SeriesFrom::Stationary => stationarity.statistics_from(&time),
+    };
+    // The jumps that start in the span (a jump under way at its start is left out, as one
+    // under way at the record's start is censored).
+    let jumps = stats.group("jumps").map_err(fail)?;
+    let read_jumps = |name: &str| jumps.dataset(name).and_then(|d| d.read_raw::<f64>()).map_err(fail);
+    let (lambda, t_start) = (read_jumps("lambda_d")?, read_jumps("t_start")?);
+    let censored: Vec<u64> = jumps.dataset("censored").and_then(|d| d.read_raw()).map_err(fail)?;
+    let in_span = |k: &usize| t_start[*k] >= series_from;
+    let complete: Vec<f64> = (0..lambda.len()).filter(in_span).filter(|&k| censored[k] == 0).map(|k| lambda[k]).collect();
+    let count = |c: u64| (0..lambda.len()).filter(in_span).filter(|&k| censored[k] == c).count();
+    // The velocity statistics: the ones recorded at every flow step cover the whole record, so
+    // a later span takes them from the snapshots in it, if it has any.
+    let in_snapshots = if first_time(&time) >= series_from { None } else { snapshot_populations(&file, path, series_from, critical_velocity)? };
+    let (all, moving, velocity_source) = match in_snapshots {
+        Some((all, moving, snapshots)) => (all, moving, format!("{snapshots} snapshots from t = {series_from} s")),
+        None => {
+            let (all, moving) = (recorded_population(&stats, "all", path)?, recorded_population(&stats, "moving", path)?);
+            let whole = if first_time(&time) >= series_from { "" } else { ", the whole record: no snapshot in the span" };
+            (all, moving, format!("every flow step{whole}"))
+        }
     };
     // The series statistics over the chosen span; the plots show the whole run.
     let first = time.partition_point(|&t| t < series_from);
@@ -619,20 +699,8 @@ pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom) -> Result<Onl
         if let Some(f) = &flux {
             plot_flux(f, crossings, &dir.join("flux")).map_err(|m| error(dir, None, m))?;
         }
-        // The recorded velocity pdfs, normalised to unit area over their range.
-        let recorded = |population: &str, component: &str| -> Result<Histogram, AnalyzeError> {
-            let g = stats.group(&format!("{population}/{component}")).map_err(fail)?;
-            let edges: Vec<f64> = g.dataset("edges").and_then(|d| d.read_raw()).map_err(fail)?;
-            let counts: Vec<u64> = g.dataset("counts").and_then(|d| d.read_raw()).map_err(fail)?;
-            let total = counts.iter().sum::<u64>().max(1) as f64;
-            let density = counts.iter().zip(edges.windows(2)).map(|(&c, e)| c as f64 / (total * (e[1] - e[0]))).collect();
-            Ok(Histogram { edges, counts, density })
-        };
-        let (all, moving) = (
-            [recorded("all", "u")?, recorded("all", "v")?, recorded("all", "w")?],
-            [recorded("moving", "u")?, recorded("moving", "v")?, recorded("moving", "w")?],
-        );
-        let panels = velocity_pdf_panels([&all[0], &all[1], &all[2]], [&moving[0], &moving[1], &moving[2]], critical_velocity);
+        let (a, m) = (&all.1, &moving.1);
+        let panels = velocity_pdf_panels([&a[0], &a[1], &a[2]], [&m[0], &m[1], &m[2]], critical_velocity);
         std::fs::create_dir_all(dir).map_err(|e| error(dir, None, e.to_string()))?;
         render(&panels, &dir.join("velocity_pdfs")).map_err(|m| error(dir, None, m))?;
     }
@@ -645,8 +713,9 @@ pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom) -> Result<Onl
         crossings: crossings.iter().sum::<f64>() as u64,
         flux,
         flux_reason,
-        all: population("all")?,
-        moving: population("moving")?,
+        all: all.0,
+        moving: moving.0,
+        velocity_source,
         jumps: complete.len(),
         mean_jump_length: (!complete.is_empty()).then(|| complete.iter().sum::<f64>() / complete.len() as f64),
         censored_left: count(1),
@@ -696,6 +765,7 @@ pub fn online_text(r: &OnlineReport) -> String {
         }
         _ => {}
     }
+    let _ = writeln!(s, "velocities (from {}):", r.velocity_source);
     for (name, p) in [("all", &r.all), ("moving", &r.moving)] {
         let _ = writeln!(
             s,
