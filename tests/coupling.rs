@@ -292,7 +292,7 @@ fn the_tiny_coupled_scene_is_deterministic_and_recorded() {
     assert!(steps.len() > 5, "{steps:?}");
     assert!(dir.path().join("tiny.xmf").exists() && dir.path().join("tiny_flow.xmf").exists());
     // `bedload analyze online` reads the record back.
-    let report = bedload::analyze::online(&path, Some(&dir.path().join("plots")), bedload::analyze::SeriesFrom::Start).unwrap();
+    let report = bedload::analyze::online(&path, Some(&dir.path().join("plots")), bedload::analyze::SeriesFrom::Start, None).unwrap();
     assert!(dir.path().join("plots/velocity_pdfs.png").exists() && dir.path().join("plots/velocity_pdfs.svg").exists());
     assert_eq!(report.output_steps, activity.len());
     assert_eq!(report.all.samples as usize, 30 * activity.len());
@@ -301,7 +301,7 @@ fn the_tiny_coupled_scene_is_deterministic_and_recorded() {
     // `--from`: the series statistics of the samples from that time on.
     let times: Vec<f64> = file.dataset("statistics/time").unwrap().read_raw().unwrap();
     let middle = times[times.len() / 2];
-    let later = bedload::analyze::online(&path, None, bedload::analyze::SeriesFrom::Time(middle)).unwrap();
+    let later = bedload::analyze::online(&path, None, bedload::analyze::SeriesFrom::Time(middle), None).unwrap();
     let kept = times.iter().filter(|&&t| t >= middle).count();
     assert_eq!((later.output_steps, later.series_from), (kept, middle));
     let tail = &activity[activity.len() - kept..];
@@ -327,7 +327,7 @@ fn online_statistics_of_a_later_span_come_from_that_span() {
     let file = hdf5::File::open(&path).unwrap();
     let times: Vec<f64> = file.dataset("statistics/time").unwrap().read_raw().unwrap();
     let middle = times[times.len() / 2];
-    let later = bedload::analyze::online(&path, None, bedload::analyze::SeriesFrom::Time(middle)).unwrap();
+    let later = bedload::analyze::online(&path, None, bedload::analyze::SeriesFrom::Time(middle), None).unwrap();
     let (mut u, mut w_up, mut w_down, mut used) = (Vec::new(), 0, 0, 0);
     let snapshots = file.group("snapshots").unwrap();
     for name in snapshots.member_names().unwrap() {
@@ -353,7 +353,7 @@ fn online_statistics_of_a_later_span_come_from_that_span() {
     assert!((later.all.skewness[0] - skewness).abs() < 1e-6 * skewness.abs().max(1.0), "{} vs {skewness}", later.all.skewness[0]);
     assert_eq!(later.all.up_down_ratio, w_up as f64 / w_down as f64);
     // The whole record's come from every flow step, as recorded; they differ from the span's.
-    let whole = bedload::analyze::online(&path, None, bedload::analyze::SeriesFrom::Start).unwrap();
+    let whole = bedload::analyze::online(&path, None, bedload::analyze::SeriesFrom::Start, None).unwrap();
     let recorded: f64 = file.group("statistics/all/u").unwrap().attr("samples").unwrap().read_scalar().unwrap();
     assert_eq!((whole.velocity_source.as_str(), whole.all.samples), ("every flow step", recorded));
     assert!(whole.all.mean[0] != later.all.mean[0]);
@@ -362,6 +362,22 @@ fn online_statistics_of_a_later_span_come_from_that_span() {
     let censored: Vec<u64> = file.dataset("statistics/jumps/censored").unwrap().read_raw().unwrap();
     let complete = t_start.iter().zip(&censored).filter(|&(&t, &c)| t >= middle && c == 0).count();
     assert_eq!(later.jumps, complete);
+    // The intervals: blocks of the given length from the span's start; each estimate is the
+    // statistic of the span's whole blocks, and its interval holds it.
+    let blocked = bedload::analyze::online(&path, None, bedload::analyze::SeriesFrom::Time(middle), Some(2.5e-4)).unwrap();
+    let u = blocked.uncertainty.expect("intervals over the span");
+    assert_eq!((u.blocks.start, u.blocks.length, u.blocks.short_blocks), (middle, 2.5e-4, false));
+    let activity: Vec<u64> = file.dataset("statistics/activity").unwrap().read_raw().unwrap();
+    let in_blocks: Vec<f64> =
+        times.iter().zip(&activity).filter(|(&t, _)| u.blocks.block_of(t).is_some()).map(|(_, &a)| a as f64).collect();
+    assert!(in_blocks.len() > 2, "{in_blocks:?}");
+    let mean_activity = u.mean_activity.expect("an activity interval");
+    assert_eq!(mean_activity.estimate, in_blocks.iter().sum::<f64>() / in_blocks.len() as f64);
+    let moving = u.all.expect("velocity intervals from the snapshots");
+    let skew = moving.skewness[0].expect("an interval of the skewness of u");
+    for i in [mean_activity, skew] {
+        assert!(i.low <= i.estimate && i.estimate <= i.high, "{i:?}");
+    }
 }
 
 /// `analyze sweep` over coupled runs: the recorded statistics, and θ (Eq. 6) from the stress at
@@ -377,7 +393,7 @@ fn analyze_sweep_reads_coupled_runs() {
         run_into(&text.replace("density: 1161", &format!("density: {density}")), &path, 0.006);
         files.push(path);
     }
-    let report = bedload::analyze::sweep(&files, None, 0.0125, None).unwrap();
+    let report = bedload::analyze::sweep(&files, None, 0.0125, None, None).unwrap();
     assert_eq!(report.runs.len(), 2);
     for row in &report.runs {
         let file = hdf5::File::open(&row.file).unwrap();
@@ -388,7 +404,7 @@ fn analyze_sweep_reads_coupled_runs() {
         let friction = row.friction.expect("a coupled run's u* both ways");
         let stats_times: Vec<f64> = file.dataset("statistics/time").unwrap().read_raw().unwrap();
         assert_eq!((friction.from, friction.stationary), (stats_times[stats_times.len() / 2], false));
-        let online = bedload::analyze::online(std::path::Path::new(&row.file), None, bedload::analyze::SeriesFrom::Stationary).unwrap();
+        let online = bedload::analyze::online(std::path::Path::new(&row.file), None, bedload::analyze::SeriesFrom::Stationary, None).unwrap();
         assert_eq!(online.series_from, friction.from);
         let later = &g[flow_times.partition_point(|&t| t < friction.from)..];
         assert!(later.len() > 2 && later.len() < g.len() - 2, "{} of {}", later.len(), g.len());

@@ -2,6 +2,7 @@
 //! on our runs and on data that experimentalists bring.
 
 pub mod bed;
+pub mod bootstrap;
 pub mod fits;
 pub mod flux;
 pub mod online;

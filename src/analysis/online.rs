@@ -62,11 +62,20 @@ pub struct Moments {
 }
 
 impl Moments {
-    fn add(&mut self, x: f64) {
+    /// Count one sample.
+    pub fn add(&mut self, x: f64) {
         self.count += 1;
         self.sum += x;
         self.sum2 += x * x;
         self.sum3 += x * x * x;
+    }
+
+    /// Add another set of samples' sums.
+    pub fn merge(&mut self, other: &Moments) {
+        self.count += other.count;
+        self.sum += other.sum;
+        self.sum2 += other.sum2;
+        self.sum3 += other.sum3;
     }
 
     /// The mean (NaN without samples).

@@ -8,11 +8,13 @@ mod figures;
 mod inputs;
 mod reports;
 mod run_reports;
+mod uncertainty;
 
 pub use figures::{plot_activity, plot_flux, plot_trajectories};
 pub use inputs::AnalyzeError;
 pub use reports::*;
 pub use run_reports::*;
+pub use uncertainty::*;
 
 /// A value for people: four decimals, or "none" where there is none (never Rust's `Some(..)`).
 pub fn shown(value: Option<f64>) -> String {

@@ -7,7 +7,9 @@ use super::reports::*;
 use crate::analysis::flux::Partition;
 use crate::analysis::stationarity::{stationarity, Stationarity, StationarityRule};
 use crate::analysis::stats::Histogram;
+use crate::analysis::bootstrap::{BlockPlan, Interval};
 use crate::analysis::trajectories::Trajectories;
+use super::uncertainty::*;
 use crate::plots::render;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -117,12 +119,20 @@ pub struct SweepRow {
     pub beta: Option<f64>,
     /// Box-counting dimension D0 of the flux.
     pub d0: Option<f64>,
-    /// Skewness of u (moving samples).
+    /// Skewness of u (all samples).
     pub skewness_u: Option<f64>,
-    /// Skewness of w (moving samples).
+    /// Skewness of w (all samples).
     pub skewness_w: Option<f64>,
-    /// #{w ≥ 0}/#{w < 0} (moving samples).
+    /// #{w ≥ 0}/#{w < 0} (all samples; a grain at rest, w = 0, counts as w ≥ 0).
     pub w_up_down_ratio: Option<f64>,
+    /// Negative-binomial r of the activity, when it has a fit.
+    pub negative_binomial_r: Option<f64>,
+    /// A coupled run's velocity statistics of all samples over its span.
+    pub all: Option<OnlinePopulation>,
+    /// Those of its moving samples (|v| ≥ v_cr).
+    pub moving: Option<OnlinePopulation>,
+    /// A coupled run's 95 % block-bootstrap intervals over its span.
+    pub uncertainty: Option<SpanUncertainty>,
     /// A coupled run's bed shear stress both ways (u* at the wall and at the bed surface, z_b,
     /// θ of each); `theta` is `theta_bed` unless given or stored.
     pub friction: Option<LadenFriction>,
@@ -292,7 +302,8 @@ pub fn laden_friction(path: &Path) -> Result<LadenFriction, AnalyzeError> {
 }
 
 /// `analyze sweep` over run files, with θ given or read from each.
-pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, plots: Option<&Path>) -> Result<SweepReport, AnalyzeError> {
+/// `block`: the bootstrap's block length (s), if not the rule's.
+pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, plots: Option<&Path>, block: Option<f64>) -> Result<SweepReport, AnalyzeError> {
     if let Some(t) = thetas {
         if t.len() != files.len() {
             return Err(AnalyzeError {
@@ -321,14 +332,15 @@ pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, pl
         // (activity fit, flux, skewness of u and w, P(w ≥ 0)/P(w < 0)): a coupled run's from the
         // statistics it recorded as it ran (all samples, as for the others; the activity and flux
         // over the span its θ is taken over), others' from snapshots.
-        let (activity, flux, skewness_u, skewness_w, w_up_down_ratio) = if coupled {
-            let r = online(file, None, SeriesFrom::Stationary)?;
+        let (activity, flux, skewness_u, skewness_w, w_up_down_ratio, velocities, uncertainty) = if coupled {
+            let OnlineReport { activity_fit, flux, all, moving, uncertainty, .. } = online(file, None, SeriesFrom::Stationary, block)?;
             let finite = |x: f64| Some(x).filter(|x| x.is_finite());
-            (r.activity_fit, r.flux, finite(r.all.skewness[0]), finite(r.all.skewness[2]), finite(r.all.up_down_ratio))
+            let (u, w, ratio) = (finite(all.skewness[0]), finite(all.skewness[2]), finite(all.up_down_ratio));
+            (activity_fit, flux, u, w, ratio, Some((all, moving)), uncertainty)
         } else {
             let r = run(file, v_cr, None, None)?;
             let t = r.trajectories;
-            (r.activity_fit, r.flux, t.skewness.u, t.skewness.w, t.w_up_down_ratio)
+            (r.activity_fit, r.flux, t.skewness.u, t.skewness.w, t.w_up_down_ratio, None, None)
         };
         runs.push(SweepRow {
             file: file.display().to_string(),
@@ -340,6 +352,10 @@ pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, pl
             skewness_w,
             w_up_down_ratio,
             friction,
+            negative_binomial_r: activity.as_ref().and_then(|a| a.negative_binomial.map(|nb| nb.r)),
+            all: velocities.as_ref().map(|v| v.0.clone()),
+            moving: velocities.map(|v| v.1),
+            uncertainty,
         });
     }
     runs.sort_by(|a, b| a.theta.total_cmp(&b.theta));
@@ -516,6 +532,9 @@ pub struct OnlineReport {
     pub all: OnlinePopulation,
     /// Moving samples (|v| ≥ v_cr).
     pub moving: OnlinePopulation,
+    /// The 95 % block-bootstrap intervals of the span's statistics (none for a span of fewer
+    /// than two blocks).
+    pub uncertainty: Option<SpanUncertainty>,
     /// Where `all` and `moving` come from: "every flow step" (the record's online statistics,
     /// when the span is the whole record), or the snapshots in the span.
     pub velocity_source: String,
@@ -626,36 +645,56 @@ fn counted_population(p: &crate::analysis::online::Population) -> (OnlinePopulat
     (population, p.histograms.clone().map(|h| normalised(h.edges(), h.counts)))
 }
 
-/// All and moving samples (|v| ≥ v_cr, as the run counts them) of the snapshots from `from`
-/// on, the closing one left out (it repeats the last state), and how many snapshots that is;
-/// none when no snapshot lies there.
-type Populations = ((OnlinePopulation, [Histogram; 3]), (OnlinePopulation, [Histogram; 3]), usize);
-fn snapshot_populations(file: &hdf5::File, path: &Path, from: f64, critical_velocity: f64) -> Result<Option<Populations>, AnalyzeError> {
-    use crate::analysis::online::Population;
+/// The velocities of the snapshots from `from` on, the closing one left out (it repeats the
+/// last state): all and moving samples (|v| ≥ v_cr, as the run counts them), the snapshots
+/// read, and the sums of each block of `plan` for its intervals.
+struct SnapshotVelocities {
+    all: crate::analysis::online::Population,
+    moving: crate::analysis::online::Population,
+    used: usize,
+    per_block: (Vec<VelocitySums>, Vec<VelocitySums>),
+}
+
+fn snapshot_velocities(file: &hdf5::File, path: &Path, from: f64, critical_velocity: f64, plan: Option<&BlockPlan>) -> Result<SnapshotVelocities, AnalyzeError> {
     let fail = |e: hdf5::Error| error(path, None, e.to_string());
-    let snapshots = file.group("snapshots").map_err(fail)?;
-    let (mut all, mut moving, mut used) = (Population::default(), Population::default(), 0);
+    let blocks = plan.map_or(0, |p| p.blocks);
+    let mut found = SnapshotVelocities {
+        all: Default::default(),
+        moving: Default::default(),
+        used: 0,
+        per_block: (vec![VelocitySums::default(); blocks], vec![VelocitySums::default(); blocks]),
+    };
+    let Ok(snapshots) = file.group("snapshots") else { return Ok(found) };
     for name in snapshots.member_names().map_err(fail)? {
         let g = snapshots.group(&name).map_err(fail)?;
         let time: f64 = g.attr("time").and_then(|a| a.read_scalar()).map_err(fail)?;
         if time < from || g.attr("closing").is_ok() {
             continue;
         }
+        let block = plan.and_then(|p| p.block_of(time));
         let velocity: Vec<f64> = g.dataset("velocity").and_then(|d| d.read_raw()).map_err(fail)?;
         for v in velocity.chunks_exact(3) {
             let v = [v[0], v[1], v[2]];
-            all.add(v);
-            if (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() >= critical_velocity {
-                moving.add(v);
+            let moving = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() >= critical_velocity;
+            found.all.add(v);
+            if moving {
+                found.moving.add(v);
+            }
+            if let Some(b) = block {
+                found.per_block.0[b].add(v);
+                if moving {
+                    found.per_block.1[b].add(v);
+                }
             }
         }
-        used += 1;
+        found.used += 1;
     }
-    Ok((used > 0).then(|| (counted_population(&all), counted_population(&moving), used)))
+    Ok(found)
 }
 
 /// Read `/statistics` and `/flow/control_plane` of a coupled run file.
-pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom) -> Result<OnlineReport, AnalyzeError> {
+/// `block`: the bootstrap's block length (s), if not the rule's (`analysis::bootstrap`).
+pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom, block: Option<f64>) -> Result<OnlineReport, AnalyzeError> {
     let fail = |e: hdf5::Error| error(path, None, e.to_string());
     let file = hdf5::File::open(path).map_err(fail)?;
     let (stats, time, activity, crossings) = recorded_series(&file, path)?;
@@ -673,24 +712,37 @@ pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom) -> Result<Onl
     let (lambda, t_start) = (read_jumps("lambda_d")?, read_jumps("t_start")?);
     let censored: Vec<u64> = jumps.dataset("censored").and_then(|d| d.read_raw()).map_err(fail)?;
     let in_span = |k: &usize| t_start[*k] >= series_from;
-    let complete: Vec<f64> = (0..lambda.len()).filter(in_span).filter(|&k| censored[k] == 0).map(|k| lambda[k]).collect();
+    let complete_jumps: Vec<(f64, f64)> =
+        (0..lambda.len()).filter(in_span).filter(|&k| censored[k] == 0).map(|k| (t_start[k], lambda[k])).collect();
     let count = |c: u64| (0..lambda.len()).filter(in_span).filter(|&k| censored[k] == c).count();
+    let plan = BlockPlan::new(&time, &activity, series_from, block);
     // The velocity statistics: the ones recorded at every flow step cover the whole record, so
     // a later span takes them from the snapshots in it, if it has any.
-    let in_snapshots = if first_time(&time) >= series_from { None } else { snapshot_populations(&file, path, series_from, critical_velocity)? };
-    let (all, moving, velocity_source) = match in_snapshots {
-        Some((all, moving, snapshots)) => (all, moving, format!("{snapshots} snapshots from t = {series_from} s")),
-        None => {
-            let (all, moving) = (recorded_population(&stats, "all", path)?, recorded_population(&stats, "moving", path)?);
-            let whole = if first_time(&time) >= series_from { "" } else { ", the whole record: no snapshot in the span" };
-            (all, moving, format!("every flow step{whole}"))
-        }
+    let snapshots = snapshot_velocities(&file, path, series_from, critical_velocity, plan.as_ref())?;
+    let (all, moving, velocity_source) = if first_time(&time) < series_from && snapshots.used > 0 {
+        let source = format!("{} snapshots from t = {series_from} s", snapshots.used);
+        (counted_population(&snapshots.all), counted_population(&snapshots.moving), source)
+    } else {
+        let (all, moving) = (recorded_population(&stats, "all", path)?, recorded_population(&stats, "moving", path)?);
+        let whole = if first_time(&time) >= series_from { "" } else { ", the whole record: no snapshot in the span" };
+        (all, moving, format!("every flow step{whole}"))
     };
     // The series statistics over the chosen span; the plots show the whole run.
     let first = time.partition_point(|&t| t < series_from);
     let (activity_all, crossings_all) = (&activity, &crossings);
     let (activity, crossings) = (&activity[first..], &crossings[first..]);
     let ((activity_fit, activity_fit_reason), (flux, flux_reason)) = (fit_activity(activity), flux_with_defaults(crossings, "flow steps"));
+    let uncertainty = plan.map(|plan| {
+        let per_block = snapshots.used > 0;
+        let series = SpanSeries {
+            time: &time,
+            activity: activity_all,
+            crossings: crossings_all,
+            velocities: per_block.then_some(snapshots.per_block),
+            jumps: complete_jumps.clone(),
+        };
+        span_uncertainty(&plan, &series)
+    });
     if let Some(dir) = plots {
         plot_stationarity(&stationarity, &time, activity_all, crossings_all, &dir.join("stationarity")).map_err(|m| error(dir, None, m))?;
         if let Some(a) = &activity_fit {
@@ -716,13 +768,14 @@ pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom) -> Result<Onl
         all: all.0,
         moving: moving.0,
         velocity_source,
-        jumps: complete.len(),
-        mean_jump_length: (!complete.is_empty()).then(|| complete.iter().sum::<f64>() / complete.len() as f64),
+        jumps: complete_jumps.len(),
+        mean_jump_length: (!complete_jumps.is_empty()).then(|| complete_jumps.iter().map(|j| j.1).sum::<f64>() / complete_jumps.len() as f64),
         censored_left: count(1),
         censored_right: count(2),
         single_sample: count(3),
         stationarity,
         series_from,
+        uncertainty,
     })
 }
 
@@ -782,7 +835,50 @@ pub fn online_text(r: &OnlineReport) -> String {
         r.censored_right,
         r.single_sample
     );
+    if let Some(u) = &r.uncertainty {
+        s += &uncertainty_text(u);
+    }
     s + &stationarity_text(&r.stationarity)
+}
+
+/// The block-bootstrap intervals, one statistic a line.
+fn uncertainty_text(u: &SpanUncertainty) -> String {
+    let b = &u.blocks;
+    let mut s = format!(
+        "95 % block-bootstrap intervals ({} blocks of {:.3} s from t = {} s, {} resamples; activity autocorrelation time {:.3} s{}):\n",
+        b.blocks,
+        b.length,
+        b.start,
+        b.resamples,
+        b.autocorrelation_time,
+        if b.short_blocks { "; the span is too short for blocks of 5 of them, so the intervals are too narrow" } else { "" }
+    );
+    let line = |s: &mut String, name: &str, i: &Option<Interval>| {
+        let _ = match i {
+            Some(i) => writeln!(s, "  {name}: {:.4} [{:.4}, {:.4}]", i.estimate, i.low, i.high),
+            None => writeln!(s, "  {name}: none"),
+        };
+    };
+    for (name, i) in [
+        ("mean activity", &u.mean_activity),
+        ("Gamma k", &u.gamma_k),
+        ("Gamma β", &u.gamma_beta),
+        ("negative-binomial r", &u.negative_binomial_r),
+        ("crossings per second", &u.crossing_rate),
+        ("D0", &u.d0),
+        ("mean jump length (d)", &u.mean_jump_length),
+    ] {
+        line(&mut s, name, i);
+    }
+    for (population, v) in [("all", &u.all), ("moving", &u.moving)] {
+        if let Some(v) = v {
+            for (k, c) in ["u", "v", "w"].iter().enumerate() {
+                line(&mut s, &format!("{population} skewness of {c}"), &v.skewness[k]);
+            }
+            line(&mut s, &format!("{population} P(w≥0)/P(w<0)"), &v.up_down_ratio);
+        }
+    }
+    s
 }
 
 /// The stationarity rule's verdict, its span and windows, as text.

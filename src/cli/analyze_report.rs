@@ -49,7 +49,7 @@ pub fn analyze(what: Analyze) -> ExitCode {
                 )
             }
         }),
-        Analyze::Online { file, json, plots, from } => a::online(&file, plots.as_deref(), from).map(|r| if json { to_json(&r) } else { a::online_text(&r) }),
+        Analyze::Online { file, json, plots, from, block } => a::online(&file, plots.as_deref(), from, block).map(|r| if json { to_json(&r) } else { a::online_text(&r) }),
         Analyze::Flow { file, json, plots } => a::flow(&file, plots.as_deref()).map(|r| if json { to_json(&r) } else { a::flow_text(&r) }),
         Analyze::Run { file, vcr, plane, json, plots } => a::run(&file, vcr, plane, plots.as_deref()).map(|r| {
             if json {
@@ -70,7 +70,7 @@ pub fn analyze(what: Analyze) -> ExitCode {
                 out
             }
         }),
-        Analyze::Sweep { files, theta, vcr, json, plots } => a::sweep(&files, theta.as_deref(), vcr, plots.as_deref()).map(|r| {
+        Analyze::Sweep { files, theta, vcr, json, plots, block } => a::sweep(&files, theta.as_deref(), vcr, plots.as_deref(), block).map(|r| {
             if json {
                 to_json(&r)
             } else {

@@ -169,6 +169,10 @@ pub enum Analyze {
         /// Write PNG and SVG figures and report.md into this folder.
         #[arg(long)]
         plots: Option<PathBuf>,
+        /// The block-bootstrap's block length (s; default five integrated autocorrelation times
+        /// of the activity, at least eight blocks).
+        #[arg(long, value_parser = parse_positive_seconds)]
+        block: Option<f64>,
     },
     /// A coupled run's HDF5 file: the statistics it recorded as it ran (activity and its fits,
     /// the control plane's flux, velocity pdfs and skewness, jumps).
@@ -185,6 +189,10 @@ pub enum Analyze {
         /// becomes stationary (`stationary`; the second half when it never does).
         #[arg(long, value_parser = parse_series_from, default_value = "0")]
         from: bedload::analyze::SeriesFrom,
+        /// The block-bootstrap's block length (s; default five integrated autocorrelation times
+        /// of the activity, at least eight blocks).
+        #[arg(long, value_parser = parse_positive_seconds)]
+        block: Option<f64>,
     },
     /// A flow run's HDF5 file: its averaged profiles in wall units against Spalding's law.
     Flow {
@@ -223,6 +231,11 @@ pub enum Analyze {
         #[arg(long)]
         plots: Option<PathBuf>,
     },
+}
+
+/// `--block`: a length of time, > 0.
+fn parse_positive_seconds(text: &str) -> Result<f64, String> {
+    text.parse::<f64>().ok().filter(|t| t.is_finite() && *t > 0.0).ok_or_else(|| format!("{text:?} is not a length of time in seconds (> 0)"))
 }
 
 /// `--from` of `analyze online`: seconds, or `stationary`.
