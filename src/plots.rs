@@ -31,6 +31,9 @@ pub enum Style {
     Points,
     /// A histogram drawn as steps between bin edges (points are (edge, density) pairs).
     Steps,
+    /// Vertical error bars, in the colour of the curve before: points in pairs (x, low),
+    /// (x, high).
+    Bars,
 }
 
 #[derive(Clone, Debug)]
@@ -292,13 +295,18 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Res
         .draw()
         .map_err(|e| e.to_string())?;
     for (k, (curve, pts)) in chart.curves.iter().zip(&points).enumerate() {
-        let colour = COLOURS[k % COLOURS.len()];
+        let own = if curve.style == Style::Bars { k.saturating_sub(1) } else { k };
+        let colour = COLOURS[own % COLOURS.len()];
         match curve.style {
             Style::Line => ctx.draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2))),
             Style::Points => ctx.draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled()))),
             Style::Steps => {
                 let steps: Vec<(f64, f64)> = pts.windows(2).flat_map(|w| [(w[0].0, w[0].1), (w[1].0, w[0].1)]).collect();
                 ctx.draw_series(LineSeries::new(steps, colour.stroke_width(2)))
+            }
+            Style::Bars => {
+                let bars = pts.chunks_exact(2).map(|b| PathElement::new(vec![b[0], b[1]], colour.stroke_width(1)));
+                ctx.draw_series(bars)
             }
         }
         .map_err(|e| e.to_string())?;

@@ -249,7 +249,9 @@ fn sweep_over_runs() {
     // interpolation of a crossing is tested on known points in `analysis::stats`.
     assert!(k.iter().all(|&k| k > 1.0), "k = {k:?}");
     assert!(crossing.is_empty(), "{crossing:?}");
-    assert!(plots.join("sweep_gamma.png").exists() && plots.join("sweep_statistics.svg").exists() && plots.join("report.md").exists());
+    for figure in ["sweep_gamma.png", "sweep_velocities.svg", "sweep_flux.png", "report.md"] {
+        assert!(plots.join(figure).exists(), "{figure}");
+    }
     let (code, text, err) = bedload(&["analyze", "sweep", &files[0], &files[1], "--theta", "0.09,0.04"]);
     assert_eq!(code, 0, "{err}");
     assert!(text.contains("k crosses 1 at theta = ") && !text.contains("Some(") && !text.contains('['), "{text}");

@@ -248,7 +248,7 @@ fn a_coupled_run_records_what_it_achieved() {
     let (code, _, err) = bedload(&["run", "scenes/coupled_tiny.ron", "--out", out.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("s (the second half; not stationary): θ = "), "{err}");
-    let expected = bedload::analyze::laden_friction(&out).unwrap();
+    let expected = bedload::analyze::laden_friction(&out, None).unwrap();
     let file = hdf5::File::open(&out).unwrap();
     for (name, value, units) in expected.named() {
         let d = file.dataset(&format!("achieved/{name}")).unwrap_or_else(|e| panic!("achieved/{name}: {e}"));

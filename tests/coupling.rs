@@ -393,7 +393,7 @@ fn analyze_sweep_reads_coupled_runs() {
         run_into(&text.replace("density: 1161", &format!("density: {density}")), &path, 0.006);
         files.push(path);
     }
-    let report = bedload::analyze::sweep(&files, None, 0.0125, None, None).unwrap();
+    let report = bedload::analyze::sweep(&files, None, 0.0125, None, Some(1e-3)).unwrap();
     assert_eq!(report.runs.len(), 2);
     for row in &report.runs {
         let file = hdf5::File::open(&row.file).unwrap();
@@ -414,6 +414,12 @@ fn analyze_sweep_reads_coupled_runs() {
         assert!((row.theta - theta).abs() < 1e-12 * theta, "{} vs {theta}", row.theta);
         assert!((friction.theta_wall / theta - 0.01 / h_above).abs() < 1e-12, "{friction:?}");
         assert!(row.skewness_u.is_some() || row.skewness_w.is_some(), "statistics read");
+        // θ's interval comes from the span's blocks (of 1 ms, given, each holding a row of the
+        // flow series); its estimate, from their whole blocks, is near the span's θ.
+        let interval = friction.theta_bed_interval.expect("θ's interval");
+        assert!(interval.low <= interval.estimate && interval.estimate <= interval.high, "{interval:?}");
+        assert!((interval.estimate / row.theta - 1.0).abs() < 0.05, "{interval:?} for θ = {}", row.theta);
+        assert!(row.uncertainty.as_ref().is_some_and(|u| u.mean_activity.is_some()), "the span's intervals");
     }
     // Sorted by θ: the heavier grain has the smaller one.
     assert!(report.runs[0].theta < report.runs[1].theta && report.runs[0].file.contains("1347"));
@@ -489,7 +495,7 @@ fn laminar_theta_is_the_hand_value() {
         .replace("duration: 0.02,", "duration: 0.004,");
     let path = dir.path().join("laminar.h5");
     run_into(&text, &path, 0.004);
-    let f = bedload::analyze::laden_friction(&path).unwrap();
+    let f = bedload::analyze::laden_friction(&path, None).unwrap();
     assert!((f.theta_wall / 0.0119071 - 1.0).abs() < 6e-4, "θ at the wall = {}", f.theta_wall);
     // At the bed surface the column above it, h − z_b, drives: θ scales by (h − z_b)/h (z_b is
     // tested in `analysis::bed`; here the 30 grains are still falling from where they were put).
@@ -520,7 +526,7 @@ fn theta_under_a_fixed_gradient_counts_the_column_speeding_up() {
     );
     let path = dir.path().join("speeding_up.h5");
     run_into(&text, &path, 0.02);
-    let f = bedload::analyze::laden_friction(&path).unwrap();
+    let f = bedload::analyze::laden_friction(&path, None).unwrap();
     let file = hdf5::File::open(&path).unwrap();
     let shear: Vec<f64> = file.dataset("flow/series/wall_shear").unwrap().read_raw().unwrap();
     let later = &shear[shear.len() / 2..];

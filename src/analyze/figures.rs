@@ -2,6 +2,8 @@
 
 use super::reports::*;
 use super::run_reports::*;
+use super::uncertainty::{SpanUncertainty, VelocityIntervals};
+use crate::analysis::bootstrap::Interval;
 use super::{shown, shown_list};
 use crate::analysis::special::ln_gamma;
 use crate::analysis::stats::Histogram;
@@ -216,16 +218,7 @@ pub fn plot_trajectories(r: &TrajectoryReport, options: &TrajectoryOptions, dir:
     let m = &r.moving_velocities;
     render(&velocity_pdf_panels([&v.u, &v.v, &v.w], [&m.u, &m.v, &m.w], options.v_cr), &dir.join("velocity_pdfs"))?;
     let lambdas: Vec<f64> = r.jumps.iter().map(|j| j.lambda_d).collect();
-    let h = crate::analysis::stats::histogram_of(&lambdas, 30);
-    let jump = |log_y: bool| Chart {
-        title: if log_y { "jump lengths (semi-log)" } else { "jump lengths" }.into(),
-        x_label: "λ/d".into(),
-        y_label: "pdf".into(),
-        log_y,
-        curves: vec![Curve::new("", centres(&h), if log_y { Style::Points } else { Style::Steps })],
-        ..Default::default()
-    };
-    render(&[jump(false), jump(true)], &dir.join("jump_lengths"))?;
+    plot_jump_lengths(&lambdas, &dir.join("jump_lengths"))?;
     let mean = if lambdas.is_empty() { f64::NAN } else { lambdas.iter().sum::<f64>() / lambdas.len() as f64 };
     write_report(
         dir,
@@ -237,46 +230,126 @@ pub fn plot_trajectories(r: &TrajectoryReport, options: &TrajectoryOptions, dir:
     )
 }
 
+/// A pdf of jump lengths, on linear and semi-log axes.
+pub(super) fn plot_jump_lengths(lambdas: &[f64], stem: &Path) -> Result<(), String> {
+    let h = crate::analysis::stats::histogram_of(lambdas, 30);
+    let jump = |log_y: bool| Chart {
+        title: if log_y { "jump lengths (semi-log)" } else { "jump lengths" }.into(),
+        x_label: "λ/d".into(),
+        y_label: "pdf".into(),
+        log_y,
+        curves: vec![Curve::new("", centres(&h), if log_y { Style::Points } else { Style::Steps })],
+        ..Default::default()
+    };
+    render(&[jump(false), jump(true)], stem)
+}
+
+/// The sweep against θ, each point with its 95 % block-bootstrap bar where the run has one:
+/// the activity's fits, the velocity statistics of all and of moving samples, the flux; and
+/// report.md with the table.
 pub(super) fn plot_sweep(r: &SweepReport, dir: &Path) -> Result<(), String> {
     prepare(dir)?;
-    let series =
-        |pick: &dyn Fn(&SweepRow) -> Option<f64>| r.runs.iter().filter_map(|row| Some((row.theta, pick(row)?))).collect::<Vec<_>>();
-    let panel = |title: &str, y: &str, points: Vec<(f64, f64)>| Chart {
+    type Pick<'a> = &'a dyn Fn(&SweepRow) -> Option<f64>;
+    type PickInterval<'a> = &'a dyn Fn(&SpanUncertainty) -> Option<Interval>;
+    // One quantity: its points and, after them, their bars.
+    let quantity = |label: &str, value: Pick, interval: PickInterval| -> [Curve; 2] {
+        let points = r.runs.iter().filter_map(|row| Some((row.theta, value(row)?))).collect();
+        let bars = r
+            .runs
+            .iter()
+            .filter_map(|row| Some((row.theta, interval(row.uncertainty.as_ref()?)?)))
+            .flat_map(|(theta, i)| [(theta, i.low), (theta, i.high)])
+            .collect();
+        [Curve::new(label, points, Style::Points), Curve::new("", bars, Style::Bars)]
+    };
+    let panel = |title: &str, y: &str, curves: Vec<Curve>| Chart {
         title: title.into(),
         x_label: "Shields number θ".into(),
         y_label: y.into(),
-        curves: vec![Curve::new("", points, Style::Line)],
+        curves,
         ..Default::default()
     };
-    let mut k = panel("Gamma shape k", "k", series(&|row| row.k));
+    let mut k = panel("Gamma shape k of the activity", "k", quantity("k", &|row| row.k, &|u| u.gamma_k).into());
     k.curves.push(Curve::new("k = 1", r.runs.iter().map(|row| (row.theta, 1.0)).collect(), Style::Line));
-    render(&[k, panel("Gamma scale β", "β (grains)", series(&|row| row.beta))], &dir.join("sweep_gamma"))?;
     render(
         &[
-            panel("box-counting dimension", "D0", series(&|row| row.d0)),
-            panel("skewness of u_p", "g1", series(&|row| row.skewness_u)),
-            panel("P(w >= 0) / P(w < 0)", "ratio", series(&|row| row.w_up_down_ratio)),
+            k,
+            panel("Gamma scale β", "β (grains)", quantity("β", &|row| row.beta, &|u| u.gamma_beta).into()),
+            panel("negative-binomial r", "r", quantity("r", &|row| row.negative_binomial_r, &|u| u.negative_binomial_r).into()),
         ],
-        &dir.join("sweep_statistics"),
+        &dir.join("sweep_gamma"),
     )?;
-    let mut md = String::from("# Sweep\n\n![k and beta](sweep_gamma.png)\n\n![D0, skewness, ratio](sweep_statistics.png)\n\n| θ | k | β | D0 | skew u | skew w | P(w≥0)/P(w<0) | file |\n|---|---|---|---|---|---|---|---|\n");
-    let cell = |v: Option<f64>| v.map(|x| format!("{x:.4}")).unwrap_or_else(|| "–".into());
+    // All samples and moving ones side by side in each panel.
+    let both = |pick: &dyn Fn(&OnlinePopulation) -> f64, interval: &dyn Fn(&VelocityIntervals) -> Option<Interval>| -> Vec<Curve> {
+        let finite = |x: f64| Some(x).filter(|x| x.is_finite());
+        let [a, abar] = quantity("all", &|row| finite(pick(row.all.as_ref()?)), &|u| interval(u.all.as_ref()?));
+        let [m, mbar] = quantity("moving", &|row| finite(pick(row.moving.as_ref()?)), &|u| interval(u.moving.as_ref()?));
+        vec![a, abar, m, mbar]
+    };
+    let components = ["u", "v", "w"];
+    let mut velocity_panels: Vec<Chart> = (0..3)
+        .map(|c| panel(&format!("skewness of {}", components[c]), "g1", both(&|p| p.skewness[c], &|v| v.skewness[c])))
+        .collect();
+    velocity_panels.push(panel("P(w ≥ 0) / P(w < 0)", "ratio", both(&|p| p.up_down_ratio, &|v| v.up_down_ratio)));
+    render(&velocity_panels, &dir.join("sweep_velocities"))?;
+    render(
+        &[
+            panel("box-counting dimension of the flux", "D0", quantity("D0", &|row| row.d0, &|u| u.d0).into()),
+            panel("mean activity", "moving grains", quantity("", &|row| row.uncertainty.as_ref()?.mean_activity.map(|i| i.estimate), &|u| u.mean_activity).into()),
+            panel("crossing rate", "grains/s", quantity("", &|row| row.uncertainty.as_ref()?.crossing_rate.map(|i| i.estimate), &|u| u.crossing_rate).into()),
+        ],
+        &dir.join("sweep_flux"),
+    )?;
+    write_report(dir, &sweep_markdown(r))
+}
+
+/// A statistic and its interval for a table: "1.2345 [1.1, 1.4]".
+fn with_interval(value: Option<f64>, interval: Option<Interval>) -> String {
+    match (value, interval) {
+        (Some(v), Some(i)) => format!("{v:.4} [{:.4}, {:.4}]", i.low, i.high),
+        (Some(v), None) => format!("{v:.4}"),
+        (None, _) => "–".into(),
+    }
+}
+
+/// report.md of a sweep: the figures, the table, each coupled run's own figures.
+fn sweep_markdown(r: &SweepReport) -> String {
+    let mut md = String::from(
+        "# Sweep\n\nEach value with its 95 % block-bootstrap interval where the run is a coupled run's record \
+         (blocks of five integrated autocorrelation times of the activity; `analysis::bootstrap`). Velocity \
+         statistics are over the samples of the span's snapshots; a grain at rest has w = 0 and counts as w ≥ 0.\n\n\
+         ![k, beta and r](sweep_gamma.png)\n\n![skewness and P(w>=0)/P(w<0)](sweep_velocities.png)\n\n![D0, activity, crossings](sweep_flux.png)\n\n\
+         | θ (at the bed surface) | span from (s) | stationary | k | β | D0 | skew u (all) | skew u (moving) | P(w≥0)/P(w<0) (moving) | file |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
     for row in &r.runs {
+        let u = row.uncertainty.as_ref();
+        let (from, stationary) = row.friction.map_or(("–".to_string(), "–"), |f| (format!("{:.2}", f.from), if f.stationary { "yes" } else { "no" }));
+        let moving = |pick: &dyn Fn(&OnlinePopulation) -> f64, interval: &dyn Fn(&VelocityIntervals) -> Option<Interval>| {
+            with_interval(row.moving.as_ref().map(pick), u.and_then(|u| interval(u.moving.as_ref()?)))
+        };
         let _ = writeln!(
             md,
-            "| {:.4} | {} | {} | {} | {} | {} | {} | {} |",
-            row.theta,
-            cell(row.k),
-            cell(row.beta),
-            cell(row.d0),
-            cell(row.skewness_u),
-            cell(row.skewness_w),
-            cell(row.w_up_down_ratio),
+            "| {} | {from} | {stationary} | {} | {} | {} | {} | {} | {} | {} |",
+            with_interval(Some(row.theta), row.friction.and_then(|f| f.theta_bed_interval).filter(|_| row.friction.is_some_and(|f| f.theta_bed == row.theta))),
+            with_interval(row.k, u.and_then(|u| u.gamma_k)),
+            with_interval(row.beta, u.and_then(|u| u.gamma_beta)),
+            with_interval(row.d0, u.and_then(|u| u.d0)),
+            with_interval(row.skewness_u, u.and_then(|u| u.all.as_ref()?.skewness[0])),
+            moving(&|p| p.skewness[0], &|v| v.skewness[0]),
+            moving(&|p| p.up_down_ratio, &|v| v.up_down_ratio),
             row.file
         );
     }
     let _ = writeln!(md, "\nk crosses 1 at θ = {}.", shown_list(&r.theta_k_equals_1));
-    write_report(dir, &md)
+    for row in r.runs.iter().filter(|row| row.uncertainty.is_some()) {
+        let stem = Path::new(&row.file).file_stem().unwrap_or_default().to_string_lossy();
+        let _ = writeln!(
+            md,
+            "\n## θ = {:.4}: {stem}\n\n![activity pdf]({stem}/activity/activity_pdf.png)\n\n![staircase S(t)]({stem}/flux/staircase.png)\n\n![f(α)]({stem}/flux/spectrum.png)\n\n![jump lengths]({stem}/jump_lengths.png)\n\n![velocity pdfs]({stem}/velocity_pdfs.png)\n\n![stationarity]({stem}/stationarity.png)",
+            row.theta
+        );
+    }
+    md
 }
 
 pub(super) fn plot_flow(r: &FlowReport, dir: &Path) -> Result<(), String> {

@@ -7,7 +7,7 @@ use super::reports::*;
 use crate::analysis::flux::Partition;
 use crate::analysis::stationarity::{stationarity, Stationarity, StationarityRule};
 use crate::analysis::stats::Histogram;
-use crate::analysis::bootstrap::{BlockPlan, Interval};
+use crate::analysis::bootstrap::{percentile_interval, BlockPlan, Interval};
 use crate::analysis::trajectories::Trajectories;
 use super::uncertainty::*;
 use crate::plots::render;
@@ -170,6 +170,9 @@ pub struct LadenFriction {
     pub theta_wall: f64,
     /// θ (Eq. 6) with `u_star_bed`: the Shields number of the run.
     pub theta_bed: f64,
+    /// Its 95 % block-bootstrap interval (the blocks of the span's other statistics; the
+    /// estimate is that of their whole blocks).
+    pub theta_bed_interval: Option<Interval>,
     /// Re_p* = u* d/ν with `u_star_bed`.
     pub particle_reynolds: f64,
     /// ⟨U⟩, the mean bulk velocity over the span (m/s).
@@ -205,7 +208,7 @@ impl LadenFriction {
 /// Write a coupled run's achieved numbers (`laden_friction`) into its file as `/achieved`, one
 /// scalar dataset each (replacing those of an earlier, shorter run of the same file).
 pub fn record_achieved(path: &Path) -> Result<LadenFriction, AnalyzeError> {
-    let friction = laden_friction(path)?;
+    let friction = laden_friction(path, None)?;
     let fail = |e: hdf5::Error| error(path, None, e.to_string());
     let file = hdf5::File::append(path).map_err(fail)?;
     if file.link_exists("achieved") {
@@ -229,7 +232,8 @@ pub fn record_achieved(path: &Path) -> Result<LadenFriction, AnalyzeError> {
 /// column up over the span (ΔU/T: zero under `BulkVelocity`, the drift of U under a fixed
 /// `PressureGradient`); the wall's total stress ⟨G⟩ h − h ΔU/T also counts the load that the
 /// grains carry down through the bed to the wall, which is not a stress on the bed. Both are returned; ρ_s, ρ_f, d, ν and g come from the scene in the file.
-pub fn laden_friction(path: &Path) -> Result<LadenFriction, AnalyzeError> {
+/// `block`: the bootstrap's block length (s), if not the rule's.
+pub fn laden_friction(path: &Path, block: Option<f64>) -> Result<LadenFriction, AnalyzeError> {
     let fail = |e: hdf5::Error| error(path, None, e.to_string());
     let file = hdf5::File::open(path).map_err(fail)?;
     let text = file.attr("scene").and_then(|a| a.read_scalar::<hdf5::types::VarLenUnicode>()).map_err(fail)?.to_string();
@@ -237,7 +241,7 @@ pub fn laden_friction(path: &Path) -> Result<LadenFriction, AnalyzeError> {
     let (Some(fluid), Some(grains)) = (scene.fluid, scene.grains.as_ref()) else {
         return Err(error(path, None, "its scene has no fluid or no grains: give --theta"));
     };
-    let (from, stationary) = statistics_span(path)?;
+    let (from, stationary, plan) = statistics_span(path, block)?;
     let gradient: Vec<f64> = file.dataset("flow/series/pressure_gradient").and_then(|d| d.read_raw()).map_err(fail)?;
     let times: Vec<f64> = file.dataset("flow/series/time").and_then(|d| d.read_raw()).map_err(fail)?;
     let first = times.partition_point(|&t| t < from);
@@ -285,7 +289,30 @@ pub fn laden_friction(path: &Path) -> Result<LadenFriction, AnalyzeError> {
     let bulk_velocity = bulk_later.iter().sum::<f64>() / bulk_later.len().max(1) as f64;
     let nu = fluid.kinematic_viscosity;
     let theta = |u: f64| crate::dimensionless::shields(u, fluid.density, grains.density, g, grains.diameter);
+    // θ of resampled blocks: the flow series' G in them (a block may hold none when it is
+    // shorter than the series' interval) and each block's change of U over its own time.
+    let theta_bed_interval = plan.and_then(|plan| {
+        let blocks: Vec<[f64; 4]> = plan
+            .ranges(&times)
+            .into_iter()
+            .map(|r| match (r.start, r.end.checked_sub(1)) {
+                (a, Some(b)) if b >= a => [gradient[r].iter().sum::<f64>(), (b + 1 - a) as f64, bulk[b] - bulk[a], times[b] - times[a]],
+                _ => [0.0; 4],
+            })
+            .collect();
+        let of = |chosen: &[usize]| {
+            let [g, n, du, dt] = chosen.iter().fold([0.0; 4], |s, &k| std::array::from_fn(|c| s[c] + blocks[k][c]));
+            let acceleration = if held || dt <= 0.0 { 0.0 } else { du / dt };
+            if n == 0.0 {
+                return f64::NAN;
+            }
+            theta((g / n * (h - bed_surface) - acceleration * h).max(0.0).sqrt())
+        };
+        let whole: Vec<usize> = (0..plan.blocks).collect();
+        percentile_interval(of(&whole), plan.resampled().map(|b| of(&b)).collect())
+    });
     Ok(LadenFriction {
+        theta_bed_interval,
         from,
         stationary,
         u_star_wall,
@@ -320,7 +347,7 @@ pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, pl
         let coupled = opened.as_ref().is_some_and(|f| f.link_exists("statistics"));
         // A run whose θ is given or stored is reported without its friction if that cannot be
         // found (too short a run); otherwise θ comes from it and its failure is the answer.
-        let friction = if coupled { Some(laden_friction(file)) } else { None };
+        let friction = if coupled { Some(laden_friction(file, block)) } else { None };
         let (theta, friction) = match (thetas.map(|t| t[k]).or(stored), friction) {
             (Some(t), f) => (t, f.and_then(Result::ok)),
             (None, Some(f)) => {
@@ -333,7 +360,10 @@ pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, pl
         // statistics it recorded as it ran (all samples, as for the others; the activity and flux
         // over the span its θ is taken over), others' from snapshots.
         let (activity, flux, skewness_u, skewness_w, w_up_down_ratio, velocities, uncertainty) = if coupled {
-            let OnlineReport { activity_fit, flux, all, moving, uncertainty, .. } = online(file, None, SeriesFrom::Stationary, block)?;
+            // Each run's own figures (activity pdf, staircase and f(α), velocity and jump-length
+            // pdfs, stationarity) go into a folder named after its file.
+            let own = plots.map(|dir| dir.join(file.file_stem().unwrap_or_default()));
+            let OnlineReport { activity_fit, flux, all, moving, uncertainty, .. } = online(file, own.as_deref(), SeriesFrom::Stationary, block)?;
             let finite = |x: f64| Some(x).filter(|x| x.is_finite());
             let (u, w, ratio) = (finite(all.skewness[0]), finite(all.skewness[2]), finite(all.up_down_ratio));
             (activity_fit, flux, u, w, ratio, Some((all, moving)), uncertainty)
@@ -592,13 +622,15 @@ fn recorded_series(file: &hdf5::File, path: &Path) -> Result<RecordedSeries, Ana
     Ok((stats, time, activity, crossings))
 }
 
-/// Where a coupled run's statistics begin, and whether the stationarity rule holds from there
-/// (`SeriesFrom::Stationary`: the end of the transient, else the second half).
-pub fn statistics_span(path: &Path) -> Result<(f64, bool), AnalyzeError> {
+/// Where a coupled run's statistics begin, whether the stationarity rule holds from there
+/// (`SeriesFrom::Stationary`: the end of the transient, else the second half), and the blocks
+/// of its bootstrap (of `block` seconds, or the rule's).
+pub fn statistics_span(path: &Path, block: Option<f64>) -> Result<(f64, bool, Option<BlockPlan>), AnalyzeError> {
     let file = hdf5::File::open(path).map_err(|e| error(path, None, e.to_string()))?;
     let (_, time, activity, crossings) = recorded_series(&file, path)?;
     let found = stationarity(&time, &activity, &crossings, &StationarityRule::default());
-    Ok((found.statistics_from(&time), found.stationary_from.is_some()))
+    let from = found.statistics_from(&time);
+    Ok((from, found.stationary_from.is_some(), BlockPlan::new(&time, &activity, from, block)))
 }
 
 fn first_time(time: &[f64]) -> f64 {
@@ -751,6 +783,8 @@ pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom, block: Option
         if let Some(f) = &flux {
             plot_flux(f, crossings, &dir.join("flux")).map_err(|m| error(dir, None, m))?;
         }
+        let lambdas: Vec<f64> = complete_jumps.iter().map(|j| j.1).collect();
+        plot_jump_lengths(&lambdas, &dir.join("jump_lengths")).map_err(|m| error(dir, None, m))?;
         let (a, m) = (&all.1, &moving.1);
         let panels = velocity_pdf_panels([&a[0], &a[1], &a[2]], [&m[0], &m[1], &m[2]], critical_velocity);
         std::fs::create_dir_all(dir).map_err(|e| error(dir, None, e.to_string()))?;
