@@ -21,8 +21,11 @@ if [ ! -f $spinup.done ]; then
   fi
   touch $spinup.done
 fi
+# A finished run leaves runs/pressure_case_<N>.done; a later call does nothing.
+[ -f runs/pressure_case_${case}.done ] && exit 0
 if [ -f runs/pressure_case_${case}.checkpoint.h5 ]; then
   $B run $here/case${case}.ron --threads 1 --resume runs/pressure_case_${case}.checkpoint.h5 >> runs/case${case}.log 2>&1
 else
   $B run $here/case${case}.ron --threads 1 > runs/case${case}.log 2>&1
 fi
+touch runs/pressure_case_${case}.done
