@@ -159,6 +159,38 @@ pub fn stationarity(time: &[f64], activity: &[f64], crossings: &[f64], rule: &St
     Stationarity { rule: *rule, stationary_from: None, span: closest }
 }
 
+/// The rule's verdict on the record cut at `end`: how the run would have been judged had it
+/// stopped there.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Verdict {
+    /// End of the record judged (s).
+    pub end: f64,
+    /// Where the transient ends, if the rule holds.
+    pub stationary_from: Option<f64>,
+    /// The largest departure of a window's mean activity, of the passing span or the closest.
+    pub largest_departure: f64,
+    /// The largest crossing departure (in √E) of the same span.
+    pub largest_crossing_departure: f64,
+}
+
+/// The verdicts on the record cut every `every` seconds, from the first end at which the rule
+/// can be tested to the record's own end (included): whether the verdict holds as the record
+/// grows, or turns with each burst.
+pub fn verdicts(time: &[f64], activity: &[f64], crossings: &[f64], rule: &StationarityRule, every: f64) -> Vec<Verdict> {
+    let (Some(&t_first), Some(&t_end)) = (time.first(), time.last()) else {
+        return Vec::new();
+    };
+    let shortest = t_first + rule.windows as f64 * rule.min_window;
+    let ends = (0..).map(|k| shortest + k as f64 * every).take_while(|&e| e < t_end).chain([t_end]);
+    ends.filter_map(|end| {
+        let n = time.partition_point(|&t| t <= end);
+        let found = stationarity(&time[..n], &activity[..n], &crossings[..n], rule);
+        let span = found.span?;
+        Some(Verdict { end, stationary_from: found.stationary_from, largest_departure: span.largest_departure, largest_crossing_departure: span.largest_crossing_departure })
+    })
+    .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -209,6 +241,23 @@ mod tests {
         // Too short for four windows of 1 s: nothing to test.
         let (t, a, c) = run(3.5, 8.0, 8.0, 1.0, 5.0);
         assert_eq!(stationarity(&t, &a, &c, &StationarityRule::default()).span, None);
+    }
+
+    #[test]
+    fn the_verdicts_follow_the_record_as_it_grows() {
+        // The relaxing run of the first test: judged at short ends the decay fills the span;
+        // from some end on the rule holds, and at the full record it is the verdict above.
+        let (time, activity, crossings) = run(12.0, 40.0, 8.0, 1.0, 20.0);
+        let rule = StationarityRule::default();
+        let history = verdicts(&time, &activity, &crossings, &rule, 1.0);
+        let ends: Vec<f64> = history.iter().map(|v| v.end).collect();
+        assert_eq!(ends.len(), 9, "{ends:?}");
+        assert!((ends[0] - 4.001).abs() < 1e-9 && ends[8] == 12.0, "{ends:?}");
+        assert_eq!(history[0].stationary_from, None, "at 4 s the decay is in every span");
+        let last = history.last().unwrap();
+        let whole = stationarity(&time, &activity, &crossings, &rule);
+        assert_eq!((last.stationary_from, last.largest_departure), (whole.stationary_from, whole.span.unwrap().largest_departure));
+        assert!(history.iter().any(|v| v.stationary_from.is_none()) && last.stationary_from.is_some());
     }
 
     #[test]

@@ -387,6 +387,7 @@ pub(super) fn plot_flow(r: &FlowReport, dir: &Path) -> Result<(), String> {
 /// and the cumulative crossings S(t): where a person sees whether a run has settled.
 pub fn plot_stationarity(
     found: &crate::analysis::stationarity::Stationarity,
+    history: &[crate::analysis::stationarity::Verdict],
     time: &[f64],
     activity: &[f64],
     crossings: &[f64],
@@ -438,7 +439,27 @@ pub fn plot_stationarity(
             markers,
             ..Default::default()
         },
+        verdict_chart(found, history),
     ];
     prepare(stem.parent().unwrap_or(Path::new(".")))?;
     render(&panels, stem)
+}
+
+/// The rule's verdict on the record cut at each end: the largest window departure of the
+/// passing (or closest) span, marked where the rule holds, against the tolerance.
+fn verdict_chart(found: &crate::analysis::stationarity::Stationarity, history: &[crate::analysis::stationarity::Verdict]) -> Chart {
+    let points = |holds: bool| history.iter().filter(|v| v.stationary_from.is_some() == holds).map(|v| (v.end, 100.0 * v.largest_departure)).collect();
+    let tolerance = 100.0 * found.rule.tolerance;
+    let ends = (history.first().map_or(0.0, |v| v.end), history.last().map_or(1.0, |v| v.end));
+    Chart {
+        title: "The rule's verdict as the record grows".into(),
+        x_label: "end of the record judged (s)".into(),
+        y_label: "largest window departure (%)".into(),
+        curves: vec![
+            Curve::new("stationary", points(true), Style::Points),
+            Curve::new("not stationary", points(false), Style::Points),
+            Curve::new(format!("±{tolerance:.0} %"), vec![(ends.0, tolerance), (ends.1, tolerance)], Style::Line),
+        ],
+        ..Default::default()
+    }
 }

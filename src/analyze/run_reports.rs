@@ -5,7 +5,7 @@ use super::figures::*;
 use super::inputs::*;
 use super::reports::*;
 use crate::analysis::flux::Partition;
-use crate::analysis::stationarity::{stationarity, Stationarity, StationarityRule};
+use crate::analysis::stationarity::{stationarity, verdicts, Stationarity, StationarityRule, Verdict};
 use crate::analysis::stats::Histogram;
 use crate::analysis::bootstrap::{percentile_interval, BlockPlan, Interval};
 use crate::analysis::trajectories::Trajectories;
@@ -581,6 +581,8 @@ pub struct OnlineReport {
     /// Whether, and from when, the activity and the crossings are stationary (issue 14's rule,
     /// `analysis::stationarity`), over the whole record.
     pub stationarity: Stationarity,
+    /// The rule's verdict on the record cut every `VERDICT_EVERY` seconds, to its end.
+    pub stationarity_history: Vec<Verdict>,
     /// The time (s) from which the series statistics above (activity, its fit, crossings, flux)
     /// are taken; the velocity statistics and the jumps cover the whole record.
     pub series_from: f64,
@@ -724,6 +726,9 @@ fn snapshot_velocities(file: &hdf5::File, path: &Path, from: f64, critical_veloc
     Ok(found)
 }
 
+/// How often (s of record) `analyze online` judges the record cut short.
+pub const VERDICT_EVERY: f64 = 1.0;
+
 /// Read `/statistics` and `/flow/control_plane` of a coupled run file.
 /// `block`: the bootstrap's block length (s), if not the rule's (`analysis::bootstrap`).
 pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom, block: Option<f64>) -> Result<OnlineReport, AnalyzeError> {
@@ -732,6 +737,7 @@ pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom, block: Option
     let (stats, time, activity, crossings) = recorded_series(&file, path)?;
     let critical_velocity: f64 = stats.attr("critical_velocity").and_then(|a| a.read_scalar()).map_err(fail)?;
     let stationarity = stationarity(&time, &activity, &crossings, &StationarityRule::default());
+    let history = verdicts(&time, &activity, &crossings, &StationarityRule::default(), VERDICT_EVERY);
     let series_from = match from {
         SeriesFrom::Start => first_time(&time),
         SeriesFrom::Time(t) => t,
@@ -776,7 +782,7 @@ pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom, block: Option
         span_uncertainty(&plan, &series)
     });
     if let Some(dir) = plots {
-        plot_stationarity(&stationarity, &time, activity_all, crossings_all, &dir.join("stationarity")).map_err(|m| error(dir, None, m))?;
+        plot_stationarity(&stationarity, &history, &time, activity_all, crossings_all, &dir.join("stationarity")).map_err(|m| error(dir, None, m))?;
         if let Some(a) = &activity_fit {
             plot_activity(a, &dir.join("activity")).map_err(|m| error(dir, None, m))?;
         }
@@ -808,6 +814,7 @@ pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom, block: Option
         censored_right: count(2),
         single_sample: count(3),
         stationarity,
+        stationarity_history: history,
         series_from,
         uncertainty,
     })
@@ -872,7 +879,24 @@ pub fn online_text(r: &OnlineReport) -> String {
     if let Some(u) = &r.uncertainty {
         s += &uncertainty_text(u);
     }
-    s + &stationarity_text(&r.stationarity)
+    s + &stationarity_text(&r.stationarity) + &history_text(&r.stationarity_history)
+}
+
+/// How the verdict went as the record grew.
+fn history_text(history: &[Verdict]) -> String {
+    let holds = history.iter().filter(|v| v.stationary_from.is_some()).count();
+    if history.is_empty() {
+        return String::new();
+    }
+    // The last end from which the verdict has held at every end since.
+    let steady = history.iter().rev().take_while(|v| v.stationary_from.is_some()).last().map(|v| v.end);
+    format!(
+        "judged every {VERDICT_EVERY} s of record from {:.1} s to {:.1} s: stationary at {holds} of {} ends{}\n",
+        history[0].end,
+        history[history.len() - 1].end,
+        history.len(),
+        steady.map(|t| format!(", and at every end since {t:.1} s")).unwrap_or_default()
+    )
 }
 
 /// The block-bootstrap intervals, one statistic a line.
