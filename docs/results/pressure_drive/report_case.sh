@@ -22,7 +22,7 @@ $B analyze online $copy --from stationary --json > $tmp/online.json
 python3 - "$tmp/online.json" "$out/windows.json" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))
-json.dump({"series_from": r["series_from"], "stationarity": r["stationarity"], "uncertainty": r["uncertainty"]}, open(sys.argv[2], "w"), indent=1)
+json.dump({k: r[k] for k in ["series_from", "stationarity", "stationarity_history", "uncertainty"]}, open(sys.argv[2], "w"), indent=1)
 PY
 sed -i "s|$copy|$run|g" $out/sweep.json $out/sweep.txt $out/online.txt $out/report.md
 find $out -name '*.svg' -delete
