@@ -404,7 +404,8 @@ fn analyze_sweep_reads_coupled_runs() {
         let friction = row.friction.expect("a coupled run's u* both ways");
         let stats_times: Vec<f64> = file.dataset("statistics/time").unwrap().read_raw().unwrap();
         assert_eq!((friction.from, friction.stationary), (stats_times[stats_times.len() / 2], false));
-        let online = bedload::analyze::online(std::path::Path::new(&row.file), None, bedload::analyze::SeriesFrom::Stationary, None).unwrap();
+        let online =
+            bedload::analyze::online(std::path::Path::new(&row.file), None, bedload::analyze::SeriesFrom::Stationary, None).unwrap();
         assert_eq!(online.series_from, friction.from);
         let later = &g[flow_times.partition_point(|&t| t < friction.from)..];
         assert!(later.len() > 2 && later.len() < g.len() - 2, "{} of {}", later.len(), g.len());

@@ -91,11 +91,8 @@ impl BlockPlan {
         let wanted = length.or_else(|| tau.is_finite().then_some(BLOCK_TAUS * tau))?;
         // A sample at the span's end belongs to the last block, not one of its own.
         let whole = |l: f64| ((span + 0.5 * dt) / l).floor() as usize;
-        let (length, short_blocks) = if length.is_none() && whole(wanted) < MIN_BLOCKS {
-            ((span + 0.5 * dt) / MIN_BLOCKS as f64, true)
-        } else {
-            (wanted, false)
-        };
+        let (length, short_blocks) =
+            if length.is_none() && whole(wanted) < MIN_BLOCKS { ((span + 0.5 * dt) / MIN_BLOCKS as f64, true) } else { (wanted, false) };
         let blocks = whole(length);
         (blocks >= 2).then_some(BlockPlan { start, length, blocks, autocorrelation_time: tau, short_blocks, resamples: RESAMPLES })
     }

@@ -186,7 +186,12 @@ pub fn verdicts(time: &[f64], activity: &[f64], crossings: &[f64], rule: &Statio
         let n = time.partition_point(|&t| t <= end);
         let found = stationarity(&time[..n], &activity[..n], &crossings[..n], rule);
         let span = found.span?;
-        Some(Verdict { end, stationary_from: found.stationary_from, largest_departure: span.largest_departure, largest_crossing_departure: span.largest_crossing_departure })
+        Some(Verdict {
+            end,
+            stationary_from: found.stationary_from,
+            largest_departure: span.largest_departure,
+            largest_crossing_departure: span.largest_crossing_departure,
+        })
     })
     .collect()
 }

@@ -3,8 +3,8 @@
 use super::reports::*;
 use super::run_reports::*;
 use super::uncertainty::{SpanUncertainty, VelocityIntervals};
-use crate::analysis::bootstrap::Interval;
 use super::{shown, shown_list};
+use crate::analysis::bootstrap::Interval;
 use crate::analysis::special::ln_gamma;
 use crate::analysis::stats::Histogram;
 use crate::plots::{render, Chart, Curve, Style};
@@ -287,16 +287,23 @@ pub(super) fn plot_sweep(r: &SweepReport, dir: &Path) -> Result<(), String> {
         vec![a, abar, m, mbar]
     };
     let components = ["u", "v", "w"];
-    let mut velocity_panels: Vec<Chart> = (0..3)
-        .map(|c| panel(&format!("skewness of {}", components[c]), "g1", both(&|p| p.skewness[c], &|v| v.skewness[c])))
-        .collect();
+    let mut velocity_panels: Vec<Chart> =
+        (0..3).map(|c| panel(&format!("skewness of {}", components[c]), "g1", both(&|p| p.skewness[c], &|v| v.skewness[c]))).collect();
     velocity_panels.push(panel("P(w ≥ 0) / P(w < 0)", "ratio", both(&|p| p.up_down_ratio, &|v| v.up_down_ratio)));
     render(&velocity_panels, &dir.join("sweep_velocities"))?;
     render(
         &[
             panel("box-counting dimension of the flux", "D0", quantity("D0", &|row| row.d0, &|u| u.d0).into()),
-            panel("mean activity", "moving grains", quantity("", &|row| row.uncertainty.as_ref()?.mean_activity.map(|i| i.estimate), &|u| u.mean_activity).into()),
-            panel("crossing rate", "grains/s", quantity("", &|row| row.uncertainty.as_ref()?.crossing_rate.map(|i| i.estimate), &|u| u.crossing_rate).into()),
+            panel(
+                "mean activity",
+                "moving grains",
+                quantity("", &|row| row.uncertainty.as_ref()?.mean_activity.map(|i| i.estimate), &|u| u.mean_activity).into(),
+            ),
+            panel(
+                "crossing rate",
+                "grains/s",
+                quantity("", &|row| row.uncertainty.as_ref()?.crossing_rate.map(|i| i.estimate), &|u| u.crossing_rate).into(),
+            ),
         ],
         &dir.join("sweep_flux"),
     )?;
@@ -323,14 +330,18 @@ fn sweep_markdown(r: &SweepReport) -> String {
     );
     for row in &r.runs {
         let u = row.uncertainty.as_ref();
-        let (from, stationary) = row.friction.map_or(("–".to_string(), "–"), |f| (format!("{:.2}", f.from), if f.stationary { "yes" } else { "no" }));
+        let (from, stationary) =
+            row.friction.map_or(("–".to_string(), "–"), |f| (format!("{:.2}", f.from), if f.stationary { "yes" } else { "no" }));
         let moving = |pick: &dyn Fn(&OnlinePopulation) -> f64, interval: &dyn Fn(&VelocityIntervals) -> Option<Interval>| {
             with_interval(row.moving.as_ref().map(pick), u.and_then(|u| interval(u.moving.as_ref()?)))
         };
         let _ = writeln!(
             md,
             "| {} | {from} | {stationary} | {} | {} | {} | {} | {} | {} | {} |",
-            with_interval(Some(row.theta), row.friction.and_then(|f| f.theta_bed_interval).filter(|_| row.friction.is_some_and(|f| f.theta_bed == row.theta))),
+            with_interval(
+                Some(row.theta),
+                row.friction.and_then(|f| f.theta_bed_interval).filter(|_| row.friction.is_some_and(|f| f.theta_bed == row.theta))
+            ),
             with_interval(row.k, u.and_then(|u| u.gamma_k)),
             with_interval(row.beta, u.and_then(|u| u.gamma_beta)),
             with_interval(row.d0, u.and_then(|u| u.d0)),
@@ -448,7 +459,9 @@ pub fn plot_stationarity(
 /// The rule's verdict on the record cut at each end: the largest window departure of the
 /// passing (or closest) span, marked where the rule holds, against the tolerance.
 fn verdict_chart(found: &crate::analysis::stationarity::Stationarity, history: &[crate::analysis::stationarity::Verdict]) -> Chart {
-    let points = |holds: bool| history.iter().filter(|v| v.stationary_from.is_some() == holds).map(|v| (v.end, 100.0 * v.largest_departure)).collect();
+    let points = |holds: bool| {
+        history.iter().filter(|v| v.stationary_from.is_some() == holds).map(|v| (v.end, 100.0 * v.largest_departure)).collect()
+    };
     let tolerance = 100.0 * found.rule.tolerance;
     let ends = (history.first().map_or(0.0, |v| v.end), history.last().map_or(1.0, |v| v.end));
     Chart {

@@ -4,12 +4,12 @@
 use super::figures::*;
 use super::inputs::*;
 use super::reports::*;
+use super::uncertainty::*;
+use crate::analysis::bootstrap::{percentile_interval, BlockPlan, Interval};
 use crate::analysis::flux::Partition;
 use crate::analysis::stationarity::{stationarity, verdicts, Stationarity, StationarityRule, Verdict};
 use crate::analysis::stats::Histogram;
-use crate::analysis::bootstrap::{percentile_interval, BlockPlan, Interval};
 use crate::analysis::trajectories::Trajectories;
-use super::uncertainty::*;
 use crate::plots::render;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -330,7 +330,13 @@ pub fn laden_friction(path: &Path, block: Option<f64>) -> Result<LadenFriction, 
 
 /// `analyze sweep` over run files, with θ given or read from each.
 /// `block`: the bootstrap's block length (s), if not the rule's.
-pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, plots: Option<&Path>, block: Option<f64>) -> Result<SweepReport, AnalyzeError> {
+pub fn sweep(
+    files: &[std::path::PathBuf],
+    thetas: Option<&[f64]>,
+    v_cr: f64,
+    plots: Option<&Path>,
+    block: Option<f64>,
+) -> Result<SweepReport, AnalyzeError> {
     if let Some(t) = thetas {
         if t.len() != files.len() {
             return Err(AnalyzeError {
@@ -363,7 +369,8 @@ pub fn sweep(files: &[std::path::PathBuf], thetas: Option<&[f64]>, v_cr: f64, pl
             // Each run's own figures (activity pdf, staircase and f(α), velocity and jump-length
             // pdfs, stationarity) go into a folder named after its file.
             let own = plots.map(|dir| dir.join(file.file_stem().unwrap_or_default()));
-            let OnlineReport { activity_fit, flux, all, moving, uncertainty, .. } = online(file, own.as_deref(), SeriesFrom::Stationary, block)?;
+            let OnlineReport { activity_fit, flux, all, moving, uncertainty, .. } =
+                online(file, own.as_deref(), SeriesFrom::Stationary, block)?;
             let finite = |x: f64| Some(x).filter(|x| x.is_finite());
             let (u, w, ratio) = (finite(all.skewness[0]), finite(all.skewness[2]), finite(all.up_down_ratio));
             (activity_fit, flux, u, w, ratio, Some((all, moving)), uncertainty)
@@ -689,7 +696,13 @@ struct SnapshotVelocities {
     per_block: (Vec<VelocitySums>, Vec<VelocitySums>),
 }
 
-fn snapshot_velocities(file: &hdf5::File, path: &Path, from: f64, critical_velocity: f64, plan: Option<&BlockPlan>) -> Result<SnapshotVelocities, AnalyzeError> {
+fn snapshot_velocities(
+    file: &hdf5::File,
+    path: &Path,
+    from: f64,
+    critical_velocity: f64,
+    plan: Option<&BlockPlan>,
+) -> Result<SnapshotVelocities, AnalyzeError> {
     let fail = |e: hdf5::Error| error(path, None, e.to_string());
     let blocks = plan.map_or(0, |p| p.blocks);
     let mut found = SnapshotVelocities {
@@ -782,7 +795,8 @@ pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom, block: Option
         span_uncertainty(&plan, &series)
     });
     if let Some(dir) = plots {
-        plot_stationarity(&stationarity, &history, &time, activity_all, crossings_all, &dir.join("stationarity")).map_err(|m| error(dir, None, m))?;
+        plot_stationarity(&stationarity, &history, &time, activity_all, crossings_all, &dir.join("stationarity"))
+            .map_err(|m| error(dir, None, m))?;
         if let Some(a) = &activity_fit {
             plot_activity(a, &dir.join("activity")).map_err(|m| error(dir, None, m))?;
         }
@@ -809,7 +823,8 @@ pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom, block: Option
         moving: moving.0,
         velocity_source,
         jumps: complete_jumps.len(),
-        mean_jump_length: (!complete_jumps.is_empty()).then(|| complete_jumps.iter().map(|j| j.1).sum::<f64>() / complete_jumps.len() as f64),
+        mean_jump_length: (!complete_jumps.is_empty())
+            .then(|| complete_jumps.iter().map(|j| j.1).sum::<f64>() / complete_jumps.len() as f64),
         censored_left: count(1),
         censored_right: count(2),
         single_sample: count(3),

@@ -104,10 +104,10 @@ pub fn span_uncertainty(plan: &BlockPlan, series: &SpanSeries) -> SpanUncertaint
         let [i] = intervals(&whole, &resamples, &|b| [stat(b)]);
         i
     };
-    let gather = |values: &[f64], blocks: &[usize]| -> Vec<f64> { blocks.iter().flat_map(|&b| values[ranges[b].clone()].iter().copied()).collect() };
-    let [gamma_k, gamma_beta] = intervals(&whole, &resamples, &|b| {
-        fit_gamma(&gather(series.activity, b)).map_or([f64::NAN; 2], |g| [g.k, g.beta])
-    });
+    let gather =
+        |values: &[f64], blocks: &[usize]| -> Vec<f64> { blocks.iter().flat_map(|&b| values[ranges[b].clone()].iter().copied()).collect() };
+    let [gamma_k, gamma_beta] =
+        intervals(&whole, &resamples, &|b| fit_gamma(&gather(series.activity, b)).map_or([f64::NAN; 2], |g| [g.k, g.beta]));
     let d0 = |blocks: &[usize]| {
         let s = gather(series.crossings, blocks);
         if s.len() < 32 {

@@ -235,7 +235,10 @@ pub enum Analyze {
 
 /// `--block`: a length of time, > 0.
 fn parse_positive_seconds(text: &str) -> Result<f64, String> {
-    text.parse::<f64>().ok().filter(|t| t.is_finite() && *t > 0.0).ok_or_else(|| format!("{text:?} is not a length of time in seconds (> 0)"))
+    text.parse::<f64>()
+        .ok()
+        .filter(|t| t.is_finite() && *t > 0.0)
+        .ok_or_else(|| format!("{text:?} is not a length of time in seconds (> 0)"))
 }
 
 /// `--from` of `analyze online`: seconds, or `stationary`.
