@@ -5,7 +5,7 @@ use super::figures::*;
 use super::inputs::*;
 use super::reports::*;
 use super::uncertainty::*;
-use crate::analysis::bootstrap::{percentile_interval, BlockPlan, Interval};
+use crate::analysis::bootstrap::{percentile_interval, BlockPlan, Interval, BLOCK_TAUS};
 use crate::analysis::flux::Partition;
 use crate::analysis::stationarity::{stationarity, verdicts, Stationarity, StationarityRule, Verdict};
 use crate::analysis::stats::Histogram;
@@ -790,7 +790,7 @@ pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom, block: Option
             activity: activity_all,
             crossings: crossings_all,
             velocities: per_block.then_some(snapshots.per_block),
-            jumps: complete_jumps.clone(),
+            jumps: &complete_jumps,
         };
         span_uncertainty(&plan, &series)
     });
@@ -924,7 +924,11 @@ fn uncertainty_text(u: &SpanUncertainty) -> String {
         b.start,
         b.resamples,
         b.autocorrelation_time,
-        if b.short_blocks { "; the span is too short for blocks of 5 of them, so the intervals are too narrow" } else { "" }
+        if b.short_blocks {
+            format!("; the span is too short for blocks of {BLOCK_TAUS} of them, so the intervals are too narrow")
+        } else {
+            String::new()
+        }
     );
     let line = |s: &mut String, name: &str, i: &Option<Interval>| {
         let _ = match i {

@@ -62,7 +62,7 @@ pub struct SpanSeries<'a> {
     /// Velocity sums of all and of moving samples per block (from the snapshots in it).
     pub velocities: Option<(Vec<VelocitySums>, Vec<VelocitySums>)>,
     /// (start time, λ/d) of the complete jumps.
-    pub jumps: Vec<(f64, f64)>,
+    pub jumps: &'a [(f64, f64)],
 }
 
 /// The 95 % block-bootstrap intervals of a span's statistics.
@@ -125,7 +125,7 @@ pub fn span_uncertainty(plan: &BlockPlan, series: &SpanSeries) -> SpanUncertaint
         VelocityIntervals { mean: [mu, mv, mw], skewness: [su, sv, sw], up_down_ratio: ratio }
     };
     let mut jumps_per_block = vec![(0.0, 0usize); plan.blocks];
-    for &(t, lambda) in &series.jumps {
+    for &(t, lambda) in series.jumps {
         if let Some(b) = plan.block_of(t) {
             jumps_per_block[b].0 += lambda;
             jumps_per_block[b].1 += 1;
