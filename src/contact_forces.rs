@@ -512,11 +512,44 @@ fn touching(d: DVec3, reach: f64) -> Option<(DVec3, f64)> {
 }
 
 /// Mark every sleeping grain that has an awake grain among its neighbours (either side of the
-/// half list) as disturbed; the others are skipped by the contact pass. The `awake` grains are
-/// marked too, and every marked grain is listed in `marked`, ascending: the grains the contact
-/// pass evaluates. The marks of the last call, listed in `marked`, are cleared first. Serial:
-/// it visits only the awake grains' rows and the sleepers' reverse slots that point at them.
-pub fn mark_disturbed(lists: &NeighbourLists, awake: &[u32], disturbed: &mut [bool], marked: &mut Vec<u32>) {
+/// half list) as disturbed; the others are skipped by the contact pass. The `awake` grains
+/// (ascending) are marked too, and every marked grain is listed in `marked`, ascending: the
+/// grains the contact pass evaluates. With few grains awake it visits only their rows and the
+/// sleepers' reverse slots that point at them, after clearing the marks of the last call
+/// (listed in `marked`), and sorts; with one grain in `DENSE_MARKING` awake or more, one pass
+/// over every row is cheaper, and lists the marked grains in order. `awake_flags` is scratch,
+/// kept allocated. Both ways mark the same grains.
+pub fn mark_disturbed(lists: &NeighbourLists, awake: &[u32], awake_flags: &mut Vec<bool>, disturbed: &mut [bool], marked: &mut Vec<u32>) {
+    if awake.len() * DENSE_MARKING >= disturbed.len() {
+        mark_every_row(lists, awake, awake_flags, disturbed, marked);
+    } else {
+        mark_from_awake(lists, awake, disturbed, marked);
+    }
+}
+
+/// `mark_disturbed` by one pass over every row.
+fn mark_every_row(lists: &NeighbourLists, awake: &[u32], awake_flags: &mut Vec<bool>, disturbed: &mut [bool], marked: &mut Vec<u32>) {
+    let (rows, n) = (&lists.grains, disturbed.len());
+    awake_flags.clear();
+    awake_flags.resize(n, false);
+    for &a in awake {
+        awake_flags[a as usize] = true;
+    }
+    disturbed.copy_from_slice(awake_flags);
+    for i in 0..n {
+        let row = &rows.index[rows.start[i] as usize..rows.start[i + 1] as usize];
+        if awake_flags[i] {
+            row.iter().for_each(|&j| disturbed[j as usize] = true);
+        } else if row.iter().any(|&j| awake_flags[j as usize]) {
+            disturbed[i] = true;
+        }
+    }
+    marked.clear();
+    marked.extend((0..n as u32).filter(|&i| disturbed[i as usize]));
+}
+
+/// `mark_disturbed` from the awake grains' rows and reverse slots.
+fn mark_from_awake(lists: &NeighbourLists, awake: &[u32], disturbed: &mut [bool], marked: &mut Vec<u32>) {
     for &j in marked.iter() {
         disturbed[j as usize] = false;
     }
@@ -539,4 +572,46 @@ pub fn mark_disturbed(lists: &NeighbourLists, awake: &[u32], disturbed: &mut [bo
         }
     }
     marked.sort_unstable();
+}
+
+/// `mark_disturbed` passes over every row when at least one grain in this many is awake.
+pub const DENSE_MARKING: usize = 4;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+
+    /// Both ways of marking mark the same grains, and list them in the same order, for any
+    /// share of grains awake and whichever way the last call took.
+    #[test]
+    fn marking_every_row_marks_what_marking_from_the_awake_grains_does() {
+        let (n, radius) = (600, 0.5e-3);
+        let periodic = PeriodicBox { lx: 0.02, ly: 0.01, lz: 0.01 };
+        let mut rng = SplitMix64::new(7);
+        let positions: Vec<DVec3> =
+            (0..n).map(|_| DVec3::new(rng.uniform() * periodic.lx, rng.uniform() * periodic.ly, 12.0 * radius * rng.uniform())).collect();
+        let radii = vec![radius; n];
+        let bed = BedGeometry::default();
+        let mut lists = NeighbourLists::new(n, radius, radius, 0.4 * radius, &bed);
+        lists.rebuild(&positions, &radii, &periodic, &bed).expect("lists");
+        assert!(lists.grains.index.len() > n, "a dense enough packing: {} pairs", lists.grains.index.len());
+        let (mut flags, mut dense, mut sparse) = (Vec::new(), vec![false; n], vec![false; n]);
+        let (mut dense_marked, mut sparse_marked) = (Vec::new(), Vec::new());
+        for share in [0.0, 0.02, 0.1, 0.3, 0.02, 0.6, 1.0, 0.05] {
+            let awake: Vec<u32> = (0..n as u32).filter(|_| rng.uniform() < share).collect();
+            mark_every_row(&lists, &awake, &mut flags, &mut dense, &mut dense_marked);
+            mark_from_awake(&lists, &awake, &mut sparse, &mut sparse_marked);
+            assert_eq!(dense, sparse, "share {share}");
+            assert_eq!(dense_marked, sparse_marked, "share {share}");
+            let expected = (0..n).filter(|&i| dense[i]).count();
+            assert!(
+                expected >= awake.len() && (share == 0.0 || share == 1.0 || expected > awake.len()),
+                "share {share}: {expected} marked"
+            );
+            // The next call starts from the other one's marks.
+            std::mem::swap(&mut dense, &mut sparse);
+            std::mem::swap(&mut dense_marked, &mut sparse_marked);
+        }
+    }
 }

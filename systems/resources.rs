@@ -80,6 +80,8 @@ pub struct QuiescenceState {
     pub disturbed: Vec<bool>,
     /// The awake slots, ascending (kept allocated).
     pub awake: Vec<u32>,
+    /// Scratch of `mark_disturbed`, kept allocated.
+    pub awake_flags: Vec<bool>,
     /// The awake slots and those marked in `disturbed`, ascending (kept allocated from substep
     /// to substep): the grains whose contacts are evaluated when not `full`.
     pub marked: Vec<u32>,

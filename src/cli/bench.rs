@@ -102,10 +102,12 @@ pub fn run(scene_path: &Path, steps: u64, warm_up: u64, threads: &[usize]) -> Ex
         let rate = grains as f64 * steps as f64 / seconds;
         let contacts = sim.contact_state().stats.contacts;
         println!(
-            "  {n} thread(s): {grains} grains × {steps} steps in {seconds:.3} s = {:.3e} particle-steps/s ({:.3e} per thread); {:.2} contacts per grain, {} neighbour builds",
+            "  {n} thread(s): {grains} grains × {steps} steps in {seconds:.3} s = {:.3e} particle-steps/s ({:.3e} per thread); {:.2} contacts per grain ({:.2} grain and {:.2} bed candidates listed per grain), {} neighbour builds",
             rate,
             rate / (n * ranks.size) as f64,
             2.0 * contacts as f64 / grains as f64,
+            sim.contact_state().lists.grains.index.len() as f64 / grains as f64,
+            sim.contact_state().lists.bed.index.len() as f64 / grains as f64,
             sim.contact_state().lists.builds
         );
         if sim.world.contains_resource::<QuiescenceState>() {

@@ -86,6 +86,7 @@ impl Plugin for DemPlugin {
                 asleep: vec![false; n],
                 disturbed: vec![false; n],
                 awake: Vec::new(),
+                awake_flags: Vec::new(),
                 marked: Vec::new(),
                 fixed_forces: vec![DVec3::ZERO; n],
                 fixed_torques: vec![DVec3::ZERO; n],
