@@ -538,3 +538,29 @@ fn theta_under_a_fixed_gradient_counts_the_column_speeding_up() {
     let bed = 3e-3 * (0.01 - f.bed_surface) - (3e-3 - f.u_star_wall.powi(2) / 0.01) * 0.01;
     assert!((f.u_star_bed.powi(2) / bed - 1.0).abs() < 1e-9, "{f:?}");
 }
+
+/// A run file whose series disagree in length (cut short in an odd way, or written by a
+/// failing run) gets a clear error naming both series, not a panic: from θ's reading (as at
+/// the close of a run) and from the statistics' reading.
+#[test]
+fn series_of_different_lengths_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("scenes/coupled_tiny.ron").unwrap().replace("duration: 0.02,", "duration: 0.004,");
+    let path = dir.path().join("tiny.h5");
+    run_into(&text, &path, 0.004);
+    assert!(bedload::analyze::laden_friction(&path, None).is_ok());
+    let shorten = |name: &str| {
+        let file = hdf5::File::open_rw(&path).unwrap();
+        let d = file.dataset(name).unwrap();
+        d.resize(d.size() - 1).unwrap();
+    };
+    shorten("flow/series/bulk_velocity");
+    let e = bedload::analyze::laden_friction(&path, None).unwrap_err().to_string();
+    assert!(e.contains("flow/series/bulk_velocity has") && e.contains("but flow/series/time has"), "{e}");
+    shorten("statistics/activity");
+    let Err(e) = bedload::analyze::online(&path, None, bedload::analyze::SeriesFrom::Stationary, None) else {
+        panic!("statistics of uneven series read");
+    };
+    let e = e.to_string();
+    assert!(e.contains("statistics/activity has") && e.contains("statistics/time has"), "{e}");
+}

@@ -242,8 +242,7 @@ pub fn laden_friction(path: &Path, block: Option<f64>) -> Result<LadenFriction, 
         return Err(error(path, None, "its scene has no fluid or no grains: give --theta"));
     };
     let (from, stationary, plan) = statistics_span(path, block)?;
-    let gradient: Vec<f64> = file.dataset("flow/series/pressure_gradient").and_then(|d| d.read_raw()).map_err(fail)?;
-    let times: Vec<f64> = file.dataset("flow/series/time").and_then(|d| d.read_raw()).map_err(fail)?;
+    let [times, gradient, bulk] = series_columns(&file, path, "flow/series", ["time", "pressure_gradient", "bulk_velocity"])?;
     let first = times.partition_point(|&t| t < from);
     let later = &gradient[first..];
     if later.is_empty() {
@@ -275,7 +274,6 @@ pub fn laden_friction(path: &Path, block: Option<f64>) -> Result<LadenFriction, 
     }
     let bed_surface = surfaces.iter().sum::<f64>() / surfaces.len() as f64;
     let g = (scene.gravity.0.powi(2) + scene.gravity.1.powi(2) + scene.gravity.2.powi(2)).sqrt();
-    let bulk: Vec<f64> = file.dataset("flow/series/bulk_velocity").and_then(|d| d.read_raw()).map_err(fail)?;
     // The column's momentum over the span: h dU/dt = G h − τ/ρ_f, so a flow still speeding up
     // under a fixed gradient puts less than ⟨G⟩ h on the wall; held at U, it has ΔU = 0 (not
     // its round-off). The change of U is taken as all above the bed, where the flow is.
@@ -461,8 +459,7 @@ pub fn flow(path: &Path, plots: Option<&Path>) -> Result<FlowReport, AnalyzeErro
     if samples < 1.0 {
         return Err(error(path, None, "the run averaged no profiles (statistics_from after its end?)"));
     }
-    let series = flow.group("series").map_err(fail)?;
-    let (time, shear, bulk) = (read(&series, "time")?, read(&series, "wall_shear")?, read(&series, "bulk_velocity")?);
+    let [time, shear, bulk] = series_columns(&file, path, "flow/series", ["time", "wall_shear", "bulk_velocity"])?;
     let window: Vec<usize> = (0..time.len()).filter(|&k| time[k] >= from && time[k] <= to).collect();
     if window.is_empty() {
         return Err(error(path, None, format!("no series rows within the profiles' window {from}..{to} s")));
@@ -628,7 +625,41 @@ fn recorded_series(file: &hdf5::File, path: &Path) -> Result<RecordedSeries, Ana
     };
     let activity = counts(stats.dataset("activity"))?;
     let crossings = counts(file.dataset("flow/control_plane/crossings"))?;
+    for (name, column) in [("statistics/activity", &activity), ("flow/control_plane/crossings", &crossings)] {
+        if column.len() != time.len() {
+            return Err(uneven(path, name, column.len(), "statistics/time", time.len()));
+        }
+    }
     Ok((stats, time, activity, crossings))
+}
+
+/// Columns of one series group, row for row: an error, not a panic, where a file holds them
+/// with different lengths.
+fn series_columns<const N: usize>(file: &hdf5::File, path: &Path, group: &str, names: [&str; N]) -> Result<[Vec<f64>; N], AnalyzeError> {
+    let fail = |e: hdf5::Error| error(path, None, e.to_string());
+    let g = file.group(group).map_err(fail)?;
+    let columns: [Vec<f64>; N] = names
+        .iter()
+        .map(|n| g.dataset(n).and_then(|d| d.read_raw::<f64>()).map_err(fail))
+        .collect::<Result<Vec<_>, _>>()?
+        .try_into()
+        .expect("N columns");
+    for k in 1..N {
+        if columns[k].len() != columns[0].len() {
+            return Err(uneven(
+                path,
+                &format!("{group}/{}", names[k]),
+                columns[k].len(),
+                &format!("{group}/{}", names[0]),
+                columns[0].len(),
+            ));
+        }
+    }
+    Ok(columns)
+}
+
+fn uneven(path: &Path, name: &str, rows: usize, other: &str, other_rows: usize) -> AnalyzeError {
+    error(path, None, format!("{name} has {rows} rows but {other} has {other_rows}: the series disagree, so the file was cut short or written by a failing run"))
 }
 
 /// Where a coupled run's statistics begin, whether the stationarity rule holds from there
