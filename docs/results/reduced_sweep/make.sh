@@ -1,0 +1,36 @@
+#!/bin/bash
+# Issue 14, part 4: the sweep over the reduced cases that have a run file in runs/, from copies
+# (a run may be writing its file), named as the runs so that the table and figures carry the cases:
+#   bash docs/results/reduced_sweep/make.sh [BEDLOAD]
+# Writes docs/results/reduced_sweep/: sweep.json (`analyze sweep --json`), sweep.txt, report.md,
+# the sweep's PNG figures and each run's own under <run>/ (the SVGs are left out of the
+# repository; the same command makes them), and cases.txt: which cases it found, and how far
+# each had run.
+set -euo pipefail
+B=${1:-bedload}
+out=docs/results/reduced_sweep
+tmp=$(mktemp -d)
+copies=()
+: > $tmp/cases.txt
+for case in 0A 0B 1 2 3 4 5 6; do
+  run=runs/pressure_case_${case}.h5
+  if [ -f $run ]; then
+    cp $run $tmp/
+    copies+=($tmp/pressure_case_${case}.h5)
+    python3 - $tmp/pressure_case_${case}.h5 $case >> $tmp/cases.txt <<'PY'
+import h5py, sys
+f = h5py.File(sys.argv[1], "r")
+t = f["statistics/time"][-1] if len(f["statistics/time"]) else 0.0
+print(f"case {sys.argv[2]}: {t:.2f} s of 120 s recorded (status: {f.attrs['status']})")
+PY
+  else
+    echo "case $case: no run yet" >> $tmp/cases.txt
+  fi
+done
+find $out -mindepth 1 ! -name make.sh ! -name README.md -delete
+$B analyze sweep "${copies[@]}" --json > $out/sweep.json
+$B analyze sweep "${copies[@]}" --plots $out > $out/sweep.txt
+cp $tmp/cases.txt $out/cases.txt
+sed -i "s|$tmp/|runs/|g" $out/sweep.json $out/sweep.txt $out/report.md
+find $out -name '*.svg' -delete
+rm -rf $tmp
