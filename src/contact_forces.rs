@@ -571,7 +571,13 @@ fn mark_from_awake(lists: &NeighbourLists, awake: &[u32], disturbed: &mut [bool]
             mark(rows.row_of[s as usize] as usize);
         }
     }
-    marked.sort_unstable();
+    if disturbed.len() <= 16 * marked.len() {
+        // Reading the marks in order costs less than sorting the list.
+        marked.clear();
+        marked.extend((0..disturbed.len() as u32).filter(|&i| disturbed[i as usize]));
+    } else {
+        marked.sort_unstable();
+    }
 }
 
 /// `mark_disturbed` passes over every row when at least one grain in this many is awake.

@@ -112,18 +112,72 @@ pub fn gather_sleepers(
     // From the last substep's rows: those still awake or not yet settled, then the disturbed.
     let (_, mut quiescent) = grains.contiguous_iter_mut().expect("grain components are table-stored").next().expect("one table");
     let quiescent = quiescent.bypass_change_detection();
-    let ActiveRows { rows, row_of_slot, .. } = active;
+    let ActiveRows { rows, row_of_slot, merged, .. } = active;
     rows.retain(|&p| {
         let q = &mut quiescent[p as usize];
         q.idle = q.settled;
         !q.idle
     });
+    let kept = rows.len();
     for &slot in state.marked.iter().filter(|&&s| owned(s)) {
         let p = row_of_slot[slot as usize];
         quiescent[p as usize].idle = false;
         rows.push(p);
     }
-    rows.sort_unstable();
-    rows.dedup();
+    if rows[kept..].is_sorted() {
+        // Both runs ascend (the table holds slots in order): a merge, not a sort.
+        merge_ascending(rows, kept, merged);
+        std::mem::swap(rows, merged);
+    } else {
+        rows.sort_unstable();
+        rows.dedup();
+    }
     active.sparse = active.rows.len() * SPARSE_FRACTION <= grain_count || split.is_some();
+}
+
+/// `rows[..split]` and `rows[split..]`, each strictly ascending, merged into `into` (cleared
+/// first), ascending, each value once.
+fn merge_ascending(rows: &[u32], split: usize, into: &mut Vec<u32>) {
+    let (a, b) = rows.split_at(split);
+    into.clear();
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        let next = a[i].min(b[j]);
+        i += (a[i] == next) as usize;
+        j += (b[j] == next) as usize;
+        into.push(next);
+    }
+    into.extend_from_slice(&a[i..]);
+    into.extend_from_slice(&b[j..]);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::merge_ascending;
+
+    /// The merge is what a sort and dedup of both runs together gives.
+    #[test]
+    fn merging_two_ascending_runs_is_sorting_them() {
+        let mut state = 12345u64;
+        let mut next = |m: u64| {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 33) % m
+        };
+        let mut into = Vec::new();
+        for _ in 0..200 {
+            let mut run = |len: u64| -> Vec<u32> {
+                let mut v: Vec<u32> = (0..next(len)).map(|_| next(60) as u32).collect();
+                v.sort_unstable();
+                v.dedup();
+                v
+            };
+            let (a, b) = (run(30), run(30));
+            let rows: Vec<u32> = a.iter().chain(&b).copied().collect();
+            merge_ascending(&rows, a.len(), &mut into);
+            let mut expected = rows.clone();
+            expected.sort_unstable();
+            expected.dedup();
+            assert_eq!(into, expected, "{a:?} + {b:?}");
+        }
+    }
 }

@@ -118,6 +118,8 @@ pub struct ActiveRows {
     pub row_of_slot: Vec<u32>,
     /// Visit `rows` only.
     pub sparse: bool,
+    /// Scratch of `gather_sleepers`, kept allocated.
+    pub merged: Vec<u32>,
 }
 
 impl ActiveRows {
