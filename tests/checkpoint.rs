@@ -204,3 +204,45 @@ fn a_flow_only_run_resumes_bit_exactly() {
         &["/flow/fields/000002/u", "/flow/profiles/u_rms", "/flow/series/re_tau"],
     );
 }
+
+/// A checkpoint whose spectral state is grouped otherwise than this build groups it (the values
+/// would have the same count) is refused, naming the entry; one without the entry (written
+/// before it was) is read as groups of 4, as those were.
+#[test]
+fn a_checkpoint_of_another_spectral_layout_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("flow.ron");
+    std::fs::write(
+        &scene,
+        r#"Scene(
+    name: "flow",
+    domain: Domain(lx: 0.02, ly: 0.01, lz: 0.01),
+    fluid: Fluid(density: 1000, kinematic_viscosity: 1.003e-6),
+    flow: Flow(
+        grid: FlowGrid(nx: 16, ny: 16, nz: 16),
+        forcing: BulkVelocity(0.05),
+        step: Cfl(cfl: 1.0, max: 0.002),
+        initial: Laminar(perturbation: 0.01),
+    ),
+    time: TimeStepping(duration: 1.0),
+)"#,
+    )
+    .unwrap();
+    let checkpoint = dir.path().join("flow.checkpoint.h5");
+    let mut sim = Simulation::from_scene_file(&scene).unwrap();
+    sim.run_steps(3).unwrap();
+    sim.write_checkpoint(&checkpoint).unwrap();
+    let mut c = bedload::checkpoint::Checkpoint::read(&checkpoint).unwrap();
+    let key = c.integers.keys().find(|k| k.ends_with(".group_columns")).expect("the layout is recorded").clone();
+    assert_eq!(c.integers[&key], vec![4]);
+    c.integers.remove(&key);
+    c.write(&checkpoint).unwrap();
+    assert!(Simulation::resume(&scene, &checkpoint).is_ok(), "a checkpoint from before the entry");
+    c.integers.insert(key.clone(), vec![2]);
+    c.write(&checkpoint).unwrap();
+    let Err(e) = Simulation::resume(&scene, &checkpoint) else {
+        panic!("a state grouped by 2 was read as grouped by 4");
+    };
+    let e = e.to_string();
+    assert!(e.contains(&key) && e.contains("groups of 2") && e.contains("groups of 4"), "{e}");
+}

@@ -842,6 +842,7 @@ impl crate::checkpoint::Checkpointed for ChannelFlow {
         }
         c.put_floats(&format!("{prefix}.scalars"), [self.pressure_gradient, self.advection_rate, self.time, self.last_dt]);
         c.put_integers(&format!("{prefix}.step"), [self.step]);
+        c.put_integers(&format!("{prefix}.group_columns"), [GROUP as u64]);
         // The divergence the last step measured, which the series reports after it.
         c.put_floats(&format!("{prefix}.max_divergence_squared"), self.scratch.iter().map(|s| s.max_divergence_squared));
     }
@@ -850,6 +851,19 @@ impl crate::checkpoint::Checkpointed for ChannelFlow {
         let complex = |name: &str, len: usize| -> Result<Vec<Complex64>, crate::checkpoint::CheckpointError> {
             Ok(c.floats_of(name, 2 * len)?.chunks_exact(2).map(|p| Complex64::new(p[0], p[1])).collect())
         };
+        // The state is stored as held, by groups of GROUP k_x columns. Another grouping has the
+        // same count of values (the padding rounds the columns alike) and would be read wrongly.
+        // Checkpoints from before this entry hold groups of 4.
+        let name = format!("{prefix}.group_columns");
+        let written = if c.integers.contains_key(&name) { c.integer(&name)? } else { 4 };
+        if written != GROUP as u64 {
+            return Err(crate::checkpoint::CheckpointError::Entry {
+                name,
+                message: format!(
+                    "the spectral state was stored in groups of {written} k_x columns, and this build stores groups of {GROUP}: resume with a build that stores {written}"
+                ),
+            });
+        }
         self.state = complex(&format!("{prefix}.state"), self.state.len())?;
         let name = format!("{prefix}.body_force");
         self.body_force = if c.floats.contains_key(&name) {
