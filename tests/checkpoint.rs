@@ -158,26 +158,7 @@ fn bedload_run_resume_extends_a_run_into_the_same_file() {
 /// and resumed: the same solver bits and the same file as the run that never stopped.
 fn a_flow_only_run_resumes_bit_exactly() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = dir.path().join("flow.ron");
-    std::fs::write(
-        &scene,
-        r#"Scene(
-    name: "flow",
-    domain: Domain(lx: 0.02, ly: 0.01, lz: 0.01),
-    fluid: Fluid(density: 1000, kinematic_viscosity: 1.003e-6),
-    flow: Flow(
-        grid: FlowGrid(nx: 16, ny: 16, nz: 16),
-        forcing: BulkVelocity(0.05),
-        step: Cfl(cfl: 1.0, max: 0.002),
-        initial: Laminar(perturbation: 0.01),
-        statistics_from: 0.0,
-        field_interval: 0.02,
-    ),
-    time: TimeStepping(duration: 1.0),
-    output: Output(series_interval: 0.01, checkpoint_interval: 0.05),
-)"#,
-    )
-    .unwrap();
+    let scene = flow_only_scene(dir.path());
     let (n, half) = (60, 27);
     let mut straight = Simulation::from_scene_file(&scene).unwrap();
     straight.open_output(&dir.path().join("straight.h5")).unwrap();
@@ -211,23 +192,7 @@ fn a_flow_only_run_resumes_bit_exactly() {
 #[test]
 fn a_checkpoint_of_another_spectral_layout_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = dir.path().join("flow.ron");
-    std::fs::write(
-        &scene,
-        r#"Scene(
-    name: "flow",
-    domain: Domain(lx: 0.02, ly: 0.01, lz: 0.01),
-    fluid: Fluid(density: 1000, kinematic_viscosity: 1.003e-6),
-    flow: Flow(
-        grid: FlowGrid(nx: 16, ny: 16, nz: 16),
-        forcing: BulkVelocity(0.05),
-        step: Cfl(cfl: 1.0, max: 0.002),
-        initial: Laminar(perturbation: 0.01),
-    ),
-    time: TimeStepping(duration: 1.0),
-)"#,
-    )
-    .unwrap();
+    let scene = flow_only_scene(dir.path());
     let checkpoint = dir.path().join("flow.checkpoint.h5");
     let mut sim = Simulation::from_scene_file(&scene).unwrap();
     sim.run_steps(3).unwrap();
@@ -245,4 +210,29 @@ fn a_checkpoint_of_another_spectral_layout_is_refused() {
     };
     let e = e.to_string();
     assert!(e.contains(&key) && e.contains("groups of 2") && e.contains("groups of 4"), "{e}");
+}
+
+/// A small flow-only scene (a turbulence spin-up's kind) written into `dir`.
+fn flow_only_scene(dir: &std::path::Path) -> std::path::PathBuf {
+    let scene = dir.join("flow.ron");
+    std::fs::write(
+        &scene,
+        r#"Scene(
+    name: "flow",
+    domain: Domain(lx: 0.02, ly: 0.01, lz: 0.01),
+    fluid: Fluid(density: 1000, kinematic_viscosity: 1.003e-6),
+    flow: Flow(
+        grid: FlowGrid(nx: 16, ny: 16, nz: 16),
+        forcing: BulkVelocity(0.05),
+        step: Cfl(cfl: 1.0, max: 0.002),
+        initial: Laminar(perturbation: 0.01),
+        statistics_from: 0.0,
+        field_interval: 0.02,
+    ),
+    time: TimeStepping(duration: 1.0),
+    output: Output(series_interval: 0.01, checkpoint_interval: 0.05),
+)"#,
+    )
+    .unwrap();
+    scene
 }
