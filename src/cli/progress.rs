@@ -25,6 +25,13 @@ impl Progress {
         Progress { bar, terminal, started: Instant::now(), last_log: Instant::now(), first_fraction: None }
     }
 
+    /// The run resumes at `fraction`: the work before it is not this process's, and the first
+    /// update after 10 s already has something to show.
+    pub fn resuming_at(mut self, fraction: f64) -> Self {
+        self.first_fraction = Some(fraction.clamp(0.0, 1.0));
+        self
+    }
+
     pub fn elapsed(&self) -> f64 {
         self.started.elapsed().as_secs_f64()
     }
@@ -44,11 +51,16 @@ impl Progress {
         if self.terminal {
             self.bar.set_position((1000.0 * fraction) as u64);
             self.bar.set_message(format!("{msg} {eta}"));
-        } else if self.last_log.elapsed().as_secs_f64() > 10.0 && fraction > first {
+        } else if logs(self.last_log.elapsed().as_secs_f64(), first, fraction) {
             self.last_log = Instant::now();
             eprintln!("{:5.1}% {msg}, {eta}", 100.0 * fraction);
         }
     }
+}
+
+/// Whether a plain line is due: 10 s after the last, once this process has done some work.
+fn logs(since_last: f64, first: f64, fraction: f64) -> bool {
+    since_last > 10.0 && fraction > first
 }
 
 /// Seconds left at the average rate of this process so far: the work done before a
@@ -75,6 +87,16 @@ mod tests {
 
     /// A run resumed at half-way that did a tenth more in 10 s has 40 s left (not the 6.7 s
     /// that counting the first half as this process's work gives).
+    /// A resumed run that starts at half-way logs at its first update past it (10 s on), not
+    /// only at its second: its first update used to be taken as where it started.
+    #[test]
+    fn a_resumed_run_logs_from_its_first_update() {
+        let p = Progress::new().resuming_at(0.5);
+        assert_eq!(p.first_fraction, Some(0.5));
+        assert!(logs(10.5, 0.5, 0.501));
+        assert!(!logs(9.5, 0.5, 0.501) && !logs(10.5, 0.5, 0.5));
+    }
+
     #[test]
     fn the_eta_of_a_resumed_run_counts_only_its_own_work() {
         assert_eq!(seconds_left(10.0, 0.5, 0.6).map(|s| s.round()), Some(40.0));

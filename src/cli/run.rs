@@ -295,7 +295,11 @@ fn run_prepared(mut sim: Simulation, out: PathBuf, label: &str) -> ExitCode {
             )
         }
     }
-    let mut progress = Progress::new();
+    let now = match sim.world.get_resource::<Clock>() {
+        Some(clock) => clock.time,
+        None => sim.world.resource::<FlowField>().solver.time,
+    };
+    let mut progress = Progress::new().resuming_at(now / duration);
     let every = total.map_or(1, |t| (t / 1000).max(1));
     let first = sim.run_steps_done();
     let result = sim.run(every, |world| {
