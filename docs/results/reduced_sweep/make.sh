@@ -1,7 +1,7 @@
 #!/bin/bash
 # Issue 14, part 4: the sweep over the reduced cases that have a run file in runs/, from copies
 # (a run may be writing its file), named as the runs so that the table and figures carry the cases:
-#   bash docs/results/reduced_sweep/make.sh [BEDLOAD]
+#   bash docs/results/reduced_sweep/make.sh [BEDLOAD]       (MIN_RECORD=S: leave out runs shorter than S s; 5)
 # Writes docs/results/reduced_sweep/: sweep.json (`analyze sweep --json`), sweep.txt, report.md,
 # the sweep's PNG figures and each run's own under <run>/ (the SVGs are left out of the
 # repository; the same command makes them), and cases.txt: which cases it found, and how far
@@ -16,13 +16,18 @@ for case in 0A 0B 1 2 3 4 5 6; do
   run=runs/pressure_case_${case}.h5
   if [ -f $run ]; then
     cp $run $tmp/
-    copies+=($tmp/pressure_case_${case}.h5)
-    python3 - $tmp/pressure_case_${case}.h5 $case >> $tmp/cases.txt <<'PY'
+    # A run with less than MIN_RECORD seconds has no second half to speak of: listed, not swept.
+    if python3 - $tmp/pressure_case_${case}.h5 $case ${MIN_RECORD:-5} >> $tmp/cases.txt <<'PY'
 import h5py, sys
 f = h5py.File(sys.argv[1], "r")
 t = f["statistics/time"][-1] if len(f["statistics/time"]) else 0.0
-print(f"case {sys.argv[2]}: {t:.2f} s of 120 s recorded (status: {f.attrs['status']})")
+long_enough = t >= float(sys.argv[3])
+print(f"case {sys.argv[2]}: {t:.2f} s of 120 s recorded (status: {f.attrs['status']})" + ("" if long_enough else f"; under {sys.argv[3]} s, left out"))
+sys.exit(0 if long_enough else 1)
 PY
+    then
+      copies+=($tmp/pressure_case_${case}.h5)
+    fi
   else
     echo "case $case: no run yet" >> $tmp/cases.txt
   fi
