@@ -32,10 +32,15 @@ PY
     echo "case $case: no run yet" >> $tmp/cases.txt
   fi
 done
+# Made aside and moved in only when whole: a copy caught mid-write fails here and leaves the
+# folder as it was (run the script again).
+new=$tmp/out
+mkdir $new
+$B analyze sweep "${copies[@]}" --json > $new/sweep.json
+$B analyze sweep "${copies[@]}" --plots $new > $new/sweep.txt
+cp $tmp/cases.txt $new/cases.txt
+sed -i "s|$tmp/|runs/|g" $new/sweep.json $new/sweep.txt $new/report.md
+find $new -name '*.svg' -delete
 find $out -mindepth 1 ! -name make.sh ! -name README.md -delete
-$B analyze sweep "${copies[@]}" --json > $out/sweep.json
-$B analyze sweep "${copies[@]}" --plots $out > $out/sweep.txt
-cp $tmp/cases.txt $out/cases.txt
-sed -i "s|$tmp/|runs/|g" $out/sweep.json $out/sweep.txt $out/report.md
-find $out -name '*.svg' -delete
+cp -r $new/. $out/
 rm -rf $tmp
