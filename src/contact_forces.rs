@@ -516,8 +516,9 @@ fn touching(d: DVec3, reach: f64) -> Option<(DVec3, f64)> {
 /// (ascending) are marked too, and every marked grain is listed in `marked`, ascending: the
 /// grains the contact pass evaluates. With few grains awake it visits only their rows and the
 /// sleepers' reverse slots that point at them, after clearing the marks of the last call
-/// (listed in `marked`), and sorts; with one grain in `DENSE_MARKING` awake or more, one pass
-/// over every row is cheaper, and lists the marked grains in order. `awake_flags` is scratch,
+/// (listed in `marked`), then sorts the list (or reads the marks in order, when they are many);
+/// with one grain in `DENSE_MARKING` awake or more, one pass over every row is cheaper, and
+/// lists the marked grains in order. `awake_flags` is scratch,
 /// kept allocated. Both ways mark the same grains.
 pub fn mark_disturbed(lists: &NeighbourLists, awake: &[u32], awake_flags: &mut Vec<bool>, disturbed: &mut [bool], marked: &mut Vec<u32>) {
     if awake.len() * DENSE_MARKING >= disturbed.len() {
@@ -604,12 +605,15 @@ mod tests {
         assert!(lists.grains.index.len() > n, "a dense enough packing: {} pairs", lists.grains.index.len());
         let (mut flags, mut dense, mut sparse) = (Vec::new(), vec![false; n], vec![false; n]);
         let (mut dense_marked, mut sparse_marked) = (Vec::new(), Vec::new());
-        for share in [0.0, 0.02, 0.1, 0.3, 0.02, 0.6, 1.0, 0.05] {
+        // (Under 600 / 16 marks, marking from the awake grains sorts its list; above, it reads
+        // the marks in order: 0.005 takes the first way, the others the second.)
+        for share in [0.0, 0.005, 0.02, 0.1, 0.3, 0.02, 0.6, 1.0, 0.005, 0.05] {
             let awake: Vec<u32> = (0..n as u32).filter(|_| rng.uniform() < share).collect();
             mark_every_row(&lists, &awake, &mut flags, &mut dense, &mut dense_marked);
             mark_from_awake(&lists, &awake, &mut sparse, &mut sparse_marked);
             assert_eq!(dense, sparse, "share {share}");
             assert_eq!(dense_marked, sparse_marked, "share {share}");
+            assert!(share != 0.005 || (0 < sparse_marked.len() && 16 * sparse_marked.len() < n), "{} marked", sparse_marked.len());
             let expected = (0..n).filter(|&i| dense[i]).count();
             assert!(
                 expected >= awake.len() && (share == 0.0 || share == 1.0 || expected > awake.len()),
