@@ -625,11 +625,10 @@ fn recorded_series(file: &hdf5::File, path: &Path) -> Result<RecordedSeries, Ana
     };
     let activity = counts(stats.dataset("activity"))?;
     let crossings = counts(file.dataset("flow/control_plane/crossings"))?;
-    for (name, column) in [("statistics/activity", &activity), ("flow/control_plane/crossings", &crossings)] {
-        if column.len() != time.len() {
-            return Err(uneven(path, name, column.len(), "statistics/time", time.len()));
-        }
-    }
+    same_rows(
+        path,
+        [("statistics/time", time.len()), ("statistics/activity", activity.len()), ("flow/control_plane/crossings", crossings.len())],
+    )?;
     Ok((stats, time, activity, crossings))
 }
 
@@ -644,22 +643,23 @@ fn series_columns<const N: usize>(file: &hdf5::File, path: &Path, group: &str, n
         .collect::<Result<Vec<_>, _>>()?
         .try_into()
         .expect("N columns");
-    for k in 1..N {
-        if columns[k].len() != columns[0].len() {
-            return Err(uneven(
-                path,
-                &format!("{group}/{}", names[k]),
-                columns[k].len(),
-                &format!("{group}/{}", names[0]),
-                columns[0].len(),
-            ));
-        }
-    }
+    let named: Vec<String> = names.iter().map(|n| format!("{group}/{n}")).collect();
+    same_rows(path, std::array::from_fn::<_, N, _>(|k| (named[k].as_str(), columns[k].len())))?;
     Ok(columns)
 }
 
-fn uneven(path: &Path, name: &str, rows: usize, other: &str, other_rows: usize) -> AnalyzeError {
-    error(path, None, format!("{name} has {rows} rows but {other} has {other_rows}: the series disagree, so the file was cut short or written by a failing run"))
+/// Series (name, rows) that must hold a row each per record: an error naming the first that
+/// differs from the first series.
+fn same_rows<const N: usize>(path: &Path, series: [(&str, usize); N]) -> Result<(), AnalyzeError> {
+    let (first, rows) = series[0];
+    match series.iter().find(|s| s.1 != rows) {
+        Some(&(name, other)) => Err(error(
+            path,
+            None,
+            format!("{name} has {other} rows but {first} has {rows}: the series disagree, so the file was cut short or written by a failing run"),
+        )),
+        None => Ok(()),
+    }
 }
 
 /// Where a coupled run's statistics begin, whether the stationarity rule holds from there
@@ -930,10 +930,10 @@ pub fn online_text(r: &OnlineReport) -> String {
 
 /// How the verdict went as the record grew.
 fn history_text(history: &[Verdict]) -> String {
-    let holds = history.iter().filter(|v| v.stationary_from.is_some()).count();
     if history.is_empty() {
         return String::new();
     }
+    let holds = history.iter().filter(|v| v.stationary_from.is_some()).count();
     // The last end from which the verdict has held at every end since.
     let steady = history.iter().rev().take_while(|v| v.stationary_from.is_some()).last().map(|v| v.end);
     format!(
