@@ -217,18 +217,19 @@ pub fn check_same_scene(checkpoint: &Checkpoint, scene: &crate::scene::Scene, pa
     let then = crate::scene::Scene::from_str(&checkpoint.scene, path).map_err(|e| format!("the checkpoint's scene does not parse: {e}"))?;
     if !same_run(scene, &then) {
         return Err(format!(
-            "the checkpoint was written by another scene (only time.duration and output.checkpoint_interval may change); its scene is:\n{}",
+            "the checkpoint was written by another scene (only time.duration, time.until_stationary and output.checkpoint_interval may change); its scene is:\n{}",
             checkpoint.scene
         ));
     }
     Ok(())
 }
 
-/// The same run, extended or not: the scenes differ at most in the duration, the checkpoint
-/// interval and the output path.
+/// The same run, extended or not: the scenes differ at most in when it ends (the duration and
+/// `until_stationary`), the checkpoint interval and the output path.
 pub fn same_run(a: &crate::scene::Scene, b: &crate::scene::Scene) -> bool {
     let mut a = a.clone();
     a.time.duration = b.time.duration;
+    a.time.until_stationary = b.time.until_stationary;
     a.output.checkpoint_interval = b.output.checkpoint_interval;
     a.output.path = b.output.path.clone();
     a == *b

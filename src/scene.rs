@@ -230,6 +230,28 @@ pub struct TimeStepping {
     /// larger step; raise it for violent impacts.
     #[serde(default = "default_impact_velocity")]
     pub impact_velocity: f64,
+    /// Coupled runs: end before `duration` once the transport is stationary over a span of at
+    /// least `span` (issue 14: each case runs until it meets the rule). Default None.
+    #[serde(default)]
+    pub until_stationary: Option<UntilStationary>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+/// When a coupled run may end early: the stationarity rule of `analyze online`
+/// (`analysis::stationarity`, README "Stationarity") applied to the run's own record every
+/// `every` seconds of simulated time. The run ends, complete, at the first judgement whose
+/// stationary span (from the end of the transient to the judgement) is at least `span` long.
+pub struct UntilStationary {
+    /// Shortest stationary span that ends the run (s); at least the rule's four windows of 1 s.
+    pub span: f64,
+    /// Simulated time between judgements (s). Default 1.
+    #[serde(default = "default_judgement_interval")]
+    pub every: f64,
+}
+
+fn default_judgement_interval() -> f64 {
+    1.0
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]

@@ -25,6 +25,7 @@ pub mod integrate_first_half;
 pub mod integrate_second_half;
 pub mod interpolate_fluid;
 pub mod interpolate_fluid_derivatives;
+pub mod judge_stationarity;
 pub mod measure_series;
 pub mod online_statistics;
 pub mod plan_flow_step;

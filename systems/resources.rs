@@ -373,3 +373,16 @@ pub struct TrajectoryRecord {
     /// [record][grain][X, y, z, u, v, w].
     pub samples: Vec<[f64; 6]>,
 }
+
+/// `time.until_stationary` of a coupled run: the rule's settings, and once it holds over a long
+/// enough span, where the transient ended and when that was judged, which ends the run.
+#[derive(Resource, Clone, Debug)]
+pub struct StationaryEnd {
+    /// The scene's setting.
+    pub until: crate::scene::UntilStationary,
+    /// (end of the transient, time of the judgement) (s), once the run may end.
+    pub reached: Option<(f64, f64)>,
+    /// The record as the rule reads it: times, activity and crossings per flow step (scratch,
+    /// kept so that a judgement allocates nothing once they have grown).
+    pub record: [Vec<f64>; 3],
+}

@@ -663,6 +663,12 @@ impl Simulation {
         write_records(&mut self.world, status)
     }
 
+    /// Where the transient ended and when that was judged (s), if `time.until_stationary`
+    /// has ended the run.
+    pub fn stationary_end(&self) -> Option<(f64, f64)> {
+        self.world.get_resource::<StationaryEnd>().and_then(|e| e.reached)
+    }
+
     /// The DEM clock (scenes with grains).
     pub fn clock(&self) -> Clock {
         self.world.resource::<Clock>().clone()
@@ -726,11 +732,12 @@ impl Simulation {
     }
 }
 
-/// The condition to go on until simulated `time`: a DEM step count, or the flow's time.
+/// The condition to go on until simulated `time`: a DEM step count, or the flow's time; a
+/// coupled run with `time.until_stationary` also ends once the rule holds over its span.
 fn until(time: f64, derived: Option<&Derived>) -> impl Fn(&World) -> bool + Send + Sync {
     let target = derived.map(|d| (time / d.dem_step).round() as u64);
     move |world| match target {
-        Some(step) => world.resource::<Clock>().step < step,
+        Some(step) => world.resource::<Clock>().step < step && world.get_resource::<StationaryEnd>().is_none_or(|e| e.reached.is_none()),
         None => world.resource::<FlowField>().solver.time < time * (1.0 - 1e-12),
     }
 }
@@ -781,6 +788,9 @@ fn write_records(world: &mut World, status: &str) -> Result<(), OutputError> {
     if let Some(plane) = world.get_resource::<ControlPlane>() {
         file.write_crossings(plane.plane, &plane.counts)?;
         file.write_statistics(&world.resource::<TransportStatistics>().statistics, &world.resource::<ContactState>().ids)?;
+        if let Some((from, judged_at)) = world.get_resource::<StationaryEnd>().and_then(|e| e.reached) {
+            file.write_stationary_end(from, judged_at)?;
+        }
         if let Some(t) = world.get_resource::<TrajectoryRecord>() {
             file.write_trajectories(&t.grains, &t.times, &t.samples)?;
         }

@@ -327,7 +327,10 @@ fn run_prepared(mut sim: Simulation, out: PathBuf, label: &str) -> ExitCode {
     });
     progress.bar.finish_and_clear();
     let kind = if sim.has_grains() { "steps" } else { "flow steps" };
-    let done = format!("{} {kind} in {:.1} s", sim.run_steps_done() - first, progress.elapsed());
+    let ended = sim.stationary_end().map_or(String::new(), |(from, at)| {
+        format!(", ended at t = {at:.4} s: stationary from {from:.4} s, over {:.4} s (time.until_stationary)", at - from)
+    });
+    let done = format!("{} {kind} in {:.1} s{ended}", sim.run_steps_done() - first, progress.elapsed());
     let scene_path = sim.scene_path.clone();
     close(sim, result, done, &out, &scene_path)
 }

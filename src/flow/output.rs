@@ -282,6 +282,18 @@ impl FlowFile {
         .map_err(|source| OutputError { path: self.path.clone(), source })
     }
 
+    /// A run ended by `time.until_stationary`: attrs `stationary_from` (the end of the
+    /// transient) and `stationary_judged_at` (the judgement that ended it) on `/statistics`.
+    pub fn write_stationary_end(&self, from: f64, judged_at: f64) -> Result<(), OutputError> {
+        use crate::output::{group_in, set_attr};
+        (|| -> hdf5::Result<()> {
+            let group = group_in(&self.file, "statistics")?;
+            set_attr(&group, "stationary_from", &from)?;
+            set_attr(&group, "stationary_judged_at", &judged_at)
+        })()
+        .map_err(|source| OutputError { path: self.path.clone(), source })
+    }
+
     /// The online transport statistics under `/statistics` (README: layout), rewritten in place.
     pub fn write_statistics(&self, s: &crate::analysis::online::OnlineStatistics, ids_by_slot: &[u32]) -> Result<(), OutputError> {
         use crate::output::{self, group_in, set_attr};

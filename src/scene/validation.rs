@@ -117,6 +117,21 @@ impl Scene {
         }
         positive("time.duration", self.time.duration)?;
         positive("time.impact_velocity", self.time.impact_velocity)?;
+        if let Some(u) = &self.time.until_stationary {
+            if self.flow.is_none() || self.grains.is_none() {
+                return Err(fail("time.until_stationary", format!("{u:?}"), "needs grains in a flow: the rule judges the transport"));
+            }
+            let rule = crate::analysis::stationarity::StationarityRule::default();
+            let shortest = rule.windows as f64 * rule.min_window;
+            if !(u.span >= shortest) {
+                return Err(fail(
+                    "time.until_stationary.span",
+                    u.span.to_string(),
+                    &format!("must be at least {shortest} s, the rule's {} windows of {} s", rule.windows, rule.min_window),
+                ));
+            }
+            positive("time.until_stationary.every", u.every)?;
+        }
         let c = &self.contact;
         positive("contact.skin_fraction", c.skin_fraction)?;
         if !(c.max_overlap_fraction > 0.0 && c.max_overlap_fraction < 1.0) {

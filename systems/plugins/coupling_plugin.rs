@@ -15,6 +15,7 @@ use crate::systems::forces::{definition, FluidNeeds};
 use crate::systems::freeze_flow::freeze_flow;
 use crate::systems::interpolate_fluid::interpolate_fluid;
 use crate::systems::interpolate_fluid_derivatives::interpolate_fluid_derivatives;
+use crate::systems::judge_stationarity::judge_stationarity;
 use crate::systems::online_statistics::online_statistics;
 use crate::systems::plan_flow_step::plan_flow_step;
 use crate::systems::record_trajectories::record_trajectories;
@@ -99,6 +100,10 @@ impl Plugin for CouplingPlugin {
             statistics: OnlineStatistics::new(n, spec.critical_velocity, 2.0 * radius),
             from: spec.statistics_from,
         });
+        let until_stationary = scene.time.until_stationary;
+        if let Some(until) = until_stationary {
+            world.insert_resource(StationaryEnd { until, reached: None, record: Default::default() });
+        }
         let has_trajectories = trajectories.is_some();
         if let Some(t) = trajectories {
             world.insert_resource(t);
@@ -137,6 +142,9 @@ impl Plugin for CouplingPlugin {
             s.add_systems(online_statistics.in_set(Phase::Measure).after(count_crossings));
             if has_trajectories {
                 s.add_systems(record_trajectories.in_set(Phase::Measure).after(count_crossings));
+            }
+            if until_stationary.is_some() {
+                s.add_systems(judge_stationarity.in_set(Phase::Measure).after(online_statistics));
             }
         });
 

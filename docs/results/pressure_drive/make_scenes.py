@@ -17,13 +17,16 @@ TABLE_2 = [("0A", 0.84, 1010), ("0B", 0.59, 1017), ("1", 0.12, 1080), ("2", 0.10
            ("3", 0.08, 1121), ("4", 0.06, 1161), ("5", 0.04, 1241), ("6", 0.03, 1347)]
 G_ACC, D, H, Z_B, RHO_F = 9.81, 8e-4, 0.04, 3.31e-3, 1000.0
 U_CASE_4, THETA_4, RHO_4 = 0.114, 0.06, 1161
+# The stationary span that ends a case (s): five times the rule's shortest (four windows of 1 s),
+# so that the statistics rest on at least 20 s of stationary record.
+SPAN = 20.0
 
 
 def u_star(theta, rho_s):
     return math.sqrt(theta * (rho_s / RHO_F - 1.0) * G_ACC * D)
 
 
-def scene(name, rho_s, placement, forcing, initial, duration, output, header):
+def scene(name, rho_s, placement, forcing, initial, duration, output, header, until=""):
     return f"""{header}
 Scene(
     name: "{name}",
@@ -43,7 +46,7 @@ Scene(
         trajectories: Trajectories(grains: [0, 528, 1056, 1584, 2112, 2640, 3168, 3696, 4224, 4752], every: 1),
     ),
     forces: [Gravity, Drag],
-    time: TimeStepping(dem_step: Fixed(1.82e-6), duration: {duration}),
+    time: TimeStepping(dem_step: Fixed(1.82e-6), duration: {duration}{until}),
     contact: Contact(skin_fraction: 0.1, predict_velocity: true, quiescence: Some(Quiescence(still_time: 2e-4, force_band: 0.3))),
     output: Output(path: "../../../runs/{output}.h5", series_interval: 0.01, snapshot_interval: 0.1, checkpoint_interval: 0.5),
 )
@@ -69,7 +72,9 @@ def main():
                 f"// Issue 14, part 2: reduced case {case} driven by a fixed mean pressure gradient G = theta (s - 1) g d / (h - z_b) =\n"
                 f"// {theta} * {rho_s / RHO_F - 1:.3f} * 9.81 * 8e-4 / (0.04 - 0.00331) = {g:.4g} m/s^2 (Table 2, Eq. 6, the stress at the bed\n"
                 f"// surface z_b = 3.31 mm): u* = {u:.4g} m/s, Re_p* = {re_p:.3g}. From case{case}_spinup.ron; checkpoints every 0.5 s;\n"
-                f"// run as long as time allows (resume). Written by make_scenes.py; see README.md."),
+                f"// runs until its transport is stationary over {SPAN} s (at most 120 s; resume as often as needed).\n"
+                f"// Written by make_scenes.py; see README.md.",
+                f", until_stationary: Some(UntilStationary(span: {SPAN}))"),
         }
         for file, text in files.items():
             with open(os.path.join(here, file), "w") as out:
