@@ -18,7 +18,7 @@ pub fn judge_stationarity(statistics: Res<TransportStatistics>, plane: Res<Contr
     if end.reached.is_some() || (now / every).floor() <= (before / every).floor() {
         return;
     }
-    let StationaryEnd { until, reached, record: [time, counts, crossings] } = &mut *end;
+    let StationaryEnd { until, reached, last, record: [time, counts, crossings] } = &mut *end;
     time.clear();
     time.extend(activity.iter().map(|a| a.0));
     counts.clear();
@@ -26,6 +26,9 @@ pub fn judge_stationarity(statistics: Res<TransportStatistics>, plane: Res<Contr
     crossings.clear();
     crossings.extend(plane.counts.iter().map(|c| c.1 as f64));
     let found = stationarity(time, counts, crossings, &StationarityRule::default());
+    if found.span.is_some() {
+        *last = Some((now, found.stationary_from));
+    }
     if let Some(from) = found.stationary_from.filter(|&from| now - from >= until.span) {
         *reached = Some((from, now));
     }

@@ -382,6 +382,9 @@ pub struct StationaryEnd {
     pub until: crate::scene::UntilStationary,
     /// (end of the transient, time of the judgement) (s), once the run may end.
     pub reached: Option<(f64, f64)>,
+    /// The last judgement of a record long enough to judge: its time and where the transient
+    /// ended then, if the rule held (for the progress line).
+    pub last: Option<(f64, Option<f64>)>,
     /// The record as the rule reads it: times, activity and crossings per flow step (scratch,
     /// kept so that a judgement allocates nothing once they have grown).
     pub record: [Vec<f64>; 3],

@@ -5,7 +5,7 @@ use super::progress::Progress;
 use bedload::ranks::Ranks;
 use bedload::scene::Scene;
 use bedload::setup::checks::{missing_inputs, needs_lines};
-use bedload::systems::resources::{Clock, FlowField, RunFailure};
+use bedload::systems::resources::{Clock, FlowField, RunFailure, StationaryEnd};
 use bedload::systems::simulation::{checkpoint_path_for, Simulation};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -306,7 +306,13 @@ fn run_prepared(mut sim: Simulation, out: PathBuf, label: &str) -> ExitCode {
         let (fraction, msg) = match world.get_resource::<Clock>() {
             Some(clock) => {
                 let rate = (clock.step - first) as f64 / progress.elapsed().max(1e-9);
-                (clock.time / duration, format!("{label}t = {:.4e}/{:.4e} s, {:.0} steps/s", clock.time, duration, rate))
+                let judged = world.get_resource::<StationaryEnd>().and_then(|e| Some((e.until.span, e.last?)));
+                let verdict = match judged {
+                    Some((span, (at, Some(from)))) => format!(", stationary from {from:.1} s ({:.1} of {span} s)", at - from),
+                    Some((_, (at, None))) => format!(", not stationary at {at:.0} s"),
+                    None => String::new(),
+                };
+                (clock.time / duration, format!("{label}t = {:.4e}/{:.4e} s, {:.0} steps/s{verdict}", clock.time, duration, rate))
             }
             None => {
                 let s = &world.resource::<FlowField>().solver;

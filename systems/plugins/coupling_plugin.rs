@@ -102,7 +102,7 @@ impl Plugin for CouplingPlugin {
         });
         let until_stationary = scene.time.until_stationary;
         if let Some(until) = until_stationary {
-            world.insert_resource(StationaryEnd { until, reached: None, record: Default::default() });
+            world.insert_resource(StationaryEnd { until, reached: None, last: None, record: Default::default() });
         }
         let has_trajectories = trajectories.is_some();
         if let Some(t) = trajectories {
