@@ -79,7 +79,7 @@ fn a_run_ends_at_its_first_long_enough_stationary_judgement_and_resumes_to_the_s
     let checkpoint = dir.path().join("stopped.checkpoint.h5");
     {
         let without = dir.path().join("without.ron");
-        let text = scene_text(4.0).replace("until_stationary: Some(UntilStationary(span: 4.0)),", "");
+        let text = scene_text(4.0).replace(&format!("until_stationary: Some(UntilStationary(span: {})),", 4.0), "");
         assert!(!text.contains("until_stationary"));
         std::fs::write(&without, text).unwrap();
         let mut first = Simulation::from_scene_file(&without).unwrap();
