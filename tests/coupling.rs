@@ -421,6 +421,9 @@ fn analyze_sweep_reads_coupled_runs() {
         assert!(interval.low <= interval.estimate && interval.estimate <= interval.high, "{interval:?}");
         assert!((interval.estimate / row.theta - 1.0).abs() < 0.05, "{interval:?} for θ = {}", row.theta);
         assert!(row.uncertainty.as_ref().is_some_and(|u| u.mean_activity.is_some()), "the span's intervals");
+        // How far the record goes and how the run ended.
+        assert_eq!(row.record_end, stats_times.last().copied());
+        assert_eq!((row.status.as_deref(), row.ended_stationary), (Some("complete"), false));
     }
     // Sorted by θ: the heavier grain has the smaller one.
     assert!(report.runs[0].theta < report.runs[1].theta && report.runs[0].file.contains("1347"));

@@ -73,6 +73,9 @@ fn a_run_ends_at_its_first_long_enough_stationary_judgement_and_resumes_to_the_s
     let achieved = bedload::analyze::record_achieved(&out).unwrap();
     assert!(achieved.stationary);
     assert_eq!(achieved.from, from);
+    let sweep = bedload::analyze::sweep(std::slice::from_ref(&out), None, 0.0125, None, None).unwrap();
+    let row = &sweep.runs[0];
+    assert_eq!((row.status.as_deref(), row.ended_stationary, row.record_end), (Some("complete"), true, Some(judged_at)));
 
     // Begun without the setting, stopped at 3 s and resumed with it (a run's end may change
     // on resuming): the same judgements, the same last step.

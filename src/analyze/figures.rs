@@ -326,7 +326,7 @@ fn sweep_markdown(r: &SweepReport) -> String {
          (blocks of five integrated autocorrelation times of the activity; `analysis::bootstrap`). Velocity \
          statistics are over the samples of the span's snapshots; a grain at rest has w = 0 and counts as w ≥ 0.\n\n\
          ![k, beta and r](sweep_gamma.png)\n\n![skewness and P(w>=0)/P(w<0)](sweep_velocities.png)\n\n![D0, activity, crossings](sweep_flux.png)\n\n\
-         | θ (at the bed surface) | span from (s) | stationary | k | β | D0 | skew u (all) | skew u (moving) | P(w≥0)/P(w<0) (moving) | file |\n|---|---|---|---|---|---|---|---|---|---|\n",
+         | θ (at the bed surface) | span from (s) | record to (s) | stationary | k | β | D0 | skew u (all) | skew u (moving) | P(w≥0)/P(w<0) (moving) | run | file |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for row in &r.runs {
         let u = row.uncertainty.as_ref();
@@ -335,9 +335,15 @@ fn sweep_markdown(r: &SweepReport) -> String {
         let moving = |pick: &dyn Fn(&OnlinePopulation) -> f64, interval: &dyn Fn(&VelocityIntervals) -> Option<Interval>| {
             with_interval(row.moving.as_ref().map(pick), u.and_then(|u| interval(u.moving.as_ref()?)))
         };
+        let end = row.record_end.map_or("–".to_string(), |t| format!("{t:.2}"));
+        let run = match (&row.status, row.ended_stationary) {
+            (Some(s), true) => format!("{s}, ended by the rule"),
+            (Some(s), false) => s.clone(),
+            (None, _) => "–".into(),
+        };
         let _ = writeln!(
             md,
-            "| {} | {from} | {stationary} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {from} | {end} | {stationary} | {} | {} | {} | {} | {} | {} | {run} | {} |",
             with_interval(
                 Some(row.theta),
                 row.friction.and_then(|f| f.theta_bed_interval).filter(|_| row.friction.is_some_and(|f| f.theta_bed == row.theta))

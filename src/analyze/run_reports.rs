@@ -136,6 +136,12 @@ pub struct SweepRow {
     /// A coupled run's bed shear stress both ways (u* at the wall and at the bed surface, z_b,
     /// θ of each); `theta` is `theta_bed` unless given or stored.
     pub friction: Option<LadenFriction>,
+    /// The file's status: "running" for a copy of a run still going, "complete", or why it stopped.
+    pub status: Option<String>,
+    /// The last time of a coupled run's record (s).
+    pub record_end: Option<f64>,
+    /// The run ended because its transport was stationary (`time.until_stationary`).
+    pub ended_stationary: bool,
 }
 
 #[derive(Serialize)]
@@ -349,6 +355,11 @@ pub fn sweep(
         let opened = hdf5::File::open(file).ok();
         let stored = opened.as_ref().and_then(|f| f.attr("theta").ok()).and_then(|a| a.read_scalar::<f64>().ok());
         let coupled = opened.as_ref().is_some_and(|f| f.link_exists("statistics"));
+        let status =
+            opened.as_ref().and_then(|f| f.attr("status").ok()?.read_scalar::<hdf5::types::VarLenUnicode>().ok()).map(|s| s.to_string());
+        let statistics = opened.as_ref().and_then(|f| f.group("statistics").ok());
+        let record_end = statistics.as_ref().and_then(|g| g.dataset("time").ok()?.read_raw::<f64>().ok()?.last().copied());
+        let ended_stationary = statistics.as_ref().is_some_and(|g| g.attr("stationary_judged_at").is_ok());
         // A run whose θ is given or stored is reported without its friction if that cannot be
         // found (too short a run); otherwise θ comes from it and its failure is the answer.
         let friction = if coupled { Some(laden_friction(file, block)) } else { None };
@@ -391,6 +402,9 @@ pub fn sweep(
             all: velocities.as_ref().map(|v| v.0.clone()),
             moving: velocities.map(|v| v.1),
             uncertainty,
+            status,
+            record_end,
+            ended_stationary,
         });
     }
     runs.sort_by(|a, b| a.theta.total_cmp(&b.theta));

@@ -93,6 +93,10 @@ pub fn analyze(what: Analyze) -> ExitCode {
                             f.theta_wall
                         );
                     }
+                    if let (Some(end), Some(status)) = (row.record_end, &row.status) {
+                        let ended = if row.ended_stationary { ", ended by its stationarity rule" } else { "" };
+                        let _ = writeln!(out, "         record to t = {end:.2} s, {status}{ended}");
+                    }
                 }
                 let _ = writeln!(out, "k crosses 1 at theta = {}", a::shown_list(&r.theta_k_equals_1));
                 out
