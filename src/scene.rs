@@ -120,9 +120,14 @@ pub enum Placement {
     List(Vec<GrainInit>),
     /// The grains of the last snapshot of an earlier run file (positions, velocities and
     /// spins), e.g. a bed settled by a DEM-only scene; relative to the scene file's folder.
+    /// With `tiles: (a, b)` the scene's box is a × b of the run's, and each grain is copied
+    /// into every tile, tile by tile (x fastest).
     Run {
         /// The run file.
         path: String,
+        /// Copies along x and y. Default (1, 1).
+        #[serde(default = "one_tile")]
+        tiles: (usize, usize),
     },
     /// The atoms of `types` (default `[1]`) in the last frame of a LAMMPS or LIGGGHTS
     /// `dump custom` file (columns from its `ITEM: ATOMS` line: id, type, x y z and optionally
@@ -402,12 +407,21 @@ pub enum FlowInitial {
         /// rms of the perturbations (m/s).
         perturbation: f64,
     },
-    /// The last velocity field of a run file written by an earlier run on the same grid
-    /// (relative to the scene file's folder).
+    /// The last velocity field of a run file written by an earlier run on the same grid and
+    /// box (relative to the scene file's folder). With `tiles: (a, b)` the scene's box and
+    /// grid are a × b of the run's in x and y, and the field is repeated into every tile: the
+    /// same flow, periodic on the smaller box, from which a larger box's turbulence develops.
     File {
         /// The run file.
         path: String,
+        /// Copies along x and y. Default (1, 1).
+        #[serde(default = "one_tile")]
+        tiles: (usize, usize),
     },
+}
+
+fn one_tile() -> (usize, usize) {
+    (1, 1)
 }
 
 impl Default for FlowInitial {

@@ -131,7 +131,7 @@ fn every_fixed_gradient_case_is_driven_at_table_2s_shields_number() {
         // The chain: the run starts from its own spin-up's grains and flow, and writes its own file.
         let spun = format!("../../../runs/pressure_case_{case}_spinup.h5");
         assert_eq!(spinup.output.path.as_ref(), Some(&spun), "{spinup_path}: output");
-        assert_eq!(run.grains_spec().placement, Placement::Run { path: spun }, "{path}: grains");
+        assert_eq!(run.grains_spec().placement, Placement::Run { path: spun, tiles: (1, 1) }, "{path}: grains");
         assert_eq!(run.output.path, Some(format!("../../../runs/pressure_case_{case}.h5")), "{path}: output");
     }
 }

@@ -421,6 +421,14 @@ pub struct Profiles {
 /// The last velocity field of a run file: (nx, ny, nz, u, v, w on faces).
 pub type StoredField = (usize, usize, usize, Vec<f64>, Vec<f64>, Vec<f64>);
 
+/// The box of a flow run file (`/flow` attrs lx, ly, height; m).
+pub fn read_field_box(path: &Path) -> Result<(f64, f64, f64), String> {
+    let fail = |e: hdf5::Error| format!("{}: {e}", path.display());
+    let flow = hdf5::File::open(path).and_then(|f| f.group("flow")).map_err(fail)?;
+    let length = |name: &str| flow.attr(name).and_then(|a| a.read_scalar::<f64>()).map_err(fail);
+    Ok((length("lx")?, length("ly")?, length("height")?))
+}
+
 /// The last velocity field of a run file: its grid and u, v, w.
 pub fn read_last_field(path: &Path) -> Result<StoredField, String> {
     let group = crate::output::last_group(path, "flow/fields", "a flow run file")?;

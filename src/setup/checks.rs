@@ -52,10 +52,10 @@ pub fn initial_overlaps_are_small(
 /// with the scene field that names each.
 pub fn missing_inputs(scene: &Scene, path: &Path) -> Vec<(&'static str, PathBuf)> {
     let mut missing = Vec::new();
-    if let Some(Placement::Run { path: file }) = scene.grains.as_ref().map(|g| &g.placement) {
+    if let Some(Placement::Run { path: file, .. }) = scene.grains.as_ref().map(|g| &g.placement) {
         missing.push(("grains.placement", Scene::resolve(path, file)));
     }
-    if let Some(FlowInitial::File { path: file }) = scene.flow.as_ref().map(|f| &f.initial) {
+    if let Some(FlowInitial::File { path: file, .. }) = scene.flow.as_ref().map(|f| &f.initial) {
         missing.push(("flow.initial", Scene::resolve(path, file)));
     }
     missing.retain(|(_, file)| !file.exists());

@@ -376,11 +376,31 @@ pub fn place_grains(scene: &Scene, scene_path: &Path, text: &str, bed: &BedGeome
                 grains.angular_velocities.push(DVec3::ZERO);
             }
         }
-        Placement::Run { path } => {
+        Placement::Run { path, tiles } => {
             let file = Scene::resolve(scene_path, path);
             let (x, v, w) = crate::output::read_last_snapshot(&file)
                 .map_err(|e| SceneError::invalid(scene_path, text, "grains.placement", format!("Run(path: {path:?})"), e))?;
-            (grains.positions, grains.velocities, grains.angular_velocities) = (x, v, w);
+            let (a, b) = *tiles;
+            if a == 0 || b == 0 {
+                let allowed = "at least one copy each way, e.g. (1, 1)";
+                return Err(SceneError::invalid(scene_path, text, "grains.placement.tiles", format!("({a}, {b})"), allowed));
+            }
+            let (tile_x, tile_y) = (scene.domain.lx / a as f64, scene.domain.ly / b as f64);
+            if let Some((i, p)) = x.iter().enumerate().find(|(_, p)| !(p.x < tile_x && p.y < tile_y)).filter(|_| (a, b) != (1, 1)) {
+                return Err(SceneError::invalid(
+                    scene_path,
+                    text,
+                    "grains.placement.tiles",
+                    format!("({a}, {b}), with grain {i} of {} at x = {:e}, y = {:e}", file.display(), p.x, p.y),
+                    format!("the run's grains must lie in one tile, [0, {tile_x:e}) × [0, {tile_y:e}) m: the domain is the run's box times the tiles"),
+                ));
+            }
+            for (ty, tx) in (0..b).flat_map(|ty| (0..a).map(move |tx| (ty, tx))) {
+                let shift = DVec3::new(tx as f64 * tile_x, ty as f64 * tile_y, 0.0);
+                grains.positions.extend(x.iter().map(|p| *p + shift));
+                grains.velocities.extend_from_slice(&v);
+                grains.angular_velocities.extend_from_slice(&w);
+            }
         }
         Placement::Random { count, z_min, z_max } => {
             random_layer(scene, scene_path, text, bed, *count, *z_min, *z_max, &mut grains)?;

@@ -2,7 +2,7 @@
 //! perturbed) or from an earlier run's last field, and its step rule.
 
 use crate::flow::grid::Top;
-use crate::flow::output::read_last_field;
+use crate::flow::output::{read_field_box, read_last_field};
 use crate::flow::solver::{ChannelFlow, ChannelGeometry, Forcing, StepRule, CFL_LIMIT};
 use crate::scene::{FlowForcing, FlowInitial, FlowSpec, FlowStep, FlowTop, Scene, SceneError};
 use std::path::Path;
@@ -27,19 +27,46 @@ pub fn initial_flow(
                     solver.perturb(*perturbation, scene.seed);
                 }
             }
-            FlowInitial::File { path: file } => {
+            FlowInitial::File { path: file, tiles } => {
                 let resolved = Scene::resolve(path, file);
-                let (nx, ny, nz, u, v, w) =
-                    read_last_field(&resolved).map_err(|e| invalid("flow.initial", format!("File(path: {file:?})"), e))?;
-                let g = spec.grid;
-                if (nx, ny, nz) != (g.nx, g.ny, g.nz) {
+                let unreadable = |e: String| invalid("flow.initial", format!("File(path: {file:?})"), e);
+                let (nx, ny, nz, u, v, w) = read_last_field(&resolved).map_err(unreadable)?;
+                let (lx, ly, height) = read_field_box(&resolved).map_err(unreadable)?;
+                let (g, d, (a, b)) = (spec.grid, &scene.domain, *tiles);
+                if a == 0 || b == 0 {
+                    return Err(invalid("flow.initial.tiles", format!("({a}, {b})"), "at least one copy each way, e.g. (1, 1)".into()));
+                }
+                if (nx * a, ny * b, nz) != (g.nx, g.ny, g.nz) {
                     return Err(invalid(
                         "flow.initial",
-                        format!("a {nx} x {ny} x {nz} field in {}", resolved.display()),
-                        format!("the field must be on the scene's grid {} x {} x {}", g.nx, g.ny, g.nz),
+                        format!("a {nx} x {ny} x {nz} field in {}, tiles ({a}, {b})", resolved.display()),
+                        format!(
+                            "the tiled field must be on the scene's grid {} x {} x {}: grid {} x {} x {nz}",
+                            g.nx,
+                            g.ny,
+                            g.nz,
+                            nx * a,
+                            ny * b
+                        ),
                     ));
                 }
-                solver.set_velocity(&u, &v, &w);
+                let same = |x: f64, y: f64| (x - y).abs() <= 1e-9 * y.abs();
+                if !(same(lx * a as f64, d.lx) && same(ly * b as f64, d.ly) && same(height, d.lz)) {
+                    return Err(invalid(
+                        "flow.initial",
+                        format!("a field of a {lx} x {ly} x {height} m box in {}, tiles ({a}, {b})", resolved.display()),
+                        format!(
+                            "the tiled box must be the scene's domain {} x {} x {} m: domain(lx: {}, ly: {}, lz: {height})",
+                            d.lx,
+                            d.ly,
+                            d.lz,
+                            lx * a as f64,
+                            ly * b as f64
+                        ),
+                    ));
+                }
+                let tile = |field: &[f64]| tiled(field, (nx, ny), (a, b));
+                solver.set_velocity(&tile(&u), &tile(&v), &tile(&w));
             }
         }
         Ok(solver)
@@ -64,6 +91,24 @@ pub fn initial_flow(
         FlowStep::Cfl { cfl, max } => StepRule::Cfl { target: cfl, max },
     };
     Ok((solver, rule))
+}
+
+/// A field stored [plane][y][x] on nx × ny planes, repeated a times along x and b along y.
+pub fn tiled(field: &[f64], (nx, ny): (usize, usize), (a, b): (usize, usize)) -> Vec<f64> {
+    if (a, b) == (1, 1) {
+        return field.to_vec();
+    }
+    let mut out = Vec::with_capacity(field.len() * a * b);
+    for plane in field.chunks_exact(nx * ny) {
+        for _ in 0..b {
+            for row in plane.chunks_exact(nx) {
+                for _ in 0..a {
+                    out.extend_from_slice(row);
+                }
+            }
+        }
+    }
+    out
 }
 
 fn geometry(scene: &Scene, spec: &FlowSpec) -> ChannelGeometry {
