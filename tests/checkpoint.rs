@@ -147,6 +147,17 @@ fn bedload_run_resume_extends_a_run_into_the_same_file() {
     assert!(err.contains("written by another scene"), "{err}");
     assert!(std::fs::read(dir.path().join("foreign.h5")).unwrap() == before, "the foreign file was touched");
 
+    // A scene that names another output than the checkpoint's file is asked which is meant,
+    // and neither file is touched.
+    let named = scene_text(0.016).replace("output: Output(", "output: Output(path: \"named.h5\", ");
+    assert!(named.contains("path: \"named.h5\""));
+    std::fs::write(dir.path().join("named.ron"), named).unwrap();
+    let before = std::fs::read(dir.path().join("resumed.h5")).unwrap();
+    let (code, err) = bedload(&["run", "named.ron", "--resume", "resumed.checkpoint.h5"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("was writing resumed.h5") && err.contains("--out resumed.h5") && err.contains("named.h5"), "{err}");
+    assert!(std::fs::read(dir.path().join("resumed.h5")).unwrap() == before && !dir.path().join("named.h5").exists());
+
     // Another density is another scene.
     std::fs::write(dir.path().join("other.ron"), scene_text(0.016).replace("density: 1161", "density: 1347")).unwrap();
     let (code, err) = bedload(&["run", "other.ron", "--resume", "half.checkpoint.h5"]);

@@ -4,7 +4,7 @@
 use super::progress::Progress;
 use bedload::ranks::Ranks;
 use bedload::scene::Scene;
-use bedload::setup::checks::{missing_inputs, needs_lines};
+use bedload::setup::checks::{lexically_normal, missing_inputs, needs_lines};
 use bedload::systems::resources::{Clock, FlowField, RunFailure, StationaryEnd};
 use bedload::systems::simulation::{checkpoint_path_for, Simulation};
 use std::path::{Path, PathBuf};
@@ -229,6 +229,21 @@ fn continue_output(sim: &mut Simulation, checkpoint: &Path, out: Option<PathBuf>
         sim.set_threads(n).map_err(|e| refuse(&e))?;
     }
     let recorded = bedload::checkpoint::Checkpoint::read(checkpoint).map(|c| c.output).unwrap_or_default();
+    // A scene that names another output than the file the checkpoint was writing is asked
+    // which one is meant, rather than the checkpoint's file being continued behind its back.
+    let named = sim.scene.output.path.as_ref().map(|p| Scene::resolve(&sim.scene_path, p));
+    if let (None, Some(named)) = (&out, &named) {
+        let normal = |p: &Path| lexically_normal(&std::env::current_dir().unwrap_or_default().join(p));
+        if !recorded.is_empty() && normal(named) != normal(Path::new(&recorded)) {
+            eprintln!(
+                "error: {} was writing {recorded}, but the scene's output.path is {}: give --out {recorded} to continue that run file, or --out {} to start a new one at the checkpoint",
+                checkpoint.display(),
+                named.display(),
+                named.display()
+            );
+            return Err(ExitCode::from(2));
+        }
+    }
     let out = out
         .or_else(|| (!recorded.is_empty()).then(|| PathBuf::from(&recorded)))
         .unwrap_or_else(|| PathBuf::from(format!("{}.h5", sim.scene.name)));

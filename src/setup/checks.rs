@@ -63,7 +63,7 @@ pub fn missing_inputs(scene: &Scene, path: &Path) -> Vec<(&'static str, PathBuf)
 }
 
 /// `a/b/../c` → `a/c`, without touching the file system (the file may not exist yet).
-fn lexically_normal(path: &Path) -> PathBuf {
+pub fn lexically_normal(path: &Path) -> PathBuf {
     let mut out = PathBuf::new();
     for part in path.components() {
         match part {
