@@ -244,7 +244,7 @@ pub struct TimeStepping {
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 /// When a coupled run may end early: the stationarity rule of `analyze online`
-/// (`analysis::stationarity`, README "Stationarity") applied to the run's own record every
+/// (`analysis::stationarity`; README, "The stationarity rule") applied to the run's own record every
 /// `every` seconds of simulated time. The run ends, complete, at the first judgement whose
 /// stationary span (from the end of the transient to the judgement) is at least `span` long.
 pub struct UntilStationary {

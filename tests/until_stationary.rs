@@ -42,6 +42,9 @@ fn a_run_ends_at_its_first_long_enough_stationary_judgement_and_resumes_to_the_s
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("floating.ron");
     std::fs::write(&scene, scene_text(4.0)).unwrap();
+    let check = std::process::Command::new(env!("CARGO_BIN_EXE_bedload")).args(["check", scene.to_str().unwrap()]).output().unwrap();
+    let said = String::from_utf8_lossy(&check.stdout);
+    assert!(said.contains("ends             once stationary over 4 s") && said.contains("at the latest at 20 s"), "{said}");
     let out = dir.path().join("straight.h5");
     let mut straight = Simulation::from_scene_file(&scene).unwrap();
     straight.open_output(&out).unwrap();

@@ -96,6 +96,13 @@ pub fn check(scene_path: &Path) -> ExitCode {
         d.stable_step / d.dem_step
     );
     let _ = writeln!(out, "steps            {} for {} s", d.steps, scene.time.duration);
+    if let Some(u) = scene.time.until_stationary {
+        let _ = writeln!(
+            out,
+            "ends             once stationary over {} s (the rule of `analyze online`, judged every {} s), at the latest at {} s",
+            u.span, u.every, scene.time.duration
+        );
+    }
     if let Some(w) = d.accuracy_warning() {
         let _ = writeln!(out, "{w}");
     }

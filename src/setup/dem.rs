@@ -386,7 +386,8 @@ pub fn place_grains(scene: &Scene, scene_path: &Path, text: &str, bed: &BedGeome
                 return Err(SceneError::invalid(scene_path, text, "grains.placement.tiles", format!("({a}, {b})"), allowed));
             }
             let (tile_x, tile_y) = (scene.domain.lx / a as f64, scene.domain.ly / b as f64);
-            if let Some((i, p)) = x.iter().enumerate().find(|(_, p)| !(p.x < tile_x && p.y < tile_y)).filter(|_| (a, b) != (1, 1)) {
+            let outside = x.iter().enumerate().find(|(_, p)| !(p.x < tile_x && p.y < tile_y));
+            if let Some((i, p)) = outside.filter(|_| (a, b) != (1, 1)) {
                 return Err(SceneError::invalid(
                     scene_path,
                     text,
