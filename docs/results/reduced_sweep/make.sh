@@ -22,7 +22,8 @@ import h5py, sys
 f = h5py.File(sys.argv[1], "r")
 t = f["statistics/time"][-1] if len(f["statistics/time"]) else 0.0
 long_enough = t >= float(sys.argv[3])
-print(f"case {sys.argv[2]}: {t:.2f} s of 120 s recorded (status: {f.attrs['status']})" + ("" if long_enough else f"; under {sys.argv[3]} s, left out"))
+ended = ", ended by its stationarity rule" if "stationary_judged_at" in f["statistics"].attrs else ""
+print(f"case {sys.argv[2]}: {t:.2f} s of 120 s recorded (status: {f.attrs['status']}{ended})" + ("" if long_enough else f"; under {sys.argv[3]} s, left out"))
 sys.exit(0 if long_enough else 1)
 PY
     then
