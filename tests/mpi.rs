@@ -2,7 +2,8 @@
 //! cores: a flow-only run, a DEM run and a coupled run on 1, 2, 3 and 4 ranks (the first two
 //! also on 2 ranks of 2 threads) and a run with sleeping grains on 2 (and resumed on 3) give the bits of the
 //! run without mpirun, in their files and checkpoints; a checkpoint written on 2 ranks resumes
-//! on 3 to the bits of one rank; what cannot be split is refused up front,
+//! on 3 to the bits of one rank; a run ended by its stationarity rule ends at the same step on 2
+//! ranks; what cannot be split is refused up front,
 //! naming what would work; a failing run check or a signal stops every rank and leaves a valid
 //! file.
 //!
@@ -404,4 +405,41 @@ fn a_signal_stops_every_rank_and_leaves_a_file_and_a_checkpoint() {
     let time: f64 = said.split("interrupted at t = ").nth(1).and_then(|r| r.split(' ').next()).unwrap().parse().unwrap();
     write_scene(d, "long.ron", time + 0.05);
     succeeded(&bedload(&["run", "long.ron", "--resume", "long.checkpoint.h5", "--out", "long.h5"], d));
+}
+
+/// `time.until_stationary` on 2 ranks: the tiny coupled scene without gravity (its 30 grains
+/// float with the laminar flow, so the rule holds once four 1 s windows exist), made so soft
+/// (E = 5 Pa; the grains hardly touch) that its DEM step is the flow's and 5 s cost about
+/// 10,000 steps. Every rank judges the same record, so both end at the judgement at 5 s, and
+/// rank 0's file is the one-rank run's, the end of the transient included.
+#[test]
+fn a_run_ended_by_its_stationarity_rule_ends_at_the_same_step_on_two_ranks() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let scene = std::fs::read_to_string("scenes/coupled_tiny.ron").unwrap();
+    let scene = scene
+        .replace("youngs_modulus: 2.5e7", "youngs_modulus: 5.0")
+        .replace("field_interval: 0.01,", "statistics_from: 0.5,")
+        .replace("forces: [Gravity, Drag]", "forces: [Drag]")
+        .replace("duration: 0.02,", "duration: 20.0, until_stationary: Some(UntilStationary(span: 4.0)),")
+        .replace("series_interval: 0.001", "series_interval: 0.01");
+    for changed in ["5.0,", "statistics_from: 0.5", "[Drag]", "until_stationary", "series_interval: 0.01"] {
+        assert!(scene.contains(changed), "{changed}");
+    }
+    std::fs::write(d.join("floating.ron"), scene).unwrap();
+    succeeded(&bedload(&["run", "floating.ron", "--out", "alone.h5"], d));
+    let end = |name: &str, attr: &str| -> f64 {
+        hdf5::File::open(d.join(name)).unwrap().group("statistics").unwrap().attr(attr).unwrap().read_scalar().unwrap()
+    };
+    let alone = end("alone.h5", "stationary_judged_at");
+    assert!((5.0..6.0).contains(&alone), "ended at {alone} s of 20");
+    succeeded(&mpirun(2, &["run", "floating.ron", "--out", "ranks2.h5"], d));
+    same_datasets(
+        &d.join("alone.h5"),
+        &d.join("ranks2.h5"),
+        &["/statistics/activity", "/flow/control_plane/crossings", "/series/kinetic_energy"],
+    );
+    for attr in ["stationary_judged_at", "stationary_from"] {
+        assert_eq!(end("ranks2.h5", attr), end("alone.h5", attr), "{attr}");
+    }
 }
