@@ -5,13 +5,74 @@
 //! 0.687. The two differ by under 1 % in C_D for Re_p ≤ 10 (the paper's grains).
 
 use glam::DVec3;
+use std::sync::LazyLock;
 
 /// The exponent of Eq. 5 as PAPER.md gives it.
 pub const DRAG_EXPONENT: f64 = 0.697;
 
 /// C_D(Re_p) of Eq. 5.
 pub fn drag_coefficient(reynolds: f64) -> f64 {
-    24.0 / reynolds * (1.0 + 0.15 * reynolds.powf(DRAG_EXPONENT))
+    24.0 / reynolds * (1.0 + 0.15 * reynolds_power(reynolds))
+}
+
+/// Re^0.697 to within a few units in the last place of `powf`, at a fraction of its cost: every
+/// moving grain needs it at every DEM step, where `powf` was a tenth of the step.
+///
+/// Re = m 2^e with m in [1, 2), so Re^a = (2^e)^a c^a (1 + u)^a, where c is the centre of m's
+/// 32nd of [1, 2) and u = (m − c)/c lies within ±1/65. The binomial series of (1 + u)^a to u^8
+/// leaves under 1e-18 out (the u^9 term: |C(a, 9)| 65^-9 = 3e-19). (2^e)^a and c^a are tabled
+/// from `powf`; exponents outside the table, zero, subnormals and non-finite values go to
+/// `powf` itself.
+pub fn reynolds_power(reynolds: f64) -> f64 {
+    static TABLE: LazyLock<PowerTable> = LazyLock::new(|| PowerTable::new(DRAG_EXPONENT));
+    TABLE.power(reynolds)
+}
+
+/// The tables of `reynolds_power` for an exponent a.
+struct PowerTable {
+    exponent: f64,
+    /// (2^e)^a for e = `LOWEST` … `LOWEST` + 127.
+    binary: [f64; 128],
+    /// c, 1/c and c^a at the centre c of each 32nd of [1, 2).
+    centres: [(f64, f64, f64); 32],
+    /// C(a, k), k = 1 … 8.
+    series: [f64; 8],
+}
+
+impl PowerTable {
+    const LOWEST: i64 = -64;
+
+    fn new(a: f64) -> PowerTable {
+        // powf of 2^e itself: a e rounded first would be off by up to 20 units at |e| = 64.
+        let binary = std::array::from_fn(|i| 2f64.powi((i as i64 + Self::LOWEST) as i32).powf(a));
+        let centres = std::array::from_fn(|j| {
+            let c = 1.0 + (j as f64 + 0.5) / 32.0;
+            (c, 1.0 / c, c.powf(a))
+        });
+        let mut series = [0.0; 8];
+        let mut term = 1.0;
+        for (k, s) in series.iter_mut().enumerate() {
+            term *= (a - k as f64) / (k + 1) as f64;
+            *s = term;
+        }
+        PowerTable { exponent: a, binary, centres, series }
+    }
+
+    #[inline]
+    fn power(&self, x: f64) -> f64 {
+        let bits = x.to_bits();
+        let e = ((bits >> 52) & 0x7ff) as i64 - 1023;
+        let row = e - Self::LOWEST;
+        if !(0..128).contains(&row) || x <= 0.0 {
+            return x.powf(self.exponent);
+        }
+        let m = f64::from_bits((bits & ((1 << 52) - 1)) | (1023 << 52));
+        let (centre, inverse_centre, centre_power) = self.centres[((bits >> 47) & 31) as usize];
+        let u = (m - centre) * inverse_centre;
+        let b = &self.series;
+        let series = b[0] + u * (b[1] + u * (b[2] + u * (b[3] + u * (b[4] + u * (b[5] + u * (b[6] + u * b[7]))))));
+        self.binary[row as usize] * centre_power * (1.0 + u * series)
+    }
 }
 
 /// The drag force (N) on a sphere of diameter d moving at `v_p` in fluid moving at `u_f`.
@@ -24,7 +85,7 @@ pub fn drag_force(diameter: f64, fluid_density: f64, viscosity: f64, u_f: DVec3,
 /// The drag force (N) at slip velocity u_f − v_p: a function of the slip alone.
 pub fn drag_of_slip(diameter: f64, fluid_density: f64, viscosity: f64, slip: DVec3) -> DVec3 {
     let reynolds = diameter * slip.length() / viscosity;
-    3.0 * std::f64::consts::PI * fluid_density * viscosity * diameter * (1.0 + 0.15 * reynolds.powf(DRAG_EXPONENT)) * slip
+    3.0 * std::f64::consts::PI * fluid_density * viscosity * diameter * (1.0 + 0.15 * reynolds_power(reynolds)) * slip
 }
 
 /// The settling speed w_s at which drag balances (ρ_p − ρ_f) ∀ g in still fluid, solved by
@@ -81,5 +142,34 @@ mod tests {
         assert!((drag_coefficient(10.0) - 4.191853505924169).abs() < 1e-12, "{}", drag_coefficient(10.0));
         let w = terminal_velocity(8e-4, 1161.0, 1000.0, 1.003e-6, 9.81);
         assert!((w - 0.025259502561757134).abs() < 1e-12, "w_s = {w}");
+    }
+
+    /// `reynolds_power` against `powf` over Re from 1e-21 to 1e21 (a million values spread
+    /// evenly in log Re, and every 32nd's edges), within 4 units in the last place; outside
+    /// the table, and at 0, it is `powf` itself.
+    #[test]
+    fn the_tabled_power_is_powf_to_a_few_units_in_the_last_place() {
+        let ulp = |y: f64| f64::from_bits(y.to_bits() + 1) - y;
+        let mut worst: f64 = 0.0;
+        let mut check = |x: f64| {
+            let (fast, exact) = (reynolds_power(x), x.powf(DRAG_EXPONENT));
+            worst = worst.max((fast - exact).abs() / ulp(exact));
+        };
+        for i in 0..1_000_000 {
+            check(10f64.powf(-21.0 + 42.0 * i as f64 / 1e6));
+        }
+        for e in -64..64 {
+            for j in 0..=32 {
+                let m = 1.0 + j as f64 / 32.0;
+                for x in [m, f64::from_bits(m.to_bits() - 1), f64::from_bits(m.to_bits() + 1)] {
+                    check(x * 2f64.powi(e));
+                }
+            }
+        }
+        assert!(worst <= 4.0, "{worst} units in the last place");
+        for x in [0.0, 1e-30, 1e30, 5e-324, f64::INFINITY] {
+            assert_eq!(reynolds_power(x).to_bits(), x.powf(DRAG_EXPONENT).to_bits(), "{x}");
+        }
+        assert!(reynolds_power(f64::NAN).is_nan());
     }
 }
