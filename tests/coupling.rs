@@ -307,6 +307,12 @@ fn the_tiny_coupled_scene_is_deterministic_and_recorded() {
     let tail = &activity[activity.len() - kept..];
     assert!((later.mean_activity - tail.iter().sum::<u64>() as f64 / kept as f64).abs() < 1e-12);
     assert_eq!(later.crossings, crossings[crossings.len() - kept..].iter().sum::<u64>());
+    // The window the rule needs at the span's spread: the kernel's, on the span's samples.
+    let tail: Vec<f64> = tail.iter().map(|&a| a as f64).collect();
+    let dt = (times[times.len() - 1] - middle) / (kept - 1) as f64;
+    let rule = bedload::analysis::stationarity::StationarityRule::default();
+    assert_eq!(later.window_needed, bedload::analysis::stationarity::window_needed(&tail, dt, &rule));
+    assert!(later.window_needed.is_some_and(|t| t > 0.0), "{:?}", later.window_needed);
     // Far shorter than four windows of 1 s: the stationarity rule has nothing to test.
     assert_eq!((report.stationarity.stationary_from, report.stationarity.span.is_none()), (None, true));
 }

@@ -13,6 +13,7 @@
 //! has its statistics taken over its second half (`Stationarity::statistics_from`), which keeps
 //! the start-up out without calling the run stationary.
 
+use super::bootstrap::integrated_autocorrelation_time;
 use serde::Serialize;
 
 /// The rule's settings.
@@ -196,6 +197,28 @@ pub fn verdicts(time: &[f64], activity: &[f64], crossings: &[f64], rule: &Statio
     .collect()
 }
 
+/// How long (s) each of the rule's windows must be for its mean activity to fall inside the
+/// rule's band by chance alone about 95 % of the time: the window whose mean has a relative
+/// standard error of half the tolerance. The mean of a correlated series over T has the
+/// standard error σ √(2τ/T) (τ its integrated autocorrelation time, Sokal), so
+/// T = 2τ (σ/m)² / (tolerance/2)². Of `activity` sampled every `dt` seconds; `None` when nothing
+/// moves (m = 0). A record much shorter than `rule.windows` such windows cannot be judged
+/// stationary whatever its physics: near the threshold this is what ends a run at its
+/// duration rather than by the rule.
+pub fn window_needed(activity: &[f64], dt: f64, rule: &StationarityRule) -> Option<f64> {
+    let n = activity.len() as f64;
+    let mean = activity.iter().sum::<f64>() / n;
+    let variance = activity.iter().map(|a| (a - mean) * (a - mean)).sum::<f64>() / n;
+    if mean.is_nan() || mean <= 0.0 {
+        return None;
+    }
+    if variance == 0.0 {
+        return Some(0.0);
+    }
+    let tau = integrated_autocorrelation_time(activity) * dt;
+    Some(2.0 * tau * variance / (mean * mean) / (0.5 * rule.tolerance).powi(2))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -281,5 +304,41 @@ mod tests {
         // A bed at rest has no transport to be stationary.
         let zeros = vec![0.0; time.len()];
         assert!(!test_span(&time, &zeros, &zeros, 0.0, &StationarityRule::default()).passes());
+    }
+
+    /// On an AR(1) activity of mean 5, σ 2 and φ = 0.9 (τ = 9.5 samples of 1 ms), the window
+    /// needed is the formula's with the analytic τ, within the estimate's 10 %; and windows of
+    /// that length have means within ±15 % of the true mean in about 95 % of 2,000 trials.
+    #[test]
+    fn windows_of_the_needed_length_fall_inside_the_band_nineteen_times_in_twenty() {
+        let (mean, sd, phi, dt) = (5.0, 2.0, 0.9, 1e-3);
+        let mut rng = SplitMix64::new(11);
+        let innovation = sd * (1.0 - phi * phi).sqrt();
+        let mut x = 0.0;
+        let mut series = |n: usize| -> Vec<f64> {
+            (0..n)
+                .map(|_| {
+                    x = phi * x + innovation * rng.normal();
+                    mean + x
+                })
+                .collect()
+        };
+        let rule = StationarityRule::default();
+        let long = series(400_000);
+        let needed = window_needed(&long, dt, &rule).unwrap();
+        let tau = (1.0 + phi) / (2.0 * (1.0 - phi)) * dt;
+        let analytic = 2.0 * tau * (sd / mean).powi(2) / (0.5f64 * 0.15).powi(2);
+        assert!((needed / analytic - 1.0).abs() < 0.1, "{needed} s against {analytic} s");
+        let samples = (analytic / dt).round() as usize;
+        let inside = (0..2000)
+            .filter(|_| {
+                let w = series(samples);
+                (w.iter().sum::<f64>() / samples as f64 / mean - 1.0).abs() <= rule.tolerance
+            })
+            .count();
+        assert!((1860..=1940).contains(&inside), "{inside} of 2000 inside the band");
+        // Nothing moving, or always the same number moving.
+        assert_eq!(window_needed(&[0.0; 10], dt, &rule), None);
+        assert_eq!(window_needed(&[3.0; 10], dt, &rule), Some(0.0));
     }
 }

@@ -7,7 +7,7 @@ use super::reports::*;
 use super::uncertainty::*;
 use crate::analysis::bootstrap::{percentile_interval, BlockPlan, Interval, BLOCK_TAUS};
 use crate::analysis::flux::Partition;
-use crate::analysis::stationarity::{stationarity, verdicts, Stationarity, StationarityRule, Verdict};
+use crate::analysis::stationarity::{stationarity, verdicts, window_needed, Stationarity, StationarityRule, Verdict};
 use crate::analysis::stats::Histogram;
 use crate::analysis::trajectories::Trajectories;
 use crate::plots::render;
@@ -604,6 +604,10 @@ pub struct OnlineReport {
     /// The time (s) from which the series statistics above (activity, its fit, crossings, flux)
     /// are taken; the velocity statistics and the jumps cover the whole record.
     pub series_from: f64,
+    /// How long each of the rule's windows must be (s) for the span's activity, at its spread
+    /// and correlation, to pass the rule's band by chance 95 % of the time
+    /// (`analysis::stationarity::window_needed`); none when nothing moves.
+    pub window_needed: Option<f64>,
 }
 
 /// The activity fits of a series, or why there are none.
@@ -827,6 +831,9 @@ pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom, block: Option
     let first = time.partition_point(|&t| t < series_from);
     let (activity_all, crossings_all) = (&activity, &crossings);
     let (activity, crossings) = (&activity[first..], &crossings[first..]);
+    let span_time = &time[first..];
+    let dt = (span_time.last().unwrap_or(&0.0) - span_time.first().unwrap_or(&0.0)) / (span_time.len().max(2) - 1) as f64;
+    let window_needed = window_needed(activity, dt, &StationarityRule::default());
     let ((activity_fit, activity_fit_reason), (flux, flux_reason)) = (fit_activity(activity), flux_with_defaults(crossings, "flow steps"));
     let uncertainty = plan.map(|plan| {
         let per_block = snapshots.used > 0;
@@ -877,6 +884,7 @@ pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom, block: Option
         stationarity_history: history,
         series_from,
         uncertainty,
+        window_needed,
     })
 }
 
@@ -939,7 +947,20 @@ pub fn online_text(r: &OnlineReport) -> String {
     if let Some(u) = &r.uncertainty {
         s += &uncertainty_text(u);
     }
-    s + &stationarity_text(&r.stationarity) + &history_text(&r.stationarity_history)
+    s + &stationarity_text(&r.stationarity) + &window_text(r) + &history_text(&r.stationarity_history)
+}
+
+/// The window length the span's activity needs to pass the rule's band by chance alone.
+fn window_text(r: &OnlineReport) -> String {
+    let Some(t) = r.window_needed else { return String::new() };
+    let rule = &r.stationarity.rule;
+    let t = t.max(rule.min_window);
+    format!(
+        "  at the spread and correlation of the activity from t = {} s, a window mean falls inside ±{:.0} % by chance 95 % of the time only over {t:.1} s or more: a record of {:.0} s\n",
+        r.series_from,
+        100.0 * rule.tolerance,
+        rule.windows as f64 * t
+    )
 }
 
 /// How the verdict went as the record grew.
