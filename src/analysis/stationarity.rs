@@ -311,7 +311,7 @@ mod tests {
     /// that length have means within ±15 % of the true mean in about 95 % of 2,000 trials.
     #[test]
     fn windows_of_the_needed_length_fall_inside_the_band_nineteen_times_in_twenty() {
-        let (mean, sd, phi, dt) = (5.0, 2.0, 0.9, 1e-3);
+        let (mean, sd, phi, dt): (f64, f64, f64, f64) = (5.0, 2.0, 0.9, 1e-3);
         let mut rng = SplitMix64::new(11);
         let innovation = sd * (1.0 - phi * phi).sqrt();
         let mut x = 0.0;
