@@ -7,6 +7,9 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
 use std::sync::Once;
 
+/// Points above which a line or step series is drawn one pixel wide.
+const DENSE_LINE: usize = 500;
+
 /// DejaVu Sans (Bitstream Vera licence, `assets/fonts/LICENSE-DejaVu.txt`): the machines we
 /// run on may have no system fonts.
 static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
@@ -297,12 +300,15 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Res
     for (k, (curve, pts)) in chart.curves.iter().zip(&points).enumerate() {
         let own = if curve.style == Style::Bars { k.saturating_sub(1) } else { k };
         let colour = COLOURS[own % COLOURS.len()];
+        // plotters joins a thick polyline with spikes where it turns sharply (plotters #549): a
+        // dense, jagged series (an activity record) drew spikes below zero. Those get a thin line.
+        let width = if pts.len() > DENSE_LINE { 1 } else { 2 };
         match curve.style {
-            Style::Line => ctx.draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2))),
+            Style::Line => ctx.draw_series(LineSeries::new(pts.clone(), colour.stroke_width(width))),
             Style::Points => ctx.draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled()))),
             Style::Steps => {
                 let steps: Vec<(f64, f64)> = pts.windows(2).flat_map(|w| [(w[0].0, w[0].1), (w[1].0, w[0].1)]).collect();
-                ctx.draw_series(LineSeries::new(steps, colour.stroke_width(2)))
+                ctx.draw_series(LineSeries::new(steps, colour.stroke_width(width)))
             }
             Style::Bars => {
                 let bars = pts.chunks_exact(2).map(|b| PathElement::new(vec![b[0], b[1]], colour.stroke_width(1)));
