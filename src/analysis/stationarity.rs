@@ -117,7 +117,13 @@ pub fn test_span(time: &[f64], activity: &[f64], crossings: &[f64], start: f64, 
     }
     let total: f64 = activity[first..].iter().sum();
     let mean_activity = total / (time.len() - first).max(1) as f64;
-    let largest_departure = windows.iter().map(|w| (w.mean_activity / mean_activity - 1.0).abs()).fold(0.0, f64::max);
+    // A span where nothing moves has no departure to speak of: infinite, so that it is never
+    // shown as the closest (0/0 would have made it 0 %, a perfect-looking failure).
+    let largest_departure = if mean_activity > 0.0 {
+        windows.iter().map(|w| (w.mean_activity / mean_activity - 1.0).abs()).fold(0.0, f64::max)
+    } else {
+        f64::INFINITY
+    };
     let pairs = || windows.windows(2).map(|p| (p[0].mean_activity, p[1].mean_activity));
     let monotone = pairs().all(|(a, b)| b > a) || pairs().all(|(a, b)| b < a);
     let expected = windows.iter().map(|w| w.crossings).sum::<u64>() as f64 / rule.windows as f64;
@@ -303,7 +309,8 @@ mod tests {
         assert!(span.largest_crossing_departure > 4.0, "{}", span.largest_crossing_departure);
         // A bed at rest has no transport to be stationary.
         let zeros = vec![0.0; time.len()];
-        assert!(!test_span(&time, &zeros, &zeros, 0.0, &StationarityRule::default()).passes());
+        let still = test_span(&time, &zeros, &zeros, 0.0, &StationarityRule::default());
+        assert!(!still.passes() && still.largest_departure.is_infinite(), "{}", still.largest_departure);
     }
 
     /// On an AR(1) activity of mean 5, σ 2 and φ = 0.9 (τ = 9.5 samples of 1 ms), the window

@@ -466,7 +466,12 @@ pub fn plot_stationarity(
 /// passing (or closest) span, marked where the rule holds, against the tolerance.
 fn verdict_chart(found: &crate::analysis::stationarity::Stationarity, history: &[crate::analysis::stationarity::Verdict]) -> Chart {
     let points = |holds: bool| {
-        history.iter().filter(|v| v.stationary_from.is_some() == holds).map(|v| (v.end, 100.0 * v.largest_departure)).collect()
+        // (An end whose closest span moves nothing has an infinite departure: not drawn.)
+        history
+            .iter()
+            .filter(|v| v.stationary_from.is_some() == holds && v.largest_departure.is_finite())
+            .map(|v| (v.end, 100.0 * v.largest_departure))
+            .collect()
     };
     let tolerance = 100.0 * found.rule.tolerance;
     let ends = (history.first().map_or(0.0, |v| v.end), history.last().map_or(1.0, |v| v.end));
