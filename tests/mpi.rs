@@ -416,16 +416,7 @@ fn a_signal_stops_every_rank_and_leaves_a_file_and_a_checkpoint() {
 fn a_run_ended_by_its_stationarity_rule_ends_at_the_same_step_on_two_ranks() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let scene = std::fs::read_to_string("scenes/coupled_tiny.ron").unwrap();
-    let scene = scene
-        .replace("youngs_modulus: 2.5e7", "youngs_modulus: 5.0")
-        .replace("field_interval: 0.01,", "statistics_from: 0.5,")
-        .replace("forces: [Gravity, Drag]", "forces: [Drag]")
-        .replace("duration: 0.02,", "duration: 20.0, until_stationary: Some(UntilStationary(span: 4.0)),")
-        .replace("series_interval: 0.001", "series_interval: 0.01");
-    for changed in ["5.0,", "statistics_from: 0.5", "[Drag]", "until_stationary", "series_interval: 0.01"] {
-        assert!(scene.contains(changed), "{changed}");
-    }
+    let scene = common::floating_scene("5.0", 4.0);
     std::fs::write(d.join("floating.ron"), scene).unwrap();
     succeeded(&bedload(&["run", "floating.ron", "--out", "alone.h5"], d));
     let end = |name: &str, attr: &str| -> f64 {

@@ -7,22 +7,11 @@ use bedload::systems::resources::{ControlPlane, TransportStatistics};
 use bedload::systems::simulation::Simulation;
 use std::path::Path;
 
-/// The tiny coupled scene without gravity, from 0.5 s on: its 30 grains float with the laminar
-/// flow, all moving, each crossing the control plane every ~0.1 s, so the rule holds from the
-/// first sample once four windows of 1 s exist. A softer material lengthens the contact time,
-/// and with it the DEM step, so that 5 s of flow cost seconds.
+mod common;
+
+/// The floating scene (`common::floating_scene`) at E = 2.5e5 Pa.
 fn scene_text(span: f64) -> String {
-    let text = std::fs::read_to_string("scenes/coupled_tiny.ron").unwrap();
-    let text = text
-        .replace("youngs_modulus: 2.5e7", "youngs_modulus: 2.5e5")
-        .replace("field_interval: 0.01,", "statistics_from: 0.5,")
-        .replace("forces: [Gravity, Drag]", "forces: [Drag]")
-        .replace("duration: 0.02,", &format!("duration: 20.0, until_stationary: Some(UntilStationary(span: {span})),"))
-        .replace("series_interval: 0.001", "series_interval: 0.01");
-    for changed in ["2.5e5", "statistics_from: 0.5", "[Drag]", "until_stationary", "series_interval: 0.01"] {
-        assert!(text.contains(changed), "{changed}");
-    }
-    text
+    common::floating_scene("2.5e5", span)
 }
 
 /// The record as the rule reads it, up to and including time `end`.

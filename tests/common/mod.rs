@@ -67,3 +67,28 @@ pub fn same_datasets(a: &Path, b: &Path, expected: &[&str]) {
         assert!(a.contains_key(name), "{name} missing: the test would not see it");
     }
 }
+
+/// The tiny coupled scene without gravity, from 0.5 s on, with `time.until_stationary` over
+/// `span` seconds (at most 20 s) and Young's modulus `youngs_modulus`: its 30 grains float with
+/// the laminar flow, all moving, each crossing the control plane every ~0.1 s, so the rule holds
+/// from the first sample once four windows of 1 s exist. A softer material lengthens the
+/// contact time, and with it the DEM step, so that 5 s of flow cost little.
+pub fn floating_scene(youngs_modulus: &str, span: f64) -> String {
+    let text = std::fs::read_to_string("scenes/coupled_tiny.ron").unwrap();
+    let text = text
+        .replace("youngs_modulus: 2.5e7", &format!("youngs_modulus: {youngs_modulus}"))
+        .replace("field_interval: 0.01,", "statistics_from: 0.5,")
+        .replace("forces: [Gravity, Drag]", "forces: [Drag]")
+        .replace("duration: 0.02,", &format!("duration: 20.0, until_stationary: Some(UntilStationary(span: {span})),"))
+        .replace("series_interval: 0.001", "series_interval: 0.01");
+    for changed in [
+        &format!("youngs_modulus: {youngs_modulus},") as &str,
+        "statistics_from: 0.5",
+        "[Drag]",
+        "until_stationary",
+        "series_interval: 0.01",
+    ] {
+        assert!(text.contains(changed), "{changed}");
+    }
+    text
+}
