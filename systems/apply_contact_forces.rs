@@ -2,7 +2,7 @@
 //! each grain's force and torque; flags overlaps beyond the scene's limit.
 
 use super::components::*;
-use super::gather_sleepers::SPARSE_FRACTION;
+use super::gather_sleepers::sparse_fraction;
 use super::resources::{ActiveRows, Clock, ContactState, DemParameters, Health, QuiescenceState, RunFailure, SplitGrains};
 use crate::contact_forces::{contact_forces as kernel, ContactStats, GrainArrays, OwnedRows, Sleepers};
 use bevy_ecs::prelude::*;
@@ -27,7 +27,7 @@ pub fn apply_contact_forces(
         fixed_forces: &mut q.fixed_forces,
         fixed_torques: &mut q.fixed_torques,
         full: q.full,
-        listed: (q.marked.len() * SPARSE_FRACTION <= q.asleep.len()).then_some(q.marked.as_slice()),
+        listed: (q.marked.len() * sparse_fraction() <= q.asleep.len()).then_some(q.marked.as_slice()),
     });
     let history_dt = if state.primed { clock.dem_step } else { 0.0 };
     // The step in progress: the clock advances at the end of the step.

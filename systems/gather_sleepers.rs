@@ -8,8 +8,17 @@ use crate::contact_forces::mark_disturbed;
 use bevy_ecs::prelude::*;
 
 /// Visit only the active rows (and evaluate only the listed contacts) when they are at most one
-/// in this many grains; above it a full pass, which runs in parallel, costs about as much.
-pub const SPARSE_FRACTION: usize = 8;
+/// in this many grains. On several threads a full pass, which runs in parallel, costs about as
+/// much above one in eight. On one thread nothing runs in parallel, and the listed rows cost no
+/// more than a full pass even with every grain awake, and a quarter less with a fifth of them
+/// awake (README, "Quiescent grains"): one thread always lists. Either way the bits are the same.
+pub fn sparse_fraction() -> usize {
+    if rayon::current_num_threads() == 1 {
+        1
+    } else {
+        8
+    }
+}
 
 /// `Neighbours`: `Quiescent::asleep` into `QuiescenceState::asleep` by slot, and the count; the
 /// sleepers next to an awake grain (`disturbed`, and with the awake ones in `marked`);
@@ -106,7 +115,7 @@ pub fn gather_sleepers(
             }
         }
         // A rank of a split run visits its own rows only, however many.
-        active.sparse = single && ((!anew && active.rows.len() * SPARSE_FRACTION <= grain_count) || split.is_some());
+        active.sparse = single && ((!anew && active.rows.len() * sparse_fraction() <= grain_count) || split.is_some());
         return;
     }
     // From the last substep's rows: those still awake or not yet settled, then the disturbed.
@@ -132,7 +141,7 @@ pub fn gather_sleepers(
         rows.sort_unstable();
         rows.dedup();
     }
-    active.sparse = active.rows.len() * SPARSE_FRACTION <= grain_count || split.is_some();
+    active.sparse = active.rows.len() * sparse_fraction() <= grain_count || split.is_some();
 }
 
 /// `rows[..split]` and `rows[split..]`, each strictly ascending, merged into `into` (cleared
