@@ -75,7 +75,7 @@ pub fn run(scene_path: &Path, steps: u64, warm_up: u64, threads: &[usize]) -> Ex
         };
         grains = sim.contact_state().positions.len();
         // Timed in twenty pieces, to sample how many grains sleep (scenes with quiescence).
-        let mut asleep_sum = 0u64;
+        let (mut asleep_sum, mut evaluated_sum) = (0u64, 0u64);
         let result = sim.run_steps(warm_up).and_then(|_| {
             let started = Instant::now();
             let piece = steps.div_ceil(20).max(1);
@@ -83,7 +83,11 @@ pub fn run(scene_path: &Path, steps: u64, warm_up: u64, threads: &[usize]) -> Ex
             while done < steps {
                 let n = piece.min(steps - done);
                 sim.run_steps(n)?;
-                asleep_sum += n * sim.world.get_resource::<QuiescenceState>().map_or(0, |q| q.count);
+                if let Some(q) = sim.world.get_resource::<QuiescenceState>() {
+                    asleep_sum += n * q.count;
+                    // After a rebuild every contact is evaluated: then every grain counts.
+                    evaluated_sum += n * (if q.full { grains } else { q.marked.len() }) as u64;
+                }
                 done += n;
             }
             Ok(started.elapsed().as_secs_f64())
@@ -113,8 +117,9 @@ pub fn run(scene_path: &Path, steps: u64, warm_up: u64, threads: &[usize]) -> Ex
         if sim.world.contains_resource::<QuiescenceState>() {
             let asleep = asleep_sum as f64 / (steps as f64 * grains as f64);
             println!(
-                "    quiescent grains: {:.1} % asleep on average; {:.1} ns per grain-step over all grains, {:.1} ns per awake grain-step",
+                "    quiescent grains: {:.1} % asleep on average, {:.1} % evaluated (awake, or asleep beside an awake grain); {:.1} ns per grain-step over all grains, {:.1} ns per awake grain-step",
                 100.0 * asleep,
+                100.0 * evaluated_sum as f64 / (steps as f64 * grains as f64),
                 1e9 * seconds / (grains as f64 * steps as f64),
                 1e9 * seconds / ((1.0 - asleep) * grains as f64 * steps as f64)
             );
