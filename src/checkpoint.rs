@@ -5,7 +5,7 @@
 //! Layout (it opens in h5py):
 //!
 //! ```text
-//! /                 attrs: scene (RON text), bedload_version, step, time, output (run file path)
+//! /                 attrs: scene (RON text), bedload_version, bedload_build, step, time, output (run file path)
 //! /floats/<name>    (len,) f64
 //! /integers/<name>  (len,) u64
 //! ```
@@ -170,6 +170,7 @@ impl Checkpoint {
             file.new_attr::<hdf5::types::VarLenUnicode>().create("scene")?.write_scalar(&text(&self.scene)?)?;
             file.new_attr::<hdf5::types::VarLenUnicode>().create("output")?.write_scalar(&text(&self.output)?)?;
             file.new_attr::<hdf5::types::VarLenUnicode>().create("bedload_version")?.write_scalar(&text(env!("CARGO_PKG_VERSION"))?)?;
+            file.new_attr::<hdf5::types::VarLenUnicode>().create("bedload_build")?.write_scalar(&text(crate::BUILD)?)?;
             file.new_attr::<u64>().create("step")?.write_scalar(&self.step)?;
             file.new_attr::<f64>().create("time")?.write_scalar(&self.time)?;
             let floats = file.create_group("floats")?;

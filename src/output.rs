@@ -3,7 +3,7 @@
 //! snapshots. Layout (documented in the README):
 //!
 //! ```text
-//! /                      attrs: scene (RON text), scene_name, bedload_version, dem_step, seed, status
+//! /                      attrs: scene (RON text), scene_name, bedload_version, bedload_build, dem_step, seed, status
 //! /bed/centres           (n_bed, 3) f64, m          /bed/radii  (n_bed,) f64, m
 //! /grains/radius         (n,) f64, m                /grains/mass (n,) f64, kg
 //! /bed/vertices, /grains/vertices  0 … n−1, i32: point indices for the XDMF sidecar
@@ -135,6 +135,7 @@ impl RunFile {
         self.string_attr("scene", h.scene_text)?;
         self.string_attr("scene_name", h.scene_name)?;
         self.string_attr("bedload_version", env!("CARGO_PKG_VERSION"))?;
+        self.string_attr("bedload_build", crate::BUILD)?;
         self.string_attr("status", "running")?;
         self.file.new_attr::<f64>().create("dem_step")?.write_scalar(&h.dem_step)?;
         self.file.new_attr::<u64>().create("seed")?.write_scalar(&h.seed)?;

@@ -110,6 +110,13 @@ fn run_writes_the_file_and_a_stopped_run_leaves_a_valid_one() {
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("done:"), "{err}");
     assert!(hdf5::File::open(&out).is_ok() && out.with_extension("xmf").exists());
+    // The build that wrote the file: the version and the commit, as the banner and --version say.
+    let build: hdf5::types::VarLenUnicode = hdf5::File::open(&out).unwrap().attr("bedload_build").unwrap().read_scalar().unwrap();
+    let build = build.as_str();
+    assert!(build.starts_with(concat!(env!("CARGO_PKG_VERSION"), " (")) && build.ends_with(')'), "{build}");
+    assert!(err.starts_with(&format!("bedload {build}: ")), "{err}");
+    let (code, version, _) = bedload(&["--version"]);
+    assert_eq!((code, version.trim()), (0, format!("bedload {build}").as_str()));
 
     let bad = dir.path().join("escape.ron");
     std::fs::write(

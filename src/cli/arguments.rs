@@ -6,7 +6,7 @@ use std::path::PathBuf;
 #[derive(Parser)]
 #[command(
     name = "bedload",
-    version,
+    version = bedload::BUILD,
     about = "Bedload transport: a DEM of grains on a rough bed, two-way coupled with a DNS of the open channel, and the statistics of intermittent transport",
     after_help = "Units are SI throughout (m, s, kg). Scenes are RON files (see the README's \"Scene format\")."
 )]

@@ -280,7 +280,8 @@ fn run_prepared(mut sim: Simulation, out: PathBuf, label: &str) -> ExitCode {
     let total = sim.derived.as_ref().map(|d| d.steps);
     match &sim.derived {
         Some(d) => eprintln!(
-            "bedload: {} — {} grains, {} steps of {:.3e} s, {}writing {}",
+            "bedload {}: {} — {} grains, {} steps of {:.3e} s, {}writing {}",
+            bedload::BUILD,
             sim.scene.name,
             sim.contact_state().positions.len(),
             d.steps,
@@ -295,7 +296,8 @@ fn run_prepared(mut sim: Simulation, out: PathBuf, label: &str) -> ExitCode {
             let g = sim.solver().geometry;
             let ranks = sim.ranks().size;
             eprintln!(
-                "bedload: {} — flow only, {} × {} × {} grid, {} s, {}writing {}",
+                "bedload {}: {} — flow only, {} × {} × {} grid, {} s, {}writing {}",
+                bedload::BUILD,
                 sim.scene.name,
                 g.nx,
                 g.ny,

@@ -2,7 +2,7 @@
 //! fields (ParaView opens them as a rectilinear grid). Layout (documented in the README):
 //!
 //! ```text
-//! /                   attrs: scene, scene_name, bedload_version, seed, status
+//! /                   attrs: scene, scene_name, bedload_version, bedload_build, seed, status
 //! /flow               attrs: nx, ny, nz, lx, ly, height, viscosity, top
 //! /flow/grid/x (nx), y (ny), z_centres (nz), z_faces (nz+1)            m
 //! /flow/series/<name> (rows,): step, time, dt, cfl, bulk_velocity, pressure_gradient,
@@ -116,6 +116,7 @@ impl FlowFile {
             string_attr(&file, "scene", h.scene_text)?;
             string_attr(&file, "scene_name", h.scene_name)?;
             string_attr(&file, "bedload_version", env!("CARGO_PKG_VERSION"))?;
+            string_attr(&file, "bedload_build", crate::BUILD)?;
             string_attr(&file, "status", "running")?;
             string_attr(&file, "units", crate::output::UNITS_NOTE)?;
             file.new_attr::<u64>().create("seed")?.write_scalar(&h.seed)
