@@ -23,8 +23,8 @@
 //! [`systems::simulation::Simulation`].
 #![warn(missing_docs)]
 
-/// The build: the crate's version and the commit it was built from (", modified" when tracked
-/// files differed from it), written into every run file, flow file and checkpoint
+/// The build: the crate's version and the commit it was built from (", modified" when the
+/// sources, `build.rs`'s `SOURCES`, differed from it), written into every run file, flow file and checkpoint
 /// (`bedload_build`) and printed by `run` and `--version`.
 pub const BUILD: &str = concat!(env!("CARGO_PKG_VERSION"), " (", env!("BEDLOAD_COMMIT"), ")");
 
