@@ -4,7 +4,8 @@
 //! hemispheres and the walls, sums them, and leaves in each pair's slot what the partner
 //! needs. Pass 2 lets every grain add the reactions of the pairs where it is the second
 //! grain, through the reverse index, in slot order. No grain writes another's force, so the
-//! sums have the same bits for any number of threads. One grain species per scene: every
+//! sums have the same bits for any number of threads; on one thread pass 2 follows each
+//! grain's own row at once (the same sums). One grain species per scene: every
 //! pair of a kind shares its coefficients. With quiescent grains (`Sleepers`) the contacts
 //! among sleepers keep their last forces and a sleeper with no awake neighbour is skipped.
 
@@ -141,10 +142,15 @@ pub fn contact_forces(
             None => (&[], &[], true, &mut [], &mut [], None),
         };
     let setting = Setting { grains, bed, periodic, kinds, history_dt, asleep, disturbed };
+    // On one thread every row before a grain's is evaluated before it, so pass 2's sums for a
+    // grain can follow its own row at once, while the terms they read are still in cache.
+    let fused = split.is_none() && rayon::current_num_threads() == 1;
     let rows = &mut lists.grains;
+    let reverse = fused.then_some(Reverse { start: &rows.reverse_start, slots: &rows.reverse_slots });
     let bed_rows = &mut lists.bed;
     let block = Block {
         first: 0,
+        reverse,
         pair_start: &rows.start,
         pair_index: &rows.index,
         pair_history: &mut rows.history,
@@ -168,18 +174,12 @@ pub fn contact_forces(
         (false, false, None) => own_contacts::<true, true>(&setting, block),
     };
 
+    if fused {
+        return stats;
+    }
     // Pass 2: the reactions of the pairs where a grain is the second one, in slot order.
-    let (terms, rows) = (&*terms, &lists.grains);
-    let reactions = |j: usize, force: &mut DVec3, torque: &mut DVec3| {
-        let rj = grains.radii[j];
-        for &s in rows.reverse(j) {
-            let s = s as usize;
-            // On the second grain: −F at lever c_j along +n, so its torque is −c_j n × F_t too.
-            let term = &terms.pairs[s];
-            *force -= term.force;
-            *torque -= (rj - term.half_overlap) * term.arm;
-        }
-    };
+    let (terms, rows) = (&terms.pairs, &lists.grains);
+    let reactions = |j: usize, force: &mut DVec3, torque: &mut DVec3| add_reactions(rows.reverse(j), terms, grains.radii[j], force, torque);
     // Without sleepers `full` holds, so the slices are never indexed.
     let skipped = |j: usize| !full && asleep[j] && !disturbed[j];
     if let Some(listed) = split.as_ref().map(|o| o.owned_slots).or(listed) {
@@ -198,6 +198,25 @@ pub fn contact_forces(
     stats
 }
 
+/// Pass 2 for grain j: the reactions of the pairs where it is the second grain, from the slots
+/// `reverse` (in slot order) of `terms`.
+#[inline(always)]
+fn add_reactions(reverse: &[u32], terms: &[SlotTerm], rj: f64, force: &mut DVec3, torque: &mut DVec3) {
+    for &s in reverse {
+        // On the second grain: −F at lever c_j along +n, so its torque is −c_j n × F_t too.
+        let term = &terms[s as usize];
+        *force -= term.force;
+        *torque -= (rj - term.half_overlap) * term.arm;
+    }
+}
+
+/// The reverse index of the grain rows (`Rows::reverse`), for pass 2 fused into pass 1.
+#[derive(Clone, Copy)]
+struct Reverse<'a> {
+    start: &'a [u32],
+    slots: &'a [u32],
+}
+
 /// What every contact evaluation reads.
 struct Setting<'a> {
     grains: &'a GrainArrays<'a>,
@@ -214,6 +233,8 @@ struct Setting<'a> {
 /// The grains first..first + forces.len() with their pair slots and bed slots.
 struct Block<'a> {
     first: usize,
+    /// With pass 2 fused into pass 1 (one thread, one block from grain 0): the reverse index.
+    reverse: Option<Reverse<'a>>,
     pair_start: &'a [u32],
     pair_index: &'a [u32],
     pair_history: &'a mut [DVec3],
@@ -254,9 +275,11 @@ impl<'a> Block<'a> {
         let (ft0, ft1) = split_optional(self.fixed_torques, at);
         let (f0, f1) = self.forces.split_at_mut(at);
         let (t0, t1) = self.torques.split_at_mut(at);
+        debug_assert!(self.reverse.is_none(), "a fused pass is one block");
         let shared = |first| (first, self.pair_start, self.pair_index, self.bed_start, self.bed_index);
         let make = |(first, pair_start, pair_index, bed_start, bed_index), ph, pt, bh, w, l, (ff, ft), f, t| Block {
             first,
+            reverse: None,
             pair_start,
             pair_index,
             pair_history: ph,
@@ -281,7 +304,7 @@ impl<'a> Block<'a> {
 fn own_contacts<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block: Block) -> ContactStats {
     const LEAF: usize = 256;
     let n = block.forces.len();
-    if n > LEAF {
+    if n > LEAF && block.reverse.is_none() {
         let (left, right) = block.split(n / 2);
         let (a, b) = rayon::join(|| own_contacts::<QUIET, SKIP>(setting, left), || own_contacts::<QUIET, SKIP>(setting, right));
         return ContactStats::merge(a, b);
@@ -392,8 +415,13 @@ fn evaluate<const QUIET: bool, const SKIP: bool>(setting: &Setting, block: &mut 
         &mut block.lid_history[k],
         fixed,
     );
-    block.forces[k] = grain.0;
-    block.torques[k] = grain.1;
+    let (mut force, mut torque) = (grain.0, grain.1);
+    if let Some(reverse) = block.reverse {
+        let slots = &reverse.slots[reverse.start[i] as usize..reverse.start[i + 1] as usize];
+        add_reactions(slots, block.pair_terms, setting.grains.radii[i], &mut force, &mut torque);
+    }
+    block.forces[k] = force;
+    block.torques[k] = torque;
     grain.2
 }
 
