@@ -617,6 +617,94 @@ mod tests {
     use super::*;
     use crate::rng::SplitMix64;
 
+    /// The fused pass (one thread) gives the two passes' forces, torques, histories and slot
+    /// terms bit for bit (two threads), all grains awake and with sleepers, listed or not.
+    #[test]
+    fn the_fused_pass_sums_what_the_two_passes_do() {
+        let (n, radius, mass) = (600, 0.5e-3, 1.3e-6);
+        let periodic = PeriodicBox { lx: 0.02, ly: 0.01, lz: 0.01 };
+        let mut rng = SplitMix64::new(11);
+        // A slab of overlapping grains, their heights rising through six radii.
+        let positions: Vec<DVec3> = (0..n)
+            .map(|i| DVec3::new(rng.uniform() * periodic.lx, rng.uniform() * periodic.ly, radius * (1.0 + 0.01 * i as f64)))
+            .collect();
+        let mut vector = |scale: f64| DVec3::new(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5) * scale;
+        let velocities: Vec<DVec3> = (0..n).map(|_| vector(0.1)).collect();
+        let spins: Vec<DVec3> = (0..n).map(|_| vector(100.0)).collect();
+        let radii = vec![radius; n];
+        let bed = BedGeometry::default();
+        let mut lists = NeighbourLists::new(n, radius, radius, 0.4 * radius, &bed);
+        lists.rebuild(&positions, &radii, &periodic, &bed).expect("lists");
+        assert!(lists.grains.index.len() > n, "a dense enough packing: {} pairs", lists.grains.index.len());
+        let material = crate::contact::MaterialProperties { youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: 0.5, friction: 0.6 };
+        let constants = crate::contact::PairConstants::between(&material, &material, false);
+        let kinds = ContactKinds {
+            grain_grain: PairCoefficients::spheres(&constants, radius, mass, radius, mass),
+            grain_bed: PairCoefficients::against_fixed(&constants, radius, mass, radius),
+            grain_wall: PairCoefficients::against_fixed(&constants, radius, mass, f64::INFINITY),
+        };
+        let grains = GrainArrays { positions: &positions, velocities: &velocities, angular_velocities: &spins, radii: &radii };
+        let asleep: Vec<bool> = (0..n).map(|i| i % 3 != 0).collect();
+        let awake: Vec<u32> = (0..n as u32).filter(|&i| !asleep[i as usize]).collect();
+        let (mut flags, mut disturbed, mut marked) = (Vec::new(), vec![false; n], Vec::new());
+        mark_disturbed(&lists, &awake, &mut flags, &mut disturbed, &mut marked);
+        assert!(marked.len() < n && marked.len() > awake.len(), "{} marked", marked.len());
+        // Three steps: all awake; with sleepers, every contact evaluated; with sleepers, listed
+        // or not. Each leaves its sums, histories and slot terms.
+        let run = |threads: usize, listed: bool| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+            pool.install(|| {
+                let mut lists = lists.clone();
+                let mut terms = SlotTerms::default();
+                let (mut forces, mut torques) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
+                let (mut fixed_forces, mut fixed_torques) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
+                let mut sums = Vec::new();
+                for step in 0..3 {
+                    let sleepers = (step > 0).then(|| Sleepers {
+                        asleep: &asleep,
+                        disturbed: &disturbed,
+                        fixed_forces: &mut fixed_forces,
+                        fixed_torques: &mut fixed_torques,
+                        full: step == 1,
+                        listed: listed.then_some(&marked[..]),
+                    });
+                    let stats = contact_forces(
+                        &grains,
+                        &mut lists,
+                        &bed,
+                        &periodic,
+                        &kinds,
+                        5e-7,
+                        &mut terms,
+                        &mut forces,
+                        &mut torques,
+                        sleepers,
+                        None,
+                    );
+                    sums.push((stats, forces.clone(), torques.clone(), lists.grains.history.clone(), terms.pairs.clone()));
+                }
+                sums
+            })
+        };
+        for listed in [false, true] {
+            let (fused, two_passes) = (run(1, listed), run(2, listed));
+            assert!(fused[0].1.iter().any(|f| f.length() > 0.0), "some contact force");
+            for (step, (a, b)) in fused.iter().zip(&two_passes).enumerate() {
+                assert_eq!(a.0, b.0, "statistics, step {step}, listed {listed}");
+                assert!(
+                    a.1.iter().zip(&b.1).all(|(x, y)| x.to_array().map(f64::to_bits) == y.to_array().map(f64::to_bits)),
+                    "forces, step {step}"
+                );
+                assert!(
+                    a.2.iter().zip(&b.2).all(|(x, y)| x.to_array().map(f64::to_bits) == y.to_array().map(f64::to_bits)),
+                    "torques, step {step}"
+                );
+                assert_eq!(a.3, b.3, "histories, step {step}");
+                assert_eq!(a.4, b.4, "slot terms, step {step}");
+            }
+        }
+    }
+
     /// Both ways of marking mark the same grains, and list them in the same order, for any
     /// share of grains awake and whichever way the last call took.
     #[test]
