@@ -433,6 +433,29 @@ fn analyze_sweep_reads_coupled_runs() {
     }
     // Sorted by θ: the heavier grain has the smaller one.
     assert!(report.runs[0].theta < report.runs[1].theta && report.runs[0].file.contains("1347"));
+
+    // A run whose file is gone joins a sweep through the report an earlier sweep wrote of it:
+    // the same rows, bit for bit (JSON's numbers read back exactly), and its own figures,
+    // copied from beside the report.
+    let earlier = dir.path().join("earlier");
+    let one = bedload::analyze::sweep(&files[..1], None, 0.0125, Some(&earlier), Some(1e-3)).unwrap();
+    let report_file = earlier.join("sweep.json");
+    std::fs::write(&report_file, serde_json::to_string_pretty(&one).unwrap()).unwrap();
+    let out = dir.path().join("merged");
+    let merged = bedload::analyze::sweep(&[report_file.clone(), files[1].clone()], None, 0.0125, Some(&out), Some(1e-3)).unwrap();
+    assert_eq!(serde_json::to_string(&merged).unwrap(), serde_json::to_string(&report).unwrap());
+    let stem = files[0].file_stem().unwrap();
+    for figure in ["activity/activity_pdf.png", "stationarity.png"] {
+        assert!(earlier.join(stem).join(figure).is_file(), "{figure} made beside the report");
+        assert!(out.join(stem).join(figure).is_file(), "{figure} copied into the sweep");
+    }
+    // The same run twice (its file and its report) is refused, as is a file that is no report.
+    let twice = bedload::analyze::sweep(&[report_file.clone(), files[0].clone()], None, 0.0125, None, Some(1e-3));
+    assert!(twice.is_err_and(|e| e.message.contains("twice")));
+    let broken = dir.path().join("broken.json");
+    std::fs::write(&broken, "{\"runs\": [{\"file\": 3}]}").unwrap();
+    let message = bedload::analyze::sweep(&[broken], None, 0.0125, None, None).err().expect("an error").to_string();
+    assert!(message.contains("broken.json") && message.contains("line 1 column") && message.contains("analyze sweep --json"), "{message}");
 }
 
 /// `flow.statistics_from`: the transport statistics and the plane counts start there (after a

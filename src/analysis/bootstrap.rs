@@ -16,7 +16,7 @@
 //! its intervals are then too narrow.
 
 use crate::rng::SplitMix64;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Blocks are this many integrated autocorrelation times long.
 pub const BLOCK_TAUS: f64 = 5.0;
@@ -28,7 +28,7 @@ pub const RESAMPLES: usize = 1000;
 pub const SEED: u64 = 2016;
 
 /// A statistic, and its 95 % block-bootstrap interval.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Interval {
     /// The statistic of the span as it is (its whole blocks).
     pub estimate: f64,
@@ -36,6 +36,17 @@ pub struct Interval {
     pub low: f64,
     /// 97.5 % percentile.
     pub high: f64,
+}
+
+/// A number a report wrote: JSON has no NaN or infinity, so serde_json writes them as null,
+/// and a report read back (`analyze sweep` given a report) takes null for NaN.
+pub fn null_as_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// `null_as_nan` for each of u, v, w.
+pub fn nulls_as_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    Ok(<[Option<f64>; 3]>::deserialize(d)?.map(|x| x.unwrap_or(f64::NAN)))
 }
 
 /// The integrated autocorrelation time of `x` in samples, τ = 1/2 + Σ_{k=1}^{M} ρ(k), with the
@@ -58,7 +69,7 @@ pub fn integrated_autocorrelation_time(x: &[f64]) -> f64 {
 }
 
 /// How a span [start, start + blocks × length) is cut.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BlockPlan {
     /// Start of the first block (s).
     pub start: f64,
@@ -67,6 +78,7 @@ pub struct BlockPlan {
     /// Whole blocks in the span; samples after the last one are left out.
     pub blocks: usize,
     /// The integrated autocorrelation time of the activity over the span (s).
+    #[serde(deserialize_with = "null_as_nan")]
     pub autocorrelation_time: f64,
     /// The span is too short for `MIN_BLOCKS` blocks of `BLOCK_TAUS` τ: the blocks are
     /// shorter than the rule and the intervals too narrow.

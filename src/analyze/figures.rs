@@ -359,7 +359,7 @@ fn sweep_markdown(r: &SweepReport) -> String {
     }
     let _ = writeln!(md, "\nk crosses 1 at θ = {}.", shown_list(&r.theta_k_equals_1));
     for row in r.runs.iter().filter(|row| row.uncertainty.is_some()) {
-        let stem = Path::new(&row.file).file_stem().unwrap_or_default().to_string_lossy();
+        let stem = super::run_reports::run_stem(&row.file);
         let _ = writeln!(
             md,
             "\n## θ = {:.4}: {stem}\n\n![activity pdf]({stem}/activity/activity_pdf.png)\n\n![staircase S(t)]({stem}/flux/staircase.png)\n\n![f(α)]({stem}/flux/spectrum.png)\n\n![jump lengths]({stem}/jump_lengths.png)\n\n![velocity pdfs]({stem}/velocity_pdfs.png)\n\n![stationarity]({stem}/stationarity.png)",

@@ -5,13 +5,13 @@ use super::figures::*;
 use super::inputs::*;
 use super::reports::*;
 use super::uncertainty::*;
-use crate::analysis::bootstrap::{percentile_interval, BlockPlan, Interval, BLOCK_TAUS};
+use crate::analysis::bootstrap::{null_as_nan, nulls_as_nan, percentile_interval, BlockPlan, Interval, BLOCK_TAUS};
 use crate::analysis::flux::Partition;
 use crate::analysis::stationarity::{stationarity, verdicts, window_needed, Stationarity, StationarityRule, Verdict};
 use crate::analysis::stats::Histogram;
 use crate::analysis::trajectories::Trajectories;
 use crate::plots::render;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -107,7 +107,7 @@ pub fn run(path: &Path, v_cr: f64, plane: Option<f64>, plots: Option<&Path>) -> 
 }
 
 /// One run of a sweep: its θ and the statistics that trace the threshold of motion.
-#[derive(Serialize)]
+#[derive(Serialize, Deserialize)]
 pub struct SweepRow {
     /// The run file.
     pub file: String,
@@ -144,7 +144,7 @@ pub struct SweepRow {
     pub ended_stationary: bool,
 }
 
-#[derive(Serialize)]
+#[derive(Serialize, Deserialize)]
 /// `analyze sweep`: one row per run, by θ, and where k crosses 1.
 pub struct SweepReport {
     /// The runs, by θ.
@@ -158,7 +158,7 @@ pub struct SweepReport {
 /// its statistics (`statistics_span`: from where it becomes stationary, else its second half):
 /// ⟨G⟩ is the mean driving pressure gradient of the flow series, z_b the mean bed surface of
 /// the snapshots (`analysis::bed::bed_surface`).
-#[derive(Clone, Copy, Debug, Serialize)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub struct LadenFriction {
     /// Start of the span (s); it runs to the end of the record.
     pub from: f64,
@@ -332,8 +332,10 @@ pub fn laden_friction(path: &Path, block: Option<f64>) -> Result<LadenFriction, 
     })
 }
 
-/// `analyze sweep` over run files, with θ given or read from each.
-/// `block`: the bootstrap's block length (s), if not the rule's.
+/// `analyze sweep` over run files, with θ given or read from each, and over reports an earlier
+/// `analyze sweep --json` wrote (a file ending `.json`): their rows join the sweep as they are,
+/// so that a sweep can take cases whose run files are gone. `thetas`: one per run file (a
+/// report carries its own). `block`: the bootstrap's block length (s), if not the rule's.
 pub fn sweep(
     files: &[std::path::PathBuf],
     thetas: Option<&[f64]>,
@@ -341,17 +343,35 @@ pub fn sweep(
     plots: Option<&Path>,
     block: Option<f64>,
 ) -> Result<SweepReport, AnalyzeError> {
+    let is_report = |f: &Path| f.extension().is_some_and(|e| e == "json");
+    let run_files: Vec<&std::path::PathBuf> = files.iter().filter(|f| !is_report(f)).collect();
     if let Some(t) = thetas {
-        if t.len() != files.len() {
+        if t.len() != run_files.len() {
             return Err(AnalyzeError {
                 path: "--theta".into(),
                 line: None,
-                message: format!("{} values for {} files", t.len(), files.len()),
+                message: format!("{} values for {} run files (a report carries its own θ)", t.len(), run_files.len()),
             });
         }
     }
     let mut runs = Vec::new();
-    for (k, file) in files.iter().enumerate() {
+    for report in files.iter().filter(|f| is_report(f)) {
+        let earlier: SweepReport = serde_json::from_str(&read(report)?)
+            .map_err(|e| error(report, None, format!("{e}: expected a report of `analyze sweep --json`")))?;
+        if let Some(dir) = plots {
+            // Each run's own figures lie beside the report, in a folder named after the run.
+            for row in &earlier.runs {
+                let stem = run_stem(&row.file);
+                let (figures, target) = (report.parent().unwrap_or(Path::new(".")).join(&stem), dir.join(&stem));
+                // (A report's own folder as the sweep's: its figures are there already.)
+                if figures.is_dir() && std::fs::canonicalize(&figures).ok() != std::fs::canonicalize(&target).ok() {
+                    copy_folder(&figures, &target).map_err(|e| error(&figures, None, format!("cannot copy the run's figures: {e}")))?;
+                }
+            }
+        }
+        runs.extend(earlier.runs);
+    }
+    for (k, file) in run_files.into_iter().enumerate() {
         let opened = hdf5::File::open(file).ok();
         let stored = opened.as_ref().and_then(|f| f.attr("theta").ok()).and_then(|a| a.read_scalar::<f64>().ok());
         let coupled = opened.as_ref().is_some_and(|f| f.link_exists("statistics"));
@@ -407,6 +427,11 @@ pub fn sweep(
             ended_stationary,
         });
     }
+    let mut stems: Vec<String> = runs.iter().map(|r| run_stem(&r.file)).collect();
+    stems.sort();
+    if let Some(w) = stems.windows(2).find(|w| w[0] == w[1]) {
+        return Err(error(Path::new(&w[0]), None, "this run is in the sweep twice (a run file and a report, or two reports): give one"));
+    }
     runs.sort_by(|a, b| a.theta.total_cmp(&b.theta));
     let k_points: Vec<(f64, f64)> = runs.iter().filter_map(|r| Some((r.theta, r.k?))).collect();
     let report = SweepReport { theta_k_equals_1: crate::analysis::stats::crossings_of(&k_points, 1.0), runs };
@@ -414,6 +439,24 @@ pub fn sweep(
         plot_sweep(&report, dir).map_err(|m| error(dir, None, m))?;
     }
     Ok(report)
+}
+
+/// The name a run's own figures go under: its file's stem.
+pub(super) fn run_stem(file: &str) -> String {
+    Path::new(file).file_stem().unwrap_or_default().to_string_lossy().into_owned()
+}
+
+fn copy_folder(from: &Path, to: &Path) -> std::io::Result<()> {
+    std::fs::create_dir_all(to)?;
+    for entry in std::fs::read_dir(from)? {
+        let entry = entry?;
+        if entry.file_type()?.is_dir() {
+            copy_folder(&entry.path(), &to.join(entry.file_name()))?;
+        } else {
+            std::fs::copy(entry.path(), to.join(entry.file_name()))?;
+        }
+    }
+    Ok(())
 }
 
 /// One height of `analyze flow`, in wall units (distance from the nearer wall).
@@ -543,15 +586,18 @@ pub fn flow_text(r: &FlowReport) -> String {
 }
 
 /// One population's velocity statistics from a run's online record.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct OnlinePopulation {
     /// Samples.
     pub samples: f64,
     /// Mean and population skewness of u, v, w.
+    #[serde(deserialize_with = "nulls_as_nan")]
     pub mean: [f64; 3],
     /// Skewness of u, v, w.
+    #[serde(deserialize_with = "nulls_as_nan")]
     pub skewness: [f64; 3],
-    /// #{w ≥ 0}/#{w < 0} (infinite when no w < 0).
+    /// #{w ≥ 0}/#{w < 0} (infinite when no w < 0; a report read back has NaN for it).
+    #[serde(deserialize_with = "null_as_nan")]
     pub up_down_ratio: f64,
 }
 

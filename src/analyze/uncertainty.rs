@@ -5,7 +5,7 @@ use crate::analysis::bootstrap::{percentile_interval, BlockPlan, Interval};
 use crate::analysis::fits::{fit_gamma, fit_negative_binomial};
 use crate::analysis::flux::{box_counting, default_scales};
 use crate::analysis::online::Moments;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Sums of the velocity samples of one block: moments of u, v, w and the counts of w ≥ 0, w < 0.
 #[derive(Clone, Copy, Debug, Default)]
@@ -41,7 +41,7 @@ impl VelocitySums {
 }
 
 /// Intervals of the velocity statistics of one population.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct VelocityIntervals {
     /// Mean of u, v, w.
     pub mean: [Option<Interval>; 3],
@@ -66,7 +66,7 @@ pub struct SpanSeries<'a> {
 }
 
 /// The 95 % block-bootstrap intervals of a span's statistics.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SpanUncertainty {
     /// How the span was cut.
     pub blocks: BlockPlan,
