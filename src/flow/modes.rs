@@ -247,14 +247,47 @@ fn poisson(ops: &Operators) -> Banded<'_> {
     Banded { a, b, c, sigma: 1.0, delta: 0.0, kappa: -1.0 }
 }
 
+/// Where a substep's advection N = −∇·(u u) comes from.
+#[derive(Clone, Copy)]
+pub enum Advection<'a> {
+    /// uu, uv, vv, ww (cells) and uw, vw (faces) of the group: N is formed from them here
+    /// (`advection_from_products`).
+    Products([&'a [Complex64]; 6]),
+    /// N_u, N_v (cells) and N_w (faces) of the group, formed from its products by the ranks
+    /// that own the planes (`flow::split`), with the same arithmetic.
+    Terms([&'a [Complex64]; 3]),
+}
+
+/// N of one mode from its products, in divergence form: −i (k_x p_x + k_y p_y) − (p_z,above −
+/// p_z,below)/Δz, with (p_x, p_y, p_z) = (uu, uv, uw) for N_u and (uv, vv, vw) for N_v at a
+/// centre (uw, vw on the faces above and below it, Δz its width), and (uw, vw, ww) for N_w on a
+/// face (ww at the centres above and below it, Δz their spacing).
+#[inline(always)]
+fn advection(along_x: Complex64, along_y: Complex64, above: Complex64, below: Complex64, kx: f64, ky: f64, inverse_dz: f64) -> Complex64 {
+    -(Complex64::i() * (along_x * kx + along_y * ky)) - (above - below) * inverse_dz
+}
+
+/// N of field `f` (0: u, 1: v at centre plane z; 2: w on face z) of mode m of a group, from its
+/// products (`Advection::Products`); `row` = z K, `inverse_dz` the plane's 1/Δz.
+#[inline(always)]
+pub fn advection_from_products(p: &[&[Complex64]; 6], waves: &Wavenumbers, f: usize, row: usize, m: usize, inverse_dz: f64) -> Complex64 {
+    let [uu, uv, vv, ww, uw, vw] = p;
+    let (kx, ky, k) = (waves.kx[m], waves.ky[m], waves.k2.len());
+    match f {
+        0 => advection(uu[row + m], uv[row + m], uw[row + k + m], uw[row + m], kx, ky, inverse_dz),
+        1 => advection(uv[row + m], vv[row + m], vw[row + k + m], vw[row + m], kx, ky, inverse_dz),
+        _ => advection(uw[row + m], vw[row + m], ww[row + m], ww[row - k + m], kx, ky, inverse_dz),
+    }
+}
+
 /// The explicit terms and their constant parts for one substep.
 pub struct Substep<'a> {
     /// The substep (0, 1, 2).
     pub k: usize,
     /// The whole step's Δt (s).
     pub dt: f64,
-    /// uu, uv, vv, ww, uw, vw of this group.
-    pub products: [&'a [Complex64]; 6],
+    /// The group's advection, or what it is formed from.
+    pub advection: Advection<'a>,
     /// f_x, f_y (cells), f_z (faces) of this group, if a body force is held.
     pub body: Option<[&'a [Complex64]; 3]>,
     /// The mean pressure gradient (times n_x n_y) added to the k = 0 mode's N_u.
@@ -264,20 +297,38 @@ pub struct Substep<'a> {
 /// Substep `s.k` of every mode of a group: predictor, projection, pressure update; the
 /// largest |∇·u|² after the projection when `measure` is set.
 pub fn advance_group(ops: &Operators, waves: &Wavenumbers, f: GroupFields, s: &Substep, scratch: &mut GroupScratch, measure: bool) {
+    // One body per source of N, so that neither pays a branch per mode.
+    match s.advection {
+        Advection::Products(p) => advance_with(ops, waves, f, s, scratch, measure, |f, row, m, inverse_dz| {
+            advection_from_products(&p, waves, f, row, m, inverse_dz)
+        }),
+        Advection::Terms(t) => advance_with(ops, waves, f, s, scratch, measure, |f, row, m, _| t[f][row + m]),
+    }
+}
+
+#[inline(always)]
+fn advance_with(
+    ops: &Operators,
+    waves: &Wavenumbers,
+    f: GroupFields,
+    s: &Substep,
+    scratch: &mut GroupScratch,
+    measure: bool,
+    advection: impl Fn(usize, usize, usize, f64) -> Complex64,
+) {
     let nz = ops.grid.cells();
     let k = waves.k2.len();
     let i = Complex64::i();
     let alpha = ALPHA[s.k] * s.dt * ops.viscosity;
     let span = s.dt * (GAMMA[s.k] + ZETA[s.k]);
     let (gamma, zeta) = (GAMMA[s.k] * s.dt, ZETA[s.k] * s.dt);
-    let [uu, uv, vv, ww, uw, vw] = s.products;
     let (dz, zc) = (&ops.grid.widths, &ops.grid.centres);
     let zero = Complex64::new(0.0, 0.0);
 
     // u and v at the centres: right-hand sides in place, plane by plane, keeping the old
     // plane below for the Laplacian.
     let (a, b, c) = &ops.d2_centre;
-    for (field, previous, is_u) in [(&mut *f.u, &mut *f.nu, true), (&mut *f.v, &mut *f.nv, false)] {
+    for (field, previous, is_u, n) in [(&mut *f.u, &mut *f.nu, true, 0), (&mut *f.v, &mut *f.nv, false, 1)] {
         scratch.below.fill(zero);
         for z in 0..nz {
             let row = z * k;
@@ -287,12 +338,8 @@ pub fn advance_group(ops: &Operators, waves: &Wavenumbers, f: GroupFields, s: &S
                 let old = field[row + m];
                 let above = if z + 1 < nz { field[row + k + m] } else { zero };
                 let lap = old * (b[z] - waves.k2[m]) + scratch.below[m] * a[z] + above * c[z];
-                let (along, vertical, wave) = if is_u {
-                    (i * (uu[row + m] * waves.kx[m] + uv[row + m] * waves.ky[m]), (uw[row + k + m] - uw[row + m]) * inverse_dz, waves.kx[m])
-                } else {
-                    (i * (uv[row + m] * waves.kx[m] + vv[row + m] * waves.ky[m]), (vw[row + k + m] - vw[row + m]) * inverse_dz, waves.ky[m])
-                };
-                let mut explicit = -along - vertical;
+                let wave = if is_u { waves.kx[m] } else { waves.ky[m] };
+                let mut explicit = advection(n, row, m, inverse_dz);
                 if let Some(body) = &s.body {
                     explicit += body[if is_u { 0 } else { 1 }][row + m];
                 }
@@ -325,8 +372,7 @@ pub fn advance_group(ops: &Operators, waves: &Wavenumbers, f: GroupFields, s: &S
         for m in 0..k {
             let old = f.w[row + m];
             let lap = old * (b[j] - waves.k2[m]) + scratch.below[m] * a[j] + f.w[row + k + m] * c[j];
-            let mut explicit =
-                -(i * (uw[row + m] * waves.kx[m] + vw[row + m] * waves.ky[m])) - (ww[row + m] - ww[row - k + m]) * inverse_spacing;
+            let mut explicit = advection(2, row, m, inverse_spacing);
             if let Some(body) = &s.body {
                 explicit += body[2][row + m];
             }

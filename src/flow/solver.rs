@@ -16,11 +16,11 @@
 
 use super::grid::{Top, VerticalGrid};
 use super::modes::{
-    advance_group, product_offsets, project, split_fields, state_offsets, GroupScratch, MeanGradientResponse, Operators, Substep,
-    Wavenumbers,
+    advance_group, advection_from_products, product_offsets, project, split_fields, state_offsets, Advection, GroupScratch,
+    MeanGradientResponse, Operators, Substep, Wavenumbers,
 };
 use super::spectral::{FieldSlot, HorizontalTransform, ModeSet, GROUP};
-use super::split::{product_planes, velocity_planes, FlowSplit};
+use super::split::{product_planes, term_planes, velocity_planes, FlowSplit};
 use super::startup::MeanFlow;
 use rayon::prelude::*;
 use rustfft::num_complex::Complex64;
@@ -151,6 +151,8 @@ pub struct ChannelFlow {
     products: Vec<Complex64>,
     product_offsets: [usize; 6],
     product_chunk: usize,
+    /// N_u, N_v (cells) and N_w (faces) per group, on several ranks only (`split`).
+    terms: Vec<Complex64>,
     body_force: Option<Vec<Complex64>>,
     waves: Vec<Wavenumbers>,
     scratch: Vec<GroupScratch>,
@@ -228,6 +230,7 @@ impl ChannelFlow {
             products: vec![zero(); groups * product_chunk],
             product_offsets,
             product_chunk,
+            terms: Vec::new(),
             body_force: None,
             waves,
             scratch,
@@ -262,14 +265,21 @@ impl ChannelFlow {
             self.split = None;
             return Ok(());
         }
-        let chunks = (self.state_chunk, self.product_chunk);
         let (o, nz) = (self.state_offsets, self.geometry.nz);
+        let chunks = (self.state_chunk, self.terms_chunk());
         let velocity = [o[U]..o[V] + nz * self.block, o[W]..o[W] + (nz + 1) * self.block];
         debug_assert_eq!(o[V], o[U] + nz * self.block, "u and v lie together");
-        self.split = Some(FlowSplit::new(ranks, self.modes.groups(), nz, self.block, chunks, velocity, self.product_offsets)?);
+        let terms_offsets = [0, nz * self.block, 2 * nz * self.block];
+        self.split = Some(FlowSplit::new(ranks, self.modes.groups(), nz, self.block, chunks, velocity, terms_offsets)?);
+        self.terms = vec![zero(); self.modes.groups() * self.terms_chunk()];
         self.plane_values = vec![[0.0; 3]; self.geometry.nz];
         self.group_values = vec![0.0; self.modes.groups()];
         Ok(())
+    }
+
+    /// Complex values per group of N: N_u, N_v at the centres, N_w on the faces.
+    fn terms_chunk(&self) -> usize {
+        (3 * self.geometry.nz + 1) * self.block
     }
 
     /// The work split, when the flow runs on several ranks.
@@ -598,7 +608,8 @@ impl ChannelFlow {
             }
         }
         // Products at the centres (w averaged from the faces), row by row.
-        let first = centres.start;
+        let [product_centres, product_faces] = product_planes(&centres, nz);
+        let first = product_centres.start;
         let centre = |f: fn(f64, f64, f64) -> f64| {
             move |c: usize, y: usize, row: &mut [f64]| {
                 let i0 = (first + c) * plane + y * nx;
@@ -612,13 +623,12 @@ impl ChannelFlow {
         let products: [fn(f64, f64, f64) -> f64; 4] = [|u, _, _| u * u, |u, v, _| u * v, |_, v, _| v * v, |_, _, w| w * w];
         for (k, product) in products.into_iter().enumerate() {
             let slot = FieldSlot { chunk, offset: self.product_offsets[k] };
-            t.to_spectral_with(modes, centres.clone(), centre(product), &mut self.products, slot, &mut self.staging);
+            t.to_spectral_with(modes, product_centres.clone(), centre(product), &mut self.products, slot, &mut self.staging);
         }
         // uw and vw on the interior faces, u and v interpolated linearly in z.
-        let own_faces = product_planes(&centres, 4);
         for (k, horizontal) in [u, v].into_iter().enumerate() {
             let face = |i: usize, y: usize, row: &mut [f64]| {
-                let j = own_faces.start + i;
+                let j = product_faces.start + i;
                 let t = (grid.faces[j] - grid.centres[j - 1]) / (grid.centres[j] - grid.centres[j - 1]);
                 let i0 = j * plane + y * nx;
                 let (lower, upper, wf) = (&horizontal[i0 - plane..i0 - plane + nx], &horizontal[i0..i0 + nx], &w[i0..i0 + nx]);
@@ -627,10 +637,37 @@ impl ChannelFlow {
                 }
             };
             let slot = FieldSlot { chunk, offset: self.product_offsets[4 + k] };
-            t.to_spectral_with(modes, own_faces.clone(), face, &mut self.products, slot, &mut self.staging);
+            t.to_spectral_with(modes, product_faces.clone(), face, &mut self.products, slot, &mut self.staging);
         }
+        let terms_chunk = self.terms_chunk();
         if let Some(split) = &mut self.split {
-            split.exchange_products(&mut self.products);
+            // N of this rank's planes in every group, by the arithmetic `advance_group` uses
+            // on one rank, then to the groups' ranks.
+            let (block, nz) = (self.block, g.nz);
+            let (offsets, chunk) = (self.product_offsets, self.product_chunk);
+            let faces = term_planes(&centres, 2);
+            self.terms.par_chunks_mut(terms_chunk).zip(self.products.par_chunks(chunk)).zip(self.waves.par_iter()).for_each(
+                |((terms, products), waves)| {
+                    let product = |i: usize| &products[offsets[i]..offsets[i] + if i < 4 { nz * block } else { (nz + 1) * block }];
+                    let p = [product(0), product(1), product(2), product(3), product(4), product(5)];
+                    let (nu, rest) = terms.split_at_mut(nz * block);
+                    let (nv, nw) = rest.split_at_mut(nz * block);
+                    for z in centres.clone() {
+                        let (row, inverse_dz) = (z * block, 1.0 / grid.widths[z]);
+                        for m in 0..block {
+                            nu[row + m] = advection_from_products(&p, waves, 0, row, m, inverse_dz);
+                            nv[row + m] = advection_from_products(&p, waves, 1, row, m, inverse_dz);
+                        }
+                    }
+                    for j in faces.clone() {
+                        let (row, inverse_spacing) = (j * block, 1.0 / (grid.centres[j] - grid.centres[j - 1]));
+                        for m in 0..block {
+                            nw[row + m] = advection_from_products(&p, waves, 2, row, m, inverse_spacing);
+                        }
+                    }
+                },
+            );
+            split.exchange_terms(&mut self.terms);
         }
         self.plane_stats.iter().map(|s| s.rate).fold(0.0, f64::max)
     }
@@ -667,28 +704,32 @@ impl ChannelFlow {
         let measure = k == 2;
         let (_, groups) = self.my_share();
         let first = groups.start;
+        // On several ranks N comes formed (`explicit_terms`); on one, from the products.
+        let (sources, source_chunk, formed) = match self.split {
+            Some(_) => (&self.terms, self.terms_chunk(), true),
+            None => (&self.products, self.product_chunk, false),
+        };
         self.state[groups.start * self.state_chunk..groups.end * self.state_chunk]
             .par_chunks_mut(self.state_chunk)
-            .zip(self.products[groups.start * self.product_chunk..groups.end * self.product_chunk].par_chunks(self.product_chunk))
+            .zip(sources[groups.start * source_chunk..groups.end * source_chunk].par_chunks(source_chunk))
             .zip(self.waves[groups.clone()].par_iter())
             .zip(self.scratch[groups].par_iter_mut())
             .enumerate()
-            .for_each(|(g, (((chunk, products), waves), scratch))| {
+            .for_each(|(g, (((chunk, source), waves), scratch))| {
                 let g = first + g;
                 let cells = nz * block;
                 let faces = (nz + 1) * block;
-                let product = |i: usize| &products[offsets[i]..offsets[i] + if i < 4 { cells } else { faces }];
+                let advection = if formed {
+                    Advection::Terms([&source[..cells], &source[cells..2 * cells], &source[2 * cells..2 * cells + faces]])
+                } else {
+                    let product = |i: usize| &source[offsets[i]..offsets[i] + if i < 4 { cells } else { faces }];
+                    Advection::Products([product(0), product(1), product(2), product(3), product(4), product(5)])
+                };
                 let body = body.map(|b| {
                     let b = &b[g * body_chunk..(g + 1) * body_chunk];
                     [&b[..cells], &b[cells..2 * cells], &b[2 * cells..]]
                 });
-                let substep = Substep {
-                    k,
-                    dt,
-                    products: [product(0), product(1), product(2), product(3), product(4), product(5)],
-                    body,
-                    mean_forcing,
-                };
+                let substep = Substep { k, dt, advection, body, mean_forcing };
                 advance_group(ops, waves, split_fields(chunk, nz, block), &substep, scratch, measure);
             });
     }

@@ -3,8 +3,11 @@
 //! makes the nonlinear products of only its own planes (whole x–y planes, for the FFTs). Each
 //! RK3 substep therefore moves:
 //!
-//! * the products: each rank sends every other the blocks of its planes that fall in that
-//!   rank's groups (an all-to-all, 6 product fields);
+//! * the advection: each rank forms N = −∇·(u u) on its planes from the products (the z
+//!   derivatives need the products of one plane beyond its own on either side, which it makes
+//!   itself from the velocity of those planes), and sends every other rank the blocks of N that
+//!   fall in that rank's groups (an all-to-all of 3 fields, where the 6 products would be twice
+//!   the bytes);
 //! * the velocity: between the substeps of a step each rank receives u, v and w of the other
 //!   ranks' groups on only the planes its next physical pass reads (an all-to-all); after the
 //!   step's last substep it gathers every group's velocity on every plane (an all-gather), so
@@ -22,21 +25,28 @@ use crate::ranks::{Counts, Ranks};
 use rustfft::num_complex::Complex64;
 use std::ops::Range;
 
-/// The planes of each product field: fields 0–3 (uu, uv, vv, ww) live at the n cell centres,
-/// fields 4–5 (uw, vw) on the interior faces 1 … n − 1; face j is made by the rank of centre j.
-pub fn product_planes(centres: &Range<usize>, field: usize) -> Range<usize> {
-    if field < 4 {
+/// The planes of each field of N: N_u and N_v (fields 0, 1) live at the n cell centres, N_w
+/// (field 2) on the interior faces 1 … n − 1; face j is the rank's of centre j.
+pub fn term_planes(centres: &Range<usize>, field: usize) -> Range<usize> {
+    if field < 2 {
         centres.clone()
     } else {
         centres.start.max(1)..centres.end.max(1)
     }
 }
 
-/// The planes of u and v (centres) and of w (faces) that the physical pass of the rank with
-/// `centres` reads: its centres and the one below (for the faces' products), and the interior
-/// faces on either side of them.
-pub fn velocity_planes(centres: &Range<usize>, nz: usize) -> [Range<usize>; 2] {
+/// The planes whose products the rank with `centres` makes: the centres' (uu, uv, vv, ww) from
+/// the one below its own (ww there for N_w on its lowest face), and the interior faces' (uw,
+/// vw) from its own to the one above its top centre (for N_u, N_v there). All of them on one rank.
+pub fn product_planes(centres: &Range<usize>, nz: usize) -> [Range<usize>; 2] {
     [centres.start.saturating_sub(1)..centres.end, centres.start.max(1)..(centres.end + 1).min(nz)]
+}
+
+/// The planes of u and v (centres) and of w (faces) that the physical pass of the rank with
+/// `centres` reads for its products (`product_planes`): the centres from the one below its
+/// own to the one above, and the interior faces around them.
+pub fn velocity_planes(centres: &Range<usize>, nz: usize) -> [Range<usize>; 2] {
+    [centres.start.saturating_sub(1)..(centres.end + 1).min(nz), centres.start.saturating_sub(1).max(1)..(centres.end + 1).min(nz)]
 }
 
 /// Who owns which groups and planes, and the buffers of the exchanges (allocated once).
@@ -52,15 +62,16 @@ pub struct FlowSplit {
     state_chunk: usize,
     /// Where u, v (together) and w lie in a group's state chunk, in complex values.
     velocity_ranges: [Range<usize>; 2],
-    product_chunk: usize,
-    product_offsets: [usize; 6],
+    /// Complex values per group of N, and where N_u, N_v and N_w start in it.
+    terms_chunk: usize,
+    terms_offsets: [usize; 3],
     /// Complex values per plane of a group.
     block: usize,
     /// Cell planes (and faces: one more).
     nz: usize,
-    /// The products this rank sends to each other rank, and receives from each (none to itself).
-    products_to: Counts,
-    products_from: Counts,
+    /// The N this rank sends to each other rank, and receives from each (none to itself).
+    terms_to: Counts,
+    terms_from: Counts,
     /// The same for the velocity between substeps.
     planes_to: Counts,
     planes_from: Counts,
@@ -84,9 +95,9 @@ impl FlowSplit {
         groups: usize,
         nz: usize,
         block: usize,
-        (state_chunk, product_chunk): (usize, usize),
+        (state_chunk, terms_chunk): (usize, usize),
         velocity_ranges: [Range<usize>; 2],
-        product_offsets: [usize; 6],
+        terms_offsets: [usize; 3],
     ) -> Result<FlowSplit, String> {
         if nz < ranks.size {
             return Err(format!(
@@ -96,13 +107,13 @@ impl FlowSplit {
         }
         let group_ranges: Vec<_> = (0..ranks.size).map(|r| ranks.share(groups, r)).collect();
         let plane_ranges: Vec<_> = (0..ranks.size).map(|r| ranks.share(nz, r)).collect();
-        let products = |groups: &Range<usize>, planes: &Range<usize>| -> usize {
-            groups.len() * (0..6).map(|k| product_planes(planes, k).len()).sum::<usize>() * block * 2
+        let terms = |groups: &Range<usize>, planes: &Range<usize>| -> usize {
+            groups.len() * (0..3).map(|k| term_planes(planes, k).len()).sum::<usize>() * block * 2
         };
         let me = ranks.rank;
         let unless_mine = |r: usize, n: usize| if r == me { 0 } else { n };
-        let products_to = Counts::new(group_ranges.iter().enumerate().map(|(r, g)| unless_mine(r, products(g, &plane_ranges[me]))));
-        let products_from = Counts::new(plane_ranges.iter().enumerate().map(|(r, p)| unless_mine(r, products(&group_ranges[me], p))));
+        let terms_to = Counts::new(group_ranges.iter().enumerate().map(|(r, g)| unless_mine(r, terms(g, &plane_ranges[me]))));
+        let terms_from = Counts::new(plane_ranges.iter().enumerate().map(|(r, p)| unless_mine(r, terms(&group_ranges[me], p))));
         // u and v on the centre planes a pass reads, w on its faces.
         let read = |planes: &Range<usize>| -> usize {
             let [centres, faces] = velocity_planes(planes, nz);
@@ -116,8 +127,8 @@ impl FlowSplit {
         let stats_counts = Counts::new(plane_ranges.iter().map(|p| p.len() * 3));
         let group_counts = Counts::new(group_ranges.iter().map(|g| g.len()));
         let largest = [
-            products_to.total,
-            products_from.total,
+            terms_to.total,
+            terms_from.total,
             state_counts.total,
             stats_counts.total,
             group_counts.total,
@@ -133,12 +144,12 @@ impl FlowSplit {
             planes: plane_ranges,
             state_chunk,
             velocity_ranges,
-            product_chunk,
-            product_offsets,
+            terms_chunk,
+            terms_offsets,
             block,
             nz,
-            products_to,
-            products_from,
+            terms_to,
+            terms_from,
             planes_to,
             planes_from,
             state_counts,
@@ -160,31 +171,29 @@ impl FlowSplit {
         self.planes[self.ranks.rank].clone()
     }
 
-    /// Hand each rank the products of this rank's planes in that rank's groups, and take
-    /// theirs in this rank's groups: afterwards this rank's groups hold every plane. (This
-    /// rank's planes in its own groups are in place already.)
-    pub fn exchange_products(&mut self, products: &mut [Complex64]) {
+    /// Hand each rank N of this rank's planes in that rank's groups, and take theirs in this
+    /// rank's groups: afterwards this rank's groups hold every plane. (This rank's planes in
+    /// its own groups are in place already.)
+    pub fn exchange_terms(&mut self, terms: &mut [Complex64]) {
         let me = self.ranks.rank;
         let mut at = 0;
         for (_, groups) in others(&self.groups, me) {
             for g in groups.clone() {
-                for k in 0..6 {
-                    for z in product_planes(&self.planes[me], k) {
-                        let start = g * self.product_chunk + self.product_offsets[k] + z * self.block;
-                        at = pack(&products[start..start + self.block], &mut self.send, at);
-                    }
+                for k in 0..3 {
+                    let planes = term_planes(&self.planes[me], k);
+                    let start = g * self.terms_chunk + self.terms_offsets[k];
+                    at = pack(&terms[start + planes.start * self.block..start + planes.end * self.block], &mut self.send, at);
                 }
             }
         }
-        self.ranks.all_to_all(&self.send, &self.products_to, &mut self.receive, &self.products_from);
+        self.ranks.all_to_all(&self.send, &self.terms_to, &mut self.receive, &self.terms_from);
         let mut at = 0;
         for (_, planes) in others(&self.planes, me) {
             for g in self.groups[me].clone() {
-                for k in 0..6 {
-                    for z in product_planes(planes, k) {
-                        let start = g * self.product_chunk + self.product_offsets[k] + z * self.block;
-                        at = unpack(&self.receive, at, &mut products[start..start + self.block]);
-                    }
+                for k in 0..3 {
+                    let planes = term_planes(planes, k);
+                    let start = g * self.terms_chunk + self.terms_offsets[k];
+                    at = unpack(&self.receive, at, &mut terms[start + planes.start * self.block..start + planes.end * self.block]);
                 }
             }
         }
@@ -272,12 +281,12 @@ impl FlowSplit {
         values.copy_from_slice(&self.receive[..values.len()]);
     }
 
-    /// The bytes this rank sends in one RK3 step (three substeps of products out, two of the
+    /// The bytes this rank sends in one RK3 step (three substeps of N out, two of the
     /// velocity's planes out and one of its whole groups to every other rank), for the README's
     /// scaling model.
     pub fn bytes_sent_per_step(&self) -> usize {
         let velocity = self.velocity_counts.of(self.ranks.rank).len() * (self.ranks.size - 1);
-        8 * (3 * self.products_to.total + 2 * self.planes_to.total + velocity)
+        8 * (3 * self.terms_to.total + 2 * self.planes_to.total + velocity)
     }
 }
 
