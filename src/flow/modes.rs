@@ -294,6 +294,46 @@ pub struct Substep<'a> {
     pub mean_forcing: f64,
 }
 
+/// The predictor's right-hand side of u (F = 0) or v (F = 1) at the centres, in place, plane by
+/// plane, keeping the old plane below for the Laplacian; N of each mode into `previous`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn predict_centres<const F: usize>(
+    ops: &Operators,
+    waves: &Wavenumbers,
+    s: &Substep,
+    field: &mut [Complex64],
+    previous: &mut [Complex64],
+    p: &[Complex64],
+    scratch: &mut GroupScratch,
+    advection: &impl Fn(usize, usize, usize, f64) -> Complex64,
+) {
+    let (nz, k, i, zero) = (ops.grid.cells(), waves.k2.len(), Complex64::i(), Complex64::new(0.0, 0.0));
+    let alpha = ALPHA[s.k] * s.dt * ops.viscosity;
+    let span = s.dt * (GAMMA[s.k] + ZETA[s.k]);
+    let (gamma, zeta) = (GAMMA[s.k] * s.dt, ZETA[s.k] * s.dt);
+    let (a, b, c) = &ops.d2_centre;
+    let wave = if F == 0 { &waves.kx } else { &waves.ky };
+    scratch.below.fill(zero);
+    for z in 0..nz {
+        let row = z * k;
+        scratch.current.copy_from_slice(&field[row..row + k]);
+        let inverse_dz = 1.0 / ops.grid.widths[z];
+        for m in 0..k {
+            let old = field[row + m];
+            let above = if z + 1 < nz { field[row + k + m] } else { zero };
+            let lap = old * (b[z] - waves.k2[m]) + scratch.below[m] * a[z] + above * c[z];
+            let mut explicit = advection(F, row, m, inverse_dz);
+            if let Some(body) = &s.body {
+                explicit += body[F][row + m];
+            }
+            field[row + m] = old + lap * alpha + explicit * gamma + previous[row + m] * zeta - i * wave[m] * p[row + m] * span;
+            previous[row + m] = explicit;
+        }
+        std::mem::swap(&mut scratch.below, &mut scratch.current);
+    }
+}
+
 /// Substep `s.k` of every mode of a group: predictor, projection, pressure update; the
 /// largest |∇·u|² after the projection when `measure` is set.
 pub fn advance_group(ops: &Operators, waves: &Wavenumbers, f: GroupFields, s: &Substep, scratch: &mut GroupScratch, measure: bool) {
@@ -318,37 +358,15 @@ fn advance_with(
 ) {
     let nz = ops.grid.cells();
     let k = waves.k2.len();
-    let i = Complex64::i();
     let alpha = ALPHA[s.k] * s.dt * ops.viscosity;
     let span = s.dt * (GAMMA[s.k] + ZETA[s.k]);
     let (gamma, zeta) = (GAMMA[s.k] * s.dt, ZETA[s.k] * s.dt);
-    let (dz, zc) = (&ops.grid.widths, &ops.grid.centres);
+    let zc = &ops.grid.centres;
     let zero = Complex64::new(0.0, 0.0);
 
-    // u and v at the centres: right-hand sides in place, plane by plane, keeping the old
-    // plane below for the Laplacian.
+    predict_centres::<0>(ops, waves, s, f.u, f.nu, f.p, scratch, &advection);
+    predict_centres::<1>(ops, waves, s, f.v, f.nv, f.p, scratch, &advection);
     let (a, b, c) = &ops.d2_centre;
-    for (field, previous, is_u, n) in [(&mut *f.u, &mut *f.nu, true, 0), (&mut *f.v, &mut *f.nv, false, 1)] {
-        scratch.below.fill(zero);
-        for z in 0..nz {
-            let row = z * k;
-            scratch.current.copy_from_slice(&field[row..row + k]);
-            let inverse_dz = 1.0 / dz[z];
-            for m in 0..k {
-                let old = field[row + m];
-                let above = if z + 1 < nz { field[row + k + m] } else { zero };
-                let lap = old * (b[z] - waves.k2[m]) + scratch.below[m] * a[z] + above * c[z];
-                let wave = if is_u { waves.kx[m] } else { waves.ky[m] };
-                let mut explicit = advection(n, row, m, inverse_dz);
-                if let Some(body) = &s.body {
-                    explicit += body[if is_u { 0 } else { 1 }][row + m];
-                }
-                field[row + m] = old + lap * alpha + explicit * gamma + previous[row + m] * zeta - i * wave * f.p[row + m] * span;
-                previous[row + m] = explicit;
-            }
-            std::mem::swap(&mut scratch.below, &mut scratch.current);
-        }
-    }
     if let Some(m) = waves.mean {
         // The constant mean gradient is in both explicit terms (γ N + ζ N_prev); N_prev is
         // stored without it.
