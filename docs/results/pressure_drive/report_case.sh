@@ -14,6 +14,15 @@ tmp=$(mktemp -d)
 # The run may be writing its file: read a copy, named as the run so the figures carry the case.
 copy=$tmp/pressure_case_${case}.h5
 cp $run $copy
+# A report of a longer record (a run file lost and begun again) is not replaced by a shorter
+# one: the sweep takes each case from whichever has run further (FORCE=1 replaces it anyway).
+if [ -f $out/sweep.json ] && [ -z "${FORCE:-}" ]; then
+  python3 - $copy $out/sweep.json <<'PY' || { echo "report_case.sh: $out holds a longer record than $run; kept (FORCE=1 replaces it)" >&2; rm -rf $tmp; exit 1; }
+import h5py, json, sys
+t = h5py.File(sys.argv[1], "r")["statistics/time"][-1]
+sys.exit(0 if t >= (json.load(open(sys.argv[2]))["runs"][0].get("record_end") or 0.0) else 1)
+PY
+fi
 rm -rf $out && mkdir -p $out
 $B analyze sweep $copy --json > $out/sweep.json
 $B analyze sweep $copy --plots $out > $out/sweep.txt

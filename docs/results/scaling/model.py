@@ -29,9 +29,10 @@ def flow(p):
     """The flow model of the README (compute 1/P but the z solves over at most 11 groups, plus
     the product and velocity exchange)."""
     compute = 0.72 * (0.8 / p + 0.2 / min(p, 11))
-    # Products 280 MB x (P - 1)/P^2; the velocity between substeps only on the planes the
+    # N (formed from the products on the planes' owner: 3 fields where the 6 products were 280 MB)
+    # 140 MB x (P - 1)/P^2; the velocity between substeps only on the planes the
     # other ranks read, 2 x 46 MB x (P - 1)/P^2; after the step the whole velocity, 46 MB x (P - 1)/P.
-    sent = 0.0 if p == 1 else (280e6 + 92e6) * (p - 1) / p**2 + 46e6 * (p - 1) / p
+    sent = 0.0 if p == 1 else (140e6 + 92e6) * (p - 1) / p**2 + 46e6 * (p - 1) / p
     return compute + sent / BANDWIDTH
 
 
