@@ -257,7 +257,7 @@ fn sweep_over_runs() {
     assert!(text.contains("k crosses 1 at theta = ") && !text.contains("Some(") && !text.contains('['), "{text}");
     let (code, _, err) = bedload(&["analyze", "sweep", &files[0], &files[1], "--theta", "0.09"]);
     assert_eq!(code, 2);
-    assert!(err.contains("1 values for 2 files"), "{err}");
+    assert!(err.contains("1 values for 2 run files"), "{err}");
 }
 
 /// A D0 from a single crossing comes with a warning (issue 11).

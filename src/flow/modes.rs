@@ -258,7 +258,8 @@ pub enum Advection<'a> {
     Terms([&'a [Complex64]; 3]),
 }
 
-/// N of one mode from its products, in divergence form: −i (k_x p_x + k_y p_y) − (p_z,above −
+/// N of one mode from its products, the advection of PAPER.md Eq. 1 in divergence form
+/// (`flow::solver`): −i (k_x p_x + k_y p_y) − (p_z,above −
 /// p_z,below)/Δz, with (p_x, p_y, p_z) = (uu, uv, uw) for N_u and (uv, vv, vw) for N_v at a
 /// centre (uw, vw on the faces above and below it, Δz its width), and (uw, vw, ww) for N_w on a
 /// face (ww at the centres above and below it, Δz their spacing).
