@@ -90,6 +90,13 @@ pub fn product_offsets(nz: usize, k: usize) -> ([usize; 6], usize) {
     ([0, cells, 2 * cells, 3 * cells, 4 * cells, 4 * cells + faces], 4 * cells + 2 * faces)
 }
 
+/// uu, uv, vv, ww (cells) and uw, vw (faces) of a group's product chunk, for `nz` cells and `k`
+/// modes.
+pub fn product_fields(chunk: &[Complex64], nz: usize, k: usize) -> [&[Complex64]; 6] {
+    let (offsets, _) = product_offsets(nz, k);
+    std::array::from_fn(|i| &chunk[offsets[i]..offsets[i] + if i < 4 { nz * k } else { (nz + 1) * k }])
+}
+
 /// The fields of a group's chunk, for `nz` cells and `k` modes.
 pub fn split_fields(chunk: &mut [Complex64], nz: usize, k: usize) -> GroupFields<'_> {
     let cells = nz * k;

@@ -16,7 +16,7 @@
 
 use super::grid::{Top, VerticalGrid};
 use super::modes::{
-    advance_group, advection_from_products, product_offsets, project, split_fields, state_offsets, Advection, GroupScratch,
+    advance_group, advection_from_products, product_fields, product_offsets, project, split_fields, state_offsets, Advection, GroupScratch,
     MeanGradientResponse, Operators, Substep, Wavenumbers,
 };
 use super::spectral::{FieldSlot, HorizontalTransform, ModeSet, GROUP};
@@ -644,12 +644,10 @@ impl ChannelFlow {
             // N of this rank's planes in every group, by the arithmetic `advance_group` uses
             // on one rank, then to the groups' ranks.
             let (block, nz) = (self.block, g.nz);
-            let (offsets, chunk) = (self.product_offsets, self.product_chunk);
             let faces = term_planes(&centres, 2);
             self.terms.par_chunks_mut(terms_chunk).zip(self.products.par_chunks(chunk)).zip(self.waves.par_iter()).for_each(
                 |((terms, products), waves)| {
-                    let product = |i: usize| &products[offsets[i]..offsets[i] + if i < 4 { nz * block } else { (nz + 1) * block }];
-                    let p = [product(0), product(1), product(2), product(3), product(4), product(5)];
+                    let p = product_fields(products, nz, block);
                     let (nu, rest) = terms.split_at_mut(nz * block);
                     let (nv, nw) = rest.split_at_mut(nz * block);
                     for z in centres.clone() {
@@ -699,7 +697,7 @@ impl ChannelFlow {
             Forcing::BulkVelocity(_) => 0.0,
         };
         let (nz, block) = (self.geometry.nz, self.block);
-        let (ops, offsets, body_chunk) = (&self.operators, self.product_offsets, (3 * nz + 1) * block);
+        let (ops, body_chunk) = (&self.operators, (3 * nz + 1) * block);
         let body = self.body_force.as_deref();
         let measure = k == 2;
         let (_, groups) = self.my_share();
@@ -722,8 +720,7 @@ impl ChannelFlow {
                 let advection = if formed {
                     Advection::Terms([&source[..cells], &source[cells..2 * cells], &source[2 * cells..2 * cells + faces]])
                 } else {
-                    let product = |i: usize| &source[offsets[i]..offsets[i] + if i < 4 { cells } else { faces }];
-                    Advection::Products([product(0), product(1), product(2), product(3), product(4), product(5)])
+                    Advection::Products(product_fields(source, nz, block))
                 };
                 let body = body.map(|b| {
                     let b = &b[g * body_chunk..(g + 1) * body_chunk];
