@@ -371,6 +371,13 @@ pub fn sweep(
         }
         runs.extend(earlier.runs);
     }
+    // Before any run file is read: a run given twice would be reported (and drawn) twice.
+    let mut stems: Vec<String> =
+        runs.iter().map(|r| run_stem(&r.file)).chain(run_files.iter().map(|f| run_stem(&f.display().to_string()))).collect();
+    stems.sort();
+    if let Some(w) = stems.windows(2).find(|w| w[0] == w[1]) {
+        return Err(error(Path::new(&w[0]), None, "this run is in the sweep twice (a run file and a report, or two reports): give one"));
+    }
     for (k, file) in run_files.into_iter().enumerate() {
         let opened = hdf5::File::open(file).ok();
         let stored = opened.as_ref().and_then(|f| f.attr("theta").ok()).and_then(|a| a.read_scalar::<f64>().ok());
@@ -426,11 +433,6 @@ pub fn sweep(
             record_end,
             ended_stationary,
         });
-    }
-    let mut stems: Vec<String> = runs.iter().map(|r| run_stem(&r.file)).collect();
-    stems.sort();
-    if let Some(w) = stems.windows(2).find(|w| w[0] == w[1]) {
-        return Err(error(Path::new(&w[0]), None, "this run is in the sweep twice (a run file and a report, or two reports): give one"));
     }
     runs.sort_by(|a, b| a.theta.total_cmp(&b.theta));
     let k_points: Vec<(f64, f64)> = runs.iter().filter_map(|r| Some((r.theta, r.k?))).collect();

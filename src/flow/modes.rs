@@ -302,6 +302,13 @@ pub struct Substep<'a> {
     pub mean_forcing: f64,
 }
 
+impl Substep<'_> {
+    /// (α_k Δt ν, γ_k Δt, ζ_k Δt, (γ_k + ζ_k) Δt) of this substep (`rk3`).
+    fn coefficients(&self, viscosity: f64) -> (f64, f64, f64, f64) {
+        (ALPHA[self.k] * self.dt * viscosity, GAMMA[self.k] * self.dt, ZETA[self.k] * self.dt, self.dt * (GAMMA[self.k] + ZETA[self.k]))
+    }
+}
+
 /// The predictor's right-hand side of u (F = 0) or v (F = 1) at the centres, in place, plane by
 /// plane, keeping the old plane below for the Laplacian; N of each mode into `previous`.
 #[allow(clippy::too_many_arguments)]
@@ -317,9 +324,7 @@ fn predict_centres<const F: usize>(
     advection: &impl Fn(usize, usize, usize, f64) -> Complex64,
 ) {
     let (nz, k, i, zero) = (ops.grid.cells(), waves.k2.len(), Complex64::i(), Complex64::new(0.0, 0.0));
-    let alpha = ALPHA[s.k] * s.dt * ops.viscosity;
-    let span = s.dt * (GAMMA[s.k] + ZETA[s.k]);
-    let (gamma, zeta) = (GAMMA[s.k] * s.dt, ZETA[s.k] * s.dt);
+    let (alpha, gamma, zeta, span) = s.coefficients(ops.viscosity);
     let (a, b, c) = &ops.d2_centre;
     let wave = if F == 0 { &waves.kx } else { &waves.ky };
     scratch.below.fill(zero);
@@ -366,9 +371,7 @@ fn advance_with(
 ) {
     let nz = ops.grid.cells();
     let k = waves.k2.len();
-    let alpha = ALPHA[s.k] * s.dt * ops.viscosity;
-    let span = s.dt * (GAMMA[s.k] + ZETA[s.k]);
-    let (gamma, zeta) = (GAMMA[s.k] * s.dt, ZETA[s.k] * s.dt);
+    let (alpha, gamma, zeta, span) = s.coefficients(ops.viscosity);
     let zc = &ops.grid.centres;
     let zero = Complex64::new(0.0, 0.0);
 

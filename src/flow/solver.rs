@@ -643,7 +643,7 @@ impl ChannelFlow {
         if let Some(split) = &mut self.split {
             // N of this rank's planes in every group, by the arithmetic `advance_group` uses
             // on one rank, then to the groups' ranks.
-            let (block, nz) = (self.block, g.nz);
+            let block = self.block;
             let faces = term_planes(&centres, 2);
             self.terms.par_chunks_mut(terms_chunk).zip(self.products.par_chunks(chunk)).zip(self.waves.par_iter()).for_each(
                 |((terms, products), waves)| {
