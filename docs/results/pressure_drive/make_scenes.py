@@ -24,8 +24,9 @@ SPAN = 20.0
 # of its grains asleep in each second of its first 12 s), and with nothing asleep quiescence's
 # bookkeeping costs a fifth to a third of a step (0-B's 12 s state, `bedload bench --steps 4000
 # --warm-up 4000 --threads 1`: 4.58-5.60 s against 3.79-4.19 s, runs paused). 0-A, at the higher
-# theta, runs without it; 0-B keeps the setting it began with (README.md).
-ALL_AWAKE = {"0A"}
+# theta, runs without it too. (0-B kept the setting it began with while that run lasted; its run
+# files were lost on 2026-12-22 and it begins again without it.)
+ALL_AWAKE = {"0A", "0B"}
 QUIESCENCE = "Some(Quiescence(still_time: 2e-4, force_band: 0.3))"
 
 
