@@ -293,7 +293,7 @@ pub(super) fn plot_sweep(r: &SweepReport, dir: &Path) -> Result<(), String> {
     render(&velocity_panels, &dir.join("sweep_velocities"))?;
     render(
         &[
-            panel("box-counting dimension of the flux", "D0", quantity("D0", &|row| row.d0, &|u| u.d0).into()),
+            panel("box-counting dimension of the flux", "D0", quantity("D0", &shown_d0, &|u| u.d0).into()),
             panel(
                 "mean activity",
                 "moving grains",
@@ -310,6 +310,13 @@ pub(super) fn plot_sweep(r: &SweepReport, dir: &Path) -> Result<(), String> {
     write_report(dir, &sweep_markdown(r))
 }
 
+/// A run's D0 as the sweep shows it. A coupled run's D0 is shown only with its interval: where 5 %
+/// or more of the block resamples hold too few crossings for a box count (`percentile_interval`),
+/// the span's crossings are too few to measure a dimension (2 crossings give D0 = 1.0).
+fn shown_d0(row: &SweepRow) -> Option<f64> {
+    row.d0.filter(|_| row.uncertainty.as_ref().is_none_or(|u| u.d0.is_some()))
+}
+
 /// A statistic and its interval for a table: "1.2345 [1.1, 1.4]".
 fn with_interval(value: Option<f64>, interval: Option<Interval>) -> String {
     match (value, interval) {
@@ -324,7 +331,8 @@ fn sweep_markdown(r: &SweepReport) -> String {
     let mut md = String::from(
         "# Sweep\n\nEach value with its 95 % block-bootstrap interval where the run is a coupled run's record \
          (blocks of five integrated autocorrelation times of the activity; `analysis::bootstrap`). Velocity \
-         statistics are over the samples of the span's snapshots; a grain at rest has w = 0 and counts as w ≥ 0.\n\n\
+         statistics are over the samples of the span's snapshots; a grain at rest has w = 0 and counts as w ≥ 0. \
+         A coupled run's D0 without an interval is left out (–): its span has too few crossings for a box count.\n\n\
          ![k, beta and r](sweep_gamma.png)\n\n![skewness and P(w>=0)/P(w<0)](sweep_velocities.png)\n\n![D0, activity, crossings](sweep_flux.png)\n\n\
          | θ (at the bed surface) | span from (s) | record to (s) | stationary | k | β | D0 | skew u (all) | skew u (moving) | P(w≥0)/P(w<0) (moving) | run | file |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
@@ -350,7 +358,7 @@ fn sweep_markdown(r: &SweepReport) -> String {
             ),
             with_interval(row.k, u.and_then(|u| u.gamma_k)),
             with_interval(row.beta, u.and_then(|u| u.gamma_beta)),
-            with_interval(row.d0, u.and_then(|u| u.d0)),
+            with_interval(shown_d0(row), u.and_then(|u| u.d0)),
             with_interval(row.skewness_u, u.and_then(|u| u.all.as_ref()?.skewness[0])),
             moving(&|p| p.skewness[0], &|v| v.skewness[0]),
             moving(&|p| p.up_down_ratio, &|v| v.up_down_ratio),
@@ -485,5 +493,38 @@ fn verdict_chart(found: &crate::analysis::stationarity::Stationarity, history: &
             Curve::new(format!("±{tolerance:.0} %"), vec![(ends.0, tolerance), (ends.1, tolerance)], Style::Line),
         ],
         ..Default::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A row of a sweep: coupled (with a block plan) or not, its D0 with or without an interval.
+    fn row(d0: f64, coupled: bool, interval: bool) -> SweepRow {
+        let uncertainty = serde_json::json!({
+            "blocks": { "start": 60.0, "length": 7.0, "blocks": 8, "autocorrelation_time": 1.4, "short_blocks": false, "resamples": 1000 },
+            "d0": if interval { serde_json::json!({ "estimate": d0, "low": d0 - 0.1, "high": d0 + 0.1 }) } else { serde_json::Value::Null },
+        });
+        let row = serde_json::json!({
+            "file": "runs/a.h5", "theta": 0.03, "d0": d0, "ended_stationary": false,
+            "uncertainty": if coupled { uncertainty } else { serde_json::Value::Null },
+        });
+        serde_json::from_value(row).expect("a sweep row")
+    }
+
+    /// A coupled run's D0 whose bootstrap failed (too few crossings) is neither drawn nor
+    /// tabled; one with an interval is, and so is the D0 of a run without a bootstrap.
+    #[test]
+    fn a_d0_without_its_interval_is_left_out() {
+        assert_eq!(shown_d0(&row(1.0, true, false)), None);
+        assert_eq!(shown_d0(&row(0.67, true, true)), Some(0.67));
+        assert_eq!(shown_d0(&row(0.8, false, false)), Some(0.8));
+        let report = SweepReport { runs: vec![row(1.0, true, false), row(0.67, true, true)], theta_k_equals_1: vec![] };
+        let markdown = sweep_markdown(&report);
+        let table: Vec<&str> = markdown.lines().filter(|l| l.ends_with("| runs/a.h5 |")).collect();
+        let d0_column = |line: &str| line.split(" | ").nth(6).map(str::to_string);
+        assert_eq!(d0_column(table[0]).as_deref(), Some("–"), "{}", table[0]);
+        assert_eq!(d0_column(table[1]).as_deref(), Some("0.6700 [0.5700, 0.7700]"), "{}", table[1]);
     }
 }
