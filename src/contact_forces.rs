@@ -10,6 +10,7 @@
 //! among sleepers keep their last forces and a sleeper with no awake neighbour is skipped.
 
 use crate::contact::{contact_point_velocity, hertz_mindlin, ContactGeometry, PairCoefficients};
+use crate::contact_lanes::{PairLanes, CAPACITY};
 use crate::neighbours::{BedGeometry, NeighbourLists, PeriodicBox};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -106,6 +107,13 @@ pub struct ContactStats {
 }
 
 impl ContactStats {
+    /// Count a touching pair whose overlap is `overlap` and whose smaller radius is `r_min`.
+    #[inline(always)]
+    fn note(&mut self, overlap: f64, r_min: f64) {
+        self.contacts += 1;
+        self.max_overlap_ratio = self.max_overlap_ratio.max(overlap / r_min);
+    }
+
     /// The statistics of two sets of contacts together (in any order: the result is the same).
     pub fn merge(a: ContactStats, b: ContactStats) -> ContactStats {
         let worst =
@@ -309,6 +317,9 @@ fn own_contacts<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut bloc
         let (a, b) = rayon::join(|| own_contacts::<QUIET, SKIP>(setting, left), || own_contacts::<QUIET, SKIP>(setting, right));
         return ContactStats::merge(a, b);
     }
+    if !QUIET {
+        return lanes_rows(setting, block);
+    }
     let mut stats = ContactStats { worst_grain: block.first, ..Default::default() };
     for k in 0..n {
         let i = block.first + k;
@@ -442,15 +453,11 @@ fn one_grain<const SKIP: bool>(
     lid_history: &mut DVec3,
     fixed_sum: Option<(&mut DVec3, &mut DVec3)>,
 ) -> (DVec3, DVec3, ContactStats) {
-    let Setting { grains, bed, periodic, kinds, history_dt, asleep, .. } = *setting;
+    let Setting { grains, asleep, .. } = *setting;
     let sleeping = SKIP && asleep[i];
     let (xi, vi, wi, ri) = (grains.positions[i], grains.velocities[i], grains.angular_velocities[i], grains.radii[i]);
     let (mut f, mut t) = (DVec3::ZERO, DVec3::ZERO);
     let mut stats = ContactStats { worst_grain: i, ..Default::default() };
-    let mut note = |overlap: f64, r_min: f64| {
-        stats.contacts += 1;
-        stats.max_overlap_ratio = stats.max_overlap_ratio.max(overlap / r_min);
-    };
     for k in 0..pair_index.len() {
         let j = pair_index[k] as usize;
         let rj = grains.radii[j];
@@ -460,7 +467,7 @@ fn one_grain<const SKIP: bool>(
             f += term.force;
             t -= (ri - term.half_overlap) * term.arm;
             if term.half_overlap > 0.0 {
-                note(2.0 * term.half_overlap, ri.min(rj));
+                stats.note(2.0 * term.half_overlap, ri.min(rj));
             }
             continue;
         }
@@ -471,7 +478,7 @@ fn one_grain<const SKIP: bool>(
         f += term.force;
         t -= (ri - term.half_overlap) * term.arm;
         pair_terms[k] = term;
-        note(overlap, ri.min(rj));
+        stats.note(overlap, ri.min(rj));
     }
     if sleeping {
         // A sleeping grain's bed, wall and lid contacts are as when it was last evaluated.
@@ -484,6 +491,30 @@ fn one_grain<const SKIP: bool>(
     if fixed_sum.is_some() {
         (f, t) = (DVec3::ZERO, DVec3::ZERO);
     }
+    fixed_contacts(setting, (xi, vi, wi, ri), bed_index, bed_history, wall_history, lid_history, (&mut f, &mut t), &mut stats);
+    if let Some((kept_force, kept_torque)) = fixed_sum {
+        (*kept_force, *kept_torque) = (f, t);
+        return (pairs_force + f, pairs_torque + t, stats);
+    }
+    (f, t, stats)
+}
+
+/// Grain i (its state `(xi, vi, wi, ri)`) against its hemispheres, the wall (z = 0) and the lid
+/// (z = z_L), added into `f` and `t` in that order, each contact counted in `stats`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn fixed_contacts(
+    setting: &Setting,
+    (xi, vi, wi, ri): (DVec3, DVec3, DVec3, f64),
+    bed_index: &[u32],
+    bed_history: &mut [DVec3],
+    wall_history: &mut DVec3,
+    lid_history: &mut DVec3,
+    (f, t): (&mut DVec3, &mut DVec3),
+    stats: &mut ContactStats,
+) {
+    let Setting { bed, periodic, kinds, history_dt, .. } = *setting;
+    // Fixed bodies: infinite mass (m* = m_i), at rest.
     let mut fixed = |n: DVec3, overlap: f64, lever: f64, pair: &PairCoefficients, history: &mut DVec3| {
         let geometry = ContactGeometry {
             normal: n,
@@ -491,8 +522,8 @@ fn one_grain<const SKIP: bool>(
             relative_velocity: contact_point_velocity(n, vi, DVec3::ZERO, lever, wi, 0.0, DVec3::ZERO),
         };
         let c = hertz_mindlin(&geometry, pair, history, history_dt);
-        f += c.normal_force + c.tangential_force;
-        t -= lever * n.cross(c.tangential_force);
+        *f += c.normal_force + c.tangential_force;
+        *t -= lever * n.cross(c.tangential_force);
     };
     for k in 0..bed_index.len() {
         let b = bed_index[k] as usize;
@@ -503,28 +534,109 @@ fn one_grain<const SKIP: bool>(
             continue;
         };
         fixed(n, overlap, ri - 0.5 * overlap, &kinds.grain_bed, &mut bed_history[k]);
-        note(overlap, ri.min(rb));
+        stats.note(overlap, ri.min(rb));
     }
     // The wall and the lid are planes: R* = R_i, lever = distance to the plane.
     let wall_overlap = ri - xi.z;
     if wall_overlap > 0.0 {
         fixed(DVec3::Z, wall_overlap, xi.z, &kinds.grain_wall, wall_history);
-        note(wall_overlap, ri);
+        stats.note(wall_overlap, ri);
     } else {
         *wall_history = DVec3::ZERO;
     }
     let lid_overlap = xi.z + ri - periodic.lz;
     if lid_overlap > 0.0 {
         fixed(DVec3::NEG_Z, lid_overlap, periodic.lz - xi.z, &kinds.grain_wall, lid_history);
-        note(lid_overlap, ri);
+        stats.note(lid_overlap, ri);
     } else {
         *lid_history = DVec3::ZERO;
     }
-    if let Some((kept_force, kept_torque)) = fixed_sum {
-        (*kept_force, *kept_torque) = (f, t);
-        return (pairs_force + f, pairs_torque + t, stats);
+}
+
+/// Pass 1 over a block with every grain awake: `evaluate::<false, false>` grain by grain, with
+/// the grain pairs of a group of rows evaluated together in SIMD lanes (`contact_lanes`). For
+/// each group: the rows are walked and their touching pairs gathered; the law runs over the
+/// gathered pairs; then each grain, in order, sums its pairs in row order, adds its fixed
+/// contacts and (fused) its reactions. The same operations in the same order as
+/// `evaluate`, so the same bits; the buffer is one per thread, made at its first use.
+fn lanes_rows(setting: &Setting, mut block: Block) -> ContactStats {
+    thread_local! {
+        static BUFFER: std::cell::RefCell<Box<PairLanes>> = std::cell::RefCell::new(PairLanes::new());
     }
-    (f, t, stats)
+    BUFFER.with_borrow_mut(|lanes| {
+        let Setting { grains, periodic, kinds, history_dt, .. } = *setting;
+        let n = block.forces.len();
+        let (pair_base, bed_base) = (block.pair_start[block.first] as usize, block.bed_start[block.first] as usize);
+        let mut stats = ContactStats { worst_grain: block.first, ..Default::default() };
+        let mut a = 0;
+        while a < n {
+            // Gather the touching pairs of the rows a..b.
+            lanes.clear();
+            let mut b = a;
+            while b < n {
+                let i = block.first + b;
+                let row = block.pair_start[i] as usize..block.pair_start[i + 1] as usize;
+                if lanes.len() + row.len() > CAPACITY {
+                    break;
+                }
+                let (xi, vi, wi, ri) = own_state(setting, i);
+                for k in row {
+                    let j = block.pair_index[k] as usize;
+                    let rj = grains.radii[j];
+                    let d = periodic.minimum_image(xi - grains.positions[j]);
+                    let (distance_sq, reach) = (d.length_squared(), ri + rj);
+                    if distance_sq >= reach * reach {
+                        block.pair_history[k - pair_base] = DVec3::ZERO;
+                        block.pair_terms[k - pair_base] = SlotTerm::default();
+                        continue;
+                    }
+                    let velocity_difference = vi - grains.velocities[j];
+                    let spins = (wi, grains.angular_velocities[j]);
+                    lanes.push(k, d, distance_sq, reach, (ri, rj), velocity_difference, spins, block.pair_history[k - pair_base]);
+                }
+                b += 1;
+            }
+            if b == a {
+                // A row longer than the buffer: this grain alone, by the scalar law.
+                stats = ContactStats::merge(stats, evaluate::<false, false>(setting, &mut block, a));
+                a += 1;
+                continue;
+            }
+            lanes.evaluate(&kinds.grain_grain, history_dt);
+            // Each grain of the group in order: its pairs, its fixed contacts, its reactions.
+            let mut l = 0;
+            for k in a..b {
+                let i = block.first + k;
+                let state = own_state(setting, i);
+                let ri = state.3;
+                let row_end = block.pair_start[i + 1] as usize;
+                let (mut f, mut t) = (DVec3::ZERO, DVec3::ZERO);
+                let mut own = ContactStats { worst_grain: i, ..Default::default() };
+                while l < lanes.len() && lanes.result(l).0 < row_end {
+                    let (slot, force, arm, half_overlap, history) = lanes.result(l);
+                    f += force;
+                    t -= (ri - half_overlap) * arm;
+                    block.pair_history[slot - pair_base] = history;
+                    block.pair_terms[slot - pair_base] = SlotTerm { force, arm, half_overlap };
+                    own.note(2.0 * half_overlap, ri.min(lanes.radius_j(l)));
+                    l += 1;
+                }
+                let beds = block.bed_start[i] as usize - bed_base..block.bed_start[i + 1] as usize - bed_base;
+                let bed_index = &block.bed_index[block.bed_start[i] as usize..block.bed_start[i + 1] as usize];
+                let fixed = (&mut block.wall_history[k], &mut block.lid_history[k]);
+                fixed_contacts(setting, state, bed_index, &mut block.bed_history[beds], fixed.0, fixed.1, (&mut f, &mut t), &mut own);
+                if let Some(reverse) = block.reverse {
+                    let slots = &reverse.slots[reverse.start[i] as usize..reverse.start[i + 1] as usize];
+                    add_reactions(slots, block.pair_terms, ri, &mut f, &mut t);
+                }
+                block.forces[k] = f;
+                block.torques[k] = t;
+                stats = ContactStats::merge(stats, own);
+            }
+            a = b;
+        }
+        stats
+    })
 }
 
 /// The unit normal and the overlap of two spheres whose centres are `d` apart and whose radii

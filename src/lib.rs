@@ -33,6 +33,7 @@ pub mod analyze;
 pub mod checkpoint;
 pub mod contact;
 pub mod contact_forces;
+pub mod contact_lanes;
 pub mod coupling;
 pub mod dimensionless;
 pub mod flow;
