@@ -6,8 +6,10 @@
 //! grain, through the reverse index, in slot order. No grain writes another's force, so the
 //! sums have the same bits for any number of threads; on one thread pass 2 follows each
 //! grain's own row at once (the same sums). One grain species per scene: every
-//! pair of a kind shares its coefficients. With quiescent grains (`Sleepers`) the contacts
-//! among sleepers keep their last forces and a sleeper with no awake neighbour is skipped.
+//! pair of a kind shares its coefficients. With every grain awake the grain pairs of a group
+//! of rows are evaluated together in SIMD lanes (`lanes_rows`, `contact_lanes`), with the same
+//! bits. With quiescent grains (`Sleepers`) the contacts among sleepers keep their last forces
+//! and a sleeper with no awake neighbour is skipped.
 
 use crate::contact::{contact_point_velocity, hertz_mindlin, ContactGeometry, PairCoefficients};
 use crate::contact_lanes::{PairLanes, CAPACITY};
@@ -623,8 +625,8 @@ fn lanes_rows(setting: &Setting, mut block: Block) -> ContactStats {
                 }
                 let beds = block.bed_start[i] as usize - bed_base..block.bed_start[i + 1] as usize - bed_base;
                 let bed_index = &block.bed_index[block.bed_start[i] as usize..block.bed_start[i + 1] as usize];
-                let fixed = (&mut block.wall_history[k], &mut block.lid_history[k]);
-                fixed_contacts(setting, state, bed_index, &mut block.bed_history[beds], fixed.0, fixed.1, (&mut f, &mut t), &mut own);
+                let (wall, lid) = (&mut block.wall_history[k], &mut block.lid_history[k]);
+                fixed_contacts(setting, state, bed_index, &mut block.bed_history[beds], wall, lid, (&mut f, &mut t), &mut own);
                 if let Some(reverse) = block.reverse {
                     let slots = &reverse.slots[reverse.start[i] as usize..reverse.start[i + 1] as usize];
                     add_reactions(slots, block.pair_terms, ri, &mut f, &mut t);
