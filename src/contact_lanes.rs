@@ -44,7 +44,7 @@ pub struct PairLanes {
 }
 
 impl PairLanes {
-    /// An empty buffer, on the heap (it is some 40 KB).
+    /// An empty buffer, on the heap (it is some 27 KB).
     pub fn new() -> Box<Self> {
         let zero = [0.0; CAPACITY];
         Box::new(PairLanes {
