@@ -614,7 +614,7 @@ fn lanes_rows(setting: &Setting, mut block: Block) -> ContactStats {
                 let row_end = block.pair_start[i + 1] as usize;
                 let (mut f, mut t) = (DVec3::ZERO, DVec3::ZERO);
                 let mut own = ContactStats { worst_grain: i, ..Default::default() };
-                while l < lanes.len() && lanes.result(l).0 < row_end {
+                while l < lanes.len() && lanes.slot(l) < row_end {
                     let (slot, force, arm, half_overlap, history) = lanes.result(l);
                     f += force;
                     t -= (ri - half_overlap) * arm;

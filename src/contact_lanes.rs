@@ -117,6 +117,12 @@ impl PairLanes {
         (self.slot[l] as usize, v(&self.force), v(&self.arm), self.half_overlap[l], v(&self.history))
     }
 
+    /// Pair l's slot in the half list.
+    #[inline(always)]
+    pub fn slot(&self, l: usize) -> usize {
+        self.slot[l] as usize
+    }
+
     /// The radius of pair l's second grain.
     #[inline(always)]
     pub fn radius_j(&self, l: usize) -> f64 {
