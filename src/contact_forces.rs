@@ -311,7 +311,7 @@ impl<'a> Block<'a> {
 /// Pass 1 over a block: halve it until it is small, then evaluate its grains in order.
 /// `QUIET`: the scene has quiescence (keep the fixed-contact sums); `SKIP`: leave sleeping
 /// contacts unevaluated.
-fn own_contacts<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block: Block) -> ContactStats {
+fn own_contacts<const QUIET: bool, const SKIP: bool>(setting: &Setting, block: Block) -> ContactStats {
     const LEAF: usize = 256;
     let n = block.forces.len();
     if n > LEAF && block.reverse.is_none() {
@@ -319,19 +319,7 @@ fn own_contacts<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut bloc
         let (a, b) = rayon::join(|| own_contacts::<QUIET, SKIP>(setting, left), || own_contacts::<QUIET, SKIP>(setting, right));
         return ContactStats::merge(a, b);
     }
-    if !QUIET {
-        return lanes_rows(setting, block);
-    }
-    let mut stats = ContactStats { worst_grain: block.first, ..Default::default() };
-    for k in 0..n {
-        let i = block.first + k;
-        if SKIP && setting.asleep[i] && !setting.disturbed[i] {
-            // Nothing around it moved: its force and torque stand as they are.
-            continue;
-        }
-        stats = ContactStats::merge(stats, evaluate::<QUIET, SKIP>(setting, &mut block, k));
-    }
-    stats
+    lanes_rows::<QUIET, SKIP>(setting, block)
 }
 
 /// Pass 1 over the listed grains alone, one by one (few grains awake or disturbed among
@@ -482,23 +470,38 @@ fn one_grain<const SKIP: bool>(
         pair_terms[k] = term;
         stats.note(overlap, ri.min(rj));
     }
-    if sleeping {
-        // A sleeping grain's bed, wall and lid contacts are as when it was last evaluated.
-        let (kept_force, kept_torque) = fixed_sum.expect("sleepers keep their fixed sums");
-        return (f + *kept_force, t + *kept_torque, stats);
-    }
-    // Fixed bodies: infinite mass (m* = m_i), at rest. With quiescence their sum is kept apart
-    // (and added at the end); without, they add into f and t in turn, as they always have.
-    let (pairs_force, pairs_torque) = (f, t);
-    if fixed_sum.is_some() {
-        (f, t) = (DVec3::ZERO, DVec3::ZERO);
-    }
-    fixed_contacts(setting, (xi, vi, wi, ri), bed_index, bed_history, wall_history, lid_history, (&mut f, &mut t), &mut stats);
-    if let Some((kept_force, kept_torque)) = fixed_sum {
-        (*kept_force, *kept_torque) = (f, t);
-        return (pairs_force + f, pairs_torque + t, stats);
-    }
+    let fixed = (bed_index, bed_history, wall_history, lid_history);
+    let (f, t) = with_fixed_contacts(setting, (xi, vi, wi, ri), sleeping, fixed, fixed_sum, (f, t), &mut stats);
     (f, t, stats)
+}
+
+/// The fixed bodies, hemispheres, wall and lid, as a grain whose pairs sum to `(f, t)` meets
+/// them: as last evaluated if it is `sleeping`, else evaluated; with `fixed_sum` (quiescence)
+/// their sum is kept there and added at the end, without it they add into f and t in turn, as
+/// they always have.
+#[allow(clippy::type_complexity)]
+#[inline(always)]
+fn with_fixed_contacts(
+    setting: &Setting,
+    state: (DVec3, DVec3, DVec3, f64),
+    sleeping: bool,
+    (bed_index, bed_history, wall_history, lid_history): (&[u32], &mut [DVec3], &mut DVec3, &mut DVec3),
+    fixed_sum: Option<(&mut DVec3, &mut DVec3)>,
+    (mut f, mut t): (DVec3, DVec3),
+    stats: &mut ContactStats,
+) -> (DVec3, DVec3) {
+    if sleeping {
+        let (kept_force, kept_torque) = fixed_sum.expect("sleepers keep their fixed sums");
+        return (f + *kept_force, t + *kept_torque);
+    }
+    let Some((kept_force, kept_torque)) = fixed_sum else {
+        fixed_contacts(setting, state, bed_index, bed_history, wall_history, lid_history, (&mut f, &mut t), stats);
+        return (f, t);
+    };
+    let (mut fixed_force, mut fixed_torque) = (DVec3::ZERO, DVec3::ZERO);
+    fixed_contacts(setting, state, bed_index, bed_history, wall_history, lid_history, (&mut fixed_force, &mut fixed_torque), stats);
+    (*kept_force, *kept_torque) = (fixed_force, fixed_torque);
+    (f + fixed_force, t + fixed_torque)
 }
 
 /// Grain i (its state `(xi, vi, wi, ri)`) against its hemispheres, the wall (z = 0) and the lid
@@ -555,18 +558,22 @@ fn fixed_contacts(
     }
 }
 
-/// Pass 1 over a block with every grain awake: `evaluate::<false, false>` grain by grain, with
-/// the grain pairs of a group of rows evaluated together in SIMD lanes (`contact_lanes`). For
-/// each group: the rows are walked and their touching pairs gathered; the law runs over the
-/// gathered pairs; then each grain, in order, sums its pairs in row order, adds its fixed
-/// contacts and (fused) its reactions. The same operations in the same order as
-/// `evaluate`, so the same bits; the buffer is one per thread, made at its first use.
-fn lanes_rows(setting: &Setting, mut block: Block) -> ContactStats {
+/// Pass 1 over a block, `evaluate::<QUIET, SKIP>` grain by grain, with the grain pairs of a
+/// group of rows evaluated together in SIMD lanes (`contact_lanes`). For each group: the rows
+/// are walked and their touching pairs gathered (with `SKIP`, a skipped grain's row and a pair
+/// of sleepers are left as they are); the law runs over the gathered pairs; then each grain, in
+/// order, sums its pairs in row order, adds its fixed contacts and (fused) its reactions. The
+/// same operations in the same order as `evaluate`, so the same bits; the buffer is one per
+/// thread, made at its first use.
+fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block: Block) -> ContactStats {
     thread_local! {
         static BUFFER: std::cell::RefCell<Box<PairLanes>> = std::cell::RefCell::new(PairLanes::new());
     }
     BUFFER.with_borrow_mut(|lanes| {
-        let Setting { grains, periodic, kinds, history_dt, .. } = *setting;
+        let Setting { grains, periodic, kinds, history_dt, asleep, disturbed, .. } = *setting;
+        let sleeping = |i: usize| SKIP && asleep[i];
+        // Nothing around it moved: its force and torque stand as they are.
+        let skipped = |i: usize| sleeping(i) && !disturbed[i];
         let n = block.forces.len();
         let (pair_base, bed_base) = (block.pair_start[block.first] as usize, block.bed_start[block.first] as usize);
         let mut stats = ContactStats { worst_grain: block.first, ..Default::default() };
@@ -577,13 +584,22 @@ fn lanes_rows(setting: &Setting, mut block: Block) -> ContactStats {
             let mut b = a;
             while b < n {
                 let i = block.first + b;
+                if skipped(i) {
+                    b += 1;
+                    continue;
+                }
                 let row = block.pair_start[i] as usize..block.pair_start[i + 1] as usize;
                 if lanes.len() + row.len() > CAPACITY {
                     break;
                 }
                 let (xi, vi, wi, ri) = own_state(setting, i);
+                let resting = sleeping(i);
                 for k in row {
                     let j = block.pair_index[k] as usize;
+                    if resting && asleep[j] {
+                        // Neither grain moves: the slot keeps its term and history.
+                        continue;
+                    }
                     let rj = grains.radii[j];
                     let d = periodic.minimum_image(xi - grains.positions[j]);
                     let (distance_sq, reach) = (d.length_squared(), ri + rj);
@@ -600,7 +616,7 @@ fn lanes_rows(setting: &Setting, mut block: Block) -> ContactStats {
             }
             if b == a {
                 // A row longer than the buffer: this grain alone, by the scalar law.
-                stats = ContactStats::merge(stats, evaluate::<false, false>(setting, &mut block, a));
+                stats = ContactStats::merge(stats, evaluate::<QUIET, SKIP>(setting, &mut block, a));
                 a += 1;
                 continue;
             }
@@ -609,24 +625,43 @@ fn lanes_rows(setting: &Setting, mut block: Block) -> ContactStats {
             let mut l = 0;
             for k in a..b {
                 let i = block.first + k;
+                if skipped(i) {
+                    continue;
+                }
                 let state = own_state(setting, i);
                 let ri = state.3;
-                let row_end = block.pair_start[i + 1] as usize;
+                let row = block.pair_start[i] as usize..block.pair_start[i + 1] as usize;
                 let (mut f, mut t) = (DVec3::ZERO, DVec3::ZERO);
                 let mut own = ContactStats { worst_grain: i, ..Default::default() };
-                while l < lanes.len() && lanes.slot(l) < row_end {
-                    let (slot, force, arm, half_overlap, history) = lanes.result(l);
-                    f += force;
-                    t -= (ri - half_overlap) * arm;
-                    block.pair_history[slot - pair_base] = history;
-                    block.pair_terms[slot - pair_base] = SlotTerm { force, arm, half_overlap };
-                    own.note(2.0 * half_overlap, ri.min(lanes.radius_j(l)));
-                    l += 1;
+                if sleeping(i) {
+                    // In row order: a pair with a sleeper adds the term its slot kept; the
+                    // others are in the lanes (or do not touch).
+                    for s in row {
+                        let j = block.pair_index[s] as usize;
+                        if asleep[j] {
+                            let term = block.pair_terms[s - pair_base];
+                            f += term.force;
+                            t -= (ri - term.half_overlap) * term.arm;
+                            if term.half_overlap > 0.0 {
+                                own.note(2.0 * term.half_overlap, ri.min(grains.radii[j]));
+                            }
+                        } else if l < lanes.len() && lanes.slot(l) == s {
+                            take_lane(lanes, l, ri, pair_base, &mut block, (&mut f, &mut t), &mut own);
+                            l += 1;
+                        }
+                    }
+                } else {
+                    while l < lanes.len() && lanes.slot(l) < row.end {
+                        take_lane(lanes, l, ri, pair_base, &mut block, (&mut f, &mut t), &mut own);
+                        l += 1;
+                    }
                 }
                 let beds = block.bed_start[i] as usize - bed_base..block.bed_start[i + 1] as usize - bed_base;
                 let bed_index = &block.bed_index[block.bed_start[i] as usize..block.bed_start[i + 1] as usize];
                 let (wall, lid) = (&mut block.wall_history[k], &mut block.lid_history[k]);
-                fixed_contacts(setting, state, bed_index, &mut block.bed_history[beds], wall, lid, (&mut f, &mut t), &mut own);
+                let fixed_sum = if QUIET { Some((&mut block.fixed_forces[k], &mut block.fixed_torques[k])) } else { None };
+                let fixed = (bed_index, &mut block.bed_history[beds], wall, lid);
+                (f, t) = with_fixed_contacts(setting, state, sleeping(i), fixed, fixed_sum, (f, t), &mut own);
                 if let Some(reverse) = block.reverse {
                     let slots = &reverse.slots[reverse.start[i] as usize..reverse.start[i + 1] as usize];
                     add_reactions(slots, block.pair_terms, ri, &mut f, &mut t);
@@ -639,6 +674,25 @@ fn lanes_rows(setting: &Setting, mut block: Block) -> ContactStats {
         }
         stats
     })
+}
+
+/// Lane l's pair into the sums of its row's grain (radius `ri`) and into its slot.
+#[inline(always)]
+fn take_lane(
+    lanes: &PairLanes,
+    l: usize,
+    ri: f64,
+    pair_base: usize,
+    block: &mut Block,
+    (f, t): (&mut DVec3, &mut DVec3),
+    own: &mut ContactStats,
+) {
+    let (slot, force, arm, half_overlap, history) = lanes.result(l);
+    *f += force;
+    *t -= (ri - half_overlap) * arm;
+    block.pair_history[slot - pair_base] = history;
+    block.pair_terms[slot - pair_base] = SlotTerm { force, arm, half_overlap };
+    own.note(2.0 * half_overlap, ri.min(lanes.radius_j(l)));
 }
 
 /// The unit normal and the overlap of two spheres whose centres are `d` apart and whose radii
@@ -815,6 +869,114 @@ mod tests {
                 );
                 assert_eq!(a.3, b.3, "histories, step {step}");
                 assert_eq!(a.4, b.4, "slot terms, step {step}");
+            }
+        }
+    }
+
+    /// The lanes give the scalar pass's bits: every contact kind (grain pairs, hemispheres, the
+    /// wall and the lid), all awake and with sleepers (every contact evaluated, then sleeping
+    /// contacts kept), on one and two threads. The scalar reference is the split pass with
+    /// every grain owned here, which evaluates grain by grain (`evaluate`).
+    #[test]
+    fn the_lanes_give_the_scalar_pass_bits() {
+        let (n, radius, mass) = (800, 0.5e-3, 1.3e-6);
+        let periodic = PeriodicBox { lx: 0.02, ly: 0.01, lz: 0.0045 };
+        let mut rng = SplitMix64::new(23);
+        // A slab of overlapping grains from below the wall's reach to above the lid's.
+        let positions: Vec<DVec3> = (0..n)
+            .map(|i| DVec3::new(rng.uniform() * periodic.lx, rng.uniform() * periodic.ly, radius * (0.9 + 0.0095 * i as f64)))
+            .collect();
+        let mut vector = |scale: f64| DVec3::new(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5) * scale;
+        let velocities: Vec<DVec3> = (0..n).map(|_| vector(0.1)).collect();
+        let spins: Vec<DVec3> = (0..n).map(|_| vector(100.0)).collect();
+        let radii = vec![radius; n];
+        let centres: Vec<DVec3> = (0..40).map(|b| DVec3::new(0.0005 * b as f64, 0.005, 0.0)).collect();
+        let bed = BedGeometry { radii: vec![radius; centres.len()], centres, max_radius: radius };
+        let mut lists = NeighbourLists::new(n, radius, radius, 0.4 * radius, &bed);
+        lists.rebuild(&positions, &radii, &periodic, &bed).expect("lists");
+        let material = crate::contact::MaterialProperties { youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: 0.5, friction: 0.6 };
+        let constants = crate::contact::PairConstants::between(&material, &material, false);
+        let kinds = ContactKinds {
+            grain_grain: PairCoefficients::spheres(&constants, radius, mass, radius, mass),
+            grain_bed: PairCoefficients::against_fixed(&constants, radius, mass, radius),
+            grain_wall: PairCoefficients::against_fixed(&constants, radius, mass, f64::INFINITY),
+        };
+        let grains = GrainArrays { positions: &positions, velocities: &velocities, angular_velocities: &spins, radii: &radii };
+        let asleep: Vec<bool> = (0..n).map(|i| i % 5 > 1).collect();
+        let awake: Vec<u32> = (0..n as u32).filter(|&i| !asleep[i as usize]).collect();
+        let (mut flags, mut disturbed, mut marked) = (Vec::new(), vec![false; n], Vec::new());
+        mark_disturbed(&lists, &awake, &mut flags, &mut disturbed, &mut marked);
+        let everyone: Vec<u32> = (0..n as u32).collect();
+        let owned = vec![true; n];
+        // Four steps: all awake; with sleepers, every contact evaluated; with sleepers, kept
+        // contacts kept, twice. Each leaves its statistics, sums, histories and slot terms.
+        let run = |threads: usize, scalar: bool| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+            pool.install(|| {
+                let mut lists = lists.clone();
+                let mut terms = SlotTerms::default();
+                let (mut forces, mut torques) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
+                let (mut fixed_forces, mut fixed_torques) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
+                let mut sums = Vec::new();
+                for step in 0..4 {
+                    let sleepers = (step > 0).then(|| Sleepers {
+                        asleep: &asleep,
+                        disturbed: &disturbed,
+                        fixed_forces: &mut fixed_forces,
+                        fixed_torques: &mut fixed_torques,
+                        full: step == 1,
+                        listed: None,
+                    });
+                    let split = scalar.then(|| OwnedRows { evaluated: &everyone, owned: &owned, owned_slots: &everyone });
+                    let stats = contact_forces(
+                        &grains,
+                        &mut lists,
+                        &bed,
+                        &periodic,
+                        &kinds,
+                        5e-7,
+                        &mut terms,
+                        &mut forces,
+                        &mut torques,
+                        sleepers,
+                        split,
+                    );
+                    let histories =
+                        (lists.grains.history.clone(), lists.bed.history.clone(), lists.wall_history.clone(), lists.lid_history.clone());
+                    sums.push((stats, forces.clone(), torques.clone(), histories, terms.pairs.clone(), fixed_forces.clone()));
+                }
+                sums
+            })
+        };
+        let reference = run(1, true);
+        let touching = |h: &[DVec3]| h.iter().filter(|x| x.length() > 0.0).count();
+        let (bed_contacts, wall_contacts, lid_contacts) =
+            (touching(&reference[0].3 .1), touching(&reference[0].3 .2), touching(&reference[0].3 .3));
+        assert!(
+            bed_contacts > 0 && wall_contacts > 0 && lid_contacts > 0,
+            "{bed_contacts} bed, {wall_contacts} wall, {lid_contacts} lid contacts"
+        );
+        assert!(reference[0].0.contacts > n as u64, "{} contacts", reference[0].0.contacts);
+        // The first grain (or slot) whose vector differs in a bit, if any.
+        let differs = |a: &[DVec3], b: &[DVec3]| {
+            (a.len() != b.len())
+                .then_some(usize::MAX)
+                .or_else(|| a.iter().zip(b).position(|(x, y)| x.to_array().map(f64::to_bits) != y.to_array().map(f64::to_bits)))
+        };
+        for threads in [1, 2] {
+            let lanes = run(threads, false);
+            for (step, (a, b)) in lanes.iter().zip(&reference).enumerate() {
+                let at = format!("step {step}, {threads} thread(s)");
+                assert_eq!(a.0, b.0, "statistics, {at}");
+                assert_eq!(differs(&a.1, &b.1), None, "forces, {at}");
+                assert_eq!(differs(&a.2, &b.2), None, "torques, {at}");
+                for (name, x, y) in
+                    [("pair", &a.3 .0, &b.3 .0), ("bed", &a.3 .1, &b.3 .1), ("wall", &a.3 .2, &b.3 .2), ("lid", &a.3 .3, &b.3 .3)]
+                {
+                    assert_eq!(differs(x, y), None, "{name} histories, {at}");
+                }
+                assert!(a.4 == b.4, "slot terms, {at}");
+                assert_eq!(differs(&a.5, &b.5), None, "fixed sums, {at}");
             }
         }
     }
