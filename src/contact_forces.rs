@@ -603,14 +603,15 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                     let rj = grains.radii[j];
                     let d = periodic.minimum_image(xi - grains.positions[j]);
                     let (distance_sq, reach) = (d.length_squared(), ri + rj);
-                    if distance_sq >= reach * reach {
-                        block.pair_history[k - pair_base] = DVec3::ZERO;
-                        block.pair_terms[k - pair_base] = SlotTerm::default();
-                        continue;
-                    }
+                    // Touching or not, without a branch (`PairLanes::push_if`): the slot is
+                    // cleared here, and a touching pair's is written again from the lanes.
+                    #[allow(clippy::neg_cmp_op_on_partial_ord)] // as `touching`: NaN touches
+                    let touches = !(distance_sq >= reach * reach);
                     let velocity_difference = vi - grains.velocities[j];
                     let spins = (wi, grains.angular_velocities[j]);
-                    lanes.push(k, d, distance_sq, reach, (ri, rj), velocity_difference, spins, block.pair_history[k - pair_base]);
+                    let history = std::mem::take(&mut block.pair_history[k - pair_base]);
+                    block.pair_terms[k - pair_base] = SlotTerm::default();
+                    lanes.push_if(touches, k, d, distance_sq, reach, (ri, rj), velocity_difference, spins, history);
                 }
                 b += 1;
             }

@@ -80,11 +80,14 @@ impl PairLanes {
         self.len = 0;
     }
 
-    /// Add a touching pair (room for it checked by the caller against `CAPACITY`).
+    /// Add a pair if it `touches` (room for it checked by the caller against `CAPACITY`). It is
+    /// written either way, and kept by counting it: whether a listed pair touches is about as
+    /// likely as not, so a branch on it would be mispredicted as often.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    pub fn push(
+    pub fn push_if(
         &mut self,
+        touches: bool,
         slot: usize,
         separation: DVec3,
         separation_sq: f64,
@@ -95,7 +98,7 @@ impl PairLanes {
         history: DVec3,
     ) {
         let l = self.len;
-        self.len += 1;
+        self.len += touches as usize;
         self.slot[l] = slot as u32;
         for c in 0..3 {
             self.separation[c][l] = separation[c];
@@ -302,7 +305,7 @@ mod tests {
             let fill = |lanes: &mut PairLanes| {
                 lanes.clear();
                 for (k, &(d, dv, spins, history)) in pairs.iter().enumerate() {
-                    lanes.push(k, d, d.length_squared(), 2.0 * radius, (radius, radius), dv, spins, history);
+                    lanes.push_if(true, k, d, d.length_squared(), 2.0 * radius, (radius, radius), dv, spins, history);
                 }
             };
             let (mut vectors, mut scalar) = (PairLanes::new(), PairLanes::new());
