@@ -6,8 +6,8 @@
 #   bash docs/results/reduced_sweep/make.sh [BEDLOAD]       (MIN_RECORD=S: leave out runs shorter than S s; 5)
 # Writes docs/results/reduced_sweep/: sweep.json (`analyze sweep --json`), sweep.txt, report.md,
 # the sweep's PNG figures and each run's own under <run>/ (the SVGs are left out of the
-# repository; the same command makes them), and cases.txt: which cases it found, where from, and
-# how far each had run.
+# repository; the same command makes them), cases.txt: which cases it found, where from, and
+# how far each had run, and table.md: the README's table (`table.py`).
 set -euo pipefail
 B=${1:-bedload}
 out=docs/results/reduced_sweep
@@ -61,8 +61,9 @@ mkdir $new
 $B analyze sweep "${inputs[@]}" --json > $new/sweep.json
 $B analyze sweep "${inputs[@]}" --plots $new > $new/sweep.txt
 cp $tmp/cases.txt $new/cases.txt
+python3 $out/table.py $new/sweep.json > $new/table.md
 sed -i "s|$tmp/|runs/|g" $new/sweep.json $new/sweep.txt $new/report.md
 find $new -name '*.svg' -delete
-find $out -mindepth 1 ! -name make.sh ! -name README.md -delete
+find $out -mindepth 1 ! -name make.sh ! -name table.py ! -name README.md -delete
 cp -r $new/. $out/
 rm -rf $tmp

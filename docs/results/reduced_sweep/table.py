@@ -1,0 +1,49 @@
+"""The README's table of the sweep, from sweep.json: each case's span and its whole-block
+estimates with their 95 % block-bootstrap intervals (`analysis::bootstrap`), in order of θ.
+    python3 docs/results/reduced_sweep/table.py docs/results/reduced_sweep/sweep.json > table.md
+"""
+import json, math, re, sys
+
+TABLE2 = {"0A": 0.84, "0B": 0.59, "1": 0.12, "2": 0.10, "3": 0.08, "4": 0.06, "5": 0.04, "6": 0.03}
+
+
+def number(x):
+    """Three significant figures, thousands with a comma."""
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "–"
+    if abs(x) >= 1000:
+        return f"{x:,.0f}"
+    return f"{x:.3g}"
+
+
+def value(u):
+    return "–" if u is None else f"{number(u['estimate'])} [{number(u['low'])}, {number(u['high'])}]"
+
+
+runs = json.load(open(sys.argv[1]))["runs"]
+runs.sort(key=lambda r: r["theta"])
+cases = [re.search(r"pressure_case_(\w+)\.h5", r["file"]).group(1) for r in runs]
+head = "| | " + " | ".join(f"case {c.replace('A', '-A').replace('B', '-B')} (Table 2: θ = {TABLE2[c]})" for c in cases) + " |"
+print(head)
+print("|---" * (len(runs) + 1) + "|")
+
+
+def span(r):
+    f, b = r["friction"], r["uncertainty"]["blocks"]
+    kind = "stationary" if f["stationary"] else "second half (not stationary" + ("; short blocks)" if b["short_blocks"] else ")")
+    return f"{f['from']:.2f}–{r['record_end']:.2f}, {kind}"
+
+
+rows = [
+    ("span (s)", span),
+    ("θ at the bed surface", lambda r: value(r["friction"]["theta_bed_interval"])),
+    ("mean activity (grains)", lambda r: value(r["uncertainty"]["mean_activity"])),
+    ("Gamma k", lambda r: value(r["uncertainty"]["gamma_k"])),
+    ("Gamma β", lambda r: value(r["uncertainty"]["gamma_beta"])),
+    ("negative-binomial r", lambda r: value(r["uncertainty"]["negative_binomial_r"])),
+    ("crossings per second", lambda r: value(r["uncertainty"]["crossing_rate"])),
+    ("D0", lambda r: value(r["uncertainty"]["d0"])),
+    ("mean jump length (d)", lambda r: value(r["uncertainty"]["mean_jump_length"])),
+]
+for name, cell in rows:
+    print(f"| {name} | " + " | ".join(cell(r) for r in runs) + " |")
