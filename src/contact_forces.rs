@@ -958,6 +958,9 @@ mod tests {
             "{bed_contacts} bed, {wall_contacts} wall, {lid_contacts} lid contacts"
         );
         assert!(reference[0].0.contacts > n as u64, "{} contacts", reference[0].0.contacts);
+        // Listed pairs both touching and not, so that the lanes keep some and drop others.
+        let (touching_pairs, listed_pairs) = (touching(&reference[0].3 .0), lists.grains.index.len());
+        assert!(touching_pairs > n / 2 && touching_pairs < listed_pairs * 9 / 10, "{touching_pairs} of {listed_pairs} listed pairs touch");
         // The first grain (or slot) whose vector differs in a bit, if any.
         let differs = |a: &[DVec3], b: &[DVec3]| {
             (a.len() != b.len())
