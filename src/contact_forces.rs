@@ -786,155 +786,101 @@ mod tests {
     use super::*;
     use crate::rng::SplitMix64;
 
-    /// The fused pass (one thread) gives the two passes' forces, torques, histories and slot
-    /// terms bit for bit (two threads), all grains awake and with sleepers, listed or not.
-    #[test]
-    fn the_fused_pass_sums_what_the_two_passes_do() {
-        let (n, radius, mass) = (600, 0.5e-3, 1.3e-6);
-        let periodic = PeriodicBox { lx: 0.02, ly: 0.01, lz: 0.01 };
-        let mut rng = SplitMix64::new(11);
-        // A slab of overlapping grains, their heights rising through six radii.
-        let positions: Vec<DVec3> = (0..n)
-            .map(|i| DVec3::new(rng.uniform() * periodic.lx, rng.uniform() * periodic.ly, radius * (1.0 + 0.01 * i as f64)))
-            .collect();
-        let mut vector = |scale: f64| DVec3::new(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5) * scale;
-        let velocities: Vec<DVec3> = (0..n).map(|_| vector(0.1)).collect();
-        let spins: Vec<DVec3> = (0..n).map(|_| vector(100.0)).collect();
-        let radii = vec![radius; n];
-        let bed = BedGeometry::default();
-        let mut lists = NeighbourLists::new(n, radius, radius, 0.4 * radius, &bed);
-        lists.rebuild(&positions, &radii, &periodic, &bed).expect("lists");
-        assert!(lists.grains.index.len() > n, "a dense enough packing: {} pairs", lists.grains.index.len());
-        let material = crate::contact::MaterialProperties { youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: 0.5, friction: 0.6 };
-        let constants = crate::contact::PairConstants::between(&material, &material, false);
-        let kinds = ContactKinds {
-            grain_grain: PairCoefficients::spheres(&constants, radius, mass, radius, mass),
-            grain_bed: PairCoefficients::against_fixed(&constants, radius, mass, radius),
-            grain_wall: PairCoefficients::against_fixed(&constants, radius, mass, f64::INFINITY),
-        };
-        let grains = GrainArrays { positions: &positions, velocities: &velocities, angular_velocities: &spins, radii: &radii };
-        let asleep: Vec<bool> = (0..n).map(|i| i % 3 != 0).collect();
-        let awake: Vec<u32> = (0..n as u32).filter(|&i| !asleep[i as usize]).collect();
-        let (mut flags, mut disturbed, mut marked) = (Vec::new(), vec![false; n], Vec::new());
-        mark_disturbed(&lists, &awake, &mut flags, &mut disturbed, &mut marked);
-        assert!(marked.len() < n && marked.len() > awake.len(), "{} marked", marked.len());
-        // Three steps: all awake; with sleepers, every contact evaluated; with sleepers, listed
-        // or not. Each leaves its sums, histories and slot terms.
-        let run = |threads: usize, listed: bool| {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
-            pool.install(|| {
-                let mut lists = lists.clone();
-                let mut terms = SlotTerms::default();
-                let (mut forces, mut torques) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
-                let (mut fixed_forces, mut fixed_torques) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
-                let mut sums = Vec::new();
-                for step in 0..3 {
-                    let sleepers = (step > 0).then(|| Sleepers {
-                        asleep: &asleep,
-                        disturbed: &disturbed,
-                        fixed_forces: &mut fixed_forces,
-                        fixed_torques: &mut fixed_torques,
-                        full: step == 1,
-                        listed: listed.then_some(&marked[..]),
-                    });
-                    let stats = contact_forces(
-                        &grains,
-                        &mut lists,
-                        &bed,
-                        &periodic,
-                        &kinds,
-                        5e-7,
-                        &mut terms,
-                        &mut forces,
-                        &mut torques,
-                        sleepers,
-                        None,
-                    );
-                    sums.push((stats, forces.clone(), torques.clone(), lists.grains.history.clone(), terms.pairs.clone()));
-                }
-                sums
-            })
-        };
-        for listed in [false, true] {
-            let (fused, two_passes) = (run(1, listed), run(2, listed));
-            assert!(fused[0].1.iter().any(|f| f.length() > 0.0), "some contact force");
-            for (step, (a, b)) in fused.iter().zip(&two_passes).enumerate() {
-                assert_eq!(a.0, b.0, "statistics, step {step}, listed {listed}");
-                assert!(
-                    a.1.iter().zip(&b.1).all(|(x, y)| x.to_array().map(f64::to_bits) == y.to_array().map(f64::to_bits)),
-                    "forces, step {step}"
-                );
-                assert!(
-                    a.2.iter().zip(&b.2).all(|(x, y)| x.to_array().map(f64::to_bits) == y.to_array().map(f64::to_bits)),
-                    "torques, step {step}"
-                );
-                assert_eq!(a.3, b.3, "histories, step {step}");
-                assert_eq!(a.4, b.4, "slot terms, step {step}");
-            }
-        }
+    /// Overlapping grains in a periodic slab, moving and spinning at random, some asleep: what
+    /// the pass tests evaluate.
+    struct Slab {
+        positions: Vec<DVec3>,
+        velocities: Vec<DVec3>,
+        spins: Vec<DVec3>,
+        radii: Vec<f64>,
+        periodic: PeriodicBox,
+        bed: BedGeometry,
+        lists: NeighbourLists,
+        kinds: ContactKinds,
+        asleep: Vec<bool>,
+        disturbed: Vec<bool>,
+        /// The grains a listed pass evaluates (`mark_disturbed`).
+        marked: Vec<u32>,
     }
 
-    /// The lanes give the scalar pass's bits: every contact kind (grain pairs, hemispheres, the
-    /// wall and the lid), all awake and with sleepers (every contact evaluated, then sleeping
-    /// contacts kept), on one and two threads. The scalar reference is the split pass with
-    /// every grain owned here, which evaluates grain by grain (`evaluate`).
-    #[test]
-    fn the_lanes_give_the_scalar_pass_bits() {
-        let (n, radius, mass) = (800, 0.5e-3, 1.3e-6);
-        let periodic = PeriodicBox { lx: 0.02, ly: 0.01, lz: 0.0045 };
-        let mut rng = SplitMix64::new(23);
-        // A slab of overlapping grains from below the wall's reach to above the lid's.
-        let positions: Vec<DVec3> = (0..n)
-            .map(|i| DVec3::new(rng.uniform() * periodic.lx, rng.uniform() * periodic.ly, radius * (0.9 + 0.0095 * i as f64)))
-            .collect();
-        let mut vector = |scale: f64| DVec3::new(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5) * scale;
-        let velocities: Vec<DVec3> = (0..n).map(|_| vector(0.1)).collect();
-        let spins: Vec<DVec3> = (0..n).map(|_| vector(100.0)).collect();
-        let radii = vec![radius; n];
-        let centres: Vec<DVec3> = (0..40).map(|b| DVec3::new(0.0005 * b as f64, 0.005, 0.0)).collect();
-        let bed = BedGeometry { radii: vec![radius; centres.len()], centres, max_radius: radius };
-        let mut lists = NeighbourLists::new(n, radius, radius, 0.4 * radius, &bed);
-        lists.rebuild(&positions, &radii, &periodic, &bed).expect("lists");
-        let material = crate::contact::MaterialProperties { youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: 0.5, friction: 0.6 };
-        let constants = crate::contact::PairConstants::between(&material, &material, false);
-        let kinds = ContactKinds {
-            grain_grain: PairCoefficients::spheres(&constants, radius, mass, radius, mass),
-            grain_bed: PairCoefficients::against_fixed(&constants, radius, mass, radius),
-            grain_wall: PairCoefficients::against_fixed(&constants, radius, mass, f64::INFINITY),
-        };
-        let grains = GrainArrays { positions: &positions, velocities: &velocities, angular_velocities: &spins, radii: &radii };
-        let asleep: Vec<bool> = (0..n).map(|i| i % 5 > 1).collect();
-        let awake: Vec<u32> = (0..n as u32).filter(|&i| !asleep[i as usize]).collect();
-        let (mut flags, mut disturbed, mut marked) = (Vec::new(), vec![false; n], Vec::new());
-        mark_disturbed(&lists, &awake, &mut flags, &mut disturbed, &mut marked);
-        let everyone: Vec<u32> = (0..n as u32).collect();
-        let owned = vec![true; n];
-        // Four steps: all awake; with sleepers, every contact evaluated; with sleepers, kept
-        // contacts kept, twice. Each leaves its statistics, sums, histories and slot terms.
-        let run = |threads: usize, scalar: bool| {
+    /// What one contact pass leaves: its statistics, forces, torques, pair, bed, wall and lid
+    /// histories, slot terms and kept fixed-contact forces.
+    type Sums = (ContactStats, Vec<DVec3>, Vec<DVec3>, [Vec<DVec3>; 4], Vec<SlotTerm>, Vec<DVec3>);
+
+    const RADIUS: f64 = 0.5e-3;
+
+    impl Slab {
+        /// n grains of radius `RADIUS` at random in x and y and at `height(i)`, in a box of
+        /// height lz over the hemispheres at `bed`, those with `asleep(i)` asleep.
+        fn new(n: usize, seed: u64, lz: f64, height: impl Fn(usize) -> f64, bed: Vec<DVec3>, asleep: impl Fn(usize) -> bool) -> Slab {
+            let mass = 1.3e-6;
+            let periodic = PeriodicBox { lx: 0.02, ly: 0.01, lz };
+            let mut rng = SplitMix64::new(seed);
+            let positions: Vec<DVec3> =
+                (0..n).map(|i| DVec3::new(rng.uniform() * periodic.lx, rng.uniform() * periodic.ly, height(i))).collect();
+            let mut vector = |scale: f64| DVec3::new(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5) * scale;
+            let velocities: Vec<DVec3> = (0..n).map(|_| vector(0.1)).collect();
+            let spins: Vec<DVec3> = (0..n).map(|_| vector(100.0)).collect();
+            let radii = vec![RADIUS; n];
+            let bed = BedGeometry { radii: vec![RADIUS; bed.len()], centres: bed, max_radius: RADIUS };
+            let mut lists = NeighbourLists::new(n, RADIUS, RADIUS, 0.4 * RADIUS, &bed);
+            lists.rebuild(&positions, &radii, &periodic, &bed).expect("lists");
+            assert!(lists.grains.index.len() > n, "a dense enough packing: {} pairs", lists.grains.index.len());
+            let material =
+                crate::contact::MaterialProperties { youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: 0.5, friction: 0.6 };
+            let constants = crate::contact::PairConstants::between(&material, &material, false);
+            let kinds = ContactKinds {
+                grain_grain: PairCoefficients::spheres(&constants, RADIUS, mass, RADIUS, mass),
+                grain_bed: PairCoefficients::against_fixed(&constants, RADIUS, mass, RADIUS),
+                grain_wall: PairCoefficients::against_fixed(&constants, RADIUS, mass, f64::INFINITY),
+            };
+            let asleep: Vec<bool> = (0..n).map(asleep).collect();
+            let awake: Vec<u32> = (0..n as u32).filter(|&i| !asleep[i as usize]).collect();
+            let (mut flags, mut disturbed, mut marked) = (Vec::new(), vec![false; n], Vec::new());
+            mark_disturbed(&lists, &awake, &mut flags, &mut disturbed, &mut marked);
+            assert!(marked.len() < n && marked.len() > awake.len(), "{} marked", marked.len());
+            Slab { positions, velocities, spins, radii, periodic, bed, lists, kinds, asleep, disturbed, marked }
+        }
+
+        /// `steps` contact passes on `threads` threads from the same lists: the first with
+        /// every grain awake, the second with sleepers and every contact evaluated, the others
+        /// with sleepers' contacts kept (the marked grains alone if `listed`). `scalar`: through
+        /// the split pass with every grain owned here, which evaluates grain by grain
+        /// (`evaluate`), not in lanes.
+        fn passes(&self, threads: usize, steps: usize, listed: bool, scalar: bool) -> Vec<Sums> {
+            let n = self.radii.len();
+            let grains = GrainArrays {
+                positions: &self.positions,
+                velocities: &self.velocities,
+                angular_velocities: &self.spins,
+                radii: &self.radii,
+            };
+            let everyone: Vec<u32> = (0..n as u32).collect();
+            let owned = vec![true; n];
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
             pool.install(|| {
-                let mut lists = lists.clone();
+                let mut lists = self.lists.clone();
                 let mut terms = SlotTerms::default();
                 let (mut forces, mut torques) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
                 let (mut fixed_forces, mut fixed_torques) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
                 let mut sums = Vec::new();
-                for step in 0..4 {
+                for step in 0..steps {
                     let sleepers = (step > 0).then(|| Sleepers {
-                        asleep: &asleep,
-                        disturbed: &disturbed,
+                        asleep: &self.asleep,
+                        disturbed: &self.disturbed,
                         fixed_forces: &mut fixed_forces,
                         fixed_torques: &mut fixed_torques,
                         full: step == 1,
-                        listed: None,
+                        listed: listed.then_some(&self.marked[..]),
                     });
                     let split = scalar.then(|| OwnedRows { evaluated: &everyone, owned: &owned, owned_slots: &everyone });
+                    let (bed, periodic, kinds) = (&self.bed, &self.periodic, &self.kinds);
                     let stats = contact_forces(
                         &grains,
                         &mut lists,
-                        &bed,
-                        &periodic,
-                        &kinds,
+                        bed,
+                        periodic,
+                        kinds,
                         5e-7,
                         &mut terms,
                         &mut forces,
@@ -943,45 +889,71 @@ mod tests {
                         split,
                     );
                     let histories =
-                        (lists.grains.history.clone(), lists.bed.history.clone(), lists.wall_history.clone(), lists.lid_history.clone());
+                        [lists.grains.history.clone(), lists.bed.history.clone(), lists.wall_history.clone(), lists.lid_history.clone()];
                     sums.push((stats, forces.clone(), torques.clone(), histories, terms.pairs.clone(), fixed_forces.clone()));
                 }
                 sums
             })
-        };
-        let reference = run(1, true);
+        }
+    }
+
+    /// The first grain (or slot) whose vector differs in a bit, if any.
+    fn first_difference(a: &[DVec3], b: &[DVec3]) -> Option<usize> {
+        (a.len() != b.len())
+            .then_some(usize::MAX)
+            .or_else(|| a.iter().zip(b).position(|(x, y)| x.to_array().map(f64::to_bits) != y.to_array().map(f64::to_bits)))
+    }
+
+    /// Every sum of `a` has the bits of `b`'s, pass by pass.
+    fn assert_same_bits(a: &[Sums], b: &[Sums], what: &str) {
+        assert_eq!(a.len(), b.len());
+        for (step, (a, b)) in a.iter().zip(b).enumerate() {
+            let at = format!("step {step}, {what}");
+            assert_eq!(a.0, b.0, "statistics, {at}");
+            assert_eq!(first_difference(&a.1, &b.1), None, "forces, {at}");
+            assert_eq!(first_difference(&a.2, &b.2), None, "torques, {at}");
+            for (name, x, y) in ["pair", "bed", "wall", "lid"].iter().zip(&a.3).zip(&b.3).map(|((n, x), y)| (n, x, y)) {
+                assert_eq!(first_difference(x, y), None, "{name} histories, {at}");
+            }
+            assert!(a.4 == b.4, "slot terms, {at}");
+            assert_eq!(first_difference(&a.5, &b.5), None, "fixed sums, {at}");
+        }
+    }
+
+    /// The fused pass (one thread) gives the two passes' forces, torques, histories and slot
+    /// terms bit for bit (two threads), all grains awake and with sleepers, listed or not.
+    #[test]
+    fn the_fused_pass_sums_what_the_two_passes_do() {
+        // Heights rising through six radii; two grains in three asleep.
+        let slab = Slab::new(600, 11, 0.01, |i| RADIUS * (1.0 + 0.01 * i as f64), Vec::new(), |i| i % 3 != 0);
+        for listed in [false, true] {
+            let (fused, two_passes) = (slab.passes(1, 3, listed, false), slab.passes(2, 3, listed, false));
+            assert!(fused[0].1.iter().any(|f| f.length() > 0.0), "some contact force");
+            assert_same_bits(&fused, &two_passes, &format!("listed {listed}"));
+        }
+    }
+
+    /// The lanes give the scalar pass's bits: every contact kind (grain pairs, hemispheres, the
+    /// wall and the lid), all awake and with sleepers (every contact evaluated, then sleeping
+    /// contacts kept, twice), on one and two threads, against the scalar pass
+    /// (`Slab::passes` with `scalar`).
+    #[test]
+    fn the_lanes_give_the_scalar_pass_bits() {
+        // From below the wall's reach to above the lid's, over a row of hemispheres; three
+        // grains in five asleep.
+        let (n, lz) = (800, 0.0045);
+        let bed = (0..40).map(|b| DVec3::new(0.0005 * b as f64, 0.005, 0.0)).collect();
+        let slab = Slab::new(n, 23, lz, |i| RADIUS * (0.9 + 0.0095 * i as f64), bed, |i| i % 5 > 1);
+        let reference = slab.passes(1, 4, false, true);
         let touching = |h: &[DVec3]| h.iter().filter(|x| x.length() > 0.0).count();
-        let (bed_contacts, wall_contacts, lid_contacts) =
-            (touching(&reference[0].3 .1), touching(&reference[0].3 .2), touching(&reference[0].3 .3));
-        assert!(
-            bed_contacts > 0 && wall_contacts > 0 && lid_contacts > 0,
-            "{bed_contacts} bed, {wall_contacts} wall, {lid_contacts} lid contacts"
-        );
+        let [pairs, bed, wall, lid] = reference[0].3.each_ref().map(|h| touching(h));
+        assert!(bed > 0 && wall > 0 && lid > 0, "{bed} bed, {wall} wall, {lid} lid contacts");
         assert!(reference[0].0.contacts > n as u64, "{} contacts", reference[0].0.contacts);
         // Listed pairs both touching and not, so that the lanes keep some and drop others.
-        let (touching_pairs, listed_pairs) = (touching(&reference[0].3 .0), lists.grains.index.len());
-        assert!(touching_pairs > n / 2 && touching_pairs < listed_pairs * 9 / 10, "{touching_pairs} of {listed_pairs} listed pairs touch");
-        // The first grain (or slot) whose vector differs in a bit, if any.
-        let differs = |a: &[DVec3], b: &[DVec3]| {
-            (a.len() != b.len())
-                .then_some(usize::MAX)
-                .or_else(|| a.iter().zip(b).position(|(x, y)| x.to_array().map(f64::to_bits) != y.to_array().map(f64::to_bits)))
-        };
+        let listed = slab.lists.grains.index.len();
+        assert!(pairs > n / 2 && pairs < listed * 9 / 10, "{pairs} of {listed} listed pairs touch");
         for threads in [1, 2] {
-            let lanes = run(threads, false);
-            for (step, (a, b)) in lanes.iter().zip(&reference).enumerate() {
-                let at = format!("step {step}, {threads} thread(s)");
-                assert_eq!(a.0, b.0, "statistics, {at}");
-                assert_eq!(differs(&a.1, &b.1), None, "forces, {at}");
-                assert_eq!(differs(&a.2, &b.2), None, "torques, {at}");
-                for (name, x, y) in
-                    [("pair", &a.3 .0, &b.3 .0), ("bed", &a.3 .1, &b.3 .1), ("wall", &a.3 .2, &b.3 .2), ("lid", &a.3 .3, &b.3 .3)]
-                {
-                    assert_eq!(differs(x, y), None, "{name} histories, {at}");
-                }
-                assert!(a.4 == b.4, "slot terms, {at}");
-                assert_eq!(differs(&a.5, &b.5), None, "fixed sums, {at}");
-            }
+            assert_same_bits(&slab.passes(threads, 4, false, false), &reference, &format!("{threads} thread(s)"));
         }
     }
 
