@@ -453,12 +453,7 @@ fn one_grain<const SKIP: bool>(
         let rj = grains.radii[j];
         if sleeping && asleep[j] {
             // Neither grain moves: the pair's force is the one its slot kept.
-            let term = &pair_terms[k];
-            f += term.force;
-            t -= (ri - term.half_overlap) * term.arm;
-            if term.half_overlap > 0.0 {
-                stats.note(2.0 * term.half_overlap, ri.min(rj));
-            }
+            add_kept_pair(&pair_terms[k], (ri, rj), (&mut f, &mut t), &mut stats);
             continue;
         }
         let Some((term, overlap)) = pair_term(setting, (xi, vi, wi, ri), j, &mut pair_history[k]) else {
@@ -640,12 +635,7 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                     for s in row {
                         let j = block.pair_index[s] as usize;
                         if asleep[j] {
-                            let term = block.pair_terms[s - pair_base];
-                            f += term.force;
-                            t -= (ri - term.half_overlap) * term.arm;
-                            if term.half_overlap > 0.0 {
-                                own.note(2.0 * term.half_overlap, ri.min(grains.radii[j]));
-                            }
+                            add_kept_pair(&block.pair_terms[s - pair_base], (ri, grains.radii[j]), (&mut f, &mut t), &mut own);
                         } else if l < lanes.len() && lanes.slot(l) == s {
                             take_lane(lanes, l, ri, pair_base, &mut block, (&mut f, &mut t), &mut own);
                             l += 1;
@@ -675,6 +665,17 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
         }
         stats
     })
+}
+
+/// A pair of sleepers, its force the one its slot kept, into the sums of its row's grain (radii
+/// `ri`, `rj`), counted if it touched when last evaluated.
+#[inline(always)]
+fn add_kept_pair(term: &SlotTerm, (ri, rj): (f64, f64), (f, t): (&mut DVec3, &mut DVec3), stats: &mut ContactStats) {
+    *f += term.force;
+    *t -= (ri - term.half_overlap) * term.arm;
+    if term.half_overlap > 0.0 {
+        stats.note(2.0 * term.half_overlap, ri.min(rj));
+    }
 }
 
 /// Lane l's pair into the sums of its row's grain (radius `ri`) and into its slot.

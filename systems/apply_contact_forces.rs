@@ -2,6 +2,7 @@
 //! each grain's force and torque; flags overlaps beyond the scene's limit.
 
 use super::components::*;
+use super::gather_sleepers::sparse_fraction;
 use super::resources::{ActiveRows, Clock, ContactState, DemParameters, Health, QuiescenceState, RunFailure, SplitGrains};
 use crate::contact_forces::{contact_forces as kernel, ContactStats, GrainArrays, OwnedRows, Sleepers};
 use bevy_ecs::prelude::*;
@@ -100,12 +101,13 @@ pub fn apply_contact_forces(
 
 /// Evaluate only the listed grains' contacts, one by one, when they are at most one in this many
 /// grains; else a full pass, whose rows go through the SIMD lanes (`contact_lanes`). On several
-/// threads, as `gather_sleepers::sparse_fraction`; on one thread the full pass pays off once more
-/// than half the grains are listed (README, "Quiescent grains"). Either way the bits are the same.
+/// threads, as the other per-grain systems (`sparse_fraction`); on one thread the full pass pays
+/// off once more than half the grains are listed (README, "Quiescent grains"). Either way the
+/// bits are the same.
 fn listing_fraction() -> usize {
     if rayon::current_num_threads() == 1 {
         2
     } else {
-        8
+        sparse_fraction()
     }
 }

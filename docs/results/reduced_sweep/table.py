@@ -2,9 +2,14 @@
 estimates with their 95 % block-bootstrap intervals (`analysis::bootstrap`), in order of θ.
     python3 docs/results/reduced_sweep/table.py docs/results/reduced_sweep/sweep.json > table.md
 """
-import json, math, re, sys
+import json, math, os, re, sys
 
-TABLE2 = {"0A": 0.84, "0B": 0.59, "1": 0.12, "2": 0.10, "3": 0.08, "4": 0.06, "5": 0.04, "6": 0.03}
+# Table 2's θ per case, as the scenes were written from it.
+sys.dont_write_bytecode = True  # leave no __pycache__ in the repository
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "pressure_drive"))
+from make_scenes import TABLE_2
+
+TABLE2 = {case: theta for case, theta, _ in TABLE_2}
 
 
 def number(x):
