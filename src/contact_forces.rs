@@ -3,9 +3,12 @@
 //! evaluates its own row of pairs (each pair once, in the row of its lower slot), its
 //! hemispheres and the walls, sums them, and leaves in each pair's slot what the partner
 //! needs. Pass 2 lets every grain add the reactions of the pairs where it is the second
-//! grain, through the reverse index, in slot order. No grain writes another's force, so the
-//! sums have the same bits for any number of threads; on one thread pass 2 follows each
-//! grain's own row at once (the same sums). One grain species per scene: every
+//! grain, through the reverse index: their sum in slot order, added to the sum of its own
+//! contacts. No grain writes another's force, so the sums have the same bits for any number
+//! of threads. On one thread, when every row is evaluated in order, each pair's reaction is
+//! added into its partner's sum of reactions as it is evaluated (all of a grain's partners
+//! come before it in a half list, so its sum is complete when its own row comes): the same
+//! sums without writing the slots or reading the reverse index. One grain species per scene: every
 //! pair of a kind shares its coefficients. With every grain awake the grain pairs of a group
 //! of rows are evaluated together in SIMD lanes (`lanes_rows`, `contact_lanes`), with the same
 //! bits. With quiescent grains (`Sleepers`) the contacts among sleepers keep their last forces
@@ -93,8 +96,12 @@ pub struct SlotTerm {
 #[derive(Clone, Debug, Default)]
 /// Every grain–grain slot's terms of the current step.
 pub struct SlotTerms {
-    /// One per slot of the half grain list.
+    /// One per slot of the half grain list. Without quiescence the one-thread pass leaves them
+    /// unwritten (`Partners::Scatter`): only pass 2, quiescent passes and ranks read them.
     pub pairs: Vec<SlotTerm>,
+    /// The sum of the reactions on each grain (force, torque) while the one-thread pass adds
+    /// them up (`Partners::Scatter`); all zero between passes.
+    reactions: Vec<(DVec3, DVec3)>,
 }
 
 /// What the contact pass saw, for the time series and the run checks.
@@ -156,11 +163,20 @@ pub fn contact_forces(
     // grain can follow its own row at once, while the terms they read are still in cache.
     let fused = split.is_none() && rayon::current_num_threads() == 1;
     let rows = &mut lists.grains;
-    let reverse = fused.then_some(Reverse { start: &rows.reverse_start, slots: &rows.reverse_slots });
+    // Every row in order (every contact evaluated): each reaction can go straight to its grain.
+    let scatter = fused && full;
+    if scatter {
+        terms.reactions.resize(forces.len(), (DVec3::ZERO, DVec3::ZERO));
+    }
+    let partners = match (fused, scatter) {
+        (true, true) => Some(Partners::Scatter { reactions: &mut terms.reactions, keep_terms: !setting.asleep.is_empty() }),
+        (true, false) => Some(Partners::Gather { start: &rows.reverse_start, slots: &rows.reverse_slots }),
+        (false, _) => None,
+    };
     let bed_rows = &mut lists.bed;
     let block = Block {
         first: 0,
-        reverse,
+        partners,
         pair_start: &rows.start,
         pair_index: &rows.index,
         pair_history: &mut rows.history,
@@ -209,22 +225,54 @@ pub fn contact_forces(
 }
 
 /// Pass 2 for grain j: the reactions of the pairs where it is the second grain, from the slots
-/// `reverse` (in slot order) of `terms`.
+/// `reverse` (in slot order) of `terms`, summed and then added to its force and torque.
 #[inline(always)]
 fn add_reactions(reverse: &[u32], terms: &[SlotTerm], rj: f64, force: &mut DVec3, torque: &mut DVec3) {
+    let mut sum = (DVec3::ZERO, DVec3::ZERO);
     for &s in reverse {
-        // On the second grain: −F at lever c_j along +n, so its torque is −c_j n × F_t too.
-        let term = &terms[s as usize];
-        *force -= term.force;
-        *torque -= (rj - term.half_overlap) * term.arm;
+        add_reaction(&terms[s as usize], rj, &mut sum);
     }
+    *force += sum.0;
+    *torque += sum.1;
 }
 
-/// The reverse index of the grain rows (`Rows::reverse`), for pass 2 fused into pass 1.
-#[derive(Clone, Copy)]
-struct Reverse<'a> {
-    start: &'a [u32],
-    slots: &'a [u32],
+/// A pair's reaction on its second grain (radius `rj`) into that grain's sum of reactions: −F
+/// at lever c_j along +n, so its torque is −c_j n × F_t too.
+#[inline(always)]
+fn add_reaction(term: &SlotTerm, rj: f64, (force, torque): &mut (DVec3, DVec3)) {
+    *force -= term.force;
+    *torque -= (rj - term.half_overlap) * term.arm;
+}
+
+/// How a one-thread pass (pass 2 fused into pass 1: one block from grain 0) gives each grain
+/// the reactions of the pairs where it is the second grain.
+enum Partners<'a> {
+    /// Through the reverse index of the grain rows (`Rows::reverse`), from the slots.
+    Gather { start: &'a [u32], slots: &'a [u32] },
+    /// Every row evaluated in order: each reaction goes into its grain's sum as it is
+    /// evaluated, and the sum is taken (and zeroed) at the grain's own row. The slots are
+    /// written only if `keep_terms` (quiescence keeps them for later passes).
+    Scatter { reactions: &'a mut [(DVec3, DVec3)], keep_terms: bool },
+}
+
+impl Partners<'_> {
+    /// Whether the pass writes the slots' terms.
+    fn keeps_terms(partners: &Option<Partners>) -> bool {
+        !matches!(partners, Some(Partners::Scatter { keep_terms: false, .. }))
+    }
+
+    /// Grain i's reactions (its radius `ri`) added to its force and torque; `terms` as written.
+    #[inline(always)]
+    fn add_to(&mut self, i: usize, ri: f64, terms: &[SlotTerm], (f, t): (&mut DVec3, &mut DVec3)) {
+        match self {
+            Partners::Gather { start, slots } => add_reactions(&slots[start[i] as usize..start[i + 1] as usize], terms, ri, f, t),
+            Partners::Scatter { reactions, .. } => {
+                let (rf, rt) = std::mem::take(&mut reactions[i]);
+                *f += rf;
+                *t += rt;
+            }
+        }
+    }
 }
 
 /// What every contact evaluation reads.
@@ -243,8 +291,8 @@ struct Setting<'a> {
 /// The grains first..first + forces.len() with their pair slots and bed slots.
 struct Block<'a> {
     first: usize,
-    /// With pass 2 fused into pass 1 (one thread, one block from grain 0): the reverse index.
-    reverse: Option<Reverse<'a>>,
+    /// With pass 2 fused into pass 1 (one thread, one block from grain 0): how.
+    partners: Option<Partners<'a>>,
     pair_start: &'a [u32],
     pair_index: &'a [u32],
     pair_history: &'a mut [DVec3],
@@ -285,11 +333,11 @@ impl<'a> Block<'a> {
         let (ft0, ft1) = split_optional(self.fixed_torques, at);
         let (f0, f1) = self.forces.split_at_mut(at);
         let (t0, t1) = self.torques.split_at_mut(at);
-        debug_assert!(self.reverse.is_none(), "a fused pass is one block");
+        debug_assert!(self.partners.is_none(), "a fused pass is one block");
         let shared = |first| (first, self.pair_start, self.pair_index, self.bed_start, self.bed_index);
         let make = |(first, pair_start, pair_index, bed_start, bed_index), ph, pt, bh, w, l, (ff, ft), f, t| Block {
             first,
-            reverse: None,
+            partners: None,
             pair_start,
             pair_index,
             pair_history: ph,
@@ -314,7 +362,7 @@ impl<'a> Block<'a> {
 fn own_contacts<const QUIET: bool, const SKIP: bool>(setting: &Setting, block: Block) -> ContactStats {
     const LEAF: usize = 256;
     let n = block.forces.len();
-    if n > LEAF && block.reverse.is_none() {
+    if n > LEAF && block.partners.is_none() {
         let (left, right) = block.split(n / 2);
         let (a, b) = rayon::join(|| own_contacts::<QUIET, SKIP>(setting, left), || own_contacts::<QUIET, SKIP>(setting, right));
         return ContactStats::merge(a, b);
@@ -417,9 +465,15 @@ fn evaluate<const QUIET: bool, const SKIP: bool>(setting: &Setting, block: &mut 
         fixed,
     );
     let (mut force, mut torque) = (grain.0, grain.1);
-    if let Some(reverse) = block.reverse {
-        let slots = &reverse.slots[reverse.start[i] as usize..reverse.start[i + 1] as usize];
-        add_reactions(slots, block.pair_terms, setting.grains.radii[i], &mut force, &mut torque);
+    if let Some(partners) = &mut block.partners {
+        if let Partners::Scatter { reactions, .. } = partners {
+            // (The one-by-one law wrote the slots: a slot that does not touch holds zeros.)
+            for s in pairs.clone() {
+                let j = block.pair_index[s] as usize;
+                add_reaction(&block.pair_terms[s - pair_base], setting.grains.radii[j], &mut reactions[j]);
+            }
+        }
+        partners.add_to(i, setting.grains.radii[i], block.pair_terms, (&mut force, &mut torque));
     }
     block.forces[k] = force;
     block.torques[k] = torque;
@@ -589,6 +643,7 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                 }
                 let (xi, vi, wi, ri) = own_state(setting, i);
                 let resting = sleeping(i);
+                let keep_terms = Partners::keeps_terms(&block.partners);
                 for k in row {
                     let j = block.pair_index[k] as usize;
                     if resting && asleep[j] {
@@ -599,13 +654,15 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                     let d = periodic.minimum_image(xi - grains.positions[j]);
                     let (distance_sq, reach) = (d.length_squared(), ri + rj);
                     // Touching or not, without a branch (`PairLanes::push_if`): the slot is
-                    // cleared here, and a touching pair's is written again from the lanes.
+                    // cleared here (if kept), and a touching pair's is written again from the lanes.
                     #[allow(clippy::neg_cmp_op_on_partial_ord)] // as `touching`: NaN touches
                     let touches = !(distance_sq >= reach * reach);
                     let velocity_difference = vi - grains.velocities[j];
                     let spins = (wi, grains.angular_velocities[j]);
                     let history = std::mem::take(&mut block.pair_history[k - pair_base]);
-                    block.pair_terms[k - pair_base] = SlotTerm::default();
+                    if keep_terms {
+                        block.pair_terms[k - pair_base] = SlotTerm::default();
+                    }
                     lanes.push_if(touches, k, d, distance_sq, reach, (ri, rj), velocity_difference, spins, history);
                 }
                 b += 1;
@@ -653,9 +710,8 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                 let fixed_sum = if QUIET { Some((&mut block.fixed_forces[k], &mut block.fixed_torques[k])) } else { None };
                 let fixed = (bed_index, &mut block.bed_history[beds], wall, lid);
                 (f, t) = with_fixed_contacts(setting, state, sleeping(i), fixed, fixed_sum, (f, t), &mut own);
-                if let Some(reverse) = block.reverse {
-                    let slots = &reverse.slots[reverse.start[i] as usize..reverse.start[i + 1] as usize];
-                    add_reactions(slots, block.pair_terms, ri, &mut f, &mut t);
+                if let Some(partners) = &mut block.partners {
+                    partners.add_to(i, ri, block.pair_terms, (&mut f, &mut t));
                 }
                 block.forces[k] = f;
                 block.torques[k] = t;
@@ -693,8 +749,18 @@ fn take_lane(
     *f += force;
     *t -= (ri - half_overlap) * arm;
     block.pair_history[slot - pair_base] = history;
-    block.pair_terms[slot - pair_base] = SlotTerm { force, arm, half_overlap };
-    own.note(2.0 * half_overlap, ri.min(lanes.radius_j(l)));
+    let term = SlotTerm { force, arm, half_overlap };
+    let rj = lanes.radius_j(l);
+    match &mut block.partners {
+        Some(Partners::Scatter { reactions, keep_terms }) => {
+            add_reaction(&term, rj, &mut reactions[block.pair_index[slot] as usize]);
+            if *keep_terms {
+                block.pair_terms[slot - pair_base] = term;
+            }
+        }
+        _ => block.pair_terms[slot - pair_base] = term,
+    }
+    own.note(2.0 * half_overlap, ri.min(rj));
 }
 
 /// The unit normal and the overlap of two spheres whose centres are `d` apart and whose radii
@@ -905,7 +971,8 @@ mod tests {
             .or_else(|| a.iter().zip(b).position(|(x, y)| x.to_array().map(f64::to_bits) != y.to_array().map(f64::to_bits)))
     }
 
-    /// Every sum of `a` has the bits of `b`'s, pass by pass.
+    /// Every sum of `a` has the bits of `b`'s, pass by pass; the slot terms from the first pass
+    /// on, where there are sleepers (without, the one-thread pass leaves them unwritten).
     fn assert_same_bits(a: &[Sums], b: &[Sums], what: &str) {
         assert_eq!(a.len(), b.len());
         for (step, (a, b)) in a.iter().zip(b).enumerate() {
@@ -916,7 +983,7 @@ mod tests {
             for (name, x, y) in ["pair", "bed", "wall", "lid"].iter().zip(&a.3).zip(&b.3).map(|((n, x), y)| (n, x, y)) {
                 assert_eq!(first_difference(x, y), None, "{name} histories, {at}");
             }
-            assert!(a.4 == b.4, "slot terms, {at}");
+            assert!(step == 0 || a.4 == b.4, "slot terms, {at}");
             assert_eq!(first_difference(&a.5, &b.5), None, "fixed sums, {at}");
         }
     }
@@ -930,6 +997,9 @@ mod tests {
         for listed in [false, true] {
             let (fused, two_passes) = (slab.passes(1, 3, listed, false), slab.passes(2, 3, listed, false));
             assert!(fused[0].1.iter().any(|f| f.length() > 0.0), "some contact force");
+            // All awake, the one-thread pass gave each reaction straight to its grain.
+            let written = |sums: &Sums| sums.4.iter().any(|t| *t != SlotTerm::default());
+            assert!(!written(&fused[0]) && written(&two_passes[0]), "slots written by the two passes only");
             assert_same_bits(&fused, &two_passes, &format!("listed {listed}"));
         }
     }

@@ -50,10 +50,10 @@ fn final_states_keep_their_bits() {
     }
     let expected: [(&str, u64); 5] = [
         ("single_bounce", 0x3ba3ebcdcc38dc0c),
-        ("pile_settle", 0xfb75d2e597fb7f6a),
+        ("pile_settle", 0xcfee9f5bb88c1c53),
         ("coupled_tiny", 0xdf0251f21a59377f),
         ("laminar_open_channel", 0x9b5c2f8a5c41e2a5),
-        ("settle_bed", 0x40a2e62fec44bea8),
+        ("settle_bed", 0xa3e75f3d7eb68784),
     ];
     assert_eq!(found, expected);
 }

@@ -49,6 +49,17 @@ fn fingerprint(sim: &mut Simulation) -> Vec<u64> {
     bits
 }
 
+/// Run on, 0.01 s at a time, until at least `count` grains sleep or `until` s; how many sleep.
+/// (When a settling pile falls asleep depends on its last bits: the grains that keep moving
+/// longest are a chaotic detail of the pour.)
+fn settle_until_asleep(sim: &mut Simulation, count: u64, until: f64) -> u64 {
+    while asleep(sim) < count && sim.time() < until {
+        let next = sim.time() + 0.01;
+        sim.run_until(next).unwrap();
+    }
+    asleep(sim)
+}
+
 /// Throw the highest grain down onto the pile at 5 cm/s.
 fn throw_the_top_grain(sim: &mut Simulation) -> u32 {
     let top = sim.grains().positions.iter().enumerate().max_by(|a, b| a.1.z.total_cmp(&b.1.z)).unwrap().0 as u32;
@@ -91,6 +102,10 @@ fn a_grain_thrown_onto_sleepers_wakes_them_and_the_bits_do_not_depend_on_threads
     let run = |threads: usize, throw: bool| {
         let mut sim = build(&pile(QUIET), threads);
         sim.run_until(0.15).unwrap();
+        if !throw {
+            // Left alone once every grain sleeps.
+            assert_eq!(settle_until_asleep(&mut sim, 120, 0.6), 120, "the pile falls asleep");
+        }
         let before = asleep(&sim);
         if throw {
             throw_the_top_grain(&mut sim);
@@ -100,7 +115,8 @@ fn a_grain_thrown_onto_sleepers_wakes_them_and_the_bits_do_not_depend_on_threads
             sim.run_steps(100).unwrap();
             fewest = fewest.min(asleep(&sim));
         }
-        sim.run_until(0.3).unwrap();
+        let end = sim.time() + 0.15;
+        sim.run_until(end).unwrap();
         (before, fewest, asleep(&sim), fingerprint(&mut sim))
     };
     let (before, fewest, after, bits) = run(1, true);
@@ -112,7 +128,7 @@ fn a_grain_thrown_onto_sleepers_wakes_them_and_the_bits_do_not_depend_on_threads
     assert!(run(2, true).3 == bits, "1 and 2 threads differ");
     // Left alone, the sleeping pile sleeps on: nothing wakes without a cause.
     let (before, fewest, after, _) = run(1, false);
-    assert_eq!((fewest, after), (before, before), "asleep: {before} at 0.15 s, {fewest} at the fewest, {after} at 0.3 s");
+    assert_eq!((fewest, after), (before, before), "asleep: {before} at the start, {fewest} at the fewest, {after} at the end");
 }
 
 #[test]
@@ -160,43 +176,94 @@ fn bad_quiescence_settings_are_refused() {
     assert!(message.contains("sped"), "{message}");
 }
 
-/// The settled pile under a horizontal body force that grows by `step` every 50 DEM steps: the
-/// body acceleration (m/s²) at which the pile's mean streamwise velocity first exceeds 1 mm/s.
-fn onset_of_sliding(quiescence: &str, step: f64) -> (f64, u64) {
+/// Four grains, each in a pocket of three hemispheres of a close-packed bed (upward triangles
+/// two apart in x and in y, so that no two grains touch), under a horizontal body force that
+/// grows by `step` every `steps` DEM steps from rest. Returns the body acceleration (m/s²) at which
+/// the first grain loses its upstream contact (fewer than three contacts per grain: only
+/// evaluated contacts count, so with sleepers read it once all are awake) and that at which the
+/// grains' mean streamwise velocity first exceeds 1 mm/s, and how many slept at the start.
+fn onset_in_pockets(quiescence: &str, step: f64, steps: u64) -> (f64, f64, u64) {
     use bedload::systems::forces::apply_body_acceleration::BodyAcceleration;
-    let text = pile(quiescence).replace("    seed: 11,", "    forces: [Gravity, BodyAcceleration((0.0, 0.0, 0.0))],\n    seed: 11,");
+    let d: f64 = 8e-4;
+    // Slightly wider than close packing in y, so that `Hexagonal` fits four whole rows.
+    let (lx, ly) = (4.0 * d, 4.0 * d * 3f64.sqrt() / 2.0 * (1.0 + 1e-9));
+    let (ax, ay) = (lx / 4.0, ly / 4.0);
+    // The centroid of hemispheres (i, j), (i + 1, j) and (i, j + 1) of `Hexagonal`, at the
+    // height where the grain touches all three.
+    let height = (d * d - (d / 3f64.sqrt()).powi(2)).sqrt() + 1e-7;
+    let grains: Vec<String> = [(0, 0), (2, 0), (0, 2), (2, 2)]
+        .iter()
+        .map(|&(i, j)| format!("GrainInit(position: ({}, {}, {height}))", (i as f64 + 0.75) * ax, (j as f64 + 0.5 + 1.0 / 3.0) * ay))
+        .collect();
+    let text = format!(
+        r#"Scene(
+    name: "pockets",
+    domain: Domain(lx: {lx}, ly: {ly}, lz: 0.004),
+    material: Material(youngs_modulus: 2.5e7, poisson_ratio: 0.45, restitution: 0.01, friction: 0.6),
+    grains: Grains(diameter: 8e-4, density: 1161, placement: List([{}])),
+    bed: Bed(radius: 4e-4, layout: Hexagonal),
+    time: TimeStepping(dem_step: Auto(0.02), duration: 1.0, impact_velocity: 0.3),
+    contact: Contact(quiescence: {quiescence}),
+    forces: [Gravity, BodyAcceleration((0.0, 0.0, 0.0))],
+)"#,
+        grains.join(", ")
+    );
     let mut sim = build(&text, 1);
-    sim.run_until(0.15).unwrap();
+    sim.run_until(0.05).unwrap();
     let asleep_at_start = sim.world.get_resource::<QuiescenceState>().map_or(0, |_| asleep(&sim));
-    let mut a = 0.0;
+    if asleep_at_start == 0 {
+        assert_eq!(sim.contact_state().stats.contacts, 12, "each grain on its three hemispheres");
+    }
+    let (mut a, mut unloaded) = (0.0, None);
     loop {
         a += step;
         sim.world.resource_mut::<BodyAcceleration>().0 = DVec3::new(a, 0.0, 0.0);
-        sim.run_steps(50).unwrap();
-        let v = sim.grains().velocities;
-        let mean_u = v.iter().map(|v| v.x).sum::<f64>() / v.len() as f64;
-        if mean_u > 1e-3 {
-            return (a, asleep_at_start);
+        sim.run_steps(steps).unwrap();
+        let all_awake = sim.world.get_resource::<QuiescenceState>().is_none_or(|_| asleep(&sim) == 0);
+        if unloaded.is_none() && all_awake && sim.contact_state().stats.contacts < 12 {
+            unloaded = Some(a);
         }
-        assert!(a < 3.0 * 9.81, "the pile never slid (a = {a} m/s²)");
+        let v = sim.grains().velocities;
+        if v.iter().map(|v| v.x).sum::<f64>() / v.len() as f64 > 1e-3 {
+            return (unloaded.unwrap_or(f64::NAN), a, asleep_at_start);
+        }
+        assert!(a < 3.0 * 9.81, "the grains never left their pockets (a = {a} m/s²)");
     }
 }
 
-/// A sleeping pile starts sliding under a slowly ramped body force at the force the pile without
-/// quiescence does (issue 12: within 2 %), when the band is small: each new setting of the force
-/// reaches the sleepers, which are idle between the changes. Contacts among sleepers keep their
-/// forces, so a sleeper feels a change only once it leaves the band: at the default band
-/// (0.3 m g') the onset shifts by −5.8 % here, bounded at 10 % (README, "Quiescent grains").
+/// A grain in a pocket of three equal spheres, pushed horizontally towards an edge of the
+/// pocket's triangle at 30° to its normal, tips over that edge when the moment of its weight
+/// and of the push about the line through the two hemisphere centres changes sign: with its
+/// centre d √(2/3) above that line and d / (2√3) behind it, a cos 30° · d √(2/3) = g d / (2√3),
+/// so a_c = g / √6, whatever the friction (on two contacts, every contact force lies in the
+/// plane of the grain's centre and that line). The awake grains lose their upstream contact
+/// there, late by the lag of a finite ramp, which falls as the ramp slows (measured 0.075,
+/// 0.025 and 0.005 m/s² late at 50, 200 and 800 steps per increment of 0.01). Sleeping grains
+/// keep their contact forces until the change of load leaves the band b m g', so they start to
+/// move at most b g' (and a step) after the awake ones (issue 12 asked for 2 %: a band of
+/// 0.005, since g' = g here).
 #[test]
-fn a_sleeping_pile_starts_sliding_at_the_force_an_awake_one_does() {
-    let step = 0.02;
-    let (awake, _) = onset_of_sliding("None", step);
-    assert!(awake > 20.0 * step, "the ramp must resolve the onset: {awake} m/s² in steps of {step}");
-    for (band, tolerance) in [(0.01, 0.02 * awake), (0.3, 0.1 * awake)] {
-        let (sleeping, asleep_at_start) = onset_of_sliding(&format!("Some(Quiescence(force_band: {band}))"), step);
-        eprintln!("band {band}: onset at {sleeping} m/s² against {awake} awake; {asleep_at_start} of 120 asleep when the ramp began");
-        assert!(asleep_at_start >= 110, "{asleep_at_start} asleep");
-        assert!((sleeping - awake).abs() <= tolerance, "band {band}: onset at {sleeping} m/s² with sleepers, {awake} awake");
+fn grains_in_pockets_tip_out_at_the_analytic_push_asleep_or_awake() {
+    let (step, g) = (0.01, 9.81);
+    let critical = g / 6f64.sqrt();
+    let late = |steps| {
+        let (unloaded, moving, _) = onset_in_pockets("None", step, steps);
+        eprintln!(
+            "awake, {steps} steps per increment: upstream contact lost at {unloaded} m/s² (a_c = g/√6 = {critical:.4}), moving at {moving}"
+        );
+        (unloaded - critical, moving)
+    };
+    let ((fast, _), (slow, awake)) = (late(200), late(800));
+    assert!((-step..=step).contains(&slow), "upstream contact lost {slow} m/s² after a_c = {critical}");
+    assert!(slow < 0.5 * fast, "the lag falls as the ramp slows: {fast} m/s² at 200 steps, {slow} at 800");
+    for band in [0.005, 0.05, 0.3] {
+        let (unloaded_asleep, sleeping, asleep_at_start) = onset_in_pockets(&format!("Some(Quiescence(force_band: {band}))"), step, 800);
+        eprintln!("band {band}: {asleep_at_start} of 4 asleep at the start; moving at {sleeping} m/s² against {awake} awake (contact lost at {unloaded_asleep})");
+        assert_eq!(asleep_at_start, 4, "band {band}");
+        assert!(
+            sleeping >= awake - step && sleeping <= awake + band * g + 2.0 * step,
+            "band {band}: moving at {sleeping} m/s², awake {awake}"
+        );
     }
 }
 
@@ -204,17 +271,21 @@ fn a_sleeping_pile_starts_sliding_at_the_force_an_awake_one_does() {
 /// grain awake (woken at the throw and kept awake), over the 200 steps of the impact and
 /// rebound: the thrown grain's velocity and the pile's kinetic energy. Sleepers are held against
 /// residual forces up to the band, which the awake pile feels, so the runs part by about the
-/// band: measured 4.2e-4 of the peak speed and 1.3e-3 of the peak energy at the default band 0.3,
-/// 7.9e-6 and 4.4e-5 at 0.01 (issue 12 asked for 1e-6, which needs a band near 0.001).
+/// band, and converge as it narrows: measured 2.3e-4 of the peak speed and 2.4e-3 of the peak
+/// energy at the default band 0.3, 3.4e-6 and 1.2e-5 at 0.01 (on the pour of seed 12, 6.6e-4 and
+/// 4.0e-3 at 0.3: the bounds allow for the pour; issue 12 asked for 1e-6, which needs a band
+/// near 0.001).
 #[test]
 fn a_thrown_grain_rebounds_from_sleepers_as_from_an_awake_pile() {
-    for (band, grain_bound, pile_bound) in [(0.3, 1e-3, 3e-3), (0.01, 2e-5, 1e-4)] {
+    let mut parted = Vec::new();
+    for (band, grain_bound, pile_bound) in [(0.3, 2e-3, 1e-2), (0.01, 2e-5, 1e-4)] {
         let dir = tempfile::tempdir().unwrap();
         let scene = dir.path().join("pile.ron");
         std::fs::write(&scene, pile(&format!("Some(Quiescence(force_band: {band}))"))).unwrap();
         let mut settled = Simulation::from_scene_file(&scene).unwrap();
         settled.run_until(0.15).unwrap();
-        assert!(asleep(&settled) >= 110, "{} asleep before the throw", asleep(&settled));
+        let count = settle_until_asleep(&mut settled, 110, 0.6);
+        assert!(count >= 110, "{count} asleep before the throw");
         let checkpoint = dir.path().join("pile.checkpoint.h5");
         settled.write_checkpoint(&checkpoint).unwrap();
         let impact = |awake: bool| {
@@ -245,5 +316,11 @@ fn a_thrown_grain_rebounds_from_sleepers_as_from_an_awake_pile() {
         let pile = sleeping.iter().zip(&awake).map(|(a, b)| (a.1 - b.1).abs() / energy_scale).fold(0.0, f64::max);
         eprintln!("band {band}: largest difference over the impact: thrown grain {grain:.3e} of its largest speed, pile's kinetic energy {pile:.3e} of its largest");
         assert!(grain <= grain_bound && pile <= pile_bound, "band {band}: thrown grain {grain:.3e}, pile {pile:.3e}");
+        parted.push((grain, pile));
     }
+    let ((grain_wide, pile_wide), (grain_narrow, pile_narrow)) = (parted[0], parted[1]);
+    assert!(
+        grain_narrow * 10.0 < grain_wide && pile_narrow * 10.0 < pile_wide,
+        "a thirtieth of the band parts the runs ten times less: {parted:?}"
+    );
 }
