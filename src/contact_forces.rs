@@ -9,9 +9,9 @@
 //! added into its partner's sum of reactions as it is evaluated (all of a grain's partners
 //! come before it in a half list, so its sum is complete when its own row comes): the same
 //! sums without writing the slots or reading the reverse index. One grain species per scene: every
-//! pair of a kind shares its coefficients. With every grain awake the grain pairs of a group
-//! of rows are evaluated together in SIMD lanes (`lanes_rows`, `contact_lanes`), with the same
-//! bits. With quiescent grains (`Sleepers`) the contacts among sleepers keep their last forces
+//! pair of a kind shares its coefficients. The grain pairs of a group of rows, and their
+//! grains' hemispheres, are evaluated together in SIMD lanes (`lanes_rows`, `contact_lanes`),
+//! with the same bits. With quiescent grains (`Sleepers`) the contacts among sleepers keep their last forces
 //! and a sleeper with no awake neighbour is skipped.
 
 use crate::contact::{contact_point_velocity, hertz_mindlin, ContactGeometry, PairCoefficients};
@@ -519,7 +519,7 @@ fn one_grain<const SKIP: bool>(
         pair_terms[k] = term;
         stats.note(overlap, ri.min(rj));
     }
-    let fixed = (bed_index, bed_history, wall_history, lid_history);
+    let fixed = (BedContacts::Scalar { index: bed_index, history: bed_history }, wall_history, lid_history);
     let (f, t) = with_fixed_contacts(setting, (xi, vi, wi, ri), sleeping, fixed, fixed_sum, (f, t), &mut stats);
     (f, t, stats)
 }
@@ -534,7 +534,7 @@ fn with_fixed_contacts(
     setting: &Setting,
     state: (DVec3, DVec3, DVec3, f64),
     sleeping: bool,
-    (bed_index, bed_history, wall_history, lid_history): (&[u32], &mut [DVec3], &mut DVec3, &mut DVec3),
+    (bed, wall_history, lid_history): (BedContacts, &mut DVec3, &mut DVec3),
     fixed_sum: Option<(&mut DVec3, &mut DVec3)>,
     (mut f, mut t): (DVec3, DVec3),
     stats: &mut ContactStats,
@@ -544,13 +544,22 @@ fn with_fixed_contacts(
         return (f + *kept_force, t + *kept_torque);
     }
     let Some((kept_force, kept_torque)) = fixed_sum else {
-        fixed_contacts(setting, state, bed_index, bed_history, wall_history, lid_history, (&mut f, &mut t), stats);
+        fixed_contacts(setting, state, bed, wall_history, lid_history, (&mut f, &mut t), stats);
         return (f, t);
     };
     let (mut fixed_force, mut fixed_torque) = (DVec3::ZERO, DVec3::ZERO);
-    fixed_contacts(setting, state, bed_index, bed_history, wall_history, lid_history, (&mut fixed_force, &mut fixed_torque), stats);
+    fixed_contacts(setting, state, bed, wall_history, lid_history, (&mut fixed_force, &mut fixed_torque), stats);
     (*kept_force, *kept_torque) = (fixed_force, fixed_torque);
     (f + fixed_force, t + fixed_torque)
+}
+
+/// Where a grain's hemisphere contacts come from.
+enum BedContacts<'x> {
+    /// Its bed slots (`index`, `history`), evaluated here one by one.
+    Scalar { index: &'x [u32], history: &'x mut [DVec3] },
+    /// Evaluated in `lanes`: those from lane `next` on whose bed slot is below `end`, their
+    /// histories into `history` (the bed slots from `base`).
+    Lanes { lanes: &'x PairLanes, next: &'x mut usize, end: usize, history: &'x mut [DVec3], base: usize },
 }
 
 /// Grain i (its state `(xi, vi, wi, ri)`) against its hemispheres, the wall (z = 0) and the lid
@@ -560,47 +569,64 @@ fn with_fixed_contacts(
 fn fixed_contacts(
     setting: &Setting,
     (xi, vi, wi, ri): (DVec3, DVec3, DVec3, f64),
-    bed_index: &[u32],
-    bed_history: &mut [DVec3],
+    bed: BedContacts,
     wall_history: &mut DVec3,
     lid_history: &mut DVec3,
     (f, t): (&mut DVec3, &mut DVec3),
     stats: &mut ContactStats,
 ) {
-    let Setting { bed, periodic, kinds, history_dt, .. } = *setting;
+    let Setting { bed: hemispheres, periodic, kinds, history_dt, .. } = *setting;
     // Fixed bodies: infinite mass (m* = m_i), at rest.
-    let mut fixed = |n: DVec3, overlap: f64, lever: f64, pair: &PairCoefficients, history: &mut DVec3| {
+    // (Its force and its lever times n × F_t, the torque's decrement.)
+    let fixed = |n: DVec3, overlap: f64, lever: f64, pair: &PairCoefficients, history: &mut DVec3| {
         let geometry = ContactGeometry {
             normal: n,
             overlap,
             relative_velocity: contact_point_velocity(n, vi, DVec3::ZERO, lever, wi, 0.0, DVec3::ZERO),
         };
         let c = hertz_mindlin(&geometry, pair, history, history_dt);
-        *f += c.normal_force + c.tangential_force;
-        *t -= lever * n.cross(c.tangential_force);
+        (c.normal_force + c.tangential_force, lever * n.cross(c.tangential_force))
     };
-    for k in 0..bed_index.len() {
-        let b = bed_index[k] as usize;
-        let rb = bed.radii[b];
-        let d = periodic.minimum_image(xi - bed.centres[b]);
-        let Some((n, overlap)) = touching(d, ri + rb) else {
-            bed_history[k] = DVec3::ZERO;
-            continue;
-        };
-        fixed(n, overlap, ri - 0.5 * overlap, &kinds.grain_bed, &mut bed_history[k]);
-        stats.note(overlap, ri.min(rb));
+    let mut add = |(force, turn): (DVec3, DVec3)| {
+        *f += force;
+        *t -= turn;
+    };
+    match bed {
+        BedContacts::Scalar { index, history } => {
+            for k in 0..index.len() {
+                let b = index[k] as usize;
+                let rb = hemispheres.radii[b];
+                let d = periodic.minimum_image(xi - hemispheres.centres[b]);
+                let Some((n, overlap)) = touching(d, ri + rb) else {
+                    history[k] = DVec3::ZERO;
+                    continue;
+                };
+                add(fixed(n, overlap, ri - 0.5 * overlap, &kinds.grain_bed, &mut history[k]));
+                stats.note(overlap, ri.min(rb));
+            }
+        }
+        BedContacts::Lanes { lanes, next, end, history, base } => {
+            // The same law's bits (`contact_lanes`), in the same order.
+            while *next < lanes.len() && lanes.slot(*next) < end {
+                let (slot, force, arm, half_overlap, advanced) = lanes.result(*next);
+                add((force, (ri - half_overlap) * arm));
+                history[slot - base] = advanced;
+                stats.note(2.0 * half_overlap, ri.min(lanes.radius_j(*next)));
+                *next += 1;
+            }
+        }
     }
     // The wall and the lid are planes: R* = R_i, lever = distance to the plane.
     let wall_overlap = ri - xi.z;
     if wall_overlap > 0.0 {
-        fixed(DVec3::Z, wall_overlap, xi.z, &kinds.grain_wall, wall_history);
+        add(fixed(DVec3::Z, wall_overlap, xi.z, &kinds.grain_wall, wall_history));
         stats.note(wall_overlap, ri);
     } else {
         *wall_history = DVec3::ZERO;
     }
     let lid_overlap = xi.z + ri - periodic.lz;
     if lid_overlap > 0.0 {
-        fixed(DVec3::NEG_Z, lid_overlap, periodic.lz - xi.z, &kinds.grain_wall, lid_history);
+        add(fixed(DVec3::NEG_Z, lid_overlap, periodic.lz - xi.z, &kinds.grain_wall, lid_history));
         stats.note(lid_overlap, ri);
     } else {
         *lid_history = DVec3::ZERO;
@@ -608,118 +634,137 @@ fn fixed_contacts(
 }
 
 /// Pass 1 over a block, `evaluate::<QUIET, SKIP>` grain by grain, with the grain pairs of a
-/// group of rows evaluated together in SIMD lanes (`contact_lanes`). For each group: the rows
-/// are walked and their touching pairs gathered (with `SKIP`, a skipped grain's row and a pair
-/// of sleepers are left as they are); the law runs over the gathered pairs; then each grain, in
-/// order, sums its pairs in row order, adds its fixed contacts and (fused) its reactions. The
-/// same operations in the same order as `evaluate`, so the same bits; the buffer is one per
-/// thread, made at its first use.
+/// group of rows, and the hemispheres of its evaluated grains, evaluated together in SIMD lanes
+/// (`contact_lanes`; two buffers). For each group: the rows are walked and their touching pairs
+/// and hemispheres gathered (with `SKIP`, a skipped grain's row, a sleeper's hemispheres and a
+/// pair of sleepers are left as they are); the laws run over the gathered pairs; then each
+/// grain, in order, sums its pairs in row order, adds its fixed contacts (the hemispheres from
+/// their lanes) and its reactions. The same operations in the same order as `evaluate`, so the
+/// same bits; the buffers are one pair per thread, made at their first use.
 fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block: Block) -> ContactStats {
     thread_local! {
         static BUFFER: std::cell::RefCell<Box<PairLanes>> = std::cell::RefCell::new(PairLanes::new());
+        static BED_BUFFER: std::cell::RefCell<Box<PairLanes>> = std::cell::RefCell::new(PairLanes::new());
     }
     BUFFER.with_borrow_mut(|lanes| {
-        let Setting { grains, periodic, kinds, history_dt, asleep, disturbed, .. } = *setting;
-        let sleeping = |i: usize| SKIP && asleep[i];
-        // Nothing around it moved: its force and torque stand as they are.
-        let skipped = |i: usize| sleeping(i) && !disturbed[i];
-        let n = block.forces.len();
-        let (pair_base, bed_base) = (block.pair_start[block.first] as usize, block.bed_start[block.first] as usize);
-        let mut stats = ContactStats { worst_grain: block.first, ..Default::default() };
-        let mut a = 0;
-        while a < n {
-            // Gather the touching pairs of the rows a..b.
-            lanes.clear();
-            let mut b = a;
-            while b < n {
-                let i = block.first + b;
-                if skipped(i) {
-                    b += 1;
-                    continue;
-                }
-                let row = block.pair_start[i] as usize..block.pair_start[i + 1] as usize;
-                if lanes.len() + row.len() > CAPACITY {
-                    break;
-                }
-                let (xi, vi, wi, ri) = own_state(setting, i);
-                let resting = sleeping(i);
-                let keep_terms = Partners::keeps_terms(&block.partners);
-                for k in row {
-                    let j = block.pair_index[k] as usize;
-                    if resting && asleep[j] {
-                        // Neither grain moves: the slot keeps its term and history.
+        BED_BUFFER.with_borrow_mut(|bed_lanes| {
+            let Setting { grains, bed, periodic, kinds, history_dt, asleep, disturbed, .. } = *setting;
+            let sleeping = |i: usize| SKIP && asleep[i];
+            // Nothing around it moved: its force and torque stand as they are.
+            let skipped = |i: usize| sleeping(i) && !disturbed[i];
+            let n = block.forces.len();
+            let (pair_base, bed_base) = (block.pair_start[block.first] as usize, block.bed_start[block.first] as usize);
+            let mut stats = ContactStats { worst_grain: block.first, ..Default::default() };
+            let mut a = 0;
+            while a < n {
+                // Gather the touching pairs of the rows a..b, and their grains' touching hemispheres.
+                lanes.clear();
+                bed_lanes.clear();
+                let mut b = a;
+                while b < n {
+                    let i = block.first + b;
+                    if skipped(i) {
+                        b += 1;
                         continue;
                     }
-                    let rj = grains.radii[j];
-                    let d = periodic.minimum_image(xi - grains.positions[j]);
-                    let (distance_sq, reach) = (d.length_squared(), ri + rj);
-                    // Touching or not, without a branch (`PairLanes::push_if`): the slot is
-                    // cleared here (if kept), and a touching pair's is written again from the lanes.
-                    #[allow(clippy::neg_cmp_op_on_partial_ord)] // as `touching`: NaN touches
-                    let touches = !(distance_sq >= reach * reach);
-                    let velocity_difference = vi - grains.velocities[j];
-                    let spins = (wi, grains.angular_velocities[j]);
-                    let history = std::mem::take(&mut block.pair_history[k - pair_base]);
-                    if keep_terms {
-                        block.pair_terms[k - pair_base] = SlotTerm::default();
+                    let row = block.pair_start[i] as usize..block.pair_start[i + 1] as usize;
+                    let bed_row = block.bed_start[i] as usize..block.bed_start[i + 1] as usize;
+                    if lanes.len() + row.len() > CAPACITY || bed_lanes.len() + bed_row.len() > CAPACITY {
+                        break;
                     }
-                    lanes.push_if(touches, k, d, distance_sq, reach, (ri, rj), velocity_difference, spins, history);
+                    let (xi, vi, wi, ri) = own_state(setting, i);
+                    let resting = sleeping(i);
+                    let keep_terms = Partners::keeps_terms(&block.partners);
+                    for k in row {
+                        let j = block.pair_index[k] as usize;
+                        if resting && asleep[j] {
+                            // Neither grain moves: the slot keeps its term and history.
+                            continue;
+                        }
+                        let rj = grains.radii[j];
+                        let d = periodic.minimum_image(xi - grains.positions[j]);
+                        let (distance_sq, reach) = (d.length_squared(), ri + rj);
+                        // Touching or not, without a branch (`PairLanes::push_if`): the slot is
+                        // cleared here (if kept), and a touching pair's is written again from the lanes.
+                        #[allow(clippy::neg_cmp_op_on_partial_ord)] // as `touching`: NaN touches
+                        let touches = !(distance_sq >= reach * reach);
+                        let velocity_difference = vi - grains.velocities[j];
+                        let spins = (wi, grains.angular_velocities[j]);
+                        let history = std::mem::take(&mut block.pair_history[k - pair_base]);
+                        if keep_terms {
+                            block.pair_terms[k - pair_base] = SlotTerm::default();
+                        }
+                        lanes.push_if(touches, k, d, distance_sq, reach, (ri, rj), velocity_difference, spins, history);
+                    }
+                    if !resting {
+                        // Fixed bodies at rest: the law of `fixed_contacts` with v_j = ω_j = 0.
+                        for k in bed_row {
+                            let h = block.bed_index[k] as usize;
+                            let rb = bed.radii[h];
+                            let d = periodic.minimum_image(xi - bed.centres[h]);
+                            let (distance_sq, reach) = (d.length_squared(), ri + rb);
+                            #[allow(clippy::neg_cmp_op_on_partial_ord)] // as `touching`: NaN touches
+                            let touches = !(distance_sq >= reach * reach);
+                            let history = std::mem::take(&mut block.bed_history[k - bed_base]);
+                            bed_lanes.push_if(touches, k, d, distance_sq, reach, (ri, rb), vi - DVec3::ZERO, (wi, DVec3::ZERO), history);
+                        }
+                    }
+                    b += 1;
                 }
-                b += 1;
-            }
-            if b == a {
-                // A row longer than the buffer: this grain alone, by the scalar law.
-                stats = ContactStats::merge(stats, evaluate::<QUIET, SKIP>(setting, &mut block, a));
-                a += 1;
-                continue;
-            }
-            lanes.evaluate(&kinds.grain_grain, history_dt);
-            // Each grain of the group in order: its pairs, its fixed contacts, its reactions.
-            let mut l = 0;
-            for k in a..b {
-                let i = block.first + k;
-                if skipped(i) {
+                if b == a {
+                    // A row longer than the buffer: this grain alone, by the scalar law.
+                    stats = ContactStats::merge(stats, evaluate::<QUIET, SKIP>(setting, &mut block, a));
+                    a += 1;
                     continue;
                 }
-                let state = own_state(setting, i);
-                let ri = state.3;
-                let row = block.pair_start[i] as usize..block.pair_start[i + 1] as usize;
-                let (mut f, mut t) = (DVec3::ZERO, DVec3::ZERO);
-                let mut own = ContactStats { worst_grain: i, ..Default::default() };
-                if sleeping(i) {
-                    // In row order: a pair with a sleeper adds the term its slot kept; the
-                    // others are in the lanes (or do not touch).
-                    for s in row {
-                        let j = block.pair_index[s] as usize;
-                        if asleep[j] {
-                            add_kept_pair(&block.pair_terms[s - pair_base], (ri, grains.radii[j]), (&mut f, &mut t), &mut own);
-                        } else if l < lanes.len() && lanes.slot(l) == s {
+                lanes.evaluate(&kinds.grain_grain, history_dt);
+                bed_lanes.evaluate(&kinds.grain_bed, history_dt);
+                // Each grain of the group in order: its pairs, its fixed contacts, its reactions.
+                let (mut l, mut next_bed) = (0, 0);
+                for k in a..b {
+                    let i = block.first + k;
+                    if skipped(i) {
+                        continue;
+                    }
+                    let state = own_state(setting, i);
+                    let ri = state.3;
+                    let row = block.pair_start[i] as usize..block.pair_start[i + 1] as usize;
+                    let (mut f, mut t) = (DVec3::ZERO, DVec3::ZERO);
+                    let mut own = ContactStats { worst_grain: i, ..Default::default() };
+                    if sleeping(i) {
+                        // In row order: a pair with a sleeper adds the term its slot kept; the
+                        // others are in the lanes (or do not touch).
+                        for s in row {
+                            let j = block.pair_index[s] as usize;
+                            if asleep[j] {
+                                add_kept_pair(&block.pair_terms[s - pair_base], (ri, grains.radii[j]), (&mut f, &mut t), &mut own);
+                            } else if l < lanes.len() && lanes.slot(l) == s {
+                                take_lane(lanes, l, ri, pair_base, &mut block, (&mut f, &mut t), &mut own);
+                                l += 1;
+                            }
+                        }
+                    } else {
+                        while l < lanes.len() && lanes.slot(l) < row.end {
                             take_lane(lanes, l, ri, pair_base, &mut block, (&mut f, &mut t), &mut own);
                             l += 1;
                         }
                     }
-                } else {
-                    while l < lanes.len() && lanes.slot(l) < row.end {
-                        take_lane(lanes, l, ri, pair_base, &mut block, (&mut f, &mut t), &mut own);
-                        l += 1;
+                    let (wall, lid) = (&mut block.wall_history[k], &mut block.lid_history[k]);
+                    let fixed_sum = if QUIET { Some((&mut block.fixed_forces[k], &mut block.fixed_torques[k])) } else { None };
+                    let end = block.bed_start[i + 1] as usize;
+                    let bed = BedContacts::Lanes { lanes: bed_lanes, next: &mut next_bed, end, history: block.bed_history, base: bed_base };
+                    (f, t) = with_fixed_contacts(setting, state, sleeping(i), (bed, wall, lid), fixed_sum, (f, t), &mut own);
+                    if let Some(partners) = &mut block.partners {
+                        partners.add_to(i, ri, block.pair_terms, (&mut f, &mut t));
                     }
+                    block.forces[k] = f;
+                    block.torques[k] = t;
+                    stats = ContactStats::merge(stats, own);
                 }
-                let beds = block.bed_start[i] as usize - bed_base..block.bed_start[i + 1] as usize - bed_base;
-                let bed_index = &block.bed_index[block.bed_start[i] as usize..block.bed_start[i + 1] as usize];
-                let (wall, lid) = (&mut block.wall_history[k], &mut block.lid_history[k]);
-                let fixed_sum = if QUIET { Some((&mut block.fixed_forces[k], &mut block.fixed_torques[k])) } else { None };
-                let fixed = (bed_index, &mut block.bed_history[beds], wall, lid);
-                (f, t) = with_fixed_contacts(setting, state, sleeping(i), fixed, fixed_sum, (f, t), &mut own);
-                if let Some(partners) = &mut block.partners {
-                    partners.add_to(i, ri, block.pair_terms, (&mut f, &mut t));
-                }
-                block.forces[k] = f;
-                block.torques[k] = t;
-                stats = ContactStats::merge(stats, own);
+                a = b;
             }
-            a = b;
-        }
-        stats
+            stats
+        })
     })
 }
 
