@@ -643,128 +643,125 @@ fn fixed_contacts(
 /// same bits; the buffers are one pair per thread, made at their first use.
 fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block: Block) -> ContactStats {
     thread_local! {
-        static BUFFER: std::cell::RefCell<Box<PairLanes>> = std::cell::RefCell::new(PairLanes::new());
-        static BED_BUFFER: std::cell::RefCell<Box<PairLanes>> = std::cell::RefCell::new(PairLanes::new());
+        static BUFFERS: std::cell::RefCell<(Box<PairLanes>, Box<PairLanes>)> = std::cell::RefCell::new((PairLanes::new(), PairLanes::new()));
     }
-    BUFFER.with_borrow_mut(|lanes| {
-        BED_BUFFER.with_borrow_mut(|bed_lanes| {
-            let Setting { grains, bed, periodic, kinds, history_dt, asleep, disturbed, .. } = *setting;
-            let sleeping = |i: usize| SKIP && asleep[i];
-            // Nothing around it moved: its force and torque stand as they are.
-            let skipped = |i: usize| sleeping(i) && !disturbed[i];
-            let n = block.forces.len();
-            let (pair_base, bed_base) = (block.pair_start[block.first] as usize, block.bed_start[block.first] as usize);
-            let mut stats = ContactStats { worst_grain: block.first, ..Default::default() };
-            let mut a = 0;
-            while a < n {
-                // Gather the touching pairs of the rows a..b, and their grains' touching hemispheres.
-                lanes.clear();
-                bed_lanes.clear();
-                let mut b = a;
-                while b < n {
-                    let i = block.first + b;
-                    if skipped(i) {
-                        b += 1;
-                        continue;
-                    }
-                    let row = block.pair_start[i] as usize..block.pair_start[i + 1] as usize;
-                    let bed_row = block.bed_start[i] as usize..block.bed_start[i + 1] as usize;
-                    if lanes.len() + row.len() > CAPACITY || bed_lanes.len() + bed_row.len() > CAPACITY {
-                        break;
-                    }
-                    let (xi, vi, wi, ri) = own_state(setting, i);
-                    let resting = sleeping(i);
-                    let keep_terms = Partners::keeps_terms(&block.partners);
-                    for k in row {
-                        let j = block.pair_index[k] as usize;
-                        if resting && asleep[j] {
-                            // Neither grain moves: the slot keeps its term and history.
-                            continue;
-                        }
-                        let rj = grains.radii[j];
-                        let d = periodic.minimum_image(xi - grains.positions[j]);
-                        let (distance_sq, reach) = (d.length_squared(), ri + rj);
-                        // Touching or not, without a branch (`PairLanes::push_if`): the slot is
-                        // cleared here (if kept), and a touching pair's is written again from the lanes.
-                        #[allow(clippy::neg_cmp_op_on_partial_ord)] // as `touching`: NaN touches
-                        let touches = !(distance_sq >= reach * reach);
-                        let velocity_difference = vi - grains.velocities[j];
-                        let spins = (wi, grains.angular_velocities[j]);
-                        let history = std::mem::take(&mut block.pair_history[k - pair_base]);
-                        if keep_terms {
-                            block.pair_terms[k - pair_base] = SlotTerm::default();
-                        }
-                        lanes.push_if(touches, k, d, distance_sq, reach, (ri, rj), velocity_difference, spins, history);
-                    }
-                    if !resting {
-                        // Fixed bodies at rest: the law of `fixed_contacts` with v_j = ω_j = 0.
-                        for k in bed_row {
-                            let h = block.bed_index[k] as usize;
-                            let rb = bed.radii[h];
-                            let d = periodic.minimum_image(xi - bed.centres[h]);
-                            let (distance_sq, reach) = (d.length_squared(), ri + rb);
-                            #[allow(clippy::neg_cmp_op_on_partial_ord)] // as `touching`: NaN touches
-                            let touches = !(distance_sq >= reach * reach);
-                            let history = std::mem::take(&mut block.bed_history[k - bed_base]);
-                            bed_lanes.push_if(touches, k, d, distance_sq, reach, (ri, rb), vi - DVec3::ZERO, (wi, DVec3::ZERO), history);
-                        }
-                    }
+    BUFFERS.with_borrow_mut(|(lanes, bed_lanes)| {
+        let Setting { grains, bed, periodic, kinds, history_dt, asleep, disturbed, .. } = *setting;
+        let sleeping = |i: usize| SKIP && asleep[i];
+        // Nothing around it moved: its force and torque stand as they are.
+        let skipped = |i: usize| sleeping(i) && !disturbed[i];
+        let n = block.forces.len();
+        let (pair_base, bed_base) = (block.pair_start[block.first] as usize, block.bed_start[block.first] as usize);
+        let mut stats = ContactStats { worst_grain: block.first, ..Default::default() };
+        let mut a = 0;
+        while a < n {
+            // Gather the touching pairs of the rows a..b, and their grains' touching hemispheres.
+            lanes.clear();
+            bed_lanes.clear();
+            let mut b = a;
+            while b < n {
+                let i = block.first + b;
+                if skipped(i) {
                     b += 1;
-                }
-                if b == a {
-                    // A row longer than the buffer: this grain alone, by the scalar law.
-                    stats = ContactStats::merge(stats, evaluate::<QUIET, SKIP>(setting, &mut block, a));
-                    a += 1;
                     continue;
                 }
-                lanes.evaluate(&kinds.grain_grain, history_dt);
-                bed_lanes.evaluate(&kinds.grain_bed, history_dt);
-                // Each grain of the group in order: its pairs, its fixed contacts, its reactions.
-                let (mut l, mut next_bed) = (0, 0);
-                for k in a..b {
-                    let i = block.first + k;
-                    if skipped(i) {
+                let row = block.pair_start[i] as usize..block.pair_start[i + 1] as usize;
+                let bed_row = block.bed_start[i] as usize..block.bed_start[i + 1] as usize;
+                if lanes.len() + row.len() > CAPACITY || bed_lanes.len() + bed_row.len() > CAPACITY {
+                    break;
+                }
+                let (xi, vi, wi, ri) = own_state(setting, i);
+                let resting = sleeping(i);
+                let keep_terms = Partners::keeps_terms(&block.partners);
+                for k in row {
+                    let j = block.pair_index[k] as usize;
+                    if resting && asleep[j] {
+                        // Neither grain moves: the slot keeps its term and history.
                         continue;
                     }
-                    let state = own_state(setting, i);
-                    let ri = state.3;
-                    let row = block.pair_start[i] as usize..block.pair_start[i + 1] as usize;
-                    let (mut f, mut t) = (DVec3::ZERO, DVec3::ZERO);
-                    let mut own = ContactStats { worst_grain: i, ..Default::default() };
-                    if sleeping(i) {
-                        // In row order: a pair with a sleeper adds the term its slot kept; the
-                        // others are in the lanes (or do not touch).
-                        for s in row {
-                            let j = block.pair_index[s] as usize;
-                            if asleep[j] {
-                                add_kept_pair(&block.pair_terms[s - pair_base], (ri, grains.radii[j]), (&mut f, &mut t), &mut own);
-                            } else if l < lanes.len() && lanes.slot(l) == s {
-                                take_lane(lanes, l, ri, pair_base, &mut block, (&mut f, &mut t), &mut own);
-                                l += 1;
-                            }
-                        }
-                    } else {
-                        while l < lanes.len() && lanes.slot(l) < row.end {
+                    let rj = grains.radii[j];
+                    let d = periodic.minimum_image(xi - grains.positions[j]);
+                    let (distance_sq, reach) = (d.length_squared(), ri + rj);
+                    // Touching or not, without a branch (`PairLanes::push_if`): the slot is
+                    // cleared here (if kept), and a touching pair's is written again from the lanes.
+                    #[allow(clippy::neg_cmp_op_on_partial_ord)] // as `touching`: NaN touches
+                    let touches = !(distance_sq >= reach * reach);
+                    let velocity_difference = vi - grains.velocities[j];
+                    let spins = (wi, grains.angular_velocities[j]);
+                    let history = std::mem::take(&mut block.pair_history[k - pair_base]);
+                    if keep_terms {
+                        block.pair_terms[k - pair_base] = SlotTerm::default();
+                    }
+                    lanes.push_if(touches, k, d, distance_sq, reach, (ri, rj), velocity_difference, spins, history);
+                }
+                if !resting {
+                    // Fixed bodies at rest: the law of `fixed_contacts` with v_j = ω_j = 0.
+                    for k in bed_row {
+                        let h = block.bed_index[k] as usize;
+                        let rb = bed.radii[h];
+                        let d = periodic.minimum_image(xi - bed.centres[h]);
+                        let (distance_sq, reach) = (d.length_squared(), ri + rb);
+                        #[allow(clippy::neg_cmp_op_on_partial_ord)] // as `touching`: NaN touches
+                        let touches = !(distance_sq >= reach * reach);
+                        let history = std::mem::take(&mut block.bed_history[k - bed_base]);
+                        bed_lanes.push_if(touches, k, d, distance_sq, reach, (ri, rb), vi - DVec3::ZERO, (wi, DVec3::ZERO), history);
+                    }
+                }
+                b += 1;
+            }
+            if b == a {
+                // A row longer than the buffer: this grain alone, by the scalar law.
+                stats = ContactStats::merge(stats, evaluate::<QUIET, SKIP>(setting, &mut block, a));
+                a += 1;
+                continue;
+            }
+            lanes.evaluate(&kinds.grain_grain, history_dt);
+            bed_lanes.evaluate(&kinds.grain_bed, history_dt);
+            // Each grain of the group in order: its pairs, its fixed contacts, its reactions.
+            let (mut l, mut next_bed) = (0, 0);
+            for k in a..b {
+                let i = block.first + k;
+                if skipped(i) {
+                    continue;
+                }
+                let state = own_state(setting, i);
+                let ri = state.3;
+                let row = block.pair_start[i] as usize..block.pair_start[i + 1] as usize;
+                let (mut f, mut t) = (DVec3::ZERO, DVec3::ZERO);
+                let mut own = ContactStats { worst_grain: i, ..Default::default() };
+                if sleeping(i) {
+                    // In row order: a pair with a sleeper adds the term its slot kept; the
+                    // others are in the lanes (or do not touch).
+                    for s in row {
+                        let j = block.pair_index[s] as usize;
+                        if asleep[j] {
+                            add_kept_pair(&block.pair_terms[s - pair_base], (ri, grains.radii[j]), (&mut f, &mut t), &mut own);
+                        } else if l < lanes.len() && lanes.slot(l) == s {
                             take_lane(lanes, l, ri, pair_base, &mut block, (&mut f, &mut t), &mut own);
                             l += 1;
                         }
                     }
-                    let (wall, lid) = (&mut block.wall_history[k], &mut block.lid_history[k]);
-                    let fixed_sum = if QUIET { Some((&mut block.fixed_forces[k], &mut block.fixed_torques[k])) } else { None };
-                    let end = block.bed_start[i + 1] as usize;
-                    let bed = BedContacts::Lanes { lanes: bed_lanes, next: &mut next_bed, end, history: block.bed_history, base: bed_base };
-                    (f, t) = with_fixed_contacts(setting, state, sleeping(i), (bed, wall, lid), fixed_sum, (f, t), &mut own);
-                    if let Some(partners) = &mut block.partners {
-                        partners.add_to(i, ri, block.pair_terms, (&mut f, &mut t));
+                } else {
+                    while l < lanes.len() && lanes.slot(l) < row.end {
+                        take_lane(lanes, l, ri, pair_base, &mut block, (&mut f, &mut t), &mut own);
+                        l += 1;
                     }
-                    block.forces[k] = f;
-                    block.torques[k] = t;
-                    stats = ContactStats::merge(stats, own);
                 }
-                a = b;
+                let (wall, lid) = (&mut block.wall_history[k], &mut block.lid_history[k]);
+                let fixed_sum = if QUIET { Some((&mut block.fixed_forces[k], &mut block.fixed_torques[k])) } else { None };
+                let end = block.bed_start[i + 1] as usize;
+                let bed = BedContacts::Lanes { lanes: bed_lanes, next: &mut next_bed, end, history: block.bed_history, base: bed_base };
+                (f, t) = with_fixed_contacts(setting, state, sleeping(i), (bed, wall, lid), fixed_sum, (f, t), &mut own);
+                if let Some(partners) = &mut block.partners {
+                    partners.add_to(i, ri, block.pair_terms, (&mut f, &mut t));
+                }
+                block.forces[k] = f;
+                block.torques[k] = t;
+                stats = ContactStats::merge(stats, own);
             }
-            stats
-        })
+            a = b;
+        }
+        stats
     })
 }
 
