@@ -684,8 +684,7 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                     let (distance_sq, reach) = (d.length_squared(), ri + rj);
                     // Touching or not, without a branch (`PairLanes::push_if`): the slot is
                     // cleared here (if kept), and a touching pair's is written again from the lanes.
-                    #[allow(clippy::neg_cmp_op_on_partial_ord)] // as `touching`: NaN touches
-                    let touches = !(distance_sq >= reach * reach);
+                    let touches = within_reach(distance_sq, reach);
                     let velocity_difference = vi - grains.velocities[j];
                     let spins = (wi, grains.angular_velocities[j]);
                     let history = std::mem::take(&mut block.pair_history[k - pair_base]);
@@ -701,8 +700,7 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                         let rb = bed.radii[h];
                         let d = periodic.minimum_image(xi - bed.centres[h]);
                         let (distance_sq, reach) = (d.length_squared(), ri + rb);
-                        #[allow(clippy::neg_cmp_op_on_partial_ord)] // as `touching`: NaN touches
-                        let touches = !(distance_sq >= reach * reach);
+                        let touches = within_reach(distance_sq, reach);
                         let history = std::mem::take(&mut block.bed_history[k - bed_base]);
                         bed_lanes.push_if(touches, k, d, distance_sq, reach, (ri, rb), vi - DVec3::ZERO, (wi, DVec3::ZERO), history);
                     }
@@ -803,6 +801,14 @@ fn take_lane(
         _ => block.pair_terms[slot - pair_base] = term,
     }
     own.note(2.0 * half_overlap, ri.min(rj));
+}
+
+/// Whether two spheres touch whose centres are √`distance_sq` apart and whose radii add to
+/// `reach`, as `touching` decides it (NaN touches).
+#[inline(always)]
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+fn within_reach(distance_sq: f64, reach: f64) -> bool {
+    !(distance_sq >= reach * reach)
 }
 
 /// The unit normal and the overlap of two spheres whose centres are `d` apart and whose radii
