@@ -849,16 +849,25 @@ fn mark_every_row(lists: &NeighbourLists, awake: &[u32], awake_flags: &mut Vec<b
         awake_flags[a as usize] = true;
     }
     disturbed.copy_from_slice(awake_flags);
+    // Without branches on the flags: with some grains in three awake, a branch on them is
+    // mispredicted often (this pass was 8 % of a step of reduced case 2).
     for i in 0..n {
-        let row = &rows.index[rows.start[i] as usize..rows.start[i + 1] as usize];
-        if awake_flags[i] {
-            row.iter().for_each(|&j| disturbed[j as usize] = true);
-        } else if row.iter().any(|&j| awake_flags[j as usize]) {
-            disturbed[i] = true;
+        let (row, awake_i) = (&rows.index[rows.start[i] as usize..rows.start[i + 1] as usize], awake_flags[i]);
+        let mut beside_awake = false;
+        for &j in row {
+            disturbed[j as usize] |= awake_i;
+            beside_awake |= awake_flags[j as usize];
         }
+        disturbed[i] |= beside_awake;
     }
     marked.clear();
-    marked.extend((0..n as u32).filter(|&i| disturbed[i as usize]));
+    marked.resize(n, 0);
+    let mut count = 0;
+    for (i, &d) in disturbed.iter().enumerate() {
+        marked[count] = i as u32;
+        count += d as usize;
+    }
+    marked.truncate(count);
 }
 
 /// `mark_disturbed` from the awake grains' rows and reverse slots.
