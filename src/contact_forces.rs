@@ -8,11 +8,11 @@
 //! of threads. On one thread, when every row is evaluated in order, each pair's reaction is
 //! added into its partner's sum of reactions as it is evaluated (all of a grain's partners
 //! come before it in a half list, so its sum is complete when its own row comes): the same
-//! sums without writing the slots or reading the reverse index. One grain species per scene: every
-//! pair of a kind shares its coefficients. The grain pairs of a group of rows, and their
+//! sums without writing the slots or reading the reverse index. One grain species per scene:
+//! every pair of a kind shares its coefficients. The grain pairs of a group of rows, and their
 //! grains' hemispheres, are evaluated together in SIMD lanes (`lanes_rows`, `contact_lanes`),
-//! with the same bits. With quiescent grains (`Sleepers`) the contacts among sleepers keep their last forces
-//! and a sleeper with no awake neighbour is skipped.
+//! with the same bits. With quiescent grains (`Sleepers`) the contacts among sleepers keep
+//! their last forces and a sleeper with no awake neighbour is skipped.
 
 use crate::contact::{contact_point_velocity, hertz_mindlin, ContactGeometry, PairCoefficients};
 use crate::contact_lanes::{PairLanes, CAPACITY};
