@@ -28,7 +28,7 @@ pub fn reset_forces(
         }
         let Some(quiescent) = quiescent else {
             // Without quiescence no grain is idle, and none keeps its last substep's impulse.
-            // (In parallel: on the paper's bed a serial fill was 7 % of a step on two threads.)
+            // (In parallel: on the paper's bed a serial fill was 4 % of a step on two threads.)
             f.par_iter_mut().zip(t.par_iter_mut()).with_min_len(4096).for_each(|(f, t)| (*f, *t) = (Force::default(), Torque::default()));
             continue;
         };
