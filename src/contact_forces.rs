@@ -163,15 +163,14 @@ pub fn contact_forces(
     // grain can follow its own row at once, while the terms they read are still in cache.
     let fused = split.is_none() && rayon::current_num_threads() == 1;
     let rows = &mut lists.grains;
-    // Every row in order (every contact evaluated): each reaction can go straight to its grain.
-    let scatter = fused && full;
-    if scatter {
-        terms.reactions.resize(forces.len(), (DVec3::ZERO, DVec3::ZERO));
-    }
-    let partners = match (fused, scatter) {
-        (true, true) => Some(Partners::Scatter { reactions: &mut terms.reactions, keep_terms: !setting.asleep.is_empty() }),
-        (true, false) => Some(Partners::Gather { start: &rows.reverse_start, slots: &rows.reverse_slots }),
+    let partners = match (fused, full) {
         (false, _) => None,
+        // Every row in order (every contact evaluated): each reaction can go straight to its grain.
+        (true, true) => {
+            terms.reactions.resize(forces.len(), (DVec3::ZERO, DVec3::ZERO));
+            Some(Partners::Scatter { reactions: &mut terms.reactions, keep_terms: !setting.asleep.is_empty() })
+        }
+        (true, false) => Some(Partners::Gather { start: &rows.reverse_start, slots: &rows.reverse_slots }),
     };
     let bed_rows = &mut lists.bed;
     let block = Block {
@@ -191,7 +190,6 @@ pub fn contact_forces(
         forces: &mut *forces,
         torques: &mut *torques,
     };
-    // Without sleepers the pass is today's, instruction for instruction.
     let stats = match (setting.asleep.is_empty(), full, listed) {
         _ if split.is_some() => split_contacts(&setting, block, split.as_ref().expect("checked"), full),
         (true, _, _) => own_contacts::<false, false>(&setting, block),
@@ -587,7 +585,7 @@ fn fixed_contacts(
         let c = hertz_mindlin(&geometry, pair, history, history_dt);
         (c.normal_force + c.tangential_force, lever * n.cross(c.tangential_force))
     };
-    let mut add = |(force, turn): (DVec3, DVec3)| {
+    let add = |(force, turn): (DVec3, DVec3), f: &mut DVec3, t: &mut DVec3| {
         *f += force;
         *t -= turn;
     };
@@ -601,17 +599,15 @@ fn fixed_contacts(
                     history[k] = DVec3::ZERO;
                     continue;
                 };
-                add(fixed(n, overlap, ri - 0.5 * overlap, &kinds.grain_bed, &mut history[k]));
+                add(fixed(n, overlap, ri - 0.5 * overlap, &kinds.grain_bed, &mut history[k]), f, t);
                 stats.note(overlap, ri.min(rb));
             }
         }
         BedContacts::Lanes { lanes, next, end, history, base } => {
             // The same law's bits (`contact_lanes`), in the same order.
             while *next < lanes.len() && lanes.slot(*next) < end {
-                let (slot, force, arm, half_overlap, advanced) = lanes.result(*next);
-                add((force, (ri - half_overlap) * arm));
+                let (slot, _, advanced) = add_lane(lanes, *next, ri, (f, t), stats);
                 history[slot - base] = advanced;
-                stats.note(2.0 * half_overlap, ri.min(lanes.radius_j(*next)));
                 *next += 1;
             }
         }
@@ -619,14 +615,14 @@ fn fixed_contacts(
     // The wall and the lid are planes: R* = R_i, lever = distance to the plane.
     let wall_overlap = ri - xi.z;
     if wall_overlap > 0.0 {
-        add(fixed(DVec3::Z, wall_overlap, xi.z, &kinds.grain_wall, wall_history));
+        add(fixed(DVec3::Z, wall_overlap, xi.z, &kinds.grain_wall, wall_history), f, t);
         stats.note(wall_overlap, ri);
     } else {
         *wall_history = DVec3::ZERO;
     }
     let lid_overlap = xi.z + ri - periodic.lz;
     if lid_overlap > 0.0 {
-        add(fixed(DVec3::NEG_Z, lid_overlap, periodic.lz - xi.z, &kinds.grain_wall, lid_history));
+        add(fixed(DVec3::NEG_Z, lid_overlap, periodic.lz - xi.z, &kinds.grain_wall, lid_history), f, t);
         stats.note(lid_overlap, ri);
     } else {
         *lid_history = DVec3::ZERO;
@@ -653,6 +649,7 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
         let n = block.forces.len();
         let (pair_base, bed_base) = (block.pair_start[block.first] as usize, block.bed_start[block.first] as usize);
         let mut stats = ContactStats { worst_grain: block.first, ..Default::default() };
+        let keep_terms = Partners::keeps_terms(&block.partners);
         let mut a = 0;
         while a < n {
             // Gather the touching pairs of the rows a..b, and their grains' touching hemispheres.
@@ -672,7 +669,6 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                 }
                 let (xi, vi, wi, ri) = own_state(setting, i);
                 let resting = sleeping(i);
-                let keep_terms = Partners::keeps_terms(&block.partners);
                 for k in row {
                     let j = block.pair_index[k] as usize;
                     if resting && asleep[j] {
@@ -785,22 +781,25 @@ fn take_lane(
     (f, t): (&mut DVec3, &mut DVec3),
     own: &mut ContactStats,
 ) {
+    let (slot, term, history) = add_lane(lanes, l, ri, (f, t), own);
+    block.pair_history[slot - pair_base] = history;
+    if let Some(Partners::Scatter { reactions, .. }) = &mut block.partners {
+        add_reaction(&term, lanes.radius_j(l), &mut reactions[block.pair_index[slot] as usize]);
+    }
+    if Partners::keeps_terms(&block.partners) {
+        block.pair_terms[slot - pair_base] = term;
+    }
+}
+
+/// Lane l's contact into the sums of its row's grain (radius `ri`) and its statistics; its
+/// slot, terms and advanced history.
+#[inline(always)]
+fn add_lane(lanes: &PairLanes, l: usize, ri: f64, (f, t): (&mut DVec3, &mut DVec3), stats: &mut ContactStats) -> (usize, SlotTerm, DVec3) {
     let (slot, force, arm, half_overlap, history) = lanes.result(l);
     *f += force;
     *t -= (ri - half_overlap) * arm;
-    block.pair_history[slot - pair_base] = history;
-    let term = SlotTerm { force, arm, half_overlap };
-    let rj = lanes.radius_j(l);
-    match &mut block.partners {
-        Some(Partners::Scatter { reactions, keep_terms }) => {
-            add_reaction(&term, rj, &mut reactions[block.pair_index[slot] as usize]);
-            if *keep_terms {
-                block.pair_terms[slot - pair_base] = term;
-            }
-        }
-        _ => block.pair_terms[slot - pair_base] = term,
-    }
-    own.note(2.0 * half_overlap, ri.min(rj));
+    stats.note(2.0 * half_overlap, ri.min(lanes.radius_j(l)));
+    (slot, SlotTerm { force, arm, half_overlap }, history)
 }
 
 /// Whether two spheres touch whose centres are √`distance_sq` apart and whose radii add to
