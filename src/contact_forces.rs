@@ -5,10 +5,11 @@
 //! needs. Pass 2 lets every grain add the reactions of the pairs where it is the second
 //! grain, through the reverse index: their sum in slot order, added to the sum of its own
 //! contacts. No grain writes another's force, so the sums have the same bits for any number
-//! of threads. On one thread, when every row is evaluated in order, each pair's reaction is
-//! added into its partner's sum of reactions as it is evaluated (all of a grain's partners
-//! come before it in a half list, so its sum is complete when its own row comes): the same
-//! sums without writing the slots or reading the reverse index. One grain species per scene:
+//! of threads. When every row is evaluated, pass 2 is fused into pass 1: in one block of rows
+//! per thread, run in order, each pair's reaction is added into its partner's sum of reactions
+//! as it is evaluated (all of a grain's partners come before it in a half list), after the
+//! reactions from earlier blocks' rows were gathered: the same sums without writing the slots
+//! or reading them back. One grain species per scene:
 //! every pair of a kind shares its coefficients. The grain pairs of a group of rows, and their
 //! grains' hemispheres, are evaluated together in SIMD lanes (`lanes_rows`, `contact_lanes`),
 //! with the same bits. With quiescent grains (`Sleepers`) the contacts among sleepers keep
@@ -16,7 +17,7 @@
 
 use crate::contact::{contact_point_velocity, hertz_mindlin, ContactGeometry, PairCoefficients};
 use crate::contact_lanes::{PairLanes, CAPACITY};
-use crate::neighbours::{BedGeometry, NeighbourLists, PeriodicBox};
+use crate::neighbours::{BedGeometry, NeighbourLists, PeriodicBox, Rows};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -96,11 +97,12 @@ pub struct SlotTerm {
 #[derive(Clone, Debug, Default)]
 /// Every grain–grain slot's terms of the current step.
 pub struct SlotTerms {
-    /// One per slot of the half grain list. Without quiescence the one-thread pass leaves them
-    /// unwritten (`Partners::Scatter`): only pass 2, quiescent passes and ranks read them.
+    /// One per slot of the half grain list. Without quiescence a pass that evaluates every row
+    /// leaves them unwritten (`Partners::Scatter`): only pass 2, quiescent passes and ranks read
+    /// them.
     pub pairs: Vec<SlotTerm>,
-    /// The sum of the reactions on each grain (force, torque) while the one-thread pass adds
-    /// them up (`Partners::Scatter`); all zero between passes.
+    /// The sum of the reactions on each grain (force, torque) while a pass that evaluates every
+    /// row adds them up (`Partners::Scatter`); all zero between passes.
     reactions: Vec<(DVec3, DVec3)>,
 }
 
@@ -159,19 +161,20 @@ pub fn contact_forces(
             None => (&[], &[], true, &mut [], &mut [], None),
         };
     let setting = Setting { grains, bed, periodic, kinds, history_dt, asleep, disturbed };
-    // On one thread every row before a grain's is evaluated before it, so pass 2's sums for a
-    // grain can follow its own row at once, while the terms they read are still in cache.
-    let fused = split.is_none() && rayon::current_num_threads() == 1;
+    let threads = rayon::current_num_threads();
+    // Every row evaluated (not on ranks): each reaction goes straight into its grain's running
+    // sum (`scattered_contacts`). On one thread with sleepers skipped or listed, pass 2's sums
+    // for a grain follow its own row at once, while the terms they read are still in cache.
+    let scatter = split.is_none() && full;
+    let fused = split.is_none() && (full || threads == 1);
     let rows = &mut lists.grains;
-    let partners = match (fused, full) {
-        (false, _) => None,
-        // Every row in order (every contact evaluated): each reaction can go straight to its grain.
-        (true, true) => {
-            terms.reactions.resize(forces.len(), (DVec3::ZERO, DVec3::ZERO));
-            Some(Partners::Scatter { reactions: &mut terms.reactions, keep_terms: !setting.asleep.is_empty() })
+    if scatter {
+        terms.reactions.resize(forces.len(), (DVec3::ZERO, DVec3::ZERO));
+        if threads > 1 {
+            earlier_blocks_reactions(&setting, rows, 0, threads, &mut terms.reactions);
         }
-        (true, false) => Some(Partners::Gather { start: &rows.reverse_start, slots: &rows.reverse_slots }),
-    };
+    }
+    let partners = (fused && !scatter).then_some(Partners::Gather { start: &rows.reverse_start, slots: &rows.reverse_slots });
     let bed_rows = &mut lists.bed;
     let block = Block {
         first: 0,
@@ -190,12 +193,13 @@ pub fn contact_forces(
         forces: &mut *forces,
         torques: &mut *torques,
     };
-    let stats = match (setting.asleep.is_empty(), full, listed) {
+    let quiet = !setting.asleep.is_empty();
+    let stats = match (quiet, full, listed) {
         _ if split.is_some() => split_contacts(&setting, block, split.as_ref().expect("checked"), full),
-        (true, _, _) => own_contacts::<false, false>(&setting, block),
-        (false, true, _) => own_contacts::<true, false>(&setting, block),
-        (false, false, Some(grains)) => listed_contacts(&setting, block, grains),
-        (false, false, None) => own_contacts::<true, true>(&setting, block),
+        (false, _, _) => scattered_contacts::<false>(&setting, block, threads, &mut terms.reactions, false),
+        (true, true, _) => scattered_contacts::<true>(&setting, block, threads, &mut terms.reactions, true),
+        (true, false, Some(grains)) => listed_contacts(&setting, block, grains),
+        (true, false, None) => own_contacts(&setting, block),
     };
 
     if fused {
@@ -242,18 +246,30 @@ fn add_reaction(term: &SlotTerm, rj: f64, (force, torque): &mut (DVec3, DVec3)) 
     *torque -= (rj - term.half_overlap) * term.arm;
 }
 
-/// How a one-thread pass (pass 2 fused into pass 1: one block from grain 0) gives each grain
+/// How a block whose rows are evaluated in order (pass 2 fused into pass 1) gives each grain
 /// the reactions of the pairs where it is the second grain.
 enum Partners<'a> {
-    /// Through the reverse index of the grain rows (`Rows::reverse`), from the slots.
+    /// One thread, one block from grain 0: through the reverse index of the grain rows
+    /// (`Rows::reverse`), from the slots.
     Gather { start: &'a [u32], slots: &'a [u32] },
-    /// Every row evaluated in order: each reaction goes into its grain's sum as it is
-    /// evaluated, and the sum is taken (and zeroed) at the grain's own row. The slots are
-    /// written only if `keep_terms` (quiescence keeps them for later passes).
-    Scatter { reactions: &'a mut [(DVec3, DVec3)], keep_terms: bool },
+    /// Every row of the block evaluated in order (`scattered_contacts`): the reaction of a pair
+    /// whose partner is in the block goes into the partner's running sum (`reactions`, by grain
+    /// from `first`) as it is evaluated, and the sum is taken (and zeroed) at the partner's row;
+    /// a partner in a later block has gathered it already (`earlier_blocks_reactions`). The
+    /// slots are written only if `keep_terms` (quiescence keeps them for later passes).
+    Scatter { reactions: &'a mut [(DVec3, DVec3)], first: usize, keep_terms: bool },
 }
 
 impl Partners<'_> {
+    /// The running sum of partner j's reactions, if j is in the block (a `Scatter` block).
+    #[inline(always)]
+    fn sum_of(&mut self, j: usize) -> Option<&mut (DVec3, DVec3)> {
+        match self {
+            Partners::Scatter { reactions, first, .. } => reactions.get_mut(j - *first),
+            Partners::Gather { .. } => None,
+        }
+    }
+
     /// Whether the pass writes the slots' terms.
     fn keeps_terms(partners: &Option<Partners>) -> bool {
         !matches!(partners, Some(Partners::Scatter { keep_terms: false, .. }))
@@ -264,8 +280,8 @@ impl Partners<'_> {
     fn add_to(&mut self, i: usize, ri: f64, terms: &[SlotTerm], (f, t): (&mut DVec3, &mut DVec3)) {
         match self {
             Partners::Gather { start, slots } => add_reactions(&slots[start[i] as usize..start[i + 1] as usize], terms, ri, f, t),
-            Partners::Scatter { reactions, .. } => {
-                let (rf, rt) = std::mem::take(&mut reactions[i]);
+            Partners::Scatter { reactions, first, .. } => {
+                let (rf, rt) = std::mem::take(&mut reactions[i - *first]);
                 *f += rf;
                 *t += rt;
             }
@@ -354,22 +370,86 @@ impl<'a> Block<'a> {
     }
 }
 
-/// Pass 1 over a block: halve it until it is small, then evaluate its grains in order.
-/// `QUIET`: the scene has quiescence (keep the fixed-contact sums); `SKIP`: leave sleeping
-/// contacts unevaluated.
-fn own_contacts<const QUIET: bool, const SKIP: bool>(setting: &Setting, block: Block) -> ContactStats {
+/// Pass 1 over a block with sleepers skipped: halve it until it is small, then evaluate its
+/// grains in order.
+fn own_contacts(setting: &Setting, block: Block) -> ContactStats {
     const LEAF: usize = 256;
     let n = block.forces.len();
     if n > LEAF && block.partners.is_none() {
         let (left, right) = block.split(n / 2);
-        let (a, b) = rayon::join(|| own_contacts::<QUIET, SKIP>(setting, left), || own_contacts::<QUIET, SKIP>(setting, right));
+        let (a, b) = rayon::join(|| own_contacts(setting, left), || own_contacts(setting, right));
         return ContactStats::merge(a, b);
     }
-    lanes_rows::<QUIET, SKIP>(setting, block)
+    lanes_rows::<true, true>(setting, block)
+}
+
+/// Every row evaluated, in one block per thread (balanced by pairs, `block_split`), each block's
+/// rows in order: the reaction of a pair within a block goes into its partner's running sum as
+/// it is evaluated (`Partners::Scatter`), and the sums start from the reactions of the pairs
+/// from earlier blocks (`earlier_blocks_reactions`, already run). A grain's reactions are so
+/// summed in slot order whatever the blocks: the bits of one thread (one block) on any number.
+fn scattered_contacts<'a, const QUIET: bool>(
+    setting: &Setting,
+    mut block: Block<'a>,
+    threads: usize,
+    reactions: &'a mut [(DVec3, DVec3)],
+    keep_terms: bool,
+) -> ContactStats {
+    if threads > 1 {
+        let n = block.forces.len();
+        let mid = block_split(block.pair_start, block.first, block.first + n, threads) - block.first;
+        let (left, right) = block.split(mid);
+        let (left_sums, right_sums) = reactions.split_at_mut(mid);
+        let (a, b) = rayon::join(
+            || scattered_contacts::<QUIET>(setting, left, threads / 2, left_sums, keep_terms),
+            || scattered_contacts::<QUIET>(setting, right, threads - threads / 2, right_sums, keep_terms),
+        );
+        return ContactStats::merge(a, b);
+    }
+    block.partners = Some(Partners::Scatter { reactions, first: block.first, keep_terms });
+    lanes_rows::<QUIET, false>(setting, block)
+}
+
+/// Before `scattered_contacts` on `threads` blocks from grain `first` (one per grain of
+/// `reactions`): each grain's reactions from the pairs whose rows lie in earlier blocks, summed
+/// from zero in slot order into `reactions`. Those pairs are evaluated here as their rows will
+/// evaluate them (`pair_term`, the lanes' bits), from copies of their histories, which only
+/// their rows advance, later.
+fn earlier_blocks_reactions(setting: &Setting, rows: &Rows, first: usize, threads: usize, reactions: &mut [(DVec3, DVec3)]) {
+    let n = reactions.len();
+    if threads > 1 {
+        let mid = block_split(&rows.start, first, first + n, threads) - first;
+        let (left, right) = reactions.split_at_mut(mid);
+        rayon::join(
+            || earlier_blocks_reactions(setting, rows, first, threads / 2, left),
+            || earlier_blocks_reactions(setting, rows, first + mid, threads - threads / 2, right),
+        );
+        return;
+    }
+    let before = rows.start[first];
+    for (k, sum) in reactions.iter_mut().enumerate() {
+        let j = first + k;
+        // The reverse slots ascend, and a slot below `before` lies in an earlier block's row.
+        for &s in rows.reverse(j).iter().take_while(|&&s| s < before) {
+            let i = rows.row_of[s as usize] as usize;
+            let mut history = rows.history[s as usize];
+            if let Some((term, _)) = pair_term(setting, own_state(setting, i), j, &mut history) {
+                add_reaction(&term, setting.grains.radii[j], sum);
+            }
+        }
+    }
+}
+
+/// Where the grains first..end are cut for `threads` threads: the first `threads / 2` of them
+/// get about that share of the rows' pairs.
+fn block_split(pair_start: &[u32], first: usize, end: usize, threads: usize) -> usize {
+    let (from, to) = (pair_start[first] as u64, pair_start[end] as u64);
+    let target = from + (to - from) * (threads / 2) as u64 / threads as u64;
+    first + pair_start[first..end].partition_point(|&p| (p as u64) < target)
 }
 
 /// Pass 1 over the listed grains alone, one by one (few grains awake or disturbed among
-/// sleepers); the same evaluations as `own_contacts::<true, true>`.
+/// sleepers); the same evaluations as `own_contacts`.
 fn listed_contacts(setting: &Setting, mut all: Block, listed: &[u32]) -> ContactStats {
     debug_assert_eq!(all.first, 0);
     let mut stats = ContactStats::default();
@@ -381,7 +461,7 @@ fn listed_contacts(setting: &Setting, mut all: Block, listed: &[u32]) -> Contact
 
 /// Pass 1 on one rank of a split run (`OwnedRows`): the owned grains' rows whole, the ghosts'
 /// rows against owned partners only (the pairs whose terms an owned grain reads). With sleepers
-/// and not `full`, as `own_contacts::<true, true>` on one rank: an owned sleeper with no awake
+/// and not `full`, as `own_contacts` on one rank: an owned sleeper with no awake
 /// neighbour is skipped, and a pair of sleepers keeps its term.
 fn split_contacts(setting: &Setting, mut all: Block, rows: &OwnedRows, full: bool) -> ContactStats {
     debug_assert_eq!(all.first, 0);
@@ -464,11 +544,13 @@ fn evaluate<const QUIET: bool, const SKIP: bool>(setting: &Setting, block: &mut 
     );
     let (mut force, mut torque) = (grain.0, grain.1);
     if let Some(partners) = &mut block.partners {
-        if let Partners::Scatter { reactions, .. } = partners {
+        if matches!(partners, Partners::Scatter { .. }) {
             // (The one-by-one law wrote the slots: a slot that does not touch holds zeros.)
             for s in pairs.clone() {
                 let j = block.pair_index[s] as usize;
-                add_reaction(&block.pair_terms[s - pair_base], setting.grains.radii[j], &mut reactions[j]);
+                if let Some(sum) = partners.sum_of(j) {
+                    add_reaction(&block.pair_terms[s - pair_base], setting.grains.radii[j], sum);
+                }
             }
         }
         partners.add_to(i, setting.grains.radii[i], block.pair_terms, (&mut force, &mut torque));
@@ -783,8 +865,8 @@ fn take_lane(
 ) {
     let (slot, term, history) = add_lane(lanes, l, ri, (f, t), own);
     block.pair_history[slot - pair_base] = history;
-    if let Some(Partners::Scatter { reactions, .. }) = &mut block.partners {
-        add_reaction(&term, lanes.radius_j(l), &mut reactions[block.pair_index[slot] as usize]);
+    if let Some(sum) = block.partners.as_mut().and_then(|p| p.sum_of(block.pair_index[slot] as usize)) {
+        add_reaction(&term, lanes.radius_j(l), sum);
     }
     if Partners::keeps_terms(&block.partners) {
         block.pair_terms[slot - pair_base] = term;
@@ -1044,19 +1126,31 @@ mod tests {
         }
     }
 
-    /// The fused pass (one thread) gives the two passes' forces, torques, histories and slot
-    /// terms bit for bit (two threads), all grains awake and with sleepers, listed or not.
+    /// The fused passes give the two passes' forces, torques, histories and slot terms bit for
+    /// bit. Every contact evaluated (all awake, then with sleepers): one block of rows on one
+    /// thread, or one block per thread on two and three, against the split pass with every grain
+    /// owned, which writes every slot and gathers through the reverse index; the blocks share
+    /// pairs, so the reactions gathered from earlier blocks count. Sleepers' contacts kept: one
+    /// thread against two (pass 2), listed or not.
     #[test]
-    fn the_fused_pass_sums_what_the_two_passes_do() {
+    fn the_fused_passes_sum_what_the_two_passes_do() {
         // Heights rising through six radii; two grains in three asleep.
         let slab = Slab::new(600, 11, 0.01, |i| RADIUS * (1.0 + 0.01 * i as f64), Vec::new(), |i| i % 3 != 0);
-        for listed in [false, true] {
-            let (fused, two_passes) = (slab.passes(1, 3, listed, false), slab.passes(2, 3, listed, false));
+        let rows = &slab.lists.grains;
+        let across = |cut: usize| (0..cut).flat_map(|i| rows.range(i)).filter(|&s| rows.index[s] as usize >= cut).count();
+        let (half, third) = (block_split(&rows.start, 0, 600, 2), block_split(&rows.start, 0, 600, 3));
+        assert!(across(half) > 20 && across(third) > 20, "{} and {} pairs across the blocks", across(half), across(third));
+        let two_passes = slab.passes(1, 2, false, true);
+        let written = |sums: &Sums| sums.4.iter().any(|t| *t != SlotTerm::default());
+        assert!(written(&two_passes[0]), "the split pass writes the slots");
+        for threads in [1, 2, 3] {
+            let fused = slab.passes(threads, 2, false, false);
             assert!(fused[0].1.iter().any(|f| f.length() > 0.0), "some contact force");
-            // All awake, the one-thread pass gave each reaction straight to its grain.
-            let written = |sums: &Sums| sums.4.iter().any(|t| *t != SlotTerm::default());
-            assert!(!written(&fused[0]) && written(&two_passes[0]), "slots written by the two passes only");
-            assert_same_bits(&fused, &two_passes, &format!("listed {listed}"));
+            assert!(!written(&fused[0]), "{threads} thread(s): all awake, each reaction went straight to its grain");
+            assert_same_bits(&fused, &two_passes, &format!("every contact evaluated, {threads} thread(s)"));
+        }
+        for listed in [false, true] {
+            assert_same_bits(&slab.passes(1, 3, listed, false), &slab.passes(2, 3, listed, false), &format!("listed {listed}"));
         }
     }
 
