@@ -196,8 +196,8 @@ pub fn contact_forces(
     let quiet = !setting.asleep.is_empty();
     let stats = match (quiet, full, listed) {
         _ if split.is_some() => split_contacts(&setting, block, split.as_ref().expect("checked"), full),
-        (false, _, _) => scattered_contacts::<false>(&setting, block, threads, &mut terms.reactions, false),
-        (true, true, _) => scattered_contacts::<true>(&setting, block, threads, &mut terms.reactions, true),
+        (false, _, _) => scattered_contacts::<false>(&setting, block, threads, &mut terms.reactions),
+        (true, true, _) => scattered_contacts::<true>(&setting, block, threads, &mut terms.reactions),
         (true, false, Some(grains)) => listed_contacts(&setting, block, grains),
         (true, false, None) => own_contacts(&setting, block),
     };
@@ -255,9 +255,8 @@ enum Partners<'a> {
     /// Every row of the block evaluated in order (`scattered_contacts`): the reaction of a pair
     /// whose partner is in the block goes into the partner's running sum (`reactions`, by grain
     /// from `first`) as it is evaluated, and the sum is taken (and zeroed) at the partner's row;
-    /// a partner in a later block has gathered it already (`earlier_blocks_reactions`). The
-    /// slots are written only if `keep_terms` (quiescence keeps them for later passes).
-    Scatter { reactions: &'a mut [(DVec3, DVec3)], first: usize, keep_terms: bool },
+    /// a partner in a later block has gathered it already (`earlier_blocks_reactions`).
+    Scatter { reactions: &'a mut [(DVec3, DVec3)], first: usize },
 }
 
 impl Partners<'_> {
@@ -268,11 +267,6 @@ impl Partners<'_> {
             Partners::Scatter { reactions, first, .. } => reactions.get_mut(j - *first),
             Partners::Gather { .. } => None,
         }
-    }
-
-    /// Whether the pass writes the slots' terms.
-    fn keeps_terms(partners: &Option<Partners>) -> bool {
-        !matches!(partners, Some(Partners::Scatter { keep_terms: false, .. }))
     }
 
     /// Grain i's reactions (its radius `ri`) added to its force and torque; `terms` as written.
@@ -393,7 +387,6 @@ fn scattered_contacts<'a, const QUIET: bool>(
     mut block: Block<'a>,
     threads: usize,
     reactions: &'a mut [(DVec3, DVec3)],
-    keep_terms: bool,
 ) -> ContactStats {
     if threads > 1 {
         let n = block.forces.len();
@@ -401,12 +394,12 @@ fn scattered_contacts<'a, const QUIET: bool>(
         let (left, right) = block.split(mid);
         let (left_sums, right_sums) = reactions.split_at_mut(mid);
         let (a, b) = rayon::join(
-            || scattered_contacts::<QUIET>(setting, left, threads / 2, left_sums, keep_terms),
-            || scattered_contacts::<QUIET>(setting, right, threads - threads / 2, right_sums, keep_terms),
+            || scattered_contacts::<QUIET>(setting, left, threads / 2, left_sums),
+            || scattered_contacts::<QUIET>(setting, right, threads - threads / 2, right_sums),
         );
         return ContactStats::merge(a, b);
     }
-    block.partners = Some(Partners::Scatter { reactions, first: block.first, keep_terms });
+    block.partners = Some(Partners::Scatter { reactions, first: block.first });
     lanes_rows::<QUIET, false>(setting, block)
 }
 
@@ -718,7 +711,10 @@ fn fixed_contacts(
 /// pair of sleepers are left as they are); the laws run over the gathered pairs; then each
 /// grain, in order, sums its pairs in row order, adds its fixed contacts (the hemispheres from
 /// their lanes) and its reactions. The same operations in the same order as `evaluate`, so the
-/// same bits; the buffers are one pair per thread, made at their first use.
+/// same bits; the buffers are one pair per thread, made at their first use. The slots' terms
+/// are written where the scene has quiescence (`QUIET`: later passes keep them, and the passes
+/// that skip sleepers gather from them); without, every pass evaluates every row and adds each
+/// reaction as evaluated (`Partners::Scatter`), so nothing reads them.
 fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block: Block) -> ContactStats {
     thread_local! {
         static BUFFERS: std::cell::RefCell<(Box<PairLanes>, Box<PairLanes>)> = std::cell::RefCell::new((PairLanes::new(), PairLanes::new()));
@@ -731,7 +727,6 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
         let n = block.forces.len();
         let (pair_base, bed_base) = (block.pair_start[block.first] as usize, block.bed_start[block.first] as usize);
         let mut stats = ContactStats { worst_grain: block.first, ..Default::default() };
-        let keep_terms = Partners::keeps_terms(&block.partners);
         let mut a = 0;
         while a < n {
             // Gather the touching pairs of the rows a..b, and their grains' touching hemispheres.
@@ -749,7 +744,7 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                 if lanes.len() + row.len() > CAPACITY || bed_lanes.len() + bed_row.len() > CAPACITY {
                     break;
                 }
-                let (xi, vi, wi, ri) = own_state(setting, i);
+                let (xi, ri) = (grains.positions[i], grains.radii[i]);
                 let resting = sleeping(i);
                 for k in row {
                     let j = block.pair_index[k] as usize;
@@ -763,13 +758,11 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                     // Touching or not, without a branch (`PairLanes::push_if`): the slot is
                     // cleared here (if kept), and a touching pair's is written again from the lanes.
                     let touches = within_reach(distance_sq, reach);
-                    let velocity_difference = vi - grains.velocities[j];
-                    let spins = (wi, grains.angular_velocities[j]);
                     let history = std::mem::take(&mut block.pair_history[k - pair_base]);
-                    if keep_terms {
+                    if QUIET {
                         block.pair_terms[k - pair_base] = SlotTerm::default();
                     }
-                    lanes.push_if(touches, k, d, distance_sq, reach, (ri, rj), velocity_difference, spins, history);
+                    lanes.push_if(touches, k, i, d, rj, history);
                 }
                 if !resting {
                     // Fixed bodies at rest: the law of `fixed_contacts` with v_j = ω_j = 0.
@@ -780,7 +773,7 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                         let (distance_sq, reach) = (d.length_squared(), ri + rb);
                         let touches = within_reach(distance_sq, reach);
                         let history = std::mem::take(&mut block.bed_history[k - bed_base]);
-                        bed_lanes.push_if(touches, k, d, distance_sq, reach, (ri, rb), vi - DVec3::ZERO, (wi, DVec3::ZERO), history);
+                        bed_lanes.push_if(touches, k, i, d, rb, history);
                     }
                 }
                 b += 1;
@@ -790,6 +783,16 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                 stats = ContactStats::merge(stats, evaluate::<QUIET, SKIP>(setting, &mut block, a));
                 a += 1;
                 continue;
+            }
+            // The touching pairs' motion (the hemispheres' is none: v_j = ω_j = 0).
+            for l in 0..lanes.len() {
+                let (i, j) = (lanes.row(l), block.pair_index[lanes.slot(l)] as usize);
+                let (vi, wi, ri) = (grains.velocities[i], grains.angular_velocities[i], grains.radii[i]);
+                lanes.set_motion(l, ri, vi - grains.velocities[j], (wi, grains.angular_velocities[j]));
+            }
+            for l in 0..bed_lanes.len() {
+                let i = bed_lanes.row(l);
+                bed_lanes.set_motion(l, grains.radii[i], grains.velocities[i] - DVec3::ZERO, (grains.angular_velocities[i], DVec3::ZERO));
             }
             lanes.evaluate(&kinds.grain_grain, history_dt);
             bed_lanes.evaluate(&kinds.grain_bed, history_dt);
@@ -813,13 +816,13 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                         if asleep[j] {
                             add_kept_pair(&block.pair_terms[s - pair_base], (ri, grains.radii[j]), (&mut f, &mut t), &mut own);
                         } else if l < lanes.len() && lanes.slot(l) == s {
-                            take_lane(lanes, l, ri, pair_base, &mut block, (&mut f, &mut t), &mut own);
+                            take_lane::<QUIET>(lanes, l, ri, pair_base, &mut block, (&mut f, &mut t), &mut own);
                             l += 1;
                         }
                     }
                 } else {
                     while l < lanes.len() && lanes.slot(l) < row.end {
-                        take_lane(lanes, l, ri, pair_base, &mut block, (&mut f, &mut t), &mut own);
+                        take_lane::<QUIET>(lanes, l, ri, pair_base, &mut block, (&mut f, &mut t), &mut own);
                         l += 1;
                     }
                 }
@@ -852,9 +855,9 @@ fn add_kept_pair(term: &SlotTerm, (ri, rj): (f64, f64), (f, t): (&mut DVec3, &mu
     }
 }
 
-/// Lane l's pair into the sums of its row's grain (radius `ri`) and into its slot.
+/// Lane l's pair into the sums of its row's grain (radius `ri`), and into its slot if `QUIET`.
 #[inline(always)]
-fn take_lane(
+fn take_lane<const QUIET: bool>(
     lanes: &PairLanes,
     l: usize,
     ri: f64,
@@ -868,7 +871,7 @@ fn take_lane(
     if let Some(sum) = block.partners.as_mut().and_then(|p| p.sum_of(block.pair_index[slot] as usize)) {
         add_reaction(&term, lanes.radius_j(l), sum);
     }
-    if Partners::keeps_terms(&block.partners) {
+    if QUIET {
         block.pair_terms[slot - pair_base] = term;
     }
 }

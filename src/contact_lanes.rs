@@ -16,17 +16,18 @@ pub const CAPACITY: usize = 128;
 
 type Field = [f64; CAPACITY];
 
-/// The touching pairs of a group of rows: what each pair's law reads, and what it gives.
+/// The touching pairs of a group of rows: what each pair's law reads, and what it gives. The
+/// walk over the rows writes each listed pair's geometry (`push_if`), and the motion is added for
+/// the touching ones alone (`set_motion`): about half of the listed pairs do not touch, and
+/// their stores and their partners' velocity loads were a fifth of the pass.
 pub struct PairLanes {
     len: usize,
     /// The pair's slot in the half list.
     slot: [u32; CAPACITY],
+    /// The row's grain.
+    row: [u32; CAPACITY],
     /// x_i − x_j, minimum image (m).
     separation: [Field; 3],
-    /// |x_i − x_j|².
-    separation_sq: Field,
-    /// R_i + R_j (m).
-    reach: Field,
     radius_i: Field,
     radius_j: Field,
     /// v_i − v_j (m/s).
@@ -50,9 +51,8 @@ impl PairLanes {
         Box::new(PairLanes {
             len: 0,
             slot: [0; CAPACITY],
+            row: [0; CAPACITY],
             separation: [zero; 3],
-            separation_sq: zero,
-            reach: zero,
             radius_i: zero,
             radius_j: zero,
             velocity_difference: [zero; 3],
@@ -80,37 +80,32 @@ impl PairLanes {
         self.len = 0;
     }
 
-    /// Add a pair if it `touches` (room for it checked by the caller against `CAPACITY`). It is
+    /// Add a pair of row `row`'s grain if it `touches` (room for it checked by the caller
+    /// against `CAPACITY`): its geometry and history, the motion to follow (`set_motion`). It is
     /// written either way, and kept by counting it: whether a listed pair touches is about as
     /// likely as not, so a branch on it would be mispredicted as often.
-    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    pub fn push_if(
-        &mut self,
-        touches: bool,
-        slot: usize,
-        separation: DVec3,
-        separation_sq: f64,
-        reach: f64,
-        (radius_i, radius_j): (f64, f64),
-        velocity_difference: DVec3,
-        (angular_i, angular_j): (DVec3, DVec3),
-        history: DVec3,
-    ) {
+    pub fn push_if(&mut self, touches: bool, slot: usize, row: usize, separation: DVec3, radius_j: f64, history: DVec3) {
         let l = self.len;
         self.len += touches as usize;
         self.slot[l] = slot as u32;
+        self.row[l] = row as u32;
         for c in 0..3 {
             self.separation[c][l] = separation[c];
+            self.history[c][l] = history[c];
+        }
+        self.radius_j[l] = radius_j;
+    }
+
+    /// Pair l's radius R_i and motion: v_i − v_j and both spins.
+    #[inline(always)]
+    pub fn set_motion(&mut self, l: usize, radius_i: f64, velocity_difference: DVec3, (angular_i, angular_j): (DVec3, DVec3)) {
+        for c in 0..3 {
             self.velocity_difference[c][l] = velocity_difference[c];
             self.angular_i[c][l] = angular_i[c];
             self.angular_j[c][l] = angular_j[c];
-            self.history[c][l] = history[c];
         }
-        self.separation_sq[l] = separation_sq;
-        self.reach[l] = reach;
         self.radius_i[l] = radius_i;
-        self.radius_j[l] = radius_j;
     }
 
     /// Pair l's slot, force on grain i, arm n × F_t, δ_n / 2 and advanced history.
@@ -124,6 +119,12 @@ impl PairLanes {
     #[inline(always)]
     pub fn slot(&self, l: usize) -> usize {
         self.slot[l] as usize
+    }
+
+    /// Pair l's row: its first grain.
+    #[inline(always)]
+    pub fn row(&self, l: usize) -> usize {
+        self.row[l] as usize
     }
 
     /// The radius of pair l's second grain.
@@ -148,9 +149,10 @@ impl PairLanes {
     fn evaluate_each(&mut self, pair: &PairCoefficients, dt: f64) {
         for l in 0..self.len {
             let v = |f: &[Field; 3]| DVec3::new(f[0][l], f[1][l], f[2][l]);
-            let distance = self.separation_sq[l].sqrt();
-            let normal = v(&self.separation) * (1.0 / distance);
-            let overlap = self.reach[l] - distance;
+            let separation = v(&self.separation);
+            let distance = separation.length_squared().sqrt();
+            let normal = separation * (1.0 / distance);
+            let overlap = (self.radius_i[l] + self.radius_j[l]) - distance;
             let relative_velocity = contact_point_velocity(
                 normal,
                 v(&self.velocity_difference),
@@ -182,8 +184,6 @@ impl PairLanes {
                 self.angular_j[c][l] = 0.0;
                 self.history[c][l] = 0.0;
             }
-            self.separation_sq[l] = 1.0;
-            self.reach[l] = 2.0;
             self.radius_i[l] = 1.0;
             self.radius_j[l] = 1.0;
         }
@@ -221,9 +221,10 @@ impl PairLanes {
             let load = |f: &Field| unsafe { _mm256_loadu_pd(f.as_ptr().add(l)) };
             let load3 = |f: &[Field; 3]| [load(&f[0]), load(&f[1]), load(&f[2])];
             // touching
-            let distance = _mm256_sqrt_pd(load(&self.separation_sq));
-            let normal = scaled(div(one, distance), load3(&self.separation));
-            let overlap = sub(load(&self.reach), distance);
+            let separation = load3(&self.separation);
+            let distance = _mm256_sqrt_pd(dot(separation, separation));
+            let normal = scaled(div(one, distance), separation);
+            let overlap = sub(add(load(&self.radius_i), load(&self.radius_j)), distance);
             // contact_point_velocity
             let (lever_i, lever_j) = (sub(load(&self.radius_i), mul(half, overlap)), sub(load(&self.radius_j), mul(half, overlap)));
             let (wi, wj) = (load3(&self.angular_i), load3(&self.angular_j));
@@ -305,7 +306,8 @@ mod tests {
             let fill = |lanes: &mut PairLanes| {
                 lanes.clear();
                 for (k, &(d, dv, spins, history)) in pairs.iter().enumerate() {
-                    lanes.push_if(true, k, d, d.length_squared(), 2.0 * radius, (radius, radius), dv, spins, history);
+                    lanes.push_if(true, k, 0, d, radius, history);
+                    lanes.set_motion(k, radius, dv, spins);
                 }
             };
             let (mut vectors, mut scalar) = (PairLanes::new(), PairLanes::new());
