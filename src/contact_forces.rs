@@ -264,7 +264,7 @@ impl Partners<'_> {
     #[inline(always)]
     fn sum_of(&mut self, j: usize) -> Option<&mut (DVec3, DVec3)> {
         match self {
-            Partners::Scatter { reactions, first, .. } => reactions.get_mut(j - *first),
+            Partners::Scatter { reactions, first } => reactions.get_mut(j - *first),
             Partners::Gather { .. } => None,
         }
     }
@@ -274,7 +274,7 @@ impl Partners<'_> {
     fn add_to(&mut self, i: usize, ri: f64, terms: &[SlotTerm], (f, t): (&mut DVec3, &mut DVec3)) {
         match self {
             Partners::Gather { start, slots } => add_reactions(&slots[start[i] as usize..start[i + 1] as usize], terms, ri, f, t),
-            Partners::Scatter { reactions, first, .. } => {
+            Partners::Scatter { reactions, first } => {
                 let (rf, rt) = std::mem::take(&mut reactions[i - *first]);
                 *f += rf;
                 *t += rt;
