@@ -104,6 +104,12 @@ pub struct SlotTerms {
     /// The sum of the reactions on each grain (force, torque) while a pass that evaluates every
     /// row adds them up (`Partners::Scatter`); all zero between passes.
     reactions: Vec<(DVec3, DVec3)>,
+    /// The grains, ascending, with pairs in the rows of earlier blocks (`earlier_blocks_reactions`),
+    /// for the lists' generation, thread count and grain count of `earlier_key`: found once per
+    /// change of the lists, since most grains have none, and looking at each every step cost
+    /// more than their pairs.
+    earlier: Vec<u32>,
+    earlier_key: Option<(u64, usize, usize)>,
 }
 
 /// What the contact pass saw, for the time series and the run checks.
@@ -167,11 +173,18 @@ pub fn contact_forces(
     // for a grain follow its own row at once, while the terms they read are still in cache.
     let scatter = split.is_none() && full;
     let fused = split.is_none() && (full || threads == 1);
+    let generation = lists.generation();
     let rows = &mut lists.grains;
     if scatter {
         terms.reactions.resize(forces.len(), (DVec3::ZERO, DVec3::ZERO));
         if threads > 1 {
-            earlier_blocks_reactions(&setting, rows, 0, threads, &mut terms.reactions);
+            let key = Some((generation, threads, forces.len()));
+            if terms.earlier_key != key {
+                terms.earlier.clear();
+                find_earlier_pairs(rows, 0, forces.len(), threads, &mut terms.earlier);
+                terms.earlier_key = key;
+            }
+            earlier_blocks_reactions(&setting, rows, 0, threads, &terms.earlier, &mut terms.reactions);
         }
     }
     let partners = (fused && !scatter).then_some(Partners::Gather { start: &rows.reverse_start, slots: &rows.reverse_slots });
@@ -403,34 +416,122 @@ fn scattered_contacts<'a, const QUIET: bool>(
     lanes_rows::<QUIET, false>(setting, block)
 }
 
+/// The grains first..end whose pairs include some in the rows of earlier blocks, when they are
+/// cut into `threads` blocks (`block_split`), added to `grains` in ascending order.
+fn find_earlier_pairs(rows: &Rows, first: usize, end: usize, threads: usize, grains: &mut Vec<u32>) {
+    if threads > 1 {
+        let mid = block_split(&rows.start, first, end, threads);
+        find_earlier_pairs(rows, first, mid, threads / 2, grains);
+        find_earlier_pairs(rows, mid, end, threads - threads / 2, grains);
+        return;
+    }
+    // The reverse slots ascend, and a slot below the block's first lies in an earlier block's row.
+    let before = rows.start[first];
+    grains.extend((first..end).filter(|&j| rows.reverse(j).first().is_some_and(|&s| s < before)).map(|j| j as u32));
+}
+
 /// Before `scattered_contacts` on `threads` blocks from grain `first` (one per grain of
 /// `reactions`): each grain's reactions from the pairs whose rows lie in earlier blocks, summed
-/// from zero in slot order into `reactions`. Those pairs are evaluated here as their rows will
-/// evaluate them (`pair_term`, the lanes' bits), from copies of their histories, which only
-/// their rows advance, later.
-fn earlier_blocks_reactions(setting: &Setting, rows: &Rows, first: usize, threads: usize, reactions: &mut [(DVec3, DVec3)]) {
+/// from zero in slot order into `reactions`, for the grains `earlier` lists
+/// (`find_earlier_pairs`, ascending).
+fn earlier_blocks_reactions(
+    setting: &Setting,
+    rows: &Rows,
+    first: usize,
+    threads: usize,
+    earlier: &[u32],
+    reactions: &mut [(DVec3, DVec3)],
+) {
     let n = reactions.len();
     if threads > 1 {
-        let mid = block_split(&rows.start, first, first + n, threads) - first;
-        let (left, right) = reactions.split_at_mut(mid);
+        let mid = block_split(&rows.start, first, first + n, threads);
+        let (left, right) = reactions.split_at_mut(mid - first);
+        let (left_grains, right_grains) = earlier.split_at(earlier.partition_point(|&j| (j as usize) < mid));
         rayon::join(
-            || earlier_blocks_reactions(setting, rows, first, threads / 2, left),
-            || earlier_blocks_reactions(setting, rows, first + mid, threads - threads / 2, right),
+            || earlier_blocks_reactions(setting, rows, first, threads / 2, left_grains, left),
+            || earlier_blocks_reactions(setting, rows, mid, threads - threads / 2, right_grains, right),
         );
         return;
     }
-    let before = rows.start[first];
-    for (k, sum) in reactions.iter_mut().enumerate() {
-        let j = first + k;
-        // The reverse slots ascend, and a slot below `before` lies in an earlier block's row.
-        for &s in rows.reverse(j).iter().take_while(|&&s| s < before) {
-            let i = rows.row_of[s as usize] as usize;
-            let mut history = rows.history[s as usize];
-            if let Some((term, _)) = pair_term(setting, own_state(setting, i), j, &mut history) {
-                add_reaction(&term, setting.grains.radii[j], sum);
+    reactions_from_before(setting, rows, rows.start[first], first, earlier, reactions);
+}
+
+/// The reactions on the grains `listed` (ascending, from `first`, one sum per grain from there
+/// in `reactions`) of their pairs in slots below `before`, summed from zero in slot order. Those
+/// pairs are evaluated here as their rows will evaluate them (in lanes, the same bits), from
+/// copies of their histories, which only their rows advance, later. The grains are halved among
+/// the threads: the first block has no earlier pairs, and its thread would otherwise wait.
+fn reactions_from_before(setting: &Setting, rows: &Rows, before: u32, first: usize, listed: &[u32], reactions: &mut [(DVec3, DVec3)]) {
+    const LEAF: usize = 256;
+    if listed.len() > LEAF {
+        let (left_grains, right_grains) = listed.split_at(listed.len() / 2);
+        let mid = right_grains[0] as usize;
+        let (left, right) = reactions.split_at_mut(mid - first);
+        rayon::join(
+            || reactions_from_before(setting, rows, before, first, left_grains, left),
+            || reactions_from_before(setting, rows, before, mid, right_grains, right),
+        );
+        return;
+    }
+    let Setting { grains, periodic, kinds, history_dt, .. } = *setting;
+    let earlier = |j: usize| {
+        let slots = rows.reverse(j);
+        &slots[..slots.partition_point(|&s| s < before)]
+    };
+    LANE_BUFFERS.with_borrow_mut(|(lanes, _)| {
+        let mut next = 0;
+        while next < listed.len() {
+            // The touching pairs of as many grains as the buffer holds, grain by grain and each
+            // grain's in slot order.
+            let from = next;
+            lanes.clear();
+            while next < listed.len() && lanes.len() + earlier(listed[next] as usize).len() <= CAPACITY {
+                let j = listed[next] as usize;
+                let rj = grains.radii[j];
+                for &s in earlier(j) {
+                    let (s, i) = (s as usize, rows.row_of[s as usize] as usize);
+                    let d = periodic.minimum_image(grains.positions[i] - grains.positions[j]);
+                    let touches = within_reach(d.length_squared(), grains.radii[i] + rj);
+                    lanes.push_if(touches, s, i, d, rj, rows.history[s]);
+                }
+                next += 1;
+            }
+            if next == from {
+                // More such pairs than the buffer holds: this grain by the scalar law.
+                let j = listed[next] as usize;
+                for &s in earlier(j) {
+                    let mut history = rows.history[s as usize];
+                    if let Some((term, _)) = pair_term(setting, own_state(setting, rows.row_of[s as usize] as usize), j, &mut history) {
+                        add_reaction(&term, grains.radii[j], &mut reactions[j - first]);
+                    }
+                }
+                next += 1;
+                continue;
+            }
+            set_pair_motions(grains, &rows.index, lanes);
+            lanes.evaluate(&kinds.grain_grain, history_dt);
+            for l in 0..lanes.len() {
+                let (slot, force, arm, half_overlap, _) = lanes.result(l);
+                let term = SlotTerm { force, arm, half_overlap };
+                add_reaction(&term, lanes.radius_j(l), &mut reactions[rows.index[slot] as usize - first]);
             }
         }
+    });
+}
+
+/// The motion of every pair in `lanes` (grain pairs: R_i, v_i − v_j and both spins).
+#[inline(always)]
+fn set_pair_motions(grains: &GrainArrays, pair_index: &[u32], lanes: &mut PairLanes) {
+    for l in 0..lanes.len() {
+        let (i, j) = (lanes.row(l), pair_index[lanes.slot(l)] as usize);
+        let (vi, wi, ri) = (grains.velocities[i], grains.angular_velocities[i], grains.radii[i]);
+        lanes.set_motion(l, ri, vi - grains.velocities[j], (wi, grains.angular_velocities[j]));
     }
+}
+
+thread_local! {
+    /// The lane buffers of a thread, for grain pairs and for hemispheres, made at its first use.
+    static LANE_BUFFERS: std::cell::RefCell<(Box<PairLanes>, Box<PairLanes>)> = std::cell::RefCell::new((PairLanes::new(), PairLanes::new()));
 }
 
 /// Where the grains first..end are cut for `threads` threads: the first `threads / 2` of them
@@ -716,10 +817,7 @@ fn fixed_contacts(
 /// that skip sleepers gather from them); without, every pass evaluates every row and adds each
 /// reaction as evaluated (`Partners::Scatter`), so nothing reads them.
 fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block: Block) -> ContactStats {
-    thread_local! {
-        static BUFFERS: std::cell::RefCell<(Box<PairLanes>, Box<PairLanes>)> = std::cell::RefCell::new((PairLanes::new(), PairLanes::new()));
-    }
-    BUFFERS.with_borrow_mut(|(lanes, bed_lanes)| {
+    LANE_BUFFERS.with_borrow_mut(|(lanes, bed_lanes)| {
         let Setting { grains, bed, periodic, kinds, history_dt, asleep, disturbed, .. } = *setting;
         let sleeping = |i: usize| SKIP && asleep[i];
         // Nothing around it moved: its force and torque stand as they are.
@@ -785,11 +883,7 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                 continue;
             }
             // The touching pairs' motion (the hemispheres' is none: v_j = ω_j = 0).
-            for l in 0..lanes.len() {
-                let (i, j) = (lanes.row(l), block.pair_index[lanes.slot(l)] as usize);
-                let (vi, wi, ri) = (grains.velocities[i], grains.angular_velocities[i], grains.radii[i]);
-                lanes.set_motion(l, ri, vi - grains.velocities[j], (wi, grains.angular_velocities[j]));
-            }
+            set_pair_motions(grains, block.pair_index, lanes);
             for l in 0..bed_lanes.len() {
                 let i = bed_lanes.row(l);
                 bed_lanes.set_motion(l, grains.radii[i], grains.velocities[i] - DVec3::ZERO, (grains.angular_velocities[i], DVec3::ZERO));

@@ -282,6 +282,9 @@ pub struct NeighbourLists {
     bed_cells: Cells,
     /// Builds so far.
     pub builds: u64,
+    /// Changes of the rows so far in this process (builds and restores), for what is derived
+    /// from them once per change (`contact_forces`); not checkpointed.
+    generation: u64,
 }
 
 impl NeighbourLists {
@@ -307,12 +310,19 @@ impl NeighbourLists {
             cells: Cells::default(),
             bed_cells: Cells::default(),
             builds: 0,
+            generation: 0,
         }
     }
 
     /// Add one step's largest grain displacement to the drift bound.
     pub fn note_step(&mut self, largest_displacement: f64) {
         self.drift_bound += largest_displacement;
+    }
+
+    /// Changes of the rows so far in this process: a value derived from the rows holds while
+    /// this one does.
+    pub fn generation(&self) -> u64 {
+        self.generation
     }
 
     /// True when some grain may have moved more than half the skin since the last build,
@@ -391,6 +401,7 @@ impl NeighbourLists {
         self.drift_bound = 0.0;
         self.built = true;
         self.builds += 1;
+        self.generation += 1;
         Ok(())
     }
 }
@@ -540,6 +551,7 @@ impl Checkpointed for NeighbourLists {
         self.drift_bound = c.float(&format!("{prefix}.drift_bound"))?;
         let b = c.integers(&format!("{prefix}.built_and_builds"))?;
         (self.built, self.builds) = (b.first() == Some(&1), b.get(1).copied().unwrap_or(0));
+        self.generation += 1;
         Ok(())
     }
 }
