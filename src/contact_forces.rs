@@ -104,11 +104,11 @@ pub struct SlotTerms {
     /// The sum of the reactions on each grain (force, torque) while a pass that evaluates every
     /// row adds them up (`Partners::Scatter`); all zero between passes.
     reactions: Vec<(DVec3, DVec3)>,
-    /// The grains, ascending, with pairs in the rows of earlier blocks (`earlier_blocks_reactions`),
-    /// for the lists' generation, thread count and grain count of `earlier_key`: found once per
-    /// change of the lists, since most grains have none, and looking at each every step cost
-    /// more than their pairs.
-    earlier: Vec<u32>,
+    /// The grains, ascending, with pairs in the rows of earlier blocks, each with its block's
+    /// first slot (`reactions_from_before`), for the lists' generation, thread count and grain
+    /// count of `earlier_key`: found once per change of the lists, since most grains have none,
+    /// and looking at each every step cost more than their pairs.
+    earlier: Vec<(u32, u32)>,
     earlier_key: Option<(u64, usize, usize)>,
 }
 
@@ -184,7 +184,7 @@ pub fn contact_forces(
                 find_earlier_pairs(rows, 0, forces.len(), threads, &mut terms.earlier);
                 terms.earlier_key = key;
             }
-            earlier_blocks_reactions(&setting, rows, 0, threads, &terms.earlier, &mut terms.reactions);
+            reactions_from_before(&setting, rows, 0, &terms.earlier, &mut terms.reactions);
         }
     }
     let partners = (fused && !scatter).then_some(Partners::Gather { start: &rows.reverse_start, slots: &rows.reverse_slots });
@@ -268,7 +268,7 @@ enum Partners<'a> {
     /// Every row of the block evaluated in order (`scattered_contacts`): the reaction of a pair
     /// whose partner is in the block goes into the partner's running sum (`reactions`, by grain
     /// from `first`) as it is evaluated, and the sum is taken (and zeroed) at the partner's row;
-    /// a partner in a later block has gathered it already (`earlier_blocks_reactions`).
+    /// a partner in a later block has gathered it already (`reactions_from_before`).
     Scatter { reactions: &'a mut [(DVec3, DVec3)], first: usize },
 }
 
@@ -393,7 +393,7 @@ fn own_contacts(setting: &Setting, block: Block) -> ContactStats {
 /// Every row evaluated, in one block per thread (balanced by pairs, `block_split`), each block's
 /// rows in order: the reaction of a pair within a block goes into its partner's running sum as
 /// it is evaluated (`Partners::Scatter`), and the sums start from the reactions of the pairs
-/// from earlier blocks (`earlier_blocks_reactions`, already run). A grain's reactions are so
+/// from earlier blocks (`reactions_from_before`, already run). A grain's reactions are so
 /// summed in slot order whatever the blocks: the bits of one thread (one block) on any number.
 fn scattered_contacts<'a, const QUIET: bool>(
     setting: &Setting,
@@ -417,8 +417,9 @@ fn scattered_contacts<'a, const QUIET: bool>(
 }
 
 /// The grains first..end whose pairs include some in the rows of earlier blocks, when they are
-/// cut into `threads` blocks (`block_split`), added to `grains` in ascending order.
-fn find_earlier_pairs(rows: &Rows, first: usize, end: usize, threads: usize, grains: &mut Vec<u32>) {
+/// cut into `threads` blocks (`block_split`), added to `grains` in ascending order, each with
+/// the first slot of its block's rows.
+fn find_earlier_pairs(rows: &Rows, first: usize, end: usize, threads: usize, grains: &mut Vec<(u32, u32)>) {
     if threads > 1 {
         let mid = block_split(&rows.start, first, end, threads);
         find_earlier_pairs(rows, first, mid, threads / 2, grains);
@@ -427,79 +428,42 @@ fn find_earlier_pairs(rows: &Rows, first: usize, end: usize, threads: usize, gra
     }
     // The reverse slots ascend, and a slot below the block's first lies in an earlier block's row.
     let before = rows.start[first];
-    grains.extend((first..end).filter(|&j| rows.reverse(j).first().is_some_and(|&s| s < before)).map(|j| j as u32));
+    grains.extend((first..end).filter(|&j| rows.reverse(j).first().is_some_and(|&s| s < before)).map(|j| (j as u32, before)));
 }
 
-/// Before `scattered_contacts` on `threads` blocks from grain `first` (one per grain of
-/// `reactions`): each grain's reactions from the pairs whose rows lie in earlier blocks, summed
-/// from zero in slot order into `reactions`, for the grains `earlier` lists
-/// (`find_earlier_pairs`, ascending).
-fn earlier_blocks_reactions(
-    setting: &Setting,
-    rows: &Rows,
-    first: usize,
-    threads: usize,
-    earlier: &[u32],
-    reactions: &mut [(DVec3, DVec3)],
-) {
-    let n = reactions.len();
-    if threads > 1 {
-        let mid = block_split(&rows.start, first, first + n, threads);
-        let (left, right) = reactions.split_at_mut(mid - first);
-        let (left_grains, right_grains) = earlier.split_at(earlier.partition_point(|&j| (j as usize) < mid));
-        rayon::join(
-            || earlier_blocks_reactions(setting, rows, first, threads / 2, left_grains, left),
-            || earlier_blocks_reactions(setting, rows, mid, threads - threads / 2, right_grains, right),
-        );
-        return;
-    }
-    reactions_from_before(setting, rows, rows.start[first], first, earlier, reactions);
-}
-
-/// The reactions on the grains `listed` (ascending, from `first`, one sum per grain from there
-/// in `reactions`) of their pairs in slots below `before`, summed from zero in slot order. Those
-/// pairs are evaluated here as their rows will evaluate them (in lanes, the same bits), from
-/// copies of their histories, which only their rows advance, later. The grains are halved among
-/// the threads: the first block has no earlier pairs, and its thread would otherwise wait.
-fn reactions_from_before(setting: &Setting, rows: &Rows, before: u32, first: usize, listed: &[u32], reactions: &mut [(DVec3, DVec3)]) {
+/// Before `scattered_contacts`: the reactions on the grains `listed` (`find_earlier_pairs`, from
+/// `first`, one sum per grain from there in `reactions`) of their pairs in the rows of earlier
+/// blocks, summed from zero in slot order. Those pairs are evaluated here as their rows will
+/// evaluate them (in lanes, the same bits), from copies of their histories, which only their
+/// rows advance, later. The grains are halved among the threads, whatever their blocks: the
+/// first block has no earlier pairs, and its thread would otherwise wait.
+fn reactions_from_before(setting: &Setting, rows: &Rows, first: usize, listed: &[(u32, u32)], reactions: &mut [(DVec3, DVec3)]) {
     const LEAF: usize = 256;
     if listed.len() > LEAF {
         let (left_grains, right_grains) = listed.split_at(listed.len() / 2);
-        let mid = right_grains[0] as usize;
+        let mid = right_grains[0].0 as usize;
         let (left, right) = reactions.split_at_mut(mid - first);
         rayon::join(
-            || reactions_from_before(setting, rows, before, first, left_grains, left),
-            || reactions_from_before(setting, rows, before, mid, right_grains, right),
+            || reactions_from_before(setting, rows, first, left_grains, left),
+            || reactions_from_before(setting, rows, mid, right_grains, right),
         );
         return;
     }
     let Setting { grains, periodic, kinds, history_dt, .. } = *setting;
-    let earlier = |j: usize| {
-        let slots = rows.reverse(j);
-        &slots[..slots.partition_point(|&s| s < before)]
+    let earlier = |&(j, before): &(u32, u32)| {
+        let slots = rows.reverse(j as usize);
+        (j as usize, &slots[..slots.partition_point(|&s| s < before)])
     };
     LANE_BUFFERS.with_borrow_mut(|(lanes, _)| {
         let mut next = 0;
         while next < listed.len() {
             // The touching pairs of as many grains as the buffer holds, grain by grain and each
             // grain's in slot order.
-            let from = next;
             lanes.clear();
-            while next < listed.len() && lanes.len() + earlier(listed[next] as usize).len() <= CAPACITY {
-                let j = listed[next] as usize;
-                let rj = grains.radii[j];
-                for &s in earlier(j) {
-                    let (s, i) = (s as usize, rows.row_of[s as usize] as usize);
-                    let d = periodic.minimum_image(grains.positions[i] - grains.positions[j]);
-                    let touches = within_reach(d.length_squared(), grains.radii[i] + rj);
-                    lanes.push_if(touches, s, i, d, rj, rows.history[s]);
-                }
-                next += 1;
-            }
-            if next == from {
+            let (j, slots) = earlier(&listed[next]);
+            if slots.len() > CAPACITY {
                 // More such pairs than the buffer holds: this grain by the scalar law.
-                let j = listed[next] as usize;
-                for &s in earlier(j) {
+                for &s in slots {
                     let mut history = rows.history[s as usize];
                     if let Some((term, _)) = pair_term(setting, own_state(setting, rows.row_of[s as usize] as usize), j, &mut history) {
                         add_reaction(&term, grains.radii[j], &mut reactions[j - first]);
@@ -507,6 +471,20 @@ fn reactions_from_before(setting: &Setting, rows: &Rows, before: u32, first: usi
                 }
                 next += 1;
                 continue;
+            }
+            while next < listed.len() {
+                let (j, slots) = earlier(&listed[next]);
+                if lanes.len() + slots.len() > CAPACITY {
+                    break;
+                }
+                let rj = grains.radii[j];
+                for &s in slots {
+                    let (s, i) = (s as usize, rows.row_of[s as usize] as usize);
+                    let d = periodic.minimum_image(grains.positions[i] - grains.positions[j]);
+                    let touches = within_reach(d.length_squared(), grains.radii[i] + rj);
+                    lanes.push_if(touches, s, i, d, rj, rows.history[s]);
+                }
+                next += 1;
             }
             set_pair_motions(grains, &rows.index, lanes);
             lanes.evaluate(&kinds.grain_grain, history_dt);
