@@ -110,6 +110,10 @@ pub struct SlotTerms {
     /// and looking at each every step cost more than their pairs.
     earlier: Vec<(u32, u32)>,
     earlier_key: Option<(u64, usize, usize)>,
+    /// Far enough from the periodic sides that no pair of its rows needs an image until the
+    /// lists change, by grain (`far_from_the_sides`), for the lists' generation in `interior_key`.
+    interior: Vec<bool>,
+    interior_key: Option<u64>,
 }
 
 /// What the contact pass saw, for the time series and the run checks.
@@ -166,14 +170,19 @@ pub fn contact_forces(
             Some(s) => (s.asleep, s.disturbed, s.full, s.fixed_forces, s.fixed_torques, s.listed.filter(|_| !s.full)),
             None => (&[], &[], true, &mut [], &mut [], None),
         };
-    let setting = Setting { grains, bed, periodic, kinds, history_dt, asleep, disturbed };
+    let generation = lists.generation();
+    if terms.interior_key != Some(generation) || terms.interior.len() != forces.len() {
+        far_from_the_sides(grains, bed, periodic, lists.skin, &mut terms.interior);
+        terms.interior_key = Some(generation);
+    }
+    let interior = &terms.interior;
+    let setting = Setting { grains, bed, periodic, kinds, history_dt, asleep, disturbed, interior };
     let threads = rayon::current_num_threads();
     // Every row evaluated (not on ranks): each reaction goes straight into its grain's running
     // sum (`scattered_contacts`). On one thread with sleepers skipped or listed, pass 2's sums
     // for a grain follow its own row at once, while the terms they read are still in cache.
     let scatter = split.is_none() && full;
     let fused = split.is_none() && (full || threads == 1);
-    let generation = lists.generation();
     let rows = &mut lists.grains;
     if scatter {
         terms.reactions.resize(forces.len(), (DVec3::ZERO, DVec3::ZERO));
@@ -307,6 +316,25 @@ struct Setting<'a> {
     asleep: &'a [bool],
     /// Asleep next to an awake grain, by grain (empty without quiescence).
     disturbed: &'a [bool],
+    /// By grain: its rows' pairs need no periodic image (`far_from_the_sides`).
+    interior: &'a [bool],
+}
+
+/// Which grains lie so far inside the periodic sides that none of their listed pairs, grain or
+/// hemisphere, needs a periodic image before the lists are rebuilt, so that the walk over their
+/// rows can skip `minimum_image` (which would give back the plain difference, to the bit). A
+/// pair is listed within the reach r_i + r_j + skin, and until the next build each grain moves by
+/// less than half the skin (the drift bound), so a grain at least reach + 2 skin from every side
+/// stays clear of them, as do its partners, whose stored positions are then never wrapped
+/// across from it. Derived once per change of the lists (a build or a restore: the drift left
+/// is at most half the skin either way); not checkpointed.
+fn far_from_the_sides(grains: &GrainArrays, bed: &BedGeometry, periodic: &PeriodicBox, skin: f64, interior: &mut Vec<bool>) {
+    let r_max = grains.radii.iter().cloned().fold(0.0, f64::max);
+    let reach = (2.0 * r_max).max(r_max + bed.max_radius) + skin;
+    let margin = reach + 2.0 * skin;
+    let inside = |c: f64, length: f64| c >= margin && c <= length - margin;
+    interior.clear();
+    interior.extend(grains.positions.iter().map(|p| inside(p.x, periodic.lx) && inside(p.y, periodic.ly)));
 }
 
 /// The grains first..first + forces.len() with their pair slots and bed slots.
@@ -796,7 +824,7 @@ fn fixed_contacts(
 /// reaction as evaluated (`Partners::Scatter`), so nothing reads them.
 fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block: Block) -> ContactStats {
     LANE_BUFFERS.with_borrow_mut(|(lanes, bed_lanes)| {
-        let Setting { grains, bed, periodic, kinds, history_dt, asleep, disturbed, .. } = *setting;
+        let Setting { grains, bed, periodic, kinds, history_dt, asleep, disturbed, interior } = *setting;
         let sleeping = |i: usize| SKIP && asleep[i];
         // Nothing around it moved: its force and torque stand as they are.
         let skipped = |i: usize| sleeping(i) && !disturbed[i];
@@ -822,6 +850,7 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                 }
                 let (xi, ri) = (grains.positions[i], grains.radii[i]);
                 let resting = sleeping(i);
+                let image = |d: DVec3| if interior[i] { d } else { periodic.minimum_image(d) };
                 for k in row {
                     let j = block.pair_index[k] as usize;
                     if resting && asleep[j] {
@@ -829,7 +858,7 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                         continue;
                     }
                     let rj = grains.radii[j];
-                    let d = periodic.minimum_image(xi - grains.positions[j]);
+                    let d = image(xi - grains.positions[j]);
                     let (distance_sq, reach) = (d.length_squared(), ri + rj);
                     // Touching or not, without a branch (`PairLanes::push_if`): the slot is
                     // cleared here (if kept), and a touching pair's is written again from the lanes.
@@ -845,7 +874,7 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                     for k in bed_row {
                         let h = block.bed_index[k] as usize;
                         let rb = bed.radii[h];
-                        let d = periodic.minimum_image(xi - bed.centres[h]);
+                        let d = image(xi - bed.centres[h]);
                         let (distance_sq, reach) = (d.length_squared(), ri + rb);
                         let touches = within_reach(distance_sq, reach);
                         let history = std::mem::take(&mut block.bed_history[k - bed_base]);
@@ -1251,6 +1280,57 @@ mod tests {
         for threads in [1, 2] {
             assert_same_bits(&slab.passes(threads, 4, false, false), &reference, &format!("{threads} thread(s)"));
         }
+    }
+
+    /// A grain that `far_from_the_sides` lets skip the periodic image has no listed pair, grain
+    /// or hemisphere, that needs one while every grain drifts by up to half the skin and wraps
+    /// across the sides; the other rows' pairs do need it, some of them.
+    #[test]
+    fn grains_far_from_the_sides_need_no_image_until_the_lists_are_rebuilt() {
+        let (n, skin) = (600, 0.4 * RADIUS);
+        let periodic = PeriodicBox { lx: 0.02, ly: 0.01, lz: 0.01 };
+        let mut rng = SplitMix64::new(5);
+        let mut positions: Vec<DVec3> = (0..n)
+            .map(|_| DVec3::new(rng.uniform() * periodic.lx, rng.uniform() * periodic.ly, RADIUS * (1.0 + 2.0 * rng.uniform())))
+            .collect();
+        let radii = vec![RADIUS; n];
+        let centres: Vec<DVec3> = (0..400).map(|h| DVec3::new(1e-3 * (h % 20) as f64, 1e-3 * (h / 20) as f64 % periodic.ly, 0.0)).collect();
+        let bed = BedGeometry { radii: vec![RADIUS; centres.len()], centres, max_radius: RADIUS };
+        let mut lists = NeighbourLists::new(n, RADIUS, RADIUS, skin, &bed);
+        lists.rebuild(&positions, &radii, &periodic, &bed).expect("lists");
+        let grains = GrainArrays { positions: &positions, velocities: &[], angular_velocities: &[], radii: &radii };
+        let mut interior = Vec::new();
+        far_from_the_sides(&grains, &bed, &periodic, skin, &mut interior);
+        let inside = interior.iter().filter(|&&f| f).count();
+        assert!(inside > n / 2 && inside < n, "{inside} of {n} grains far from the sides");
+        // Each grain drifts in the plane by just under half the skin in all, over ten steps.
+        let steps = 10;
+        let drift: Vec<DVec3> = (0..n)
+            .map(|_| {
+                let a = std::f64::consts::TAU * rng.uniform();
+                DVec3::new(a.cos(), a.sin(), 0.0) * (0.4999 * skin / steps as f64)
+            })
+            .collect();
+        let (mut checked, mut imaged) = (0, 0);
+        for _ in 0..steps {
+            for (p, d) in positions.iter_mut().zip(&drift) {
+                *p = periodic.wrap(*p + *d);
+            }
+            for i in 0..n {
+                let pairs = lists.grains.row(i).0.iter().map(|&j| positions[i] - positions[j as usize]);
+                let hemispheres = lists.bed.row(i).0.iter().map(|&h| positions[i] - bed.centres[h as usize]);
+                for d in pairs.chain(hemispheres) {
+                    let needs_image = periodic.minimum_image(d) != d;
+                    if interior[i] {
+                        assert!(!needs_image, "grain {i}, far from the sides, has a pair {d:?} across one");
+                        checked += 1;
+                    } else {
+                        imaged += needs_image as usize;
+                    }
+                }
+            }
+        }
+        assert!(checked > 10 * n && imaged > 100, "{checked} pairs checked, {imaged} imaged");
     }
 
     /// Both ways of marking mark the same grains, and list them in the same order, for any
