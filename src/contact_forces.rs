@@ -528,10 +528,12 @@ fn reactions_from_before(setting: &Setting, rows: &Rows, first: usize, listed: &
 /// The motion of every pair in `lanes` (grain pairs: R_i, v_i − v_j and both spins).
 #[inline(always)]
 fn set_pair_motions(grains: &GrainArrays, pair_index: &[u32], lanes: &mut PairLanes) {
+    // Slices of one length, so that one bounds check per grain covers the three arrays.
+    let n = grains.radii.len();
+    let (v, w, r) = (&grains.velocities[..n], &grains.angular_velocities[..n], grains.radii);
     for l in 0..lanes.len() {
         let (i, j) = (lanes.row(l), pair_index[lanes.slot(l)] as usize);
-        let (vi, wi, ri) = (grains.velocities[i], grains.angular_velocities[i], grains.radii[i]);
-        lanes.set_motion(l, ri, vi - grains.velocities[j], (wi, grains.angular_velocities[j]));
+        lanes.set_motion(l, r[i], v[i] - v[j], (w[i], w[j]));
     }
 }
 
@@ -597,7 +599,8 @@ fn split_contacts(setting: &Setting, mut all: Block, rows: &OwnedRows, full: boo
 #[inline(always)]
 fn own_state(setting: &Setting, i: usize) -> (DVec3, DVec3, DVec3, f64) {
     let g = setting.grains;
-    (g.positions[i], g.velocities[i], g.angular_velocities[i], g.radii[i])
+    let n = g.radii.len();
+    (g.positions[..n][i], g.velocities[..n][i], g.angular_velocities[..n][i], g.radii[i])
 }
 
 /// The pair (i, j) of a row of i: its terms and overlap if the grains touch (the history then
@@ -825,6 +828,9 @@ fn fixed_contacts(
 fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block: Block) -> ContactStats {
     LANE_BUFFERS.with_borrow_mut(|(lanes, bed_lanes)| {
         let Setting { grains, bed, periodic, kinds, history_dt, asleep, disturbed, interior } = *setting;
+        // Slices of one length, so that one bounds check per grain covers them all.
+        let all = grains.radii.len();
+        let (positions, radii, interior) = (&grains.positions[..all], grains.radii, &interior[..all]);
         let sleeping = |i: usize| SKIP && asleep[i];
         // Nothing around it moved: its force and torque stand as they are.
         let skipped = |i: usize| sleeping(i) && !disturbed[i];
@@ -848,7 +854,7 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                 if lanes.len() + row.len() > CAPACITY || bed_lanes.len() + bed_row.len() > CAPACITY {
                     break;
                 }
-                let (xi, ri) = (grains.positions[i], grains.radii[i]);
+                let (xi, ri) = (positions[i], radii[i]);
                 let resting = sleeping(i);
                 let image = |d: DVec3| if interior[i] { d } else { periodic.minimum_image(d) };
                 for k in row {
@@ -857,8 +863,8 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                         // Neither grain moves: the slot keeps its term and history.
                         continue;
                     }
-                    let rj = grains.radii[j];
-                    let d = image(xi - grains.positions[j]);
+                    let rj = radii[j];
+                    let d = image(xi - positions[j]);
                     let (distance_sq, reach) = (d.length_squared(), ri + rj);
                     // Touching or not, without a branch (`PairLanes::push_if`): the slot is
                     // cleared here (if kept), and a touching pair's is written again from the lanes.
