@@ -599,6 +599,7 @@ fn split_contacts(setting: &Setting, mut all: Block, rows: &OwnedRows, full: boo
 #[inline(always)]
 fn own_state(setting: &Setting, i: usize) -> (DVec3, DVec3, DVec3, f64) {
     let g = setting.grains;
+    // Slices of one length: one bounds check covers the four reads.
     let n = g.radii.len();
     (g.positions[..n][i], g.velocities[..n][i], g.angular_velocities[..n][i], g.radii[i])
 }
