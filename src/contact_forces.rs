@@ -1301,7 +1301,8 @@ mod tests {
             .map(|_| DVec3::new(rng.uniform() * periodic.lx, rng.uniform() * periodic.ly, RADIUS * (1.0 + 2.0 * rng.uniform())))
             .collect();
         let radii = vec![RADIUS; n];
-        let centres: Vec<DVec3> = (0..400).map(|h| DVec3::new(1e-3 * (h % 20) as f64, 1e-3 * (h / 20) as f64 % periodic.ly, 0.0)).collect();
+        // A 20 × 10 grid of hemispheres 1 mm apart, covering the box.
+        let centres: Vec<DVec3> = (0..200).map(|h| DVec3::new(1e-3 * (h % 20) as f64, 1e-3 * (h / 20) as f64, 0.0)).collect();
         let bed = BedGeometry { radii: vec![RADIUS; centres.len()], centres, max_radius: RADIUS };
         let mut lists = NeighbourLists::new(n, RADIUS, RADIUS, skin, &bed);
         lists.rebuild(&positions, &radii, &periodic, &bed).expect("lists");
