@@ -249,12 +249,28 @@ fn sweep_over_runs() {
     // interpolation of a crossing is tested on known points in `analysis::stats`.
     assert!(k.iter().all(|&k| k > 1.0), "k = {k:?}");
     assert!(crossing.is_empty(), "{crossing:?}");
+    // r crosses 1 where the two runs' r straddle it, at the θ interpolated between them; a run
+    // whose counts spread no more than Poisson's has no r (ANALYSIS.md §5) and gives no crossing.
+    let r: Vec<Option<f64>> = runs.iter().map(|r| r["negative_binomial_r"].as_f64()).collect();
+    let r_crossing: Vec<f64> = v["theta_r_equals_1"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let expected: Vec<f64> = match (r[0], r[1]) {
+        (Some(r0), Some(r1)) if (r0 - 1.0) * (r1 - 1.0) < 0.0 => vec![0.04 + 0.05 * (r0 - 1.0) / (r0 - r1)],
+        _ => vec![],
+    };
+    assert_eq!(r_crossing.len(), expected.len(), "r = {r:?}: {r_crossing:?}");
+    assert!(r_crossing.iter().zip(&expected).all(|(a, b)| (a - b).abs() < 1e-12), "r = {r:?}: {r_crossing:?} against {expected:?}");
     for figure in ["sweep_gamma.png", "sweep_velocities.svg", "sweep_flux.png", "report.md"] {
         assert!(plots.join(figure).exists(), "{figure}");
     }
     let (code, text, err) = bedload(&["analyze", "sweep", &files[0], &files[1], "--theta", "0.09,0.04"]);
     assert_eq!(code, 0, "{err}");
-    assert!(text.contains("k crosses 1 at theta = ") && !text.contains("Some(") && !text.contains('['), "{text}");
+    assert!(
+        text.contains("k crosses 1 at theta = ")
+            && text.contains("r crosses 1 at theta = ")
+            && !text.contains("Some(")
+            && !text.contains('['),
+        "{text}"
+    );
     let (code, _, err) = bedload(&["analyze", "sweep", &files[0], &files[1], "--theta", "0.09"]);
     assert_eq!(code, 2);
     assert!(err.contains("1 values for 2 run files"), "{err}");

@@ -3,7 +3,7 @@
 use super::reports::*;
 use super::run_reports::*;
 use super::uncertainty::{SpanUncertainty, VelocityIntervals};
-use super::{shown, shown_list};
+use super::{shown, shown_list, shown_thetas};
 use crate::analysis::bootstrap::Interval;
 use crate::analysis::special::ln_gamma;
 use crate::analysis::stats::Histogram;
@@ -365,7 +365,12 @@ fn sweep_markdown(r: &SweepReport) -> String {
             row.file
         );
     }
-    let _ = writeln!(md, "\nk crosses 1 at θ = {}.", shown_list(&r.theta_k_equals_1));
+    let _ = writeln!(
+        md,
+        "\nk crosses 1 at θ = {}; the negative binomial's r (which counts the steps when nothing moves) at θ = {}.",
+        shown_thetas(&r.theta_k_equals_1),
+        shown_thetas(&r.theta_r_equals_1)
+    );
     for row in r.runs.iter().filter(|row| row.uncertainty.is_some()) {
         let stem = super::run_reports::run_stem(&row.file);
         let _ = writeln!(
@@ -520,7 +525,8 @@ mod tests {
         assert_eq!(shown_d0(&row(1.0, true, false)), None);
         assert_eq!(shown_d0(&row(0.67, true, true)), Some(0.67));
         assert_eq!(shown_d0(&row(0.8, false, false)), Some(0.8));
-        let report = SweepReport { runs: vec![row(1.0, true, false), row(0.67, true, true)], theta_k_equals_1: vec![] };
+        let report =
+            SweepReport { runs: vec![row(1.0, true, false), row(0.67, true, true)], theta_k_equals_1: vec![], theta_r_equals_1: vec![] };
         let markdown = sweep_markdown(&report);
         let table: Vec<&str> = markdown.lines().filter(|l| l.ends_with("| runs/a.h5 |")).collect();
         let d0_column = |line: &str| line.split(" | ").nth(6).map(str::to_string);

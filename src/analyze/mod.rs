@@ -28,3 +28,8 @@ pub fn shown_list<T: std::fmt::Display>(values: &[T]) -> String {
     }
     values.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(", ")
 }
+
+/// Values of θ for a reader, four decimals each ("none" when empty); the JSON keeps every digit.
+pub fn shown_thetas(values: &[f64]) -> String {
+    shown_list(&values.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>())
+}

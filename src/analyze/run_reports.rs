@@ -152,6 +152,11 @@ pub struct SweepReport {
     /// θ where the Gamma shape k crosses 1 (from "something always moves" to "often nothing
     /// moves"), by linear interpolation between runs; empty if it does not.
     pub theta_k_equals_1: Vec<f64>,
+    /// θ where the negative binomial's r crosses 1, likewise. Unlike the Gamma fit, which takes
+    /// the nonzero counts only (ANALYSIS.md §5), it counts the steps when nothing moves; r = k
+    /// by the Gamma–Poisson link. (Absent from reports written before it.)
+    #[serde(default)]
+    pub theta_r_equals_1: Vec<f64>,
 }
 
 /// The bed shear stress of a coupled run, taken two ways (issue 14, part 2), over the span of
@@ -435,8 +440,12 @@ pub fn sweep(
         });
     }
     runs.sort_by(|a, b| a.theta.total_cmp(&b.theta));
-    let k_points: Vec<(f64, f64)> = runs.iter().filter_map(|r| Some((r.theta, r.k?))).collect();
-    let report = SweepReport { theta_k_equals_1: crate::analysis::stats::crossings_of(&k_points, 1.0), runs };
+    let crossings = |shape: fn(&SweepRow) -> Option<f64>| {
+        let points: Vec<(f64, f64)> = runs.iter().filter_map(|r| Some((r.theta, shape(r)?))).collect();
+        crate::analysis::stats::crossings_of(&points, 1.0)
+    };
+    let (theta_k_equals_1, theta_r_equals_1) = (crossings(|r| r.k), crossings(|r| r.negative_binomial_r));
+    let report = SweepReport { theta_k_equals_1, theta_r_equals_1, runs };
     if let Some(dir) = plots {
         plot_sweep(&report, dir).map_err(|m| error(dir, None, m))?;
     }

@@ -98,7 +98,8 @@ pub fn analyze(what: Analyze) -> ExitCode {
                         let _ = writeln!(out, "         record to t = {end:.2} s, {status}{ended}");
                     }
                 }
-                let _ = writeln!(out, "k crosses 1 at theta = {}", a::shown_list(&r.theta_k_equals_1));
+                let _ = writeln!(out, "k crosses 1 at theta = {}", a::shown_thetas(&r.theta_k_equals_1));
+                let _ = writeln!(out, "negative-binomial r crosses 1 at theta = {}", a::shown_thetas(&r.theta_r_equals_1));
                 out
             }
         }),
