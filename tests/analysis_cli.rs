@@ -152,6 +152,10 @@ fn plots_and_report_are_written() {
         let (code, text, err) = bedload(&args);
         assert_eq!(code, 0, "{args:?}: {err}");
         let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+        if name == "a" {
+            // 22 of the 500 counts are 0 (n a multiple of 23): the Gamma fit leaves them out, and says so.
+            assert!(report.contains("nothing moves in 4.4 % of all steps"), "{report}");
+        }
         // Numbers for people, not Rust's debug text (issue 11).
         for shown in [&report, &text] {
             assert!(!shown.contains("Some(") && !shown.contains("None") && !shown.contains("[]"), "{args:?}: debug text in:\n{shown}");

@@ -179,10 +179,19 @@ pub fn plot_activity(r: &ActivityReport, dir: &Path) -> Result<(), String> {
         (None, Some(why)) => format!("Negative binomial: none ({why})."),
         _ => String::new(),
     };
+    // The fit leaves the zeros out, so with zeros k speaks of the steps when something moves.
+    let zeros = if g.zero_fraction > 0.0 {
+        format!(
+            " (of the steps when something moves; nothing moves in {:.1} % of all steps, which the negative binomial's r counts)",
+            100.0 * g.zero_fraction
+        )
+    } else {
+        String::new()
+    };
     write_report(
         dir,
         &format!(
-            "# Activity\n\n![activity pdf](activity_pdf.png)\n\n{} samples, mean {:.4}.\n\nGamma (MLE of the positive samples): **k = {:.4} ± {:.4}**, β = {:.4} ± {:.4}; {} fitted, zero fraction {:.4}. k < 1: often nothing moves; k > 1: something always moves.\n\n{nb}\n",
+            "# Activity\n\n![activity pdf](activity_pdf.png)\n\n{} samples, mean {:.4}.\n\nGamma (MLE of the positive samples): **k = {:.4} ± {:.4}**, β = {:.4} ± {:.4}; {} fitted, zero fraction {:.4}. k < 1: often nothing moves; k > 1: something always moves{zeros}.\n\n{nb}\n",
             r.samples, r.mean, g.k, g.k_stderr, g.beta, g.beta_stderr, g.n_fitted, g.zero_fraction
         ),
     )
