@@ -278,14 +278,16 @@ pub(super) fn plot_sweep(r: &SweepReport, dir: &Path) -> Result<(), String> {
         curves,
         ..Default::default()
     };
+    let one = |label: &str| Curve::new(label, r.runs.iter().map(|row| (row.theta, 1.0)).collect(), Style::Line);
     let mut k = panel("Gamma shape k of the activity", "k", quantity("k", &|row| row.k, &|u| u.gamma_k).into());
-    k.curves.push(Curve::new("k = 1", r.runs.iter().map(|row| (row.theta, 1.0)).collect(), Style::Line));
+    // On log axes, so that the shapes near 1 at small θ are not squashed by those far above.
+    k.curves.push(one("k = 1"));
+    k.log_y = true;
+    let mut nb = panel("negative-binomial r", "r", quantity("r", &|row| row.negative_binomial_r, &|u| u.negative_binomial_r).into());
+    nb.curves.push(one("r = 1"));
+    nb.log_y = true;
     render(
-        &[
-            k,
-            panel("Gamma scale β", "β (grains)", quantity("β", &|row| row.beta, &|u| u.gamma_beta).into()),
-            panel("negative-binomial r", "r", quantity("r", &|row| row.negative_binomial_r, &|u| u.negative_binomial_r).into()),
-        ],
+        &[k, panel("Gamma scale β", "β (grains)", quantity("β", &|row| row.beta, &|u| u.gamma_beta).into()), nb],
         &dir.join("sweep_gamma"),
     )?;
     // All samples and moving ones side by side in each panel.
