@@ -159,6 +159,13 @@ pub struct SweepReport {
     pub theta_r_equals_1: Vec<f64>,
 }
 
+/// θ where a shape of the runs' activity (`shape`: k or r) crosses 1, by linear interpolation
+/// between neighbouring runs in θ; runs without that fit are passed over.
+fn crossings_of_one(runs: &[SweepRow], shape: fn(&SweepRow) -> Option<f64>) -> Vec<f64> {
+    let points: Vec<(f64, f64)> = runs.iter().filter_map(|r| Some((r.theta, shape(r)?))).collect();
+    crate::analysis::stats::crossings_of(&points, 1.0)
+}
+
 /// The bed shear stress of a coupled run, taken two ways (issue 14, part 2), over the span of
 /// its statistics (`statistics_span`: from where it becomes stationary, else its second half):
 /// ⟨G⟩ is the mean driving pressure gradient of the flow series, z_b the mean bed surface of
@@ -440,12 +447,11 @@ pub fn sweep(
         });
     }
     runs.sort_by(|a, b| a.theta.total_cmp(&b.theta));
-    let crossings = |shape: fn(&SweepRow) -> Option<f64>| {
-        let points: Vec<(f64, f64)> = runs.iter().filter_map(|r| Some((r.theta, shape(r)?))).collect();
-        crate::analysis::stats::crossings_of(&points, 1.0)
+    let report = SweepReport {
+        theta_k_equals_1: crossings_of_one(&runs, |r| r.k),
+        theta_r_equals_1: crossings_of_one(&runs, |r| r.negative_binomial_r),
+        runs,
     };
-    let (theta_k_equals_1, theta_r_equals_1) = (crossings(|r| r.k), crossings(|r| r.negative_binomial_r));
-    let report = SweepReport { theta_k_equals_1, theta_r_equals_1, runs };
     if let Some(dir) = plots {
         plot_sweep(&report, dir).map_err(|m| error(dir, None, m))?;
     }
@@ -1117,4 +1123,26 @@ fn stationarity_text(found: &Stationarity) -> String {
         let _ = writeln!(s, "  [{:8.3}, {:8.3}] s: mean activity {:8.3}, {} crossings", w.start, w.end, w.mean_activity, w.crossings);
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{crossings_of_one, SweepRow};
+
+    fn row(theta: f64, k: Option<f64>, r: Option<f64>) -> SweepRow {
+        let row = serde_json::json!({ "file": "runs/a.h5", "theta": theta, "k": k, "negative_binomial_r": r, "ended_stationary": false });
+        serde_json::from_value(row).expect("a sweep row")
+    }
+
+    /// Each shape is taken from its own fit: here r crosses 1 between θ = 0.06 and 0.08 (at
+    /// 0.06 + 0.02 · 0.5/2.5 = 0.064) while k stays above it, and a run with no r is passed over.
+    #[test]
+    fn each_shape_crosses_1_where_its_own_fit_does() {
+        let runs =
+            [row(0.04, Some(2.5), Some(0.2)), row(0.05, Some(2.0), None), row(0.06, Some(1.5), Some(0.5)), row(0.08, Some(2.2), Some(3.0))];
+        assert!(crossings_of_one(&runs, |r| r.k).is_empty());
+        let r = crossings_of_one(&runs, |r| r.negative_binomial_r);
+        assert_eq!(r.len(), 1, "{r:?}");
+        assert!((r[0] - 0.064).abs() < 1e-12, "{r:?}");
+    }
 }
