@@ -45,6 +45,11 @@ pub struct Sleepers<'a> {
     /// with none is skipped whole: nothing around it moved, so its force and torque are the
     /// ones `forces` and `torques` already hold.
     pub disturbed: &'a [bool],
+    /// Asleep, or able to fall asleep before the next pass, by grain. A pass that hands each
+    /// reaction straight to its partner (`Partners::Scatter`) writes the slot terms of these
+    /// grains' pairs alone: only a pair of two of them can be a pair of sleepers next pass,
+    /// whose kept term is read. (Any other term a later pass reads, it writes first.)
+    pub may_sleep: &'a [bool],
     /// Fixed-contact force of each grain (N), written where evaluated, read where asleep.
     pub fixed_forces: &'a mut [DVec3],
     /// Fixed-contact torque of each grain (N m), likewise.
@@ -97,9 +102,10 @@ pub struct SlotTerm {
 #[derive(Clone, Debug, Default)]
 /// Every grain–grain slot's terms of the current step.
 pub struct SlotTerms {
-    /// One per slot of the half grain list. Without quiescence a pass that evaluates every row
-    /// leaves them unwritten (`Partners::Scatter`): only pass 2, quiescent passes and ranks read
-    /// them.
+    /// One per slot of the half grain list. A pass that adds each reaction as it is evaluated
+    /// (`Partners::Scatter`) leaves them unwritten without quiescence, and with it writes only
+    /// the terms a later pass may keep (`Sleepers::may_sleep`): pass 2, the passes that keep
+    /// sleepers' terms and ranks read them.
     pub pairs: Vec<SlotTerm>,
     /// The sum of the reactions on each grain (force, torque) while a pass that evaluates every
     /// row adds them up (`Partners::Scatter`); all zero between passes.
@@ -165,23 +171,32 @@ pub fn contact_forces(
 ) -> ContactStats {
     let pairs = lists.grains.index.len();
     terms.pairs.resize(pairs, SlotTerm::default());
-    let (asleep, disturbed, full, fixed_forces, fixed_torques, listed): (&[bool], &[bool], bool, &mut [DVec3], &mut [DVec3], _) =
-        match sleepers {
-            Some(s) => (s.asleep, s.disturbed, s.full, s.fixed_forces, s.fixed_torques, s.listed.filter(|_| !s.full)),
-            None => (&[], &[], true, &mut [], &mut [], None),
-        };
+    #[allow(clippy::type_complexity)]
+    let (asleep, disturbed, may_sleep, full, fixed_forces, fixed_torques, listed): (
+        &[bool],
+        &[bool],
+        &[bool],
+        bool,
+        &mut [DVec3],
+        &mut [DVec3],
+        _,
+    ) = match sleepers {
+        Some(s) => (s.asleep, s.disturbed, s.may_sleep, s.full, s.fixed_forces, s.fixed_torques, s.listed.filter(|_| !s.full)),
+        None => (&[], &[], &[], true, &mut [], &mut [], None),
+    };
     let generation = lists.generation();
     if terms.interior_key != Some(generation) || terms.interior.len() != forces.len() {
         far_from_the_sides(grains, bed, periodic, lists.skin, &mut terms.interior);
         terms.interior_key = Some(generation);
     }
     let interior = &terms.interior;
-    let setting = Setting { grains, bed, periodic, kinds, history_dt, asleep, disturbed, interior };
+    let setting = Setting { grains, bed, periodic, kinds, history_dt, asleep, disturbed, may_sleep, interior };
     let threads = rayon::current_num_threads();
-    // Every row evaluated (not on ranks): each reaction goes straight into its grain's running
-    // sum (`scattered_contacts`). On one thread with sleepers skipped or listed, pass 2's sums
-    // for a grain follow its own row at once, while the terms they read are still in cache.
-    let scatter = split.is_none() && full;
+    // Every row evaluated, or visited on one thread (not on ranks): each reaction goes straight
+    // into its grain's running sum (`scattered_contacts`). On one thread with the disturbed
+    // grains listed, pass 2's sums for a grain follow its own row at once, while the terms they
+    // read are still in cache.
+    let scatter = split.is_none() && (full || (threads == 1 && listed.is_none()));
     let fused = split.is_none() && (full || threads == 1);
     let rows = &mut lists.grains;
     if scatter {
@@ -218,9 +233,10 @@ pub fn contact_forces(
     let quiet = !setting.asleep.is_empty();
     let stats = match (quiet, full, listed) {
         _ if split.is_some() => split_contacts(&setting, block, split.as_ref().expect("checked"), full),
-        (false, _, _) => scattered_contacts::<false>(&setting, block, threads, &mut terms.reactions),
-        (true, true, _) => scattered_contacts::<true>(&setting, block, threads, &mut terms.reactions),
+        (false, _, _) => scattered_contacts::<false, false>(&setting, block, threads, &mut terms.reactions),
+        (true, true, _) => scattered_contacts::<true, false>(&setting, block, threads, &mut terms.reactions),
         (true, false, Some(grains)) => listed_contacts(&setting, block, grains),
+        (true, false, None) if scatter => scattered_contacts::<true, true>(&setting, block, threads, &mut terms.reactions),
         (true, false, None) => own_contacts(&setting, block),
     };
 
@@ -291,6 +307,24 @@ impl Partners<'_> {
         }
     }
 
+    /// A kept term (a pair of sleepers, its slot untouched this pass) into partner j's running
+    /// sum (a `Scatter` block; `Gather` reads it from the slot).
+    #[inline(always)]
+    fn add_kept(&mut self, term: &SlotTerm, j: usize, rj: f64) {
+        if let Some(sum) = self.sum_of(j) {
+            add_reaction(term, rj, sum);
+        }
+    }
+
+    /// Skipped grain i (its force stands as it is): its running sum dropped, so that the sums
+    /// are zero between passes (a `Scatter` block).
+    #[inline(always)]
+    fn drop_sum(&mut self, i: usize) {
+        if let Partners::Scatter { reactions, first } = self {
+            reactions[i - *first] = (DVec3::ZERO, DVec3::ZERO);
+        }
+    }
+
     /// Grain i's reactions (its radius `ri`) added to its force and torque; `terms` as written.
     #[inline(always)]
     fn add_to(&mut self, i: usize, ri: f64, terms: &[SlotTerm], (f, t): (&mut DVec3, &mut DVec3)) {
@@ -316,6 +350,8 @@ struct Setting<'a> {
     asleep: &'a [bool],
     /// Asleep next to an awake grain, by grain (empty without quiescence).
     disturbed: &'a [bool],
+    /// Asleep or able to fall asleep before the next pass, by grain (`Sleepers::may_sleep`).
+    may_sleep: &'a [bool],
     /// By grain: its rows' pairs need no periodic image (`far_from_the_sides`).
     interior: &'a [bool],
 }
@@ -405,12 +441,12 @@ impl<'a> Block<'a> {
     }
 }
 
-/// Pass 1 over a block with sleepers skipped: halve it until it is small, then evaluate its
-/// grains in order.
+/// Pass 1 over a block with sleepers skipped, on several threads (pass 2 follows): halve it
+/// until it is small, then evaluate its grains in order.
 fn own_contacts(setting: &Setting, block: Block) -> ContactStats {
     const LEAF: usize = 256;
     let n = block.forces.len();
-    if n > LEAF && block.partners.is_none() {
+    if n > LEAF {
         let (left, right) = block.split(n / 2);
         let (a, b) = rayon::join(|| own_contacts(setting, left), || own_contacts(setting, right));
         return ContactStats::merge(a, b);
@@ -423,25 +459,28 @@ fn own_contacts(setting: &Setting, block: Block) -> ContactStats {
 /// it is evaluated (`Partners::Scatter`), and the sums start from the reactions of the pairs
 /// from earlier blocks (`reactions_from_before`, already run). A grain's reactions are so
 /// summed in slot order whatever the blocks: the bits of one thread (one block) on any number.
-fn scattered_contacts<'a, const QUIET: bool>(
+/// With `SKIP` (sleepers skipped, one thread only: the reactions from earlier blocks would miss
+/// the kept terms), a pair of sleepers hands its partner the term its slot kept.
+fn scattered_contacts<'a, const QUIET: bool, const SKIP: bool>(
     setting: &Setting,
     mut block: Block<'a>,
     threads: usize,
     reactions: &'a mut [(DVec3, DVec3)],
 ) -> ContactStats {
     if threads > 1 {
+        assert!(!SKIP, "sleepers are skipped in one block");
         let n = block.forces.len();
         let mid = block_split(block.pair_start, block.first, block.first + n, threads) - block.first;
         let (left, right) = block.split(mid);
         let (left_sums, right_sums) = reactions.split_at_mut(mid);
         let (a, b) = rayon::join(
-            || scattered_contacts::<QUIET>(setting, left, threads / 2, left_sums),
-            || scattered_contacts::<QUIET>(setting, right, threads - threads / 2, right_sums),
+            || scattered_contacts::<QUIET, SKIP>(setting, left, threads / 2, left_sums),
+            || scattered_contacts::<QUIET, SKIP>(setting, right, threads - threads / 2, right_sums),
         );
         return ContactStats::merge(a, b);
     }
     block.partners = Some(Partners::Scatter { reactions, first: block.first });
-    lanes_rows::<QUIET, false>(setting, block)
+    lanes_rows::<QUIET, SKIP>(setting, block)
 }
 
 /// The grains first..end whose pairs include some in the rows of earlier blocks, when they are
@@ -823,18 +862,22 @@ fn fixed_contacts(
 /// grain, in order, sums its pairs in row order, adds its fixed contacts (the hemispheres from
 /// their lanes) and its reactions. The same operations in the same order as `evaluate`, so the
 /// same bits; the buffers are one pair per thread, made at their first use. The slots' terms
-/// are written where the scene has quiescence (`QUIET`: later passes keep them, and the passes
-/// that skip sleepers gather from them); without, every pass evaluates every row and adds each
-/// reaction as evaluated (`Partners::Scatter`), so nothing reads them.
+/// are written where the scene has quiescence (`QUIET`: later passes keep them, and pass 2
+/// gathers from them), in a pass that adds each reaction as evaluated (`Partners::Scatter`)
+/// only those a later pass may keep (`Sleepers::may_sleep`); without quiescence every pass
+/// evaluates every row and so adds each reaction, and nothing reads them.
 fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block: Block) -> ContactStats {
     LANE_BUFFERS.with_borrow_mut(|(lanes, bed_lanes)| {
-        let Setting { grains, bed, periodic, kinds, history_dt, asleep, disturbed, interior } = *setting;
+        let Setting { grains, bed, periodic, kinds, history_dt, asleep, disturbed, may_sleep, interior } = *setting;
         // Slices of one length, so that one bounds check per grain covers them all.
         let all = grains.radii.len();
         let (positions, radii, interior) = (&grains.positions[..all], grains.radii, &interior[..all]);
         let sleeping = |i: usize| SKIP && asleep[i];
         // Nothing around it moved: its force and torque stand as they are.
         let skipped = |i: usize| sleeping(i) && !disturbed[i];
+        // Whether the slot of the pair (i, j) gets this pass's term (`Sleepers::may_sleep`).
+        let scattered = matches!(block.partners, Some(Partners::Scatter { .. }));
+        let kept = |i: usize, j: usize| QUIET && (!scattered || (may_sleep[i] && may_sleep[j]));
         let n = block.forces.len();
         let (pair_base, bed_base) = (block.pair_start[block.first] as usize, block.bed_start[block.first] as usize);
         let mut stats = ContactStats { worst_grain: block.first, ..Default::default() };
@@ -871,7 +914,7 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                     // cleared here (if kept), and a touching pair's is written again from the lanes.
                     let touches = within_reach(distance_sq, reach);
                     let history = std::mem::take(&mut block.pair_history[k - pair_base]);
-                    if QUIET {
+                    if kept(i, j) {
                         block.pair_terms[k - pair_base] = SlotTerm::default();
                     }
                     lanes.push_if(touches, k, i, d, rj, history);
@@ -909,6 +952,15 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
             for k in a..b {
                 let i = block.first + k;
                 if skipped(i) {
+                    // Its partners are sleepers too; the evaluated ones among them (disturbed
+                    // by another) still take these pairs' kept terms.
+                    if let Some(partners) = &mut block.partners {
+                        for s in block.pair_start[i] as usize..block.pair_start[i + 1] as usize {
+                            let j = block.pair_index[s] as usize;
+                            partners.add_kept(&block.pair_terms[s - pair_base], j, radii[j]);
+                        }
+                        partners.drop_sum(i);
+                    }
                     continue;
                 }
                 let state = own_state(setting, i);
@@ -922,15 +974,19 @@ fn lanes_rows<const QUIET: bool, const SKIP: bool>(setting: &Setting, mut block:
                     for s in row {
                         let j = block.pair_index[s] as usize;
                         if asleep[j] {
-                            add_kept_pair(&block.pair_terms[s - pair_base], (ri, grains.radii[j]), (&mut f, &mut t), &mut own);
+                            let (term, rj) = (&block.pair_terms[s - pair_base], grains.radii[j]);
+                            add_kept_pair(term, (ri, rj), (&mut f, &mut t), &mut own);
+                            if let Some(partners) = &mut block.partners {
+                                partners.add_kept(term, j, rj);
+                            }
                         } else if l < lanes.len() && lanes.slot(l) == s {
-                            take_lane::<QUIET>(lanes, l, ri, pair_base, &mut block, (&mut f, &mut t), &mut own);
+                            take_lane(lanes, l, ri, pair_base, &mut block, |j| kept(i, j), (&mut f, &mut t), &mut own);
                             l += 1;
                         }
                     }
                 } else {
                     while l < lanes.len() && lanes.slot(l) < row.end {
-                        take_lane::<QUIET>(lanes, l, ri, pair_base, &mut block, (&mut f, &mut t), &mut own);
+                        take_lane(lanes, l, ri, pair_base, &mut block, |j| kept(i, j), (&mut f, &mut t), &mut own);
                         l += 1;
                     }
                 }
@@ -963,23 +1019,27 @@ fn add_kept_pair(term: &SlotTerm, (ri, rj): (f64, f64), (f, t): (&mut DVec3, &mu
     }
 }
 
-/// Lane l's pair into the sums of its row's grain (radius `ri`), and into its slot if `QUIET`.
+/// Lane l's pair into the sums of its row's grain (radius `ri`), and into its slot if `kept`
+/// of its partner.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn take_lane<const QUIET: bool>(
+fn take_lane(
     lanes: &PairLanes,
     l: usize,
     ri: f64,
     pair_base: usize,
     block: &mut Block,
+    kept: impl Fn(usize) -> bool,
     (f, t): (&mut DVec3, &mut DVec3),
     own: &mut ContactStats,
 ) {
     let (slot, term, history) = add_lane(lanes, l, ri, (f, t), own);
     block.pair_history[slot - pair_base] = history;
-    if let Some(sum) = block.partners.as_mut().and_then(|p| p.sum_of(block.pair_index[slot] as usize)) {
+    let j = block.pair_index[slot] as usize;
+    if let Some(sum) = block.partners.as_mut().and_then(|p| p.sum_of(j)) {
         add_reaction(&term, lanes.radius_j(l), sum);
     }
-    if QUIET {
+    if kept(j) {
         block.pair_terms[slot - pair_base] = term;
     }
 }
@@ -1022,10 +1082,14 @@ fn touching(d: DVec3, reach: f64) -> Option<(DVec3, f64)> {
 /// sleepers' reverse slots that point at them, after clearing the marks of the last call
 /// (listed in `marked`), then sorts the list (or reads the marks in order, when they are many);
 /// with one grain in `DENSE_MARKING` awake or more, one pass over every row is cheaper, and
-/// lists the marked grains in order. `awake_flags` is scratch,
-/// kept allocated. Both ways mark the same grains.
+/// lists the marked grains in order; with at most one grain in `FEW_SLEEPERS` asleep, only the
+/// sleepers' rows and reverse slots are looked at. `awake_flags` is scratch,
+/// kept allocated. Every way marks the same grains.
 pub fn mark_disturbed(lists: &NeighbourLists, awake: &[u32], awake_flags: &mut Vec<bool>, disturbed: &mut [bool], marked: &mut Vec<u32>) {
-    if awake.len() * DENSE_MARKING >= disturbed.len() {
+    let n = disturbed.len();
+    if (n - awake.len()) * FEW_SLEEPERS <= n {
+        mark_around_sleepers(lists, awake, awake_flags, disturbed, marked);
+    } else if awake.len() * DENSE_MARKING >= n {
         mark_every_row(lists, awake, awake_flags, disturbed, marked);
     } else {
         mark_from_awake(lists, awake, disturbed, marked);
@@ -1052,8 +1116,30 @@ fn mark_every_row(lists: &NeighbourLists, awake: &[u32], awake_flags: &mut Vec<b
         }
         disturbed[i] |= beside_awake;
     }
+    list_marked(disturbed, marked);
+}
+
+/// `mark_disturbed` from the few sleepers' rows and reverse slots: every awake grain is marked,
+/// and a sleeper is if one of its neighbours is awake.
+fn mark_around_sleepers(lists: &NeighbourLists, awake: &[u32], awake_flags: &mut Vec<bool>, disturbed: &mut [bool], marked: &mut Vec<u32>) {
+    let (rows, n) = (&lists.grains, disturbed.len());
+    awake_flags.clear();
+    awake_flags.resize(n, false);
+    for &a in awake {
+        awake_flags[a as usize] = true;
+    }
+    disturbed.copy_from_slice(awake_flags);
+    for i in (0..n).filter(|&i| !awake_flags[i]) {
+        let own_row = rows.index[rows.range(i)].iter().any(|&j| awake_flags[j as usize]);
+        disturbed[i] = own_row || rows.reverse(i).iter().any(|&s| awake_flags[rows.row_of[s as usize] as usize]);
+    }
+    list_marked(disturbed, marked);
+}
+
+/// The marked grains into `marked`, ascending, without a branch on the marks.
+fn list_marked(disturbed: &[bool], marked: &mut Vec<u32>) {
     marked.clear();
-    marked.resize(n, 0);
+    marked.resize(disturbed.len(), 0);
     let mut count = 0;
     for (i, &d) in disturbed.iter().enumerate() {
         marked[count] = i as u32;
@@ -1097,6 +1183,9 @@ fn mark_from_awake(lists: &NeighbourLists, awake: &[u32], disturbed: &mut [bool]
 /// `mark_disturbed` passes over every row when at least one grain in this many is awake.
 pub const DENSE_MARKING: usize = 4;
 
+/// `mark_disturbed` looks only around the sleepers when at most one grain in this many sleeps.
+const FEW_SLEEPERS: usize = 8;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1120,7 +1209,7 @@ mod tests {
     }
 
     /// What one contact pass leaves: its statistics, forces, torques, pair, bed, wall and lid
-    /// histories, slot terms and kept fixed-contact forces.
+    /// histories, the slot terms of its pairs of sleepers and kept fixed-contact forces.
     type Sums = (ContactStats, Vec<DVec3>, Vec<DVec3>, [Vec<DVec3>; 4], Vec<SlotTerm>, Vec<DVec3>);
 
     const RADIUS: f64 = 0.5e-3;
@@ -1184,6 +1273,7 @@ mod tests {
                     let sleepers = (step > 0).then(|| Sleepers {
                         asleep: &self.asleep,
                         disturbed: &self.disturbed,
+                        may_sleep: &self.asleep,
                         fixed_forces: &mut fixed_forces,
                         fixed_torques: &mut fixed_torques,
                         full: step == 1,
@@ -1206,7 +1296,11 @@ mod tests {
                     );
                     let histories =
                         [lists.grains.history.clone(), lists.bed.history.clone(), lists.wall_history.clone(), lists.lid_history.clone()];
-                    sums.push((stats, forces.clone(), torques.clone(), histories, terms.pairs.clone(), fixed_forces.clone()));
+                    // The terms a later pass may keep: those of the pairs of sleepers.
+                    let rows = &lists.grains;
+                    let sleeping_pair = |s: usize| self.asleep[rows.row_of[s] as usize] && self.asleep[rows.index[s] as usize];
+                    let kept = terms.pairs.iter().enumerate().map(|(s, &t)| if sleeping_pair(s) { t } else { SlotTerm::default() });
+                    sums.push((stats, forces.clone(), torques.clone(), histories, kept.collect(), fixed_forces.clone()));
                 }
                 sums
             })
@@ -1220,8 +1314,9 @@ mod tests {
             .or_else(|| a.iter().zip(b).position(|(x, y)| x.to_array().map(f64::to_bits) != y.to_array().map(f64::to_bits)))
     }
 
-    /// Every sum of `a` has the bits of `b`'s, pass by pass; the slot terms from the first pass
-    /// on, where there are sleepers (without, the one-thread pass leaves them unwritten).
+    /// Every sum of `a` has the bits of `b`'s, pass by pass; the slot terms of the pairs of
+    /// sleepers from the first pass on, where there are sleepers (without, the one-thread pass
+    /// leaves them unwritten; with, it writes those alone, `Sleepers::may_sleep`).
     fn assert_same_bits(a: &[Sums], b: &[Sums], what: &str) {
         assert_eq!(a.len(), b.len());
         for (step, (a, b)) in a.iter().zip(b).enumerate() {
@@ -1344,7 +1439,7 @@ mod tests {
     /// Both ways of marking mark the same grains, and list them in the same order, for any
     /// share of grains awake and whichever way the last call took.
     #[test]
-    fn marking_every_row_marks_what_marking_from_the_awake_grains_does() {
+    fn every_way_of_marking_marks_the_same_grains() {
         let (n, radius) = (600, 0.5e-3);
         let periodic = PeriodicBox { lx: 0.02, ly: 0.01, lz: 0.01 };
         let mut rng = SplitMix64::new(7);
@@ -1355,16 +1450,21 @@ mod tests {
         let mut lists = NeighbourLists::new(n, radius, radius, 0.4 * radius, &bed);
         lists.rebuild(&positions, &radii, &periodic, &bed).expect("lists");
         assert!(lists.grains.index.len() > n, "a dense enough packing: {} pairs", lists.grains.index.len());
-        let (mut flags, mut dense, mut sparse) = (Vec::new(), vec![false; n], vec![false; n]);
-        let (mut dense_marked, mut sparse_marked) = (Vec::new(), Vec::new());
+        let (mut flags, mut dense, mut sparse, mut around) = (Vec::new(), vec![false; n], vec![false; n], vec![false; n]);
+        let (mut dense_marked, mut sparse_marked, mut around_marked) = (Vec::new(), Vec::new(), Vec::new());
         // (Under 600 / 16 marks, marking from the awake grains sorts its list; above, it reads
         // the marks in order: 0.005 takes the first way, the others the second.)
-        for share in [0.0, 0.005, 0.02, 0.1, 0.3, 0.02, 0.6, 1.0, 0.005, 0.05] {
+        for share in [0.0, 0.005, 0.02, 0.1, 0.3, 0.02, 0.6, 0.95, 1.0, 0.99, 0.005, 0.05] {
             let awake: Vec<u32> = (0..n as u32).filter(|_| rng.uniform() < share).collect();
             mark_every_row(&lists, &awake, &mut flags, &mut dense, &mut dense_marked);
             mark_from_awake(&lists, &awake, &mut sparse, &mut sparse_marked);
+            mark_around_sleepers(&lists, &awake, &mut flags, &mut around, &mut around_marked);
             assert_eq!(dense, sparse, "share {share}");
             assert_eq!(dense_marked, sparse_marked, "share {share}");
+            assert_eq!(around, sparse, "share {share}");
+            assert_eq!(around_marked, sparse_marked, "share {share}");
+            let sleepers = n - awake.len();
+            assert!(share < 0.9 || (sleepers > 0 || share == 1.0) && sleepers * FEW_SLEEPERS <= n, "share {share}: {sleepers} asleep");
             assert!(share != 0.005 || (0 < sparse_marked.len() && 16 * sparse_marked.len() < n), "{} marked", sparse_marked.len());
             let expected = (0..n).filter(|&i| dense[i]).count();
             assert!(

@@ -24,6 +24,7 @@ pub fn apply_contact_forces(
     let sleepers = quiescence.as_deref_mut().map(|q| Sleepers {
         asleep: &q.asleep,
         disturbed: &q.disturbed,
+        may_sleep: &q.may_sleep,
         fixed_forces: &mut q.fixed_forces,
         fixed_torques: &mut q.fixed_torques,
         full: q.full,

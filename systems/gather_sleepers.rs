@@ -43,14 +43,19 @@ pub fn gather_sleepers(
     let tables = grains.contiguous_iter().expect("grain components are table-stored").count();
     let grain_count = state.asleep.len();
     let follow_on = active.sparse && tables == 1;
+    // `hold_sleepers` adds this step's still step after the contact pass.
+    let near = state.rule.still_steps.saturating_sub(1);
+    let may_sleep = |q: &Quiescent| q.asleep || q.still_steps >= near;
     state.awake.clear();
     if follow_on {
         let (index, quiescent) = grains.contiguous_iter().expect("grain components are table-stored").next().expect("one table");
         for &p in &active.rows {
-            let (slot, asleep) = (index[p as usize].0, quiescent[p as usize].asleep);
+            let (slot, q) = (index[p as usize].0, &quiescent[p as usize]);
+            let asleep = q.asleep;
             // (Saturating: on ranks a stale slot may have counted nowhere; the count is made again.)
             state.count = (state.count + asleep as u64).saturating_sub(state.asleep[slot as usize] as u64);
             state.asleep[slot as usize] = asleep;
+            state.may_sleep[slot as usize] = may_sleep(q);
             if !asleep {
                 state.awake.push(slot);
             }
@@ -60,6 +65,7 @@ pub fn gather_sleepers(
         for (index, quiescent) in grains.contiguous_iter().expect("grain components are table-stored") {
             for (i, q) in index.iter().zip(quiescent) {
                 state.asleep[i.0 as usize] = q.asleep;
+                state.may_sleep[i.0 as usize] = may_sleep(q);
                 count += q.asleep as u64;
             }
         }

@@ -78,6 +78,9 @@ pub struct QuiescenceState {
     pub asleep: Vec<bool>,
     /// Asleep next to an awake grain, by slot (`contact_forces::mark_disturbed`).
     pub disturbed: Vec<bool>,
+    /// Asleep, or still long enough to fall asleep at the end of this step, by slot (gathered
+    /// with `asleep`): only a pair of two such grains can keep its term into the next step.
+    pub may_sleep: Vec<bool>,
     /// The awake slots, ascending (kept allocated).
     pub awake: Vec<u32>,
     /// Scratch of `mark_disturbed`, kept allocated.

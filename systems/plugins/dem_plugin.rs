@@ -85,6 +85,7 @@ impl Plugin for DemPlugin {
                 },
                 asleep: vec![false; n],
                 disturbed: vec![false; n],
+                may_sleep: vec![false; n],
                 awake: Vec::new(),
                 awake_flags: Vec::new(),
                 marked: Vec::new(),
