@@ -1099,12 +1099,7 @@ pub fn mark_disturbed(lists: &NeighbourLists, awake: &[u32], awake_flags: &mut V
 /// `mark_disturbed` by one pass over every row.
 fn mark_every_row(lists: &NeighbourLists, awake: &[u32], awake_flags: &mut Vec<bool>, disturbed: &mut [bool], marked: &mut Vec<u32>) {
     let (rows, n) = (&lists.grains, disturbed.len());
-    awake_flags.clear();
-    awake_flags.resize(n, false);
-    for &a in awake {
-        awake_flags[a as usize] = true;
-    }
-    disturbed.copy_from_slice(awake_flags);
+    flag_awake(awake, awake_flags, disturbed);
     // Without branches on the flags: with some grains in three awake, a branch on them is
     // mispredicted often (this pass was 8 % of a step of reduced case 2).
     for i in 0..n {
@@ -1123,17 +1118,23 @@ fn mark_every_row(lists: &NeighbourLists, awake: &[u32], awake_flags: &mut Vec<b
 /// and a sleeper is if one of its neighbours is awake.
 fn mark_around_sleepers(lists: &NeighbourLists, awake: &[u32], awake_flags: &mut Vec<bool>, disturbed: &mut [bool], marked: &mut Vec<u32>) {
     let (rows, n) = (&lists.grains, disturbed.len());
-    awake_flags.clear();
-    awake_flags.resize(n, false);
-    for &a in awake {
-        awake_flags[a as usize] = true;
-    }
-    disturbed.copy_from_slice(awake_flags);
+    flag_awake(awake, awake_flags, disturbed);
     for i in (0..n).filter(|&i| !awake_flags[i]) {
         let own_row = rows.index[rows.range(i)].iter().any(|&j| awake_flags[j as usize]);
         disturbed[i] = own_row || rows.reverse(i).iter().any(|&s| awake_flags[rows.row_of[s as usize] as usize]);
     }
     list_marked(disturbed, marked);
+}
+
+/// `awake_flags` by grain from the awake list, and every awake grain marked in `disturbed`
+/// (the others cleared).
+fn flag_awake(awake: &[u32], awake_flags: &mut Vec<bool>, disturbed: &mut [bool]) {
+    awake_flags.clear();
+    awake_flags.resize(disturbed.len(), false);
+    for &a in awake {
+        awake_flags[a as usize] = true;
+    }
+    disturbed.copy_from_slice(awake_flags);
 }
 
 /// The marked grains into `marked`, ascending, without a branch on the marks.
