@@ -1083,17 +1083,96 @@ fn touching(d: DVec3, reach: f64) -> Option<(DVec3, f64)> {
 /// (listed in `marked`), then sorts the list (or reads the marks in order, when they are many);
 /// with one grain in `DENSE_MARKING` awake or more, one pass over every row is cheaper, and
 /// lists the marked grains in order; with at most one grain in `FEW_SLEEPERS` asleep, only the
-/// sleepers' rows and reverse slots are looked at. `awake_flags` is scratch,
-/// kept allocated. Every way marks the same grains.
-pub fn mark_disturbed(lists: &NeighbourLists, awake: &[u32], awake_flags: &mut Vec<bool>, disturbed: &mut [bool], marked: &mut Vec<u32>) {
+/// sleepers' rows and reverse slots are looked at. And where a call follows one on the same
+/// lists with as many grains awake, and few of them changed (`Marking`), only the grains beside
+/// those that changed are marked again. Every way marks the same grains.
+pub fn mark_disturbed(lists: &NeighbourLists, awake: &[u32], marking: &mut Marking, disturbed: &mut [bool], marked: &mut Vec<u32>) {
     let n = disturbed.len();
-    if (n - awake.len()) * FEW_SLEEPERS <= n {
-        mark_around_sleepers(lists, awake, awake_flags, disturbed, marked);
-    } else if awake.len() * DENSE_MARKING >= n {
-        mark_every_row(lists, awake, awake_flags, disturbed, marked);
+    let dense = awake.len() * DENSE_MARKING >= n;
+    let key = Some((lists.generation(), n));
+    if dense && marking.key == key && marking.few_changed(awake, n) {
+        mark_the_changed(lists, marking, disturbed, marked);
+    } else if (n - awake.len()) * FEW_SLEEPERS <= n {
+        mark_around_sleepers(lists, awake, &mut marking.awake_flags, disturbed, marked);
+    } else if dense {
+        mark_every_row(lists, awake, &mut marking.awake_flags, disturbed, marked);
     } else {
         mark_from_awake(lists, awake, disturbed, marked);
     }
+    // (Marking from the awake grains leaves the flags as they were: the next call marks anew.)
+    marking.key = key.filter(|_| dense);
+    marking.last_awake.clear();
+    marking.last_awake.extend_from_slice(awake);
+}
+
+/// What `mark_disturbed` keeps from one call to the next, kept allocated.
+#[derive(Clone, Debug, Default)]
+pub struct Marking {
+    /// By grain, awake in the last call's list (when `key` is set).
+    awake_flags: Vec<bool>,
+    /// The last call's awake grains, ascending.
+    last_awake: Vec<u32>,
+    /// The lists' generation and the grain count of the last call, if its flags are current.
+    key: Option<(u64, usize)>,
+    /// The grains awake in one of the two calls and not in the other.
+    changed: Vec<u32>,
+}
+
+impl Marking {
+    /// The grains whose flag `awake` changes from the last call into `changed`; whether they
+    /// are few enough (at most one grain in `FOLLOW_ON`) to mark again around them alone.
+    fn few_changed(&mut self, awake: &[u32], n: usize) -> bool {
+        let (a, b) = (&self.last_awake, awake);
+        self.changed.clear();
+        let (mut i, mut j) = (0, 0);
+        while i < a.len() && j < b.len() {
+            if a[i] == b[j] {
+                (i, j) = (i + 1, j + 1);
+            } else if a[i] < b[j] {
+                self.changed.push(a[i]);
+                i += 1;
+            } else {
+                self.changed.push(b[j]);
+                j += 1;
+            }
+            if self.changed.len() * FOLLOW_ON > n {
+                return false;
+            }
+        }
+        self.changed.extend_from_slice(&a[i..]);
+        self.changed.extend_from_slice(&b[j..]);
+        self.changed.len() * FOLLOW_ON <= n
+    }
+}
+
+/// `mark_disturbed` after a call on the same lists: the flags of `marking.changed` turned, and
+/// the marks of those grains and their neighbours, the only ones that can change, set again.
+fn mark_the_changed(lists: &NeighbourLists, marking: &mut Marking, disturbed: &mut [bool], marked: &mut Vec<u32>) {
+    let rows = &lists.grains;
+    let Marking { awake_flags, changed, .. } = marking;
+    for &c in changed.iter() {
+        awake_flags[c as usize] ^= true;
+    }
+    for &c in changed.iter() {
+        let c = c as usize;
+        disturbed[c] = beside_awake(rows, awake_flags, c);
+        for &j in &rows.index[rows.range(c)] {
+            disturbed[j as usize] = beside_awake(rows, awake_flags, j as usize);
+        }
+        for &s in rows.reverse(c) {
+            let i = rows.row_of[s as usize] as usize;
+            disturbed[i] = beside_awake(rows, awake_flags, i);
+        }
+    }
+    list_marked(disturbed, marked);
+}
+
+/// Whether grain i is awake or has an awake neighbour (in its row or through its reverse slots).
+#[inline(always)]
+fn beside_awake(rows: &Rows, awake_flags: &[bool], i: usize) -> bool {
+    awake_flags[i]
+        || rows.index[rows.range(i)].iter().any(|&j| awake_flags[j as usize])
+        || rows.reverse(i).iter().any(|&s| awake_flags[rows.row_of[s as usize] as usize])
 }
 
 /// `mark_disturbed` by one pass over every row.
@@ -1120,8 +1199,7 @@ fn mark_around_sleepers(lists: &NeighbourLists, awake: &[u32], awake_flags: &mut
     let (rows, n) = (&lists.grains, disturbed.len());
     flag_awake(awake, awake_flags, disturbed);
     for i in (0..n).filter(|&i| !awake_flags[i]) {
-        let own_row = rows.index[rows.range(i)].iter().any(|&j| awake_flags[j as usize]);
-        disturbed[i] = own_row || rows.reverse(i).iter().any(|&s| awake_flags[rows.row_of[s as usize] as usize]);
+        disturbed[i] = beside_awake(rows, awake_flags, i);
     }
     list_marked(disturbed, marked);
 }
@@ -1187,6 +1265,10 @@ pub const DENSE_MARKING: usize = 4;
 /// `mark_disturbed` looks only around the sleepers when at most one grain in this many sleeps.
 const FEW_SLEEPERS: usize = 8;
 
+/// `mark_disturbed` marks again only around the grains that woke or fell asleep since its last
+/// call when they are at most one in this many grains.
+const FOLLOW_ON: usize = 32;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1242,8 +1324,8 @@ mod tests {
             };
             let asleep: Vec<bool> = (0..n).map(asleep).collect();
             let awake: Vec<u32> = (0..n as u32).filter(|&i| !asleep[i as usize]).collect();
-            let (mut flags, mut disturbed, mut marked) = (Vec::new(), vec![false; n], Vec::new());
-            mark_disturbed(&lists, &awake, &mut flags, &mut disturbed, &mut marked);
+            let (mut marking, mut disturbed, mut marked) = (Marking::default(), vec![false; n], Vec::new());
+            mark_disturbed(&lists, &awake, &mut marking, &mut disturbed, &mut marked);
             assert!(marked.len() < n && marked.len() > awake.len(), "{} marked", marked.len());
             Slab { positions, velocities, spins, radii, periodic, bed, lists, kinds, asleep, disturbed, marked }
         }
@@ -1476,5 +1558,48 @@ mod tests {
             std::mem::swap(&mut dense, &mut sparse);
             std::mem::swap(&mut dense_marked, &mut sparse_marked);
         }
+    }
+
+    /// `mark_disturbed` call after call, as grains wake and fall asleep a few at a time, many
+    /// at once, while few are awake, and across a rebuild of the lists: each call marks what a
+    /// pass over every row marks, and most of the calls with few changes follow on.
+    #[test]
+    fn marking_call_after_call_marks_what_marking_anew_does() {
+        let (n, radius) = (600, 0.5e-3);
+        let periodic = PeriodicBox { lx: 0.02, ly: 0.01, lz: 0.01 };
+        let mut rng = SplitMix64::new(13);
+        let mut positions: Vec<DVec3> =
+            (0..n).map(|_| DVec3::new(rng.uniform() * periodic.lx, rng.uniform() * periodic.ly, 12.0 * radius * rng.uniform())).collect();
+        let radii = vec![radius; n];
+        let bed = BedGeometry::default();
+        let mut lists = NeighbourLists::new(n, radius, radius, 0.4 * radius, &bed);
+        lists.rebuild(&positions, &radii, &periodic, &bed).expect("lists");
+        let mut awake_flags: Vec<bool> = (0..n).map(|_| rng.uniform() < 0.6).collect();
+        let (mut marking, mut disturbed, mut marked) = (Marking::default(), vec![false; n], Vec::new());
+        let (mut flags, mut expected, mut expected_marked) = (Vec::new(), vec![false; n], Vec::new());
+        let mut followed = 0;
+        for call in 0..120 {
+            // Turn a few grains (a hundred at call 40; call 60 to 70 with few awake).
+            let turned = if call == 40 { 100 } else { 1 + (rng.uniform() * 8.0) as usize };
+            for _ in 0..turned {
+                let g = (rng.uniform() * n as f64) as usize % n;
+                awake_flags[g] = !awake_flags[g];
+            }
+            let share = if (60..70).contains(&call) { 0.1 } else { 1.0 };
+            let awake: Vec<u32> = (0..n as u32).filter(|&i| awake_flags[i as usize] && (share == 1.0 || i % 10 == 0)).collect();
+            if call == 90 {
+                for x in positions.iter_mut() {
+                    x.x = (x.x + 0.3 * radius).rem_euclid(periodic.lx);
+                }
+                lists.rebuild(&positions, &radii, &periodic, &bed).expect("lists");
+            }
+            let follows = marking.key == Some((lists.generation(), n)) && awake.len() * DENSE_MARKING >= n;
+            mark_disturbed(&lists, &awake, &mut marking, &mut disturbed, &mut marked);
+            followed += (follows && marking.changed.len() * FOLLOW_ON <= n) as usize;
+            mark_every_row(&lists, &awake, &mut flags, &mut expected, &mut expected_marked);
+            assert_eq!(disturbed, expected, "call {call}");
+            assert_eq!(marked, expected_marked, "call {call}");
+        }
+        assert!(followed > 80, "{followed} of 120 calls followed on");
     }
 }

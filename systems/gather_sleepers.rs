@@ -93,7 +93,7 @@ pub fn gather_sleepers(
     state.full = !contact.primed || state.evaluated_build != Some(builds) || state.count == 0;
     state.evaluated_build = Some(builds);
     if !state.full {
-        mark_disturbed(&contact.lists, &state.awake, &mut state.awake_flags, &mut state.disturbed, &mut state.marked);
+        mark_disturbed(&contact.lists, &state.awake, &mut state.marking, &mut state.disturbed, &mut state.marked);
     }
     // A new field changes every grain's fluid forces; a run just built, restored or changed
     // from outside has not evaluated the forces that an idle grain keeps.

@@ -83,8 +83,8 @@ pub struct QuiescenceState {
     pub may_sleep: Vec<bool>,
     /// The awake slots, ascending (kept allocated).
     pub awake: Vec<u32>,
-    /// Scratch of `mark_disturbed`, kept allocated.
-    pub awake_flags: Vec<bool>,
+    /// What `mark_disturbed` keeps from one substep to the next.
+    pub marking: crate::contact_forces::Marking,
     /// The awake slots and those marked in `disturbed`, ascending (kept allocated from substep
     /// to substep): the grains whose contacts are evaluated when not `full`.
     pub marked: Vec<u32>,

@@ -87,7 +87,7 @@ impl Plugin for DemPlugin {
                 disturbed: vec![false; n],
                 may_sleep: vec![false; n],
                 awake: Vec::new(),
-                awake_flags: Vec::new(),
+                marking: Default::default(),
                 marked: Vec::new(),
                 fixed_forces: vec![DVec3::ZERO; n],
                 fixed_torques: vec![DVec3::ZERO; n],
