@@ -287,13 +287,14 @@ fn add_reaction(term: &SlotTerm, rj: f64, (force, torque): &mut (DVec3, DVec3)) 
 /// How a block whose rows are evaluated in order (pass 2 fused into pass 1) gives each grain
 /// the reactions of the pairs where it is the second grain.
 enum Partners<'a> {
-    /// One thread, one block from grain 0: through the reverse index of the grain rows
-    /// (`Rows::reverse`), from the slots.
+    /// One thread, the listed grains of one block from grain 0 (`listed_contacts`): through the
+    /// reverse index of the grain rows (`Rows::reverse`), from the slots.
     Gather { start: &'a [u32], slots: &'a [u32] },
-    /// Every row of the block evaluated in order (`scattered_contacts`): the reaction of a pair
+    /// Every row of the block visited in order (`scattered_contacts`): the reaction of a pair
     /// whose partner is in the block goes into the partner's running sum (`reactions`, by grain
-    /// from `first`) as it is evaluated, and the sum is taken (and zeroed) at the partner's row;
-    /// a partner in a later block has gathered it already (`reactions_from_before`).
+    /// from `first`) as it is evaluated, or as its slot kept it for a pair of sleepers, and the
+    /// sum is taken (and zeroed) at the partner's row, dropped if that row is skipped; a partner
+    /// in a later block has gathered it already (`reactions_from_before`).
     Scatter { reactions: &'a mut [(DVec3, DVec3)], first: usize },
 }
 
