@@ -262,8 +262,11 @@ fn a_coupled_run_records_what_it_achieved() {
         assert_eq!(d.read_scalar::<f64>().unwrap(), value, "{name}");
         assert_eq!(d.attr("units").unwrap().read_scalar::<hdf5::types::VarLenUnicode>().unwrap().as_str(), units, "{name}");
     }
-    // ⟨U⟩ is the scene's bulk velocity; θ at the bed surface is below the wall's.
+    // ⟨U⟩ is the scene's bulk velocity; θ at the bed surface is below the wall's, and held at U
+    // the column does not speed up, so the drive alone gives the same θ.
     assert!((expected.bulk_velocity / 0.05 - 1.0).abs() < 1e-12 && expected.theta_bed < expected.theta_wall, "{expected:?}");
+    assert_eq!(expected.theta_drive, Some(expected.theta_bed));
+    assert!(err.contains(&format!("{:.4} from the drive alone", expected.theta_bed)), "{err}");
 }
 
 /// `bedload bench` times a coupled scene whose initial field is not made yet from a laminar

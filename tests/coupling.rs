@@ -569,6 +569,12 @@ fn theta_under_a_fixed_gradient_counts_the_column_speeding_up() {
     // At the bed surface the same acceleration is taken off the column above the bed.
     let bed = 3e-3 * (0.01 - f.bed_surface) - (3e-3 - f.u_star_wall.powi(2) / 0.01) * 0.01;
     assert!((f.u_star_bed.powi(2) / bed - 1.0).abs() < 1e-9, "{f:?}");
+    // The drive alone, as if U were steady: θ = ρ_f G (h − z_b) / ((ρ_s − ρ_f) g d), above the
+    // bed's θ by what speeds the column up (here about half the drive).
+    let drive = 1000.0 * 3e-3 * (0.01 - f.bed_surface) / (161.0 * 9.81 * 8e-4);
+    let theta_drive = f.theta_drive.expect("the drive's θ");
+    assert!((theta_drive / drive - 1.0).abs() < 1e-9, "{theta_drive} against {drive}");
+    assert!(theta_drive > 1.5 * f.theta_bed, "{f:?}");
 }
 
 /// A run file whose series disagree in length (cut short in an odd way, or written by a

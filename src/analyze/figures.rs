@@ -345,7 +345,7 @@ fn sweep_markdown(r: &SweepReport) -> String {
          statistics are over the samples of the span's snapshots; a grain at rest has w = 0 and counts as w ≥ 0. \
          A coupled run's D0 without an interval is left out (–): its span has too few crossings for a box count.\n\n\
          ![k, beta and r](sweep_gamma.png)\n\n![skewness and P(w>=0)/P(w<0)](sweep_velocities.png)\n\n![D0, activity, crossings](sweep_flux.png)\n\n\
-         | θ (at the bed surface) | span from (s) | record to (s) | stationary | k | β | D0 | skew u (all) | skew u (moving) | P(w≥0)/P(w<0) (moving) | run | file |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         | θ (at the bed surface) | θ of the drive alone | span from (s) | record to (s) | stationary | k | β | D0 | skew u (all) | skew u (moving) | P(w≥0)/P(w<0) (moving) | run | file |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for row in &r.runs {
         let u = row.uncertainty.as_ref();
@@ -362,11 +362,12 @@ fn sweep_markdown(r: &SweepReport) -> String {
         };
         let _ = writeln!(
             md,
-            "| {} | {from} | {end} | {stationary} | {} | {} | {} | {} | {} | {} | {run} | {} |",
+            "| {} | {} | {from} | {end} | {stationary} | {} | {} | {} | {} | {} | {} | {run} | {} |",
             with_interval(
                 Some(row.theta),
                 row.friction.and_then(|f| f.theta_bed_interval).filter(|_| row.friction.is_some_and(|f| f.theta_bed == row.theta))
             ),
+            with_interval(row.friction.and_then(|f| f.theta_drive), None),
             with_interval(row.k, u.and_then(|u| u.gamma_k)),
             with_interval(row.beta, u.and_then(|u| u.gamma_beta)),
             with_interval(shown_d0(row), u.and_then(|u| u.d0)),

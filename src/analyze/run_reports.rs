@@ -191,6 +191,12 @@ pub struct LadenFriction {
     /// Its 95 % block-bootstrap interval (the blocks of the span's other statistics; the
     /// estimate is that of their whole blocks).
     pub theta_bed_interval: Option<Interval>,
+    /// θ (Eq. 6) of the drive alone, u*² = ⟨G⟩ (h − z_b): what θ at the bed surface becomes
+    /// once U stops drifting. Beside `theta_bed` it shows how much of the drive still goes into
+    /// speeding the column up (or comes from its slowing down). (Absent from reports written
+    /// before it.)
+    #[serde(default)]
+    pub theta_drive: Option<f64>,
     /// Re_p* = u* d/ν with `u_star_bed`.
     pub particle_reynolds: f64,
     /// ⟨U⟩, the mean bulk velocity over the span (m/s).
@@ -205,11 +211,12 @@ pub struct LadenFriction {
 
 impl LadenFriction {
     /// (name, value, units) of each number, as `/achieved` stores them.
-    pub fn named(&self) -> [(&'static str, f64, &'static str); 12] {
+    pub fn named(&self) -> [(&'static str, f64, &'static str); 13] {
         [
             ("from", self.from, "s"),
             ("stationary", if self.stationary { 1.0 } else { 0.0 }, "1"),
             ("theta_bed", self.theta_bed, "1"),
+            ("theta_drive", self.theta_drive.unwrap_or(f64::NAN), "1"),
             ("theta_wall", self.theta_wall, "1"),
             ("u_star_bed", self.u_star_bed, "m/s"),
             ("u_star_wall", self.u_star_wall, "m/s"),
@@ -234,7 +241,7 @@ pub fn record_achieved(path: &Path) -> Result<LadenFriction, AnalyzeError> {
     }
     let group = file.create_group("achieved").map_err(fail)?;
     let text = |t: &str| t.parse::<hdf5::types::VarLenUnicode>().expect("ASCII text");
-    let about = "from `from` s to the end (where the run becomes stationary, stationary = 1, else its second half): theta, u* at the bed surface and from the wall's total stress, z_b, Re_p*, <U>, Re, Fr, St (bedload analyze sweep)";
+    let about = "from `from` s to the end (where the run becomes stationary, stationary = 1, else its second half): theta, theta of the drive alone (<G> (h - z_b), as if U were steady), u* at the bed surface and from the wall's total stress, z_b, Re_p*, <U>, Re, Fr, St (bedload analyze sweep)";
     group.new_attr::<hdf5::types::VarLenUnicode>().create("about").and_then(|a| a.write_scalar(&text(about))).map_err(fail)?;
     for (name, value, units) in friction.named() {
         let d = group.new_dataset::<f64>().create(name).map_err(fail)?;
@@ -329,6 +336,7 @@ pub fn laden_friction(path: &Path, block: Option<f64>) -> Result<LadenFriction, 
     });
     Ok(LadenFriction {
         theta_bed_interval,
+        theta_drive: Some(theta((mean_gradient * (h - bed_surface)).max(0.0).sqrt())),
         from,
         stationary,
         u_star_wall,

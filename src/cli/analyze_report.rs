@@ -81,7 +81,7 @@ pub fn analyze(what: Analyze) -> ExitCode {
                     if let Some(f) = row.friction {
                         let _ = writeln!(
                             out,
-                            "         from t = {} s ({}): u* = {:.4e} m/s at the bed surface z_b = {:.4e} m (θ = {:.4}{}, Re_p* = {:.2}); {:.4e} m/s from the wall's total stress (θ = {:.4})",
+                            "         from t = {} s ({}): u* = {:.4e} m/s at the bed surface z_b = {:.4e} m (θ = {:.4}{}, Re_p* = {:.2}); {:.4e} m/s from the wall's total stress (θ = {:.4}){}",
                             f.from,
                             if f.stationary { "stationary" } else { "second half, not stationary" },
                             f.u_star_bed,
@@ -90,7 +90,8 @@ pub fn analyze(what: Analyze) -> ExitCode {
                             f.theta_bed_interval.map(|i| format!(", 95 % [{:.4}, {:.4}]", i.low, i.high)).unwrap_or_default(),
                             f.particle_reynolds,
                             f.u_star_wall,
-                            f.theta_wall
+                            f.theta_wall,
+                            f.theta_drive.map(|t| format!("; θ = {t:.4} from the drive alone, as if U were steady")).unwrap_or_default()
                         );
                     }
                     if let (Some(end), Some(status)) = (row.record_end, &row.status) {

@@ -115,10 +115,10 @@ fn close(mut sim: Simulation, result: Result<(), RunFailure>, done: String, out:
         // short to have them says why and loses nothing.
         match bedload::analyze::record_achieved(out) {
             Ok(f) => eprintln!(
-                "achieved from t = {:.4} s ({}): θ = {:.4} at the bed surface z_b = {:.3e} m (u* = {:.4e} m/s; {:.4} from the wall's total stress), Re_p* = {:.2}, Re = {:.0}, Fr = {:.3}, St = {:.3}",
+                "achieved from t = {:.4} s ({}): θ = {:.4} at the bed surface z_b = {:.3e} m (u* = {:.4e} m/s; {:.4} from the wall's total stress; {:.4} from the drive alone, as if U were steady), Re_p* = {:.2}, Re = {:.0}, Fr = {:.3}, St = {:.3}",
                 f.from,
                 if f.stationary { "stationary from there" } else { "the second half; not stationary" },
-                f.theta_bed, f.bed_surface, f.u_star_bed, f.theta_wall, f.particle_reynolds, f.reynolds, f.froude, f.stokes
+                f.theta_bed, f.bed_surface, f.u_star_bed, f.theta_wall, f.theta_drive.unwrap_or(f64::NAN), f.particle_reynolds, f.reynolds, f.froude, f.stokes
             ),
             Err(e) => eprintln!("note: no achieved θ recorded: {e}"),
         }

@@ -39,9 +39,27 @@ def span(r):
     return f"{f['from']:.2f}–{r['record_end']:.2f}, {kind}"
 
 
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def theta_drive(r, case):
+    """θ of the drive alone, G (h − z_b) (Eq. 6): what θ at the bed surface becomes once U stops
+    drifting. Reports written before `analyze` gave it are computed here from their case's
+    scene (its fixed G, h, densities and d) and their z_b, as `analyze` does."""
+    f = r["friction"]
+    if f.get("theta_drive") is not None:
+        return number(f["theta_drive"])
+    scene = open(os.path.join(HERE, "..", "pressure_drive", f"case{case}.ron")).read()
+    grab = lambda pattern: float(re.search(pattern, scene).group(1))
+    g, h, d = grab(r"PressureGradient\(([0-9.e-]+)\)"), grab(r"lz: ([0-9.e-]+)"), grab(r"diameter: ([0-9.e-]+)")
+    rho_f, rho_s = grab(r"Fluid\(density: ([0-9.e-]+)"), grab(r"Grains\(diameter: [0-9.e-]+, density: ([0-9.e-]+)")
+    return number(rho_f * g * (h - f["bed_surface"]) / ((rho_s - rho_f) * 9.81 * d))
+
+
 rows = [
     ("span (s)", span),
     ("θ at the bed surface", lambda r: value(r["friction"]["theta_bed_interval"])),
+    ("θ of the drive alone, G (h − z_b)", None),
     ("mean activity (grains)", lambda r: value(r["uncertainty"]["mean_activity"])),
     ("Gamma k", lambda r: value(r["uncertainty"]["gamma_k"])),
     ("Gamma β", lambda r: value(r["uncertainty"]["gamma_beta"])),
@@ -51,4 +69,5 @@ rows = [
     ("mean jump length (d)", lambda r: value(r["uncertainty"]["mean_jump_length"])),
 ]
 for name, cell in rows:
-    print(f"| {name} | " + " | ".join(cell(r) for r in runs) + " |")
+    cells = [theta_drive(r, c) if cell is None else cell(r) for r, c in zip(runs, cases)]
+    print(f"| {name} | " + " | ".join(cells) + " |")
