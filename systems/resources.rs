@@ -391,4 +391,6 @@ pub struct StationaryEnd {
     /// The record as the rule reads it: times, activity and crossings per flow step (scratch,
     /// kept so that a judgement allocates nothing once they have grown).
     pub record: [Vec<f64>; 3],
+    /// The flow's series as the rule reads it: times, U and G per series row (scratch, likewise).
+    pub flow_record: [Vec<f64>; 3],
 }

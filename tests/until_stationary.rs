@@ -2,8 +2,8 @@
 //! coupled run ends at the first judgement whose stationary span is long enough, agrees with
 //! `analyze`'s reading of the file it leaves, and ends at the same step when resumed.
 
-use bedload::analysis::stationarity::{stationarity, StationarityRule};
-use bedload::systems::resources::{ControlPlane, TransportStatistics};
+use bedload::analysis::stationarity::{stationarity, FlowSeries, StationarityRule};
+use bedload::systems::resources::{ControlPlane, FlowRecord, TransportStatistics};
 use bedload::systems::simulation::Simulation;
 use std::path::Path;
 
@@ -24,6 +24,24 @@ fn record(sim: &Simulation, end: f64) -> [Vec<f64>; 3] {
         activity[..n].iter().map(|a| a.1 as f64).collect(),
         counts[..n].iter().map(|c| c.1 as f64).collect(),
     ]
+}
+
+/// The flow's series rows so far: time, U and G.
+fn flow_rows(sim: &Simulation) -> [Vec<f64>; 3] {
+    let rows = &sim.world.resource::<FlowRecord>().rows;
+    [
+        rows.iter().map(|r| r.time).collect(),
+        rows.iter().map(|r| r.bulk_velocity).collect(),
+        rows.iter().map(|r| r.pressure_gradient).collect(),
+    ]
+}
+
+/// The rule on the record to `end` and the flow's rows (those after `end` are not read).
+fn judged(sim: &Simulation, end: f64) -> Option<f64> {
+    let [t, a, c] = record(sim, end);
+    let [time, bulk_velocity, pressure_gradient] = flow_rows(sim);
+    let flow = FlowSeries { time: &time, bulk_velocity: &bulk_velocity, pressure_gradient: &pressure_gradient };
+    stationarity(&t, &a, &c, Some(&flow), &StationarityRule::default()).stationary_from
 }
 
 #[test]
@@ -47,14 +65,12 @@ fn a_run_ends_at_its_first_long_enough_stationary_judgement_and_resumes_to_the_s
     let times = &record(&straight, judged_at)[0];
     let before = times[times.len() - 2];
     assert!(judged_at.floor() > before.floor(), "{before} → {judged_at}");
-    // The span is long enough now, and was not at the judgement a second before.
-    let rule = StationarityRule::default();
-    let [t, a, c] = record(&straight, judged_at);
-    assert_eq!(stationarity(&t, &a, &c, &rule).stationary_from, Some(from));
+    // The span is long enough now, and was not at the judgement a second before. Held at U,
+    // the column's momentum does not change, so the flow balances every span.
+    assert_eq!(judged(&straight, judged_at), Some(from));
     assert!(judged_at - from >= 4.0 && from >= 0.5, "stationary from {from} s");
     let earlier = times.iter().copied().find(|&s| s >= judged_at.floor() - 1.0).unwrap();
-    let [t, a, c] = record(&straight, earlier);
-    assert!(stationarity(&t, &a, &c, &rule).stationary_from.is_none_or(|f| earlier - f < 4.0), "{earlier}");
+    assert!(judged(&straight, earlier).is_none_or(|f| earlier - f < 4.0), "{earlier}");
 
     // The file says so, and `analyze` reads the same end of the transient from it.
     let file = hdf5::File::open(&out).unwrap();

@@ -6,7 +6,12 @@
 //! 2. the window means show no monotone trend (they neither rise nor fall throughout);
 //! 3. the cumulative crossings grow linearly within their Poisson spread: each window's count
 //!    n_k lies within 2√E of E = N/windows (N the span's crossings; with N = 0 nothing crosses,
-//!    which the report says).
+//!    which the report says);
+//! 4. the flow is balanced: the column's momentum, h dU/dt = G h − τ_w/ρ_f, changes over the span
+//!    by at most `flow_tolerance` of its drive, |ΔU/T| ≤ 5 % of ⟨G⟩ (from the flow's series,
+//!    where the record has one). Under a fixed gradient the stress on the bed is the drive's only
+//!    once U stops drifting: without this, a steady activity under a column still speeding up
+//!    passes at a θ that is not the drive's (reduced case 1, 17 % under it over 9.5–31 s).
 //!
 //! The transient ends at the earliest start t0, on a grid of `step` from the first sample, whose
 //! span meets the rule; the statistics are then those of [t0, t_end]. A run that never meets it
@@ -27,12 +32,44 @@ pub struct StationarityRule {
     pub tolerance: f64,
     /// Spacing of the candidate starts (s).
     pub step: f64,
+    /// Largest share of the drive ⟨G⟩ that the column's change of momentum ΔU/T may take over
+    /// the span.
+    pub flow_tolerance: f64,
 }
 
 impl Default for StationarityRule {
-    /// Four windows of at least 1 s, ±15 %, starts every 0.5 s (the issue's example rule).
+    /// Four windows of at least 1 s, ±15 %, starts every 0.5 s (the issue's example rule), and
+    /// the flow balanced to 5 % (issue 14's tolerance on θ).
     fn default() -> Self {
-        StationarityRule { windows: 4, min_window: 1.0, tolerance: 0.15, step: 0.5 }
+        StationarityRule { windows: 4, min_window: 1.0, tolerance: 0.15, step: 0.5, flow_tolerance: 0.05 }
+    }
+}
+
+/// The flow's series as the rule reads it, row for row in ascending time (`flow/series`, or
+/// the run's own record): the bulk velocity U and the driving gradient G.
+#[derive(Clone, Copy, Debug)]
+pub struct FlowSeries<'a> {
+    /// Times of the rows (s).
+    pub time: &'a [f64],
+    /// U (m/s).
+    pub bulk_velocity: &'a [f64],
+    /// G (m/s²).
+    pub pressure_gradient: &'a [f64],
+}
+
+impl FlowSeries<'_> {
+    /// |ΔU/T| / ⟨G⟩ over the rows in [start, end], U's change from the first to the last: the
+    /// share of the column's drive ⟨G⟩ h that went into changing its momentum h ΔU/T (as
+    /// `analyze` takes it off the bed's stress). None with fewer than two rows there.
+    pub fn momentum_share(&self, start: f64, end: f64) -> Option<f64> {
+        let first = self.time.partition_point(|&t| t < start);
+        let last = self.time.partition_point(|&t| t <= end).checked_sub(1)?;
+        if last <= first {
+            return None;
+        }
+        let acceleration = (self.bulk_velocity[last] - self.bulk_velocity[first]) / (self.time[last] - self.time[first]);
+        let mean_gradient = self.pressure_gradient[first..=last].iter().sum::<f64>() / (last + 1 - first) as f64;
+        Some((acceleration / mean_gradient).abs())
     }
 }
 
@@ -66,12 +103,16 @@ pub struct SpanTest {
     pub activity_steady: bool,
     /// Rule 3 holds.
     pub crossings_linear: bool,
+    /// |ΔU/T| / ⟨G⟩ over the span (`FlowSeries::momentum_share`); none without a flow series.
+    pub momentum_share: Option<f64>,
+    /// Rule 4 holds (a record without a flow series has none to judge).
+    pub flow_balanced: bool,
 }
 
 impl SpanTest {
-    /// All three rules hold.
+    /// All four rules hold.
     pub fn passes(&self) -> bool {
-        self.activity_steady && !self.monotone && self.crossings_linear
+        self.activity_steady && !self.monotone && self.crossings_linear && self.flow_balanced
     }
 }
 
@@ -97,8 +138,15 @@ impl Stationarity {
 }
 
 /// Test the span of samples with `time ≥ start` (`time` ascending, one `activity` and one
-/// `crossings` value per sample).
-pub fn test_span(time: &[f64], activity: &[f64], crossings: &[f64], start: f64, rule: &StationarityRule) -> SpanTest {
+/// `crossings` value per sample), and the `flow` rows in it.
+pub fn test_span(
+    time: &[f64],
+    activity: &[f64],
+    crossings: &[f64],
+    flow: Option<&FlowSeries>,
+    start: f64,
+    rule: &StationarityRule,
+) -> SpanTest {
     let end = time.last().copied().unwrap_or(start);
     let length = (end - start) / rule.windows as f64;
     let first = time.partition_point(|&t| t < start);
@@ -132,6 +180,7 @@ pub fn test_span(time: &[f64], activity: &[f64], crossings: &[f64], start: f64, 
     } else {
         0.0
     };
+    let momentum_share = flow.and_then(|f| f.momentum_share(start, end));
     SpanTest {
         windows,
         mean_activity,
@@ -140,11 +189,14 @@ pub fn test_span(time: &[f64], activity: &[f64], crossings: &[f64], start: f64, 
         largest_crossing_departure,
         activity_steady: mean_activity > 0.0 && largest_departure <= rule.tolerance,
         crossings_linear: largest_crossing_departure <= 2.0,
+        momentum_share,
+        // (NaN, a drive of zero, is not balanced.)
+        flow_balanced: flow.is_none() || momentum_share.is_some_and(|m| m <= rule.flow_tolerance),
     }
 }
 
 /// The rule applied to a run's series: the earliest start on the grid whose span passes.
-pub fn stationarity(time: &[f64], activity: &[f64], crossings: &[f64], rule: &StationarityRule) -> Stationarity {
+pub fn stationarity(time: &[f64], activity: &[f64], crossings: &[f64], flow: Option<&FlowSeries>, rule: &StationarityRule) -> Stationarity {
     let (Some(&t_first), Some(&t_end)) = (time.first(), time.last()) else {
         return Stationarity { rule: *rule, stationary_from: None, span: None };
     };
@@ -155,7 +207,7 @@ pub fn stationarity(time: &[f64], activity: &[f64], crossings: &[f64], rule: &St
     let starts = (0..).map(|k| t_first + k as f64 * rule.step).take_while(|&s| s < latest).chain([latest]);
     let mut closest: Option<SpanTest> = None;
     for start in starts {
-        let span = test_span(time, activity, crossings, start, rule);
+        let span = test_span(time, activity, crossings, flow, start, rule);
         if span.passes() {
             return Stationarity { rule: *rule, stationary_from: Some(start), span: Some(span) };
         }
@@ -183,7 +235,14 @@ pub struct Verdict {
 /// The verdicts on the record cut every `every` seconds, from the first end at which the rule
 /// can be tested to the record's own end (included): whether the verdict holds as the record
 /// grows, or turns with each burst.
-pub fn verdicts(time: &[f64], activity: &[f64], crossings: &[f64], rule: &StationarityRule, every: f64) -> Vec<Verdict> {
+pub fn verdicts(
+    time: &[f64],
+    activity: &[f64],
+    crossings: &[f64],
+    flow: Option<&FlowSeries>,
+    rule: &StationarityRule,
+    every: f64,
+) -> Vec<Verdict> {
     let (Some(&t_first), Some(&t_end)) = (time.first(), time.last()) else {
         return Vec::new();
     };
@@ -191,7 +250,8 @@ pub fn verdicts(time: &[f64], activity: &[f64], crossings: &[f64], rule: &Statio
     let ends = (0..).map(|k| shortest + k as f64 * every).take_while(|&e| e < t_end).chain([t_end]);
     ends.filter_map(|end| {
         let n = time.partition_point(|&t| t <= end);
-        let found = stationarity(&time[..n], &activity[..n], &crossings[..n], rule);
+        // (The flow's rows after `end` are not read: a span ends at its record's end.)
+        let found = stationarity(&time[..n], &activity[..n], &crossings[..n], flow, rule);
         let span = found.span?;
         Some(Verdict {
             end,
@@ -247,7 +307,7 @@ mod tests {
         // after about t = 4–5 s, so the first passing start lies there, not at 0.
         let (time, activity, crossings) = run(12.0, 40.0, 8.0, 1.0, 20.0);
         let rule = StationarityRule::default();
-        let found = stationarity(&time, &activity, &crossings, &rule);
+        let found = stationarity(&time, &activity, &crossings, None, &rule);
         let start = found.stationary_from.expect("stationary after the decay");
         assert!((2.0..=5.5).contains(&start), "stationary from {start} s");
         assert_eq!(found.statistics_from(&time), start);
@@ -255,7 +315,7 @@ mod tests {
         assert!(span.passes() && span.windows.len() == 4 && span.windows[0].end - span.windows[0].start >= 1.0);
         assert!((span.mean_activity - 8.0).abs() < 0.3, "{}", span.mean_activity);
         // From the start the first window holds the decay, far outside ±15 %.
-        let early = test_span(&time, &activity, &crossings, 0.0, &rule);
+        let early = test_span(&time, &activity, &crossings, None, 0.0, &rule);
         assert!(!early.activity_steady && early.largest_departure > 0.5, "{early:?}");
     }
 
@@ -263,7 +323,7 @@ mod tests {
     fn a_run_that_never_settles_is_reported_where_it_comes_closest() {
         // Activity still decaying at the end (τ = 20 s over 8 s): no start passes.
         let (time, activity, crossings) = run(8.0, 40.0, 0.0, 20.0, 5.0);
-        let found = stationarity(&time, &activity, &crossings, &StationarityRule::default());
+        let found = stationarity(&time, &activity, &crossings, None, &StationarityRule::default());
         assert_eq!(found.stationary_from, None);
         // Its statistics come from its second half: the 4,001st of 8,000 samples, at 4.001 s.
         assert_eq!(found.statistics_from(&time), time[4000]);
@@ -274,7 +334,7 @@ mod tests {
         assert!(span.monotone, "a steady decay falls through every window");
         // Too short for four windows of 1 s: nothing to test.
         let (t, a, c) = run(3.5, 8.0, 8.0, 1.0, 5.0);
-        assert_eq!(stationarity(&t, &a, &c, &StationarityRule::default()).span, None);
+        assert_eq!(stationarity(&t, &a, &c, None, &StationarityRule::default()).span, None);
     }
 
     #[test]
@@ -283,13 +343,13 @@ mod tests {
         // from some end on the rule holds, and at the full record it is the verdict above.
         let (time, activity, crossings) = run(12.0, 40.0, 8.0, 1.0, 20.0);
         let rule = StationarityRule::default();
-        let history = verdicts(&time, &activity, &crossings, &rule, 1.0);
+        let history = verdicts(&time, &activity, &crossings, None, &rule, 1.0);
         let ends: Vec<f64> = history.iter().map(|v| v.end).collect();
         assert_eq!(ends.len(), 9, "{ends:?}");
         assert!((ends[0] - 4.001).abs() < 1e-9 && ends[8] == 12.0, "{ends:?}");
         assert_eq!(history[0].stationary_from, None, "at 4 s the decay is in every span");
         let last = history.last().unwrap();
-        let whole = stationarity(&time, &activity, &crossings, &rule);
+        let whole = stationarity(&time, &activity, &crossings, None, &rule);
         assert_eq!((last.stationary_from, last.largest_departure), (whole.stationary_from, whole.span.unwrap().largest_departure));
         assert!(history.iter().any(|v| v.stationary_from.is_none()) && last.stationary_from.is_some());
     }
@@ -304,13 +364,45 @@ mod tests {
                 *c = 0.0;
             }
         }
-        let span = test_span(&time, &activity, &crossings, 0.0, &StationarityRule::default());
+        let span = test_span(&time, &activity, &crossings, None, 0.0, &StationarityRule::default());
         assert!(span.activity_steady && !span.crossings_linear, "{span:?}");
         assert!(span.largest_crossing_departure > 4.0, "{}", span.largest_crossing_departure);
         // A bed at rest has no transport to be stationary.
         let zeros = vec![0.0; time.len()];
-        let still = test_span(&time, &zeros, &zeros, 0.0, &StationarityRule::default());
+        let still = test_span(&time, &zeros, &zeros, None, 0.0, &StationarityRule::default());
         assert!(!still.passes() && still.largest_departure.is_infinite(), "{}", still.largest_departure);
+    }
+
+    /// Rule 4 on a steady activity and a fixed drive G: a column whose U rises at 10 % of G
+    /// throughout fails it and one at 2 % passes, the share being a/G; where U rises at 20 %
+    /// of G over the first 4 s of 12 only, a span from s has the share 0.2 (4 − s)/(12 − s),
+    /// within 5 % from s = 4/3 s on, so the transient ends at the first start after that.
+    #[test]
+    fn a_column_still_speeding_up_is_not_stationary() {
+        let (time, activity, crossings) = run(12.0, 8.0, 8.0, 1.0, 20.0);
+        let rule = StationarityRule::default();
+        let g = 2e-3;
+        let rows: Vec<f64> = (0..=1200).map(|k| k as f64 / 100.0).collect();
+        let gradient = vec![g; rows.len()];
+        let rising = |share: f64, until: f64| -> Vec<f64> { rows.iter().map(|&t| 0.11 + share * g * t.min(until)).collect() };
+        let steady = test_span(&time, &activity, &crossings, None, 0.0, &rule);
+        assert!(steady.passes() && steady.momentum_share.is_none(), "{steady:?}");
+        for (share, balanced) in [(0.10, false), (0.02, true)] {
+            let u = rising(share, 12.0);
+            let flow = FlowSeries { time: &rows, bulk_velocity: &u, pressure_gradient: &gradient };
+            let span = test_span(&time, &activity, &crossings, Some(&flow), 0.0, &rule);
+            let m = span.momentum_share.expect("a share");
+            assert!((m / share - 1.0).abs() < 1e-9, "{m} against {share}");
+            assert_eq!((span.flow_balanced, span.passes()), (balanced, balanced), "{span:?}");
+        }
+        let u = rising(0.20, 4.0);
+        let flow = FlowSeries { time: &rows, bulk_velocity: &u, pressure_gradient: &gradient };
+        let without = stationarity(&time, &activity, &crossings, None, &rule).stationary_from.expect("steady activity");
+        let with = stationarity(&time, &activity, &crossings, Some(&flow), &rule).stationary_from.expect("balanced from 4/3 s");
+        assert!(without < 4.0 / 3.0 && (4.0 / 3.0..4.0 / 3.0 + rule.step).contains(&with), "{without} s, then {with} s");
+        // The verdicts read the flow too: at the full record's end, the same start.
+        let history = verdicts(&time, &activity, &crossings, Some(&flow), &rule, 1.0);
+        assert_eq!(history.last().and_then(|v| v.stationary_from), Some(with));
     }
 
     /// On an AR(1) activity of mean 5, σ 2 and φ = 0.9 (τ = 9.5 samples of 1 ms), the window

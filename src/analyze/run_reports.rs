@@ -7,7 +7,7 @@ use super::reports::*;
 use super::uncertainty::*;
 use crate::analysis::bootstrap::{null_as_nan, nulls_as_nan, percentile_interval, BlockPlan, Interval, BLOCK_TAUS};
 use crate::analysis::flux::Partition;
-use crate::analysis::stationarity::{stationarity, verdicts, window_needed, Stationarity, StationarityRule, Verdict};
+use crate::analysis::stationarity::{stationarity, verdicts, window_needed, FlowSeries, Stationarity, StationarityRule, Verdict};
 use crate::analysis::stats::Histogram;
 use crate::analysis::trajectories::Trajectories;
 use crate::plots::render;
@@ -721,6 +721,20 @@ fn recorded_series(file: &hdf5::File, path: &Path) -> Result<RecordedSeries, Ana
     Ok((stats, time, activity, crossings))
 }
 
+/// The flow's series as the stationarity rule reads it (`flow/series`: time, U and G), if the
+/// file has one.
+fn recorded_flow(file: &hdf5::File, path: &Path) -> Result<Option<[Vec<f64>; 3]>, AnalyzeError> {
+    if !file.group("flow").is_ok_and(|g| g.link_exists("series")) {
+        return Ok(None);
+    }
+    series_columns(file, path, "flow/series", ["time", "bulk_velocity", "pressure_gradient"]).map(Some)
+}
+
+/// `recorded_flow`'s columns as the rule's `FlowSeries`.
+fn flow_series(columns: &Option<[Vec<f64>; 3]>) -> Option<FlowSeries<'_>> {
+    columns.as_ref().map(|[time, bulk_velocity, pressure_gradient]| FlowSeries { time, bulk_velocity, pressure_gradient })
+}
+
 /// Columns of one series group, row for row: an error, not a panic, where a file holds them
 /// with different lengths.
 fn series_columns<const N: usize>(file: &hdf5::File, path: &Path, group: &str, names: [&str; N]) -> Result<[Vec<f64>; N], AnalyzeError> {
@@ -757,7 +771,8 @@ fn same_rows<const N: usize>(path: &Path, series: [(&str, usize); N]) -> Result<
 pub fn statistics_span(path: &Path, block: Option<f64>) -> Result<(f64, bool, Option<BlockPlan>), AnalyzeError> {
     let file = hdf5::File::open(path).map_err(|e| error(path, None, e.to_string()))?;
     let (_, time, activity, crossings) = recorded_series(&file, path)?;
-    let found = stationarity(&time, &activity, &crossings, &StationarityRule::default());
+    let flow = recorded_flow(&file, path)?;
+    let found = stationarity(&time, &activity, &crossings, flow_series(&flow).as_ref(), &StationarityRule::default());
     let from = found.statistics_from(&time);
     Ok((from, found.stationary_from.is_some(), BlockPlan::new(&time, &activity, from, block)))
 }
@@ -869,8 +884,10 @@ pub fn online(path: &Path, plots: Option<&Path>, from: SeriesFrom, block: Option
     let file = hdf5::File::open(path).map_err(fail)?;
     let (stats, time, activity, crossings) = recorded_series(&file, path)?;
     let critical_velocity: f64 = stats.attr("critical_velocity").and_then(|a| a.read_scalar()).map_err(fail)?;
-    let stationarity = stationarity(&time, &activity, &crossings, &StationarityRule::default());
-    let history = verdicts(&time, &activity, &crossings, &StationarityRule::default(), VERDICT_EVERY);
+    let flow = recorded_flow(&file, path)?;
+    let flow = flow_series(&flow);
+    let stationarity = stationarity(&time, &activity, &crossings, flow.as_ref(), &StationarityRule::default());
+    let history = verdicts(&time, &activity, &crossings, flow.as_ref(), &StationarityRule::default(), VERDICT_EVERY);
     let series_from = match from {
         SeriesFrom::Start => first_time(&time),
         SeriesFrom::Time(t) => t,
@@ -1099,10 +1116,11 @@ fn uncertainty_text(u: &SpanUncertainty) -> String {
 fn stationarity_text(found: &Stationarity) -> String {
     let rule = &found.rule;
     let mut s = format!(
-        "stationarity ({} windows of ≥ {} s, mean activity within ±{:.0} %, no monotone trend, crossings within 2√E): ",
+        "stationarity ({} windows of ≥ {} s, mean activity within ±{:.0} %, no monotone trend, crossings within 2√E, the column's momentum changing by at most {:.0} % of its drive): ",
         rule.windows,
         rule.min_window,
-        100.0 * rule.tolerance
+        100.0 * rule.tolerance,
+        100.0 * rule.flow_tolerance
     );
     let Some(span) = &found.span else {
         return s + "the run is too short to test\n";
@@ -1121,11 +1139,14 @@ fn stationarity_text(found: &Stationarity) -> String {
     }
     let _ = writeln!(
         s,
-        "  mean activity {:.3}, largest departure {:.0} %{}, largest crossing departure {:.2} √E",
+        "  mean activity {:.3}, largest departure {:.0} %{}, largest crossing departure {:.2} √E{}",
         span.mean_activity,
         100.0 * span.largest_departure,
         if span.monotone { ", monotone" } else { "" },
-        span.largest_crossing_departure
+        span.largest_crossing_departure,
+        span.momentum_share
+            .map(|m| format!(", the column's momentum changing by {:.1} % of its drive (|ΔU/T| / ⟨G⟩)", 100.0 * m))
+            .unwrap_or_default()
     );
     for w in &span.windows {
         let _ = writeln!(s, "  [{:8.3}, {:8.3}] s: mean activity {:8.3}, {} crossings", w.start, w.end, w.mean_activity, w.crossings);

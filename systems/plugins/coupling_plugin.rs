@@ -102,7 +102,13 @@ impl Plugin for CouplingPlugin {
         });
         let until_stationary = scene.time.until_stationary;
         if let Some(until) = until_stationary {
-            world.insert_resource(StationaryEnd { until, reached: None, last: None, record: Default::default() });
+            world.insert_resource(StationaryEnd {
+                until,
+                reached: None,
+                last: None,
+                record: Default::default(),
+                flow_record: Default::default(),
+            });
         }
         let has_trajectories = trajectories.is_some();
         if let Some(t) = trajectories {
@@ -144,7 +150,13 @@ impl Plugin for CouplingPlugin {
                 s.add_systems(record_trajectories.in_set(Phase::Measure).after(count_crossings));
             }
             if until_stationary.is_some() {
-                s.add_systems(judge_stationarity.in_set(Phase::Measure).after(online_statistics));
+                // After the flow's series row of this step, which it reads.
+                s.add_systems(
+                    judge_stationarity
+                        .in_set(Phase::Measure)
+                        .after(online_statistics)
+                        .after(crate::systems::flow_statistics::flow_statistics),
+                );
             }
         });
 
