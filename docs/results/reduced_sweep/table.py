@@ -42,32 +42,45 @@ def span(r):
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
+def scene_numbers(case):
+    """The case's fixed G (m/s²), h and d (m), ρ_f and ρ_s (kg/m³), from its scene."""
+    scene = open(os.path.join(HERE, "..", "pressure_drive", f"case{case}.ron")).read()
+    grab = lambda pattern: float(re.search(pattern, scene).group(1))
+    return (grab(r"PressureGradient\(([0-9.e-]+)\)"), grab(r"lz: ([0-9.e-]+)"), grab(r"diameter: ([0-9.e-]+)"),
+            grab(r"Fluid\(density: ([0-9.e-]+)"), grab(r"Grains\(diameter: [0-9.e-]+, density: ([0-9.e-]+)"))
+
+
 def theta_drive(r, case):
     """θ of the drive alone, G (h − z_b) (Eq. 6): what θ at the bed surface becomes once U stops
     drifting. Reports written before `analyze` gave it are computed here from their case's
-    scene (its fixed G, h, densities and d) and their z_b, as `analyze` does."""
+    scene and their z_b, as `analyze` does."""
     f = r["friction"]
     if f.get("theta_drive") is not None:
         return number(f["theta_drive"])
-    scene = open(os.path.join(HERE, "..", "pressure_drive", f"case{case}.ron")).read()
-    grab = lambda pattern: float(re.search(pattern, scene).group(1))
-    g, h, d = grab(r"PressureGradient\(([0-9.e-]+)\)"), grab(r"lz: ([0-9.e-]+)"), grab(r"diameter: ([0-9.e-]+)")
-    rho_f, rho_s = grab(r"Fluid\(density: ([0-9.e-]+)"), grab(r"Grains\(diameter: [0-9.e-]+, density: ([0-9.e-]+)")
+    g, h, d, rho_f, rho_s = scene_numbers(case)
     return number(rho_f * g * (h - f["bed_surface"]) / ((rho_s - rho_f) * 9.81 * d))
 
 
+def momentum_share(r, case):
+    """The stationarity rule's condition 4 over the span, |ΔU/T| / G, from the span's u* at the
+    bed surface: u*² = G (h − z_b) − h ΔU/T under the case's fixed G."""
+    f = r["friction"]
+    g, h, *_ = scene_numbers(case)
+    return f"{100 * abs(g * (h - f['bed_surface']) - f['u_star_bed'] ** 2) / (h * g):.1f} %"
+
+
 rows = [
-    ("span (s)", span),
-    ("θ at the bed surface", lambda r: value(r["friction"]["theta_bed_interval"])),
-    ("θ of the drive alone, G (h − z_b)", None),
-    ("mean activity (grains)", lambda r: value(r["uncertainty"]["mean_activity"])),
-    ("Gamma k", lambda r: value(r["uncertainty"]["gamma_k"])),
-    ("Gamma β", lambda r: value(r["uncertainty"]["gamma_beta"])),
-    ("negative-binomial r", lambda r: value(r["uncertainty"]["negative_binomial_r"])),
-    ("crossings per second", lambda r: value(r["uncertainty"]["crossing_rate"])),
-    ("D0", lambda r: value(r["uncertainty"]["d0"])),
-    ("mean jump length (d)", lambda r: value(r["uncertainty"]["mean_jump_length"])),
+    ("span (s)", lambda r, c: span(r)),
+    ("θ at the bed surface", lambda r, c: value(r["friction"]["theta_bed_interval"])),
+    ("θ of the drive alone, G (h − z_b)", theta_drive),
+    ("the column's change of momentum over the span, \\|ΔU/T\\| / G (rule: ≤ 5 %)", momentum_share),
+    ("mean activity (grains)", lambda r, c: value(r["uncertainty"]["mean_activity"])),
+    ("Gamma k", lambda r, c: value(r["uncertainty"]["gamma_k"])),
+    ("Gamma β", lambda r, c: value(r["uncertainty"]["gamma_beta"])),
+    ("negative-binomial r", lambda r, c: value(r["uncertainty"]["negative_binomial_r"])),
+    ("crossings per second", lambda r, c: value(r["uncertainty"]["crossing_rate"])),
+    ("D0", lambda r, c: value(r["uncertainty"]["d0"])),
+    ("mean jump length (d)", lambda r, c: value(r["uncertainty"]["mean_jump_length"])),
 ]
 for name, cell in rows:
-    cells = [theta_drive(r, c) if cell is None else cell(r) for r, c in zip(runs, cases)]
-    print(f"| {name} | " + " | ".join(cells) + " |")
+    print(f"| {name} | " + " | ".join(cell(r, c) for r, c in zip(runs, cases)) + " |")
