@@ -541,7 +541,7 @@ mod tests {
             SweepReport { runs: vec![row(1.0, true, false), row(0.67, true, true)], theta_k_equals_1: vec![], theta_r_equals_1: vec![] };
         let markdown = sweep_markdown(&report);
         let table: Vec<&str> = markdown.lines().filter(|l| l.ends_with("| runs/a.h5 |")).collect();
-        let d0_column = |line: &str| line.split(" | ").nth(6).map(str::to_string);
+        let d0_column = |line: &str| line.split(" | ").nth(7).map(str::to_string);
         assert_eq!(d0_column(table[0]).as_deref(), Some("–"), "{}", table[0]);
         assert_eq!(d0_column(table[1]).as_deref(), Some("0.6700 [0.5700, 0.7700]"), "{}", table[1]);
     }
