@@ -58,18 +58,26 @@ pub struct FlowSeries<'a> {
 }
 
 impl FlowSeries<'_> {
-    /// |ΔU/T| / ⟨G⟩ over the rows in [start, end], U's change from the first to the last: the
-    /// share of the column's drive ⟨G⟩ h that went into changing its momentum h ΔU/T (as
-    /// `analyze` takes it off the bed's stress). None with fewer than two rows there.
-    pub fn momentum_share(&self, start: f64, end: f64) -> Option<f64> {
+    /// The first and last rows in [start, end], if they are two.
+    fn rows_within(&self, start: f64, end: f64) -> Option<(usize, usize)> {
         let first = self.time.partition_point(|&t| t < start);
         let last = self.time.partition_point(|&t| t <= end).checked_sub(1)?;
-        if last <= first {
-            return None;
-        }
-        let acceleration = (self.bulk_velocity[last] - self.bulk_velocity[first]) / (self.time[last] - self.time[first]);
+        (last > first).then_some((first, last))
+    }
+
+    /// ΔU/T over the rows in [start, end], U's change from the first to the last (m/s²): what
+    /// `analyze` takes off the bed's stress. None with fewer than two rows there.
+    pub fn acceleration(&self, start: f64, end: f64) -> Option<f64> {
+        let (first, last) = self.rows_within(start, end)?;
+        Some((self.bulk_velocity[last] - self.bulk_velocity[first]) / (self.time[last] - self.time[first]))
+    }
+
+    /// |ΔU/T| / ⟨G⟩ over the rows in [start, end]: the share of the column's drive ⟨G⟩ h that
+    /// went into changing its momentum h ΔU/T. None with fewer than two rows there.
+    pub fn momentum_share(&self, start: f64, end: f64) -> Option<f64> {
+        let (first, last) = self.rows_within(start, end)?;
         let mean_gradient = self.pressure_gradient[first..=last].iter().sum::<f64>() / (last + 1 - first) as f64;
-        Some((acceleration / mean_gradient).abs())
+        Some((self.acceleration(start, end)? / mean_gradient).abs())
     }
 }
 

@@ -273,7 +273,6 @@ pub fn laden_friction(path: &Path, block: Option<f64>) -> Result<LadenFriction, 
     if later.is_empty() {
         return Err(error(path, None, format!("no flow series from t = {from} s to take u* from: give --theta")));
     }
-    let last = gradient.len() - 1;
     let mean_gradient = later.iter().sum::<f64>() / later.len() as f64;
     let radius = 0.5 * grains.diameter;
     let area = scene.domain.lx * scene.domain.ly;
@@ -302,9 +301,9 @@ pub fn laden_friction(path: &Path, block: Option<f64>) -> Result<LadenFriction, 
     // The column's momentum over the span: h dU/dt = G h − τ/ρ_f, so a flow still speeding up
     // under a fixed gradient puts less than ⟨G⟩ h on the wall; held at U, it has ΔU = 0 (not
     // its round-off). The change of U is taken as all above the bed, where the flow is.
-    let span = times[last] - times[first];
     let held = scene.flow.as_ref().is_some_and(|f| matches!(f.forcing, crate::scene::FlowForcing::BulkVelocity(_)));
-    let acceleration = if held || span <= 0.0 { 0.0 } else { (bulk[last] - bulk[first]) / span };
+    let flow = FlowSeries { time: &times, bulk_velocity: &bulk, pressure_gradient: &gradient };
+    let acceleration = if held { 0.0 } else { flow.acceleration(from, f64::INFINITY).unwrap_or(0.0) };
     let h = scene.domain.lz;
     let u_star_wall = ((mean_gradient - acceleration) * h).max(0.0).sqrt();
     let u_star_bed = (mean_gradient * (h - bed_surface) - acceleration * h).max(0.0).sqrt();
